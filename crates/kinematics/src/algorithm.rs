@@ -1,0 +1,299 @@
+//! The kinematics algorithms: free functions over `(&Model, &mut Data)`.
+
+use nalgebra::{Cholesky, Dyn, Matrix6, MatrixView, U1, U6, Vector3};
+
+use crate::data::Data;
+use crate::model::{MAX_DOF, Model};
+use crate::spatial::Pose;
+
+/// The frame a Jacobian (or a twist) is expressed in.
+///
+/// Each Jacobian column is a twist `[v; ω]`: linear velocity (m/s per unit
+/// joint velocity) on top, angular velocity (rad/s) below.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Frame {
+    /// Base-frame axes, linear part the velocity of the TCP point
+    /// (pinocchio's `LOCAL_WORLD_ALIGNED`). The solver works in this frame.
+    #[default]
+    BaseAligned,
+    /// The spatial twist in the base frame: linear part the velocity of the
+    /// point at the base origin moving with the TCP body (pinocchio's `WORLD`).
+    Base,
+    /// TCP-frame axes, linear part the velocity of the TCP point
+    /// (pinocchio's `LOCAL`).
+    Tcp,
+}
+
+/// Computes every body frame and the TCP pose for joint values `q`
+/// (rad or m, in [`Model::joints`] order) and returns the TCP pose in the
+/// base frame.
+///
+/// Cost: one `sin_cos` and two 3×3 products per revolute joint; no
+/// allocation. Panics if `q.len() != model.dof()`.
+///
+/// ```
+/// use graspmap_kinematics::{forward_kinematics, ChainSpec, Model};
+/// let urdf = r#"<robot name="r"><link name="a"/><link name="b"/><link name="t"/>
+///   <joint name="j" type="revolute"><parent link="a"/><child link="b"/>
+///     <axis xyz="0 0 1"/><limit lower="-3" upper="3" effort="1" velocity="1"/></joint>
+///   <joint name="f" type="fixed"><parent link="b"/><child link="t"/><origin xyz="0.5 0 0"/></joint>
+/// </robot>"#;
+/// let model = Model::from_urdf_str(urdf, &ChainSpec::new("a", "t")).unwrap();
+/// let mut data = model.new_data();
+/// let tcp = forward_kinematics(&model, &mut data, &[std::f64::consts::FRAC_PI_2]);
+/// assert!((tcp.pos - nalgebra::Vector3::new(0.0, 0.5, 0.0)).norm() < 1e-12);
+/// ```
+pub fn forward_kinematics<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> &'d Pose {
+    assert_eq!(
+        q.len(),
+        model.dof(),
+        "q has {} values, the model {} joints",
+        q.len(),
+        model.dof()
+    );
+    for (i, j) in model.joints.iter().enumerate() {
+        let (rl, tl) = if j.kind.is_rotational() {
+            let (s, c) = q[i].sin_cos();
+            (j.r_a + j.r_b * s + j.r_c * (1.0 - c), j.origin.pos)
+        } else {
+            (j.r_a, j.origin.pos + j.origin_axis * q[i])
+        };
+        let p = data.bodies[i];
+        data.axes[i] = p.rot * j.origin_axis;
+        data.bodies[i + 1] = Pose {
+            rot: p.rot * rl,
+            pos: p.rot * tl + p.pos,
+        };
+    }
+    data.tcp = data.bodies[model.dof()].mul(&model.tcp_offset);
+    &data.tcp
+}
+
+/// The frame of link `link` (an index into [`Model::links`]) in the base
+/// frame, from the last [`forward_kinematics`] call.
+pub fn link_placement(model: &Model, data: &Data, link: usize) -> Pose {
+    let l = &model.links[link];
+    data.bodies[l.body].mul(&l.offset)
+}
+
+/// The tip link frame in the base frame, from the last [`forward_kinematics`] call.
+pub fn tip_placement(model: &Model, data: &Data) -> Pose {
+    data.bodies[model.dof()].mul(&model.tip_offset)
+}
+
+/// Fills the `BaseAligned` Jacobian from the body frames already in `data`.
+#[inline]
+pub(crate) fn fill_jacobian(model: &Model, data: &mut Data) {
+    let pe = data.tcp.pos;
+    for (i, j) in model.joints.iter().enumerate() {
+        let z = data.axes[i];
+        let (v, w) = if j.kind.is_rotational() {
+            (z.cross(&(pe - data.bodies[i + 1].pos)), z)
+        } else {
+            (z, Vector3::zeros())
+        };
+        data.jac.fixed_view_mut::<3, 1>(0, i).copy_from(&v);
+        data.jac.fixed_view_mut::<3, 1>(3, i).copy_from(&w);
+    }
+}
+
+/// A view of the first `n` columns of the Jacobian in `data`.
+pub type JacobianView<'d> = MatrixView<'d, f64, U6, Dyn, U1, U6>;
+
+/// Computes forward kinematics and the geometric Jacobian of the TCP in
+/// [`Frame::BaseAligned`] for `q`, and returns a 6×n view of it.
+///
+/// ```
+/// use graspmap_kinematics::{jacobian, ChainSpec, Model};
+/// let urdf = r#"<robot name="r"><link name="a"/><link name="b"/><link name="t"/>
+///   <joint name="j" type="revolute"><parent link="a"/><child link="b"/>
+///     <axis xyz="0 0 1"/><limit lower="-3" upper="3" effort="1" velocity="1"/></joint>
+///   <joint name="f" type="fixed"><parent link="b"/><child link="t"/><origin xyz="0.5 0 0"/></joint>
+/// </robot>"#;
+/// let model = Model::from_urdf_str(urdf, &ChainSpec::new("a", "t")).unwrap();
+/// let mut data = model.new_data();
+/// let j = jacobian(&model, &mut data, &[0.0]);
+/// // Turning about z moves the tip at (0.5, 0, 0) along +y at 0.5 m/rad.
+/// assert!((j[(1, 0)] - 0.5).abs() < 1e-12 && (j[(5, 0)] - 1.0).abs() < 1e-12);
+/// ```
+pub fn jacobian<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> JacobianView<'d> {
+    forward_kinematics(model, data, q);
+    fill_jacobian(model, data);
+    data.jac.columns(0, model.dof())
+}
+
+/// The Jacobian of the TCP in `frame`, as a 6×[`MAX_DOF`] matrix whose
+/// first `model.dof()` columns are used (the rest are zero).
+pub fn jacobian_in(
+    model: &Model,
+    data: &mut Data,
+    q: &[f64],
+    frame: Frame,
+) -> nalgebra::SMatrix<f64, 6, MAX_DOF> {
+    jacobian(model, data, q);
+    let mut out = data.jac;
+    let n = model.dof();
+    match frame {
+        Frame::BaseAligned => {}
+        Frame::Base => {
+            let p = data.tcp.pos;
+            for c in 0..n {
+                let v: Vector3<f64> = out.fixed_view::<3, 1>(0, c).into();
+                let w: Vector3<f64> = out.fixed_view::<3, 1>(3, c).into();
+                out.fixed_view_mut::<3, 1>(0, c)
+                    .copy_from(&(v + p.cross(&w)));
+            }
+        }
+        Frame::Tcp => {
+            let rt = data.tcp.rot.transpose();
+            for c in 0..n {
+                let v: Vector3<f64> = out.fixed_view::<3, 1>(0, c).into();
+                let w: Vector3<f64> = out.fixed_view::<3, 1>(3, c).into();
+                out.fixed_view_mut::<3, 1>(0, c).copy_from(&(rt * v));
+                out.fixed_view_mut::<3, 1>(3, c).copy_from(&(rt * w));
+            }
+        }
+    }
+    out
+}
+
+/// The Gram matrix of the Jacobian in `data`: `J Jᵀ` when `n ≥ 6`, else
+/// `Jᵀ J` padded with the identity to 6×6 (same determinant).
+#[inline]
+pub(crate) fn gram(model: &Model, data: &Data) -> Matrix6<f64> {
+    let n = model.dof();
+    let j = &data.jac;
+    let mut g = Matrix6::zeros();
+    if n >= 6 {
+        for c in 0..n {
+            let col = j.fixed_view::<6, 1>(0, c);
+            for a in 0..6 {
+                for b in a..6 {
+                    g[(a, b)] += col[a] * col[b];
+                }
+            }
+        }
+        for a in 0..6 {
+            for b in 0..a {
+                g[(a, b)] = g[(b, a)];
+            }
+        }
+    } else {
+        g = Matrix6::identity();
+        for a in 0..n {
+            for b in a..n {
+                let v = j.fixed_view::<6, 1>(0, a).dot(&j.fixed_view::<6, 1>(0, b));
+                g[(a, b)] = v;
+                g[(b, a)] = v;
+            }
+        }
+    }
+    g
+}
+
+/// Manipulability from a Gram matrix: `sqrt(det G)`, 0 when it is not
+/// positive definite.
+#[inline]
+pub(crate) fn manipulability_of(g: &Matrix6<f64>) -> (f64, Option<Cholesky<f64, U6>>) {
+    match Cholesky::new(*g) {
+        Some(ch) => {
+            let l = ch.l_dirty();
+            let mut d = 1.0;
+            for i in 0..6 {
+                d *= l[(i, i)];
+            }
+            (d.abs(), Some(ch))
+        }
+        None => (0.0, None),
+    }
+}
+
+/// Yoshikawa's manipulability of the TCP at `q`: `w = sqrt(det(J Jᵀ))` for
+/// `n ≥ 6` joints, `sqrt(det(Jᵀ J))` for fewer, with `J` in
+/// [`Frame::BaseAligned`] (translational rows in m/rad or m/m, rotational
+/// rows in rad/rad, so `w` depends on the length unit). Zero at a
+/// singularity.
+pub fn manipulability(model: &Model, data: &mut Data, q: &[f64]) -> f64 {
+    jacobian(model, data, q);
+    manipulability_of(&gram(model, data)).0
+}
+
+/// The manipulability `w` at `q` and its gradient `∂w/∂q` (written to
+/// `grad`, length `model.dof()`), from the analytic derivative of the
+/// geometric Jacobian: `∂w/∂q_k = w · ⟨G⁻¹ J, ∂J/∂q_k⟩` (`n ≥ 6`) or
+/// `w · ⟨J (JᵀJ)⁻¹, ∂J/∂q_k⟩` (`n < 6`).
+///
+/// At a singularity (`w = 0`) the gradient of `w` does not exist; then the
+/// function returns 0 and the gradient of `sqrt(det(G + ε I))` with
+/// `ε = 1e-10`, which points away from the singularity where one can.
+/// Cost: O(n²) cross products after one Jacobian; no allocation.
+pub fn manipulability_gradient(model: &Model, data: &mut Data, q: &[f64], grad: &mut [f64]) -> f64 {
+    assert_eq!(grad.len(), model.dof());
+    jacobian(model, data, q);
+    let n = model.dof();
+    let g = gram(model, data);
+    let (w, ch) = manipulability_of(&g);
+    let (w_used, ch) = match ch {
+        Some(ch) if w > 0.0 => (w, ch),
+        _ => {
+            let ge = g + Matrix6::identity() * 1e-10;
+            let (we, che) = manipulability_of(&ge);
+            match che {
+                Some(c) => (we, c),
+                None => {
+                    grad.fill(0.0);
+                    return 0.0;
+                }
+            }
+        }
+    };
+    // M = G⁻¹ J (n ≥ 6) or J B⁻¹ (n < 6), 6×n.
+    let mut m = data.jac;
+    if n >= 6 {
+        for c in 0..n {
+            let col: nalgebra::Vector6<f64> = data.jac.fixed_view::<6, 1>(0, c).into();
+            m.fixed_view_mut::<6, 1>(0, c).copy_from(&ch.solve(&col));
+        }
+    } else {
+        let binv = ch.inverse();
+        for c in 0..n {
+            let mut col = nalgebra::Vector6::zeros();
+            for d in 0..n {
+                col += data.jac.fixed_view::<6, 1>(0, d) * binv[(d, c)];
+            }
+            m.fixed_view_mut::<6, 1>(0, c).copy_from(&col);
+        }
+    }
+    let pe = data.tcp.pos;
+    for k in 0..n {
+        let rot_k = model.joints[k].kind.is_rotational();
+        let zk = data.axes[k];
+        let jv_k: Vector3<f64> = data.jac.fixed_view::<3, 1>(0, k).into();
+        let mut s = 0.0;
+        for jj in 0..n {
+            let zj = data.axes[jj];
+            let mv: Vector3<f64> = m.fixed_view::<3, 1>(0, jj).into();
+            let mw: Vector3<f64> = m.fixed_view::<3, 1>(3, jj).into();
+            let rot_j = model.joints[jj].kind.is_rotational();
+            let (dv, dw) = if k <= jj {
+                if !rot_k {
+                    continue;
+                }
+                if rot_j {
+                    let r = pe - data.bodies[jj + 1].pos;
+                    let dz = zk.cross(&zj);
+                    (dz.cross(&r) + zj.cross(&zk.cross(&r)), dz)
+                } else {
+                    (zk.cross(&zj), Vector3::zeros())
+                }
+            } else if rot_j {
+                (zj.cross(&jv_k), Vector3::zeros())
+            } else {
+                continue;
+            };
+            s += mv.dot(&dv) + mw.dot(&dw);
+        }
+        grad[k] = w_used * s;
+    }
+    if w > 0.0 { w } else { 0.0 }
+}

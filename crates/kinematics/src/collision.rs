@@ -1,0 +1,508 @@
+//! Collision checks along a path: the floor plane and self-collision.
+//!
+//! # Design: specialised primitives, not a general library
+//! The sweep checks every waypoint of every RMRC path, millions of times per
+//! table, so a check must cost nanoseconds. A general narrow phase (parry3d,
+//! about 1 µs per capsule pair) would dominate the solver's cost, so this
+//! module uses closed-form primitives instead:
+//!
+//! * **floor**: the exact lowest point of each shape (sphere, capsule,
+//!   cylinder, box) against the plane `z = floor_z`, a handful of flops per
+//!   shape;
+//! * **self-collision**: spheres and capsules exactly, by segment–segment
+//!   distance; a cylinder by the capsule of the same radius and axis that
+//!   contains it (conservative by up to its radius beyond each flat end);
+//!   a box against a sphere, capsule or cylinder exactly, by minimising the
+//!   point–box distance along the other shape's segment (a convex function,
+//!   so a golden-section search converges to within 1e-9 of the segment);
+//!   box against box through the capsule bounding the smaller box. The self
+//!   check is therefore exact or *conservative*: it never misses a contact,
+//!   but may report one where a cylinder's flat end or a box's edge clears
+//!   by a little. Model links with capsules (the URDF `<capsule>` element,
+//!   read by urdf-rs) where that matters; the shipped robots do.
+//!
+//! Mesh geometry is not supported (the loader warns and the link gets no
+//! shape). Links on the same body or on adjacent bodies are never checked
+//! against each other; more pairs can be allowed in the
+//! [`ChainSpec`](crate::ChainSpec).
+
+use nalgebra::Vector3;
+
+use crate::data::Data;
+use crate::model::Model;
+use crate::spatial::Pose;
+
+/// A collision primitive in its own frame.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Geometry {
+    /// A sphere about the origin (radius in m).
+    Sphere {
+        /// Radius (m).
+        radius: f64,
+    },
+    /// A capsule: the points within `radius` of the segment from
+    /// `(0, 0, -length/2)` to `(0, 0, length/2)` (m).
+    Capsule {
+        /// Radius (m).
+        radius: f64,
+        /// Length of the axis segment, caps excluded (m).
+        length: f64,
+    },
+    /// A cylinder along z, centred at the origin (m).
+    Cylinder {
+        /// Radius (m).
+        radius: f64,
+        /// Full length along z (m).
+        length: f64,
+    },
+    /// A box centred at the origin (half extents along x, y, z in m).
+    Box {
+        /// Half extents (m).
+        half: Vector3<f64>,
+    },
+}
+
+/// A collision shape attached to a body of the chain.
+#[derive(Clone, Copy, Debug)]
+pub struct Shape {
+    /// Index of the link it belongs to in [`Model::links`].
+    pub link: usize,
+    /// The body the link moves with.
+    pub body: usize,
+    /// The shape's frame in the body frame.
+    pub local: Pose,
+    /// The primitive.
+    pub geometry: Geometry,
+    // Bounding capsule in the body frame: segment a..b, radius.
+    pub(crate) seg_a: Vector3<f64>,
+    pub(crate) seg_b: Vector3<f64>,
+    pub(crate) radius: f64,
+    // Half extents when the shape is a box (tested exactly against segments).
+    pub(crate) box_half: Option<Vector3<f64>>,
+}
+
+impl Shape {
+    pub(crate) fn new(link: usize, body: usize, local: Pose, geometry: Geometry) -> Self {
+        // The bounding capsule's axis in the shape frame: (axis unit, half
+        // segment length, radius).
+        let (axis, half, radius) = match geometry {
+            Geometry::Sphere { radius } => (Vector3::z(), 0.0, radius),
+            Geometry::Capsule { radius, length } => (Vector3::z(), 0.5 * length, radius),
+            Geometry::Cylinder { radius, length } => (Vector3::z(), 0.5 * length, radius),
+            Geometry::Box { half } => {
+                let k = half.imax();
+                let mut axis = Vector3::zeros();
+                axis[k] = 1.0;
+                let (a, b) = ((k + 1) % 3, (k + 2) % 3);
+                (
+                    axis,
+                    half[k],
+                    (half[a] * half[a] + half[b] * half[b]).sqrt(),
+                )
+            }
+        };
+        let d = local.rot * axis * half;
+        Self {
+            link,
+            body,
+            local,
+            geometry,
+            seg_a: local.pos - d,
+            seg_b: local.pos + d,
+            radius,
+            box_half: match geometry {
+                Geometry::Box { half } => Some(half),
+                _ => None,
+            },
+        }
+    }
+
+    /// The lowest `z` of the shape (m) when its body is at `body` (a frame
+    /// in the base frame). Exact for every primitive.
+    pub fn lowest_z(&self, body: &Pose) -> f64 {
+        let p = body.mul(&self.local);
+        let cz = p.pos.z;
+        match self.geometry {
+            Geometry::Sphere { radius } => cz - radius,
+            Geometry::Capsule { radius, length } => {
+                cz - 0.5 * length * p.rot[(2, 2)].abs() - radius
+            }
+            Geometry::Cylinder { radius, length } => {
+                let uz = p.rot[(2, 2)];
+                cz - 0.5 * length * uz.abs() - radius * (1.0 - uz * uz).max(0.0).sqrt()
+            }
+            Geometry::Box { half } => {
+                cz - half.x * p.rot[(2, 0)].abs()
+                    - half.y * p.rot[(2, 1)].abs()
+                    - half.z * p.rot[(2, 2)].abs()
+            }
+        }
+    }
+}
+
+/// What a collision check found.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Contact {
+    /// Nothing within the margin.
+    Free,
+    /// Shape `shape` (an index into [`Model::shapes`]) reaches below the floor.
+    Floor {
+        /// The shape.
+        shape: u16,
+    },
+    /// Two shapes of non-adjacent links are within the margin.
+    SelfCollision {
+        /// The first shape.
+        a: u16,
+        /// The second shape.
+        b: u16,
+    },
+}
+
+/// Checks the shapes against the floor, from the body frames of the last
+/// forward kinematics call. Returns the first shape below
+/// `floor_z + margin`, if any.
+#[inline]
+pub fn check_floor(model: &Model, data: &Data) -> Contact {
+    let Some(fz) = model.floor_z else {
+        return Contact::Free;
+    };
+    let limit = fz + model.margin;
+    for &i in &model.floor_shapes {
+        let s = &model.shapes[i as usize];
+        if s.lowest_z(&data.bodies[s.body]) < limit {
+            return Contact::Floor { shape: i };
+        }
+    }
+    Contact::Free
+}
+
+/// Checks every non-adjacent, non-allowed shape pair (conservatively, see
+/// the module doc) from the body frames of the last forward kinematics call.
+#[inline]
+pub fn check_self(model: &Model, data: &Data) -> Contact {
+    for &(i, k) in &model.self_pairs {
+        let (a, b) = (&model.shapes[i as usize], &model.shapes[k as usize]);
+        if shapes_collide(
+            a,
+            &data.bodies[a.body],
+            b,
+            &data.bodies[b.body],
+            model.margin,
+        ) {
+            return Contact::SelfCollision { a: i, b: k };
+        }
+    }
+    Contact::Free
+}
+
+/// Whether two shapes, their bodies at `pa` and `pb`, come within `margin`.
+fn shapes_collide(a: &Shape, pa: &Pose, b: &Shape, pb: &Pose, margin: f64) -> bool {
+    // A box against a swept sphere is tested exactly; the smaller of two
+    // boxes is bounded by its capsule.
+    let (boxed, other, pbox, pother) = match (a.box_half, b.box_half) {
+        (Some(ha), Some(hb)) => {
+            if ha.norm() >= hb.norm() {
+                (a, b, pa, pb)
+            } else {
+                (b, a, pb, pa)
+            }
+        }
+        (Some(_), None) => (a, b, pa, pb),
+        (None, Some(_)) => (b, a, pb, pa),
+        (None, None) => {
+            let r = a.radius + b.radius + margin;
+            let d2 = segment_distance_squared(
+                &pa.transform_point(&a.seg_a),
+                &pa.transform_point(&a.seg_b),
+                &pb.transform_point(&b.seg_a),
+                &pb.transform_point(&b.seg_b),
+            );
+            return d2 < r * r;
+        }
+    };
+    let half = boxed.box_half.expect("boxed shape is a box");
+    // The other shape's segment in the box frame.
+    let to_box = pbox.mul(&boxed.local).inverse().mul(pother);
+    let p = to_box.transform_point(&other.seg_a);
+    let q = to_box.transform_point(&other.seg_b);
+    let r = other.radius + margin;
+    segment_box_distance_squared(&p, &q, &half) < r * r
+}
+
+/// Squared distance from point `p` to the box `[-half, half]` (box frame).
+#[inline]
+pub fn point_box_distance_squared(p: &Vector3<f64>, half: &Vector3<f64>) -> f64 {
+    let mut d2 = 0.0;
+    for i in 0..3 {
+        let excess = p[i].abs() - half[i];
+        if excess > 0.0 {
+            d2 += excess * excess;
+        }
+    }
+    d2
+}
+
+/// Squared distance from segment `p..q` to the box `[-half, half]` (box
+/// frame). The distance from a point to a convex set is convex along a line,
+/// so a golden-section search over the segment parameter finds the minimum;
+/// 44 iterations shrink the bracket below 1e-9 of the segment length.
+pub fn segment_box_distance_squared(
+    p: &Vector3<f64>,
+    q: &Vector3<f64>,
+    half: &Vector3<f64>,
+) -> f64 {
+    let d = q - p;
+    let f = |t: f64| point_box_distance_squared(&(p + d * t), half);
+    let (fa, fb) = (f(0.0), f(1.0));
+    if fa == 0.0 || fb == 0.0 || d.norm_squared() < 1e-24 {
+        return fa.min(fb);
+    }
+    const INV_PHI: f64 = 0.618_033_988_749_894_8;
+    let (mut lo, mut hi) = (0.0, 1.0);
+    let mut x1 = hi - INV_PHI * (hi - lo);
+    let mut x2 = lo + INV_PHI * (hi - lo);
+    let (mut f1, mut f2) = (f(x1), f(x2));
+    for _ in 0..44 {
+        if f1 == 0.0 || f2 == 0.0 {
+            return 0.0;
+        }
+        if f1 < f2 {
+            hi = x2;
+            x2 = x1;
+            f2 = f1;
+            x1 = hi - INV_PHI * (hi - lo);
+            f1 = f(x1);
+        } else {
+            lo = x1;
+            x1 = x2;
+            f1 = f2;
+            x2 = lo + INV_PHI * (hi - lo);
+            f2 = f(x2);
+        }
+    }
+    f1.min(f2).min(fa).min(fb)
+}
+
+/// Floor first, then self-collision.
+pub fn check_collisions(model: &Model, data: &Data) -> Contact {
+    match check_floor(model, data) {
+        Contact::Free => check_self(model, data),
+        c => c,
+    }
+}
+
+/// Squared distance between segments `p1..q1` and `p2..q2` (Ericson,
+/// *Real-Time Collision Detection*, 5.1.9), robust to degenerate segments.
+pub fn segment_distance_squared(
+    p1: &Vector3<f64>,
+    q1: &Vector3<f64>,
+    p2: &Vector3<f64>,
+    q2: &Vector3<f64>,
+) -> f64 {
+    const EPS: f64 = 1e-18;
+    let d1 = q1 - p1;
+    let d2 = q2 - p2;
+    let r = p1 - p2;
+    let a = d1.dot(&d1);
+    let e = d2.dot(&d2);
+    let f = d2.dot(&r);
+    let (s, t);
+    if a <= EPS && e <= EPS {
+        return r.dot(&r);
+    }
+    if a <= EPS {
+        s = 0.0;
+        t = (f / e).clamp(0.0, 1.0);
+    } else {
+        let c = d1.dot(&r);
+        if e <= EPS {
+            t = 0.0;
+            s = (-c / a).clamp(0.0, 1.0);
+        } else {
+            let b = d1.dot(&d2);
+            let denom = a * e - b * b;
+            let mut s0 = if denom > EPS {
+                ((b * f - c * e) / denom).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
+            let mut t0 = (b * s0 + f) / e;
+            if t0 < 0.0 {
+                t0 = 0.0;
+                s0 = (-c / a).clamp(0.0, 1.0);
+            } else if t0 > 1.0 {
+                t0 = 1.0;
+                s0 = ((b - c) / a).clamp(0.0, 1.0);
+            }
+            s = s0;
+            t = t0;
+        }
+    }
+    let c1 = p1 + d1 * s;
+    let c2 = p2 + d2 * t;
+    (c1 - c2).norm_squared()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn brute(p1: &Vector3<f64>, q1: &Vector3<f64>, p2: &Vector3<f64>, q2: &Vector3<f64>) -> f64 {
+        let mut best = f64::INFINITY;
+        let n = 400;
+        for i in 0..=n {
+            let a = p1 + (q1 - p1) * (i as f64 / n as f64);
+            for k in 0..=n {
+                let b = p2 + (q2 - p2) * (k as f64 / n as f64);
+                best = best.min((a - b).norm_squared());
+            }
+        }
+        best
+    }
+
+    #[test]
+    fn segment_distance_matches_brute_force() {
+        let cases = [
+            (
+                [0.0, 0.0, 0.0],
+                [1.0, 0.0, 0.0],
+                [0.5, 1.0, 0.0],
+                [0.5, 2.0, 0.0],
+                1.0,
+            ),
+            (
+                [0.0, 0.0, 0.0],
+                [1.0, 0.0, 0.0],
+                [2.0, 0.0, 0.0],
+                [3.0, 0.0, 0.0],
+                1.0,
+            ),
+            (
+                [0.0, 0.0, 0.0],
+                [1.0, 0.0, 0.0],
+                [0.0, 1.0, 1.0],
+                [1.0, 1.0, 1.0],
+                2.0,
+            ),
+            (
+                [0.0, 0.0, 0.0],
+                [0.0, 0.0, 0.0],
+                [1.0, 1.0, 0.0],
+                [1.0, 1.0, 0.0],
+                2.0,
+            ),
+            (
+                [0.0, 0.0, 0.0],
+                [1.0, 1.0, 1.0],
+                [1.0, 0.0, 0.0],
+                [0.0, 1.0, 0.3],
+                f64::NAN,
+            ),
+        ];
+        for (p1, q1, p2, q2, expected) in cases {
+            let v = |a: [f64; 3]| Vector3::new(a[0], a[1], a[2]);
+            let d = segment_distance_squared(&v(p1), &v(q1), &v(p2), &v(q2));
+            let b = brute(&v(p1), &v(q1), &v(p2), &v(q2));
+            assert!(d <= b + 1e-12 && b - d < 1e-4, "{d} vs brute {b}");
+            if expected.is_finite() {
+                assert!((d - expected).abs() < 1e-12);
+            }
+        }
+    }
+
+    #[test]
+    fn lowest_points_are_exact() {
+        let tilt = Pose::from_xyz_rpy([0.0, 0.0, 1.0], [std::f64::consts::FRAC_PI_2, 0.0, 0.0]);
+        // A lying cylinder: lowest point is its radius below the centre.
+        let s = Shape::new(
+            0,
+            1,
+            Pose::IDENTITY,
+            Geometry::Cylinder {
+                radius: 0.1,
+                length: 2.0,
+            },
+        );
+        assert!((s.lowest_z(&tilt) - 0.9).abs() < 1e-12);
+        // Upright: half the length.
+        let up = Pose::from_xyz_rpy([0.0, 0.0, 1.0], [0.0, 0.0, 0.0]);
+        assert!((s.lowest_z(&up) - 0.0).abs() < 1e-12);
+        let c = Shape::new(
+            0,
+            1,
+            Pose::IDENTITY,
+            Geometry::Capsule {
+                radius: 0.1,
+                length: 2.0,
+            },
+        );
+        assert!((c.lowest_z(&up) + 0.1).abs() < 1e-12);
+        let b = Shape::new(
+            0,
+            1,
+            Pose::IDENTITY,
+            Geometry::Box {
+                half: Vector3::new(0.1, 0.2, 0.3),
+            },
+        );
+        let yaw45 = Pose::from_xyz_rpy([0.0, 0.0, 1.0], [std::f64::consts::FRAC_PI_4, 0.0, 0.0]);
+        let expect = 1.0 - (0.2 + 0.3) * std::f64::consts::FRAC_1_SQRT_2;
+        assert!((b.lowest_z(&yaw45) - expect).abs() < 1e-12);
+    }
+
+    #[test]
+    fn segment_box_distance_matches_sampling() {
+        let half = Vector3::new(0.3, 0.25, 0.2);
+        let cases = [
+            (
+                Vector3::new(-1.0, 0.0, 0.5),
+                Vector3::new(1.0, 0.0, 0.5),
+                0.09,
+            ),
+            (
+                Vector3::new(0.5, 0.5, 0.5),
+                Vector3::new(0.6, 0.9, 1.0),
+                f64::NAN,
+            ),
+            (
+                Vector3::new(-1.0, -1.0, 0.0),
+                Vector3::new(1.0, 1.0, 0.0),
+                0.0,
+            ),
+            (
+                Vector3::new(0.4, 0.0, 0.0),
+                Vector3::new(0.4, 0.0, 0.0),
+                0.01,
+            ),
+        ];
+        for (p, q, expect) in cases {
+            let d = segment_box_distance_squared(&p, &q, &half);
+            let sampled = (0..=10_000)
+                .map(|i| point_box_distance_squared(&(p + (q - p) * (i as f64 / 10_000.0)), &half))
+                .fold(f64::INFINITY, f64::min);
+            assert!(
+                d <= sampled + 1e-12 && sampled - d < 1e-6,
+                "{d} vs {sampled}"
+            );
+            if expect.is_finite() {
+                assert!((d - expect).abs() < 1e-9, "{d} vs {expect}");
+            }
+        }
+    }
+
+    #[test]
+    fn bounding_capsule_contains_box_corners() {
+        let half = Vector3::new(0.1, 0.4, 0.2);
+        let s = Shape::new(0, 1, Pose::IDENTITY, Geometry::Box { half });
+        for sx in [-1.0, 1.0] {
+            for sy in [-1.0, 1.0] {
+                for sz in [-1.0, 1.0] {
+                    let p = Vector3::new(sx * half.x, sy * half.y, sz * half.z);
+                    let d2 = segment_distance_squared(&p, &p, &s.seg_a, &s.seg_b);
+                    assert!(d2.sqrt() <= s.radius + 1e-12);
+                }
+            }
+        }
+    }
+}

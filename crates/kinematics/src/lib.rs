@@ -1,0 +1,21 @@
+#![doc = include_str!("../README.md")]
+#![warn(missing_docs)]
+
+mod algorithm;
+pub mod collision;
+mod data;
+mod model;
+pub mod rmrc;
+pub mod robot;
+pub mod spatial;
+
+pub use algorithm::{
+    Frame, JacobianView, forward_kinematics, jacobian, jacobian_in, link_placement, manipulability,
+    manipulability_gradient, tip_placement,
+};
+pub use collision::{Contact, Geometry, Shape, check_collisions, check_floor, check_self};
+pub use data::{Data, JointVec};
+pub use model::{ChainSpec, Joint, JointKind, Link, MAX_DOF, Model, UrdfError, Warning};
+pub use rmrc::{Outcome, RmrcOptions, Stop, maximize_manipulability, rmrc};
+pub use robot::{MobileBase, Robot, RobotConfig, RobotError};
+pub use spatial::Pose;

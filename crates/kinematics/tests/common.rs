@@ -1,0 +1,113 @@
+//! Shared fixtures: robots from `robots/`, a seeded generator, DH products.
+
+use graspmap_kinematics::{ChainSpec, Model, Pose, Robot};
+use nalgebra::{Matrix3, Vector3};
+
+pub fn robots_dir() -> std::path::PathBuf {
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../robots")
+}
+
+pub fn robot(name: &str) -> Robot {
+    Robot::from_dir(robots_dir().join(name)).unwrap_or_else(|e| panic!("{name}: {e}"))
+}
+
+/// The UR5 truncated after wrist 2: a 5-dof chain.
+pub fn ur5_five_dof() -> Model {
+    let urdf = std::fs::read_to_string(robots_dir().join("ur5/ur5.urdf")).unwrap();
+    Model::from_urdf_str(&urdf, &ChainSpec::new("base_link", "wrist_2_link")).unwrap()
+}
+
+/// SplitMix64: a tiny deterministic generator for seeded test inputs.
+pub struct Rng(pub u64);
+
+impl Rng {
+    pub fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+    pub fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * ((self.next_u64() >> 11) as f64 / (1u64 << 53) as f64)
+    }
+    /// A configuration within limits (continuous and very wide joints drawn in ±π, prismatic in ±2 m).
+    pub fn config(&mut self, model: &Model) -> Vec<f64> {
+        model
+            .joints()
+            .iter()
+            .map(|j| {
+                let lo = j.lower.max(if j.kind.is_rotational() {
+                    -std::f64::consts::PI
+                } else {
+                    -2.0
+                });
+                let hi = j.upper.min(if j.kind.is_rotational() {
+                    std::f64::consts::PI
+                } else {
+                    2.0
+                });
+                self.uniform(lo, hi)
+            })
+            .collect()
+    }
+}
+
+fn rx(a: f64) -> Matrix3<f64> {
+    let (s, c) = a.sin_cos();
+    Matrix3::new(1.0, 0.0, 0.0, 0.0, c, -s, 0.0, s, c)
+}
+fn rz(a: f64) -> Matrix3<f64> {
+    let (s, c) = a.sin_cos();
+    Matrix3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0)
+}
+
+/// Standard DH: T = Π Rz(θ_i) Tz(d_i) Tx(a_i) Rx(α_i).
+pub fn dh_standard(d: &[f64], a: &[f64], alpha: &[f64], q: &[f64]) -> Pose {
+    let mut t = Pose::IDENTITY;
+    for i in 0..q.len() {
+        let rot = rz(q[i]);
+        let step = Pose::new(
+            rot * rx(alpha[i]),
+            rot * Vector3::new(a[i], 0.0, 0.0) + Vector3::new(0.0, 0.0, d[i]),
+        );
+        t = t.mul(&step);
+    }
+    t
+}
+
+/// Craig's modified DH: T = Π Rx(α_{i-1}) Tx(a_{i-1}) Rz(θ_i) Tz(d_i), then a final Tz(d_flange).
+pub fn dh_modified(a: &[f64], d: &[f64], alpha: &[f64], q: &[f64], d_flange: f64) -> Pose {
+    let mut t = Pose::IDENTITY;
+    for i in 0..q.len() {
+        let r = rx(alpha[i]) * rz(q[i]);
+        let step = Pose::new(
+            r,
+            Vector3::new(a[i], 0.0, 0.0) + r * Vector3::new(0.0, 0.0, d[i]),
+        );
+        t = t.mul(&step);
+    }
+    t.mul(&Pose::from_translation(Vector3::new(0.0, 0.0, d_flange)))
+}
+
+pub const UR5_D: [f64; 6] = [0.089159, 0.0, 0.0, 0.10915, 0.09465, 0.0823];
+pub const UR5_A: [f64; 6] = [0.0, -0.425, -0.39225, 0.0, 0.0, 0.0];
+pub const UR5_ALPHA: [f64; 6] = [
+    std::f64::consts::FRAC_PI_2,
+    0.0,
+    0.0,
+    std::f64::consts::FRAC_PI_2,
+    -std::f64::consts::FRAC_PI_2,
+    0.0,
+];
+pub const PANDA_A: [f64; 7] = [0.0, 0.0, 0.0, 0.0825, -0.0825, 0.0, 0.088];
+pub const PANDA_D: [f64; 7] = [0.333, 0.0, 0.316, 0.0, 0.384, 0.0, 0.0];
+pub const PANDA_ALPHA: [f64; 7] = [
+    0.0,
+    -std::f64::consts::FRAC_PI_2,
+    std::f64::consts::FRAC_PI_2,
+    std::f64::consts::FRAC_PI_2,
+    -std::f64::consts::FRAC_PI_2,
+    std::f64::consts::FRAC_PI_2,
+    std::f64::consts::FRAC_PI_2,
+];
