@@ -81,3 +81,115 @@ fn rmrc_drives_the_nine_dof_whole_body() {
     let (dp, dr) = got.distance(&target);
     assert!(dp < 1e-4 && dr < 1e-3);
 }
+
+#[test]
+fn straight_line_through_a_singularity_fails_without_recovery_and_succeeds_with_it() {
+    let r = robot("ur5");
+    let model = &r.arm;
+    let mut data = model.new_data();
+    // The line from home to this pose passes the wrist singularity (q5 crosses 0):
+    // found by a seeded search over random targets, kept as a regression case.
+    let goal = [
+        -0.06141142884015238,
+        -1.6235227130741992,
+        -0.32040383871157596,
+        1.6446552571300401,
+        0.778212830813807,
+        0.6281244556662116,
+    ];
+    let target = *forward_kinematics(model, &mut data, &goal);
+    assert_eq!(check_collisions(model, &data), Contact::Free);
+    let plain = RmrcOptions {
+        recovery: false,
+        ..RmrcOptions::default()
+    };
+    let out = rmrc(model, &mut data, r.home(), &target, &plain);
+    assert_eq!(out.stop, Stop::Singular, "{out:?}");
+    assert!(out.min_manipulability < plain.singular_threshold);
+    assert!(!out.recovered);
+    let with = rmrc(model, &mut data, r.home(), &target, &RmrcOptions::default());
+    assert_eq!(with.stop, Stop::Reached, "{with:?}");
+    assert!(with.recovered);
+    assert!(with.min_manipulability >= plain.singular_threshold);
+    let got = *forward_kinematics(model, &mut data, &with.q);
+    let (dp, dr) = got.distance(&target);
+    assert!(dp <= 1e-4 && dr <= 1e-3 && model.within_limits(&with.q, 0.0));
+}
+
+#[test]
+fn recovery_increases_manipulability_within_limits() {
+    for name in ["ur5", "panda"] {
+        let r = robot(name);
+        let model = &r.arm;
+        let mut data = model.new_data();
+        let mut q = graspmap_kinematics::JointVec::from_slice(r.home());
+        let w0 = graspmap_kinematics::manipulability(model, &mut data, &q);
+        graspmap_kinematics::maximize_manipulability(
+            model,
+            &mut data,
+            &mut q,
+            &RmrcOptions::default(),
+        );
+        let w1 = graspmap_kinematics::manipulability(model, &mut data, &q);
+        assert!(w1 > w0, "{name}: {w0} -> {w1}");
+        assert!(model.within_limits(&q, 0.0));
+        assert_eq!(check_collisions(model, &data), Contact::Free);
+    }
+}
+
+#[test]
+fn targets_below_the_floor_are_floor_collisions() {
+    let r = robot("ur5");
+    let model = &r.arm;
+    let mut data = model.new_data();
+    let mut target = *forward_kinematics(model, &mut data, r.home());
+    // Straight down through the floor plane (the UR5 stands on it).
+    target.pos.z = -0.2;
+    let out = rmrc(model, &mut data, r.home(), &target, &RmrcOptions::default());
+    assert_eq!(out.stop, Stop::FloorCollision, "{out:?}");
+    assert!(!out.converged);
+    // Without the floor check the same pose is reachable: it is the floor that stops it.
+    let no_floor = RmrcOptions {
+        check_floor: false,
+        check_self: false,
+        ..RmrcOptions::default()
+    };
+    assert_eq!(
+        rmrc(model, &mut data, r.home(), &target, &no_floor).stop,
+        Stop::Reached
+    );
+}
+
+#[test]
+fn folding_the_elbow_is_a_self_collision() {
+    let r = robot("ur5");
+    let model = &r.arm;
+    let mut data = model.new_data();
+    // Elbow folded back on the upper arm: the forearm passes through the shoulder.
+    forward_kinematics(model, &mut data, &[0.0, -1.57, 3.0, -1.57, -1.57, 0.0]);
+    assert!(matches!(
+        graspmap_kinematics::check_self(model, &data),
+        Contact::SelfCollision { .. }
+    ));
+    forward_kinematics(model, &mut data, r.home());
+    assert_eq!(check_collisions(model, &data), Contact::Free);
+}
+
+#[test]
+fn unreachable_targets_stop_without_claiming_success() {
+    let r = robot("ur5");
+    let model = &r.arm;
+    let mut data = model.new_data();
+    let far = graspmap_kinematics::Pose::from_xyz_rpy([1.5, 0.0, 0.5], [0.0, 0.0, 0.0]);
+    assert!(far.pos.norm() > model.reach_bound() * 0.9 || far.pos.norm() > 1.0);
+    let out = rmrc(model, &mut data, r.home(), &far, &RmrcOptions::default());
+    assert!(!out.converged && out.stop != Stop::Reached);
+    assert!(out.pos_err > 0.3);
+}
+
+#[test]
+fn model_and_data_are_send_and_sync() {
+    fn is<T: Send + Sync>() {}
+    is::<graspmap_kinematics::Model>();
+    is::<graspmap_kinematics::Data>();
+}
