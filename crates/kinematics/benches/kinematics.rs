@@ -1,1 +1,137 @@
-fn main() {}
+//! FK, Jacobian, one RMRC step and full RMRC solves for UR5 and Panda, with
+//! the `k` crate's FK and Jacobian on the same URDF as a peer.
+//!
+//! `cargo bench -p graspmap-kinematics --bench kinematics`; point at another
+//! robot directory with `GRASPMAP_BENCH_ROBOTS=dir1,dir2`.
+
+use std::hint::black_box;
+use std::path::PathBuf;
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use graspmap_kinematics::{Contact, RmrcOptions, Robot, check_collisions, forward_kinematics, jacobian, rmrc};
+
+fn robot_dirs() -> Vec<PathBuf> {
+    match std::env::var("GRASPMAP_BENCH_ROBOTS") {
+        Ok(list) => list.split(',').map(PathBuf::from).collect(),
+        Err(_) => ["ur5", "panda"]
+            .iter()
+            .map(|n| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../robots").join(n))
+            .collect(),
+    }
+}
+
+/// SplitMix64 for seeded inputs.
+struct Rng(u64);
+impl Rng {
+    fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        lo + (hi - lo) * (((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64)
+    }
+}
+
+fn bench(c: &mut Criterion) {
+    for dir in robot_dirs() {
+        let robot = Robot::from_dir(&dir).expect("robot directory");
+        let name = robot.config.name.clone();
+        let model = &robot.arm;
+        let mut data = model.new_data();
+        let mut rng = Rng(42);
+        let qs: Vec<Vec<f64>> = (0..256)
+            .map(|_| {
+                model
+                    .joints()
+                    .iter()
+                    .map(|j| rng.uniform(j.lower.max(-3.1), j.upper.min(3.1)))
+                    .collect()
+            })
+            .collect();
+
+        let mut i = 0;
+        c.bench_function(&format!("fk/{name}"), |b| {
+            b.iter(|| {
+                i = (i + 1) & 255;
+                black_box(forward_kinematics(model, &mut data, black_box(&qs[i])).pos.x)
+            })
+        });
+        c.bench_function(&format!("fk+jacobian/{name}"), |b| {
+            b.iter(|| {
+                i = (i + 1) & 255;
+                black_box(jacobian(model, &mut data, black_box(&qs[i]))[(0, 0)])
+            })
+        });
+
+        // Reachable targets: TCP poses of collision-free configurations that
+        // RMRC from home reaches (the solve being timed is the successful one).
+        let opts = RmrcOptions::default();
+        let home = robot.home().to_vec();
+        let mut targets = Vec::new();
+        for q in &qs {
+            let t = *forward_kinematics(model, &mut data, q);
+            if check_collisions(model, &data) == Contact::Free && rmrc(model, &mut data, &home, &t, &opts).converged {
+                targets.push(t);
+            }
+        }
+        assert!(!targets.is_empty());
+        let one_step = RmrcOptions {
+            max_steps: 1,
+            recovery: false,
+            ..opts.clone()
+        };
+        c.bench_function(&format!("rmrc_one_step/{name}"), |b| {
+            b.iter(|| {
+                i = (i + 1) % targets.len();
+                black_box(rmrc(model, &mut data, &home, black_box(&targets[i]), &one_step).steps)
+            })
+        });
+        c.bench_function(&format!("rmrc_solve/{name}"), |b| {
+            b.iter(|| {
+                i = (i + 1) % targets.len();
+                black_box(rmrc(model, &mut data, &home, black_box(&targets[i]), &opts).steps)
+            })
+        });
+
+        // The peer: the k crate on the same URDF and joint values.
+        let urdf = dir.join(&robot.config.urdf);
+        let chain = k::Chain::<f64>::from_urdf_file(&urdf).expect("k loads the URDF");
+        let tip_joint = chain
+            .iter()
+            .find(|n| n.link().as_ref().is_some_and(|l| l.name == robot.config.tip_link))
+            .expect("k finds the tip")
+            .clone();
+        let serial = k::SerialChain::from_end(&tip_joint);
+        // Check the peer computes the same pose before timing it.
+        serial.set_joint_positions_unchecked(&qs[0]);
+        serial.update_transforms();
+        let ours = *forward_kinematics(model, &mut data, &qs[0]);
+        let theirs = serial.end_transform().translation.vector;
+        assert!(
+            ((ours.pos.x - theirs.x).powi(2) + (ours.pos.y - theirs.y).powi(2) + (ours.pos.z - theirs.z).powi(2)).sqrt() < 1e-9,
+            "k disagrees on FK"
+        );
+        c.bench_function(&format!("k_fk/{name}"), |b| {
+            b.iter(|| {
+                i = (i + 1) & 255;
+                serial.set_joint_positions_unchecked(black_box(&qs[i]));
+                black_box(serial.update_transforms().len())
+            })
+        });
+        c.bench_function(&format!("k_fk+jacobian/{name}"), |b| {
+            b.iter(|| {
+                i = (i + 1) & 255;
+                serial.set_joint_positions_unchecked(black_box(&qs[i]));
+                serial.update_transforms();
+                black_box(k::jacobian(&serial)[(0, 0)])
+            })
+        });
+    }
+}
+
+criterion_group! {
+    name = benches;
+    config = Criterion::default().sample_size(40).warm_up_time(std::time::Duration::from_millis(500)).measurement_time(std::time::Duration::from_secs(2));
+    targets = bench
+}
+criterion_main!(benches);
