@@ -8,14 +8,20 @@ use std::hint::black_box;
 use std::path::PathBuf;
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use graspmap_kinematics::{Contact, RmrcOptions, Robot, check_collisions, forward_kinematics, jacobian, rmrc};
+use graspmap_kinematics::{
+    Contact, RmrcOptions, Robot, check_collisions, forward_kinematics, jacobian, rmrc,
+};
 
 fn robot_dirs() -> Vec<PathBuf> {
     match std::env::var("GRASPMAP_BENCH_ROBOTS") {
         Ok(list) => list.split(',').map(PathBuf::from).collect(),
         Err(_) => ["ur5", "panda"]
             .iter()
-            .map(|n| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../robots").join(n))
+            .map(|n| {
+                PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+                    .join("../../robots")
+                    .join(n)
+            })
             .collect(),
     }
 }
@@ -53,7 +59,11 @@ fn bench(c: &mut Criterion) {
         c.bench_function(&format!("fk/{name}"), |b| {
             b.iter(|| {
                 i = (i + 1) & 255;
-                black_box(forward_kinematics(model, &mut data, black_box(&qs[i])).pos.x)
+                black_box(
+                    forward_kinematics(model, &mut data, black_box(&qs[i]))
+                        .pos
+                        .x,
+                )
             })
         });
         c.bench_function(&format!("fk+jacobian/{name}"), |b| {
@@ -70,7 +80,9 @@ fn bench(c: &mut Criterion) {
         let mut targets = Vec::new();
         for q in &qs {
             let t = *forward_kinematics(model, &mut data, q);
-            if check_collisions(model, &data) == Contact::Free && rmrc(model, &mut data, &home, &t, &opts).converged {
+            if check_collisions(model, &data) == Contact::Free
+                && rmrc(model, &mut data, &home, &t, &opts).converged
+            {
                 targets.push(t);
             }
         }
@@ -98,7 +110,11 @@ fn bench(c: &mut Criterion) {
         let chain = k::Chain::<f64>::from_urdf_file(&urdf).expect("k loads the URDF");
         let tip_joint = chain
             .iter()
-            .find(|n| n.link().as_ref().is_some_and(|l| l.name == robot.config.tip_link))
+            .find(|n| {
+                n.link()
+                    .as_ref()
+                    .is_some_and(|l| l.name == robot.config.tip_link)
+            })
             .expect("k finds the tip")
             .clone();
         let serial = k::SerialChain::from_end(&tip_joint);
@@ -108,7 +124,11 @@ fn bench(c: &mut Criterion) {
         let ours = *forward_kinematics(model, &mut data, &qs[0]);
         let theirs = serial.end_transform().translation.vector;
         assert!(
-            ((ours.pos.x - theirs.x).powi(2) + (ours.pos.y - theirs.y).powi(2) + (ours.pos.z - theirs.z).powi(2)).sqrt() < 1e-9,
+            ((ours.pos.x - theirs.x).powi(2)
+                + (ours.pos.y - theirs.y).powi(2)
+                + (ours.pos.z - theirs.z).powi(2))
+            .sqrt()
+                < 1e-9,
             "k disagrees on FK"
         );
         c.bench_function(&format!("k_fk/{name}"), |b| {

@@ -456,7 +456,7 @@ fn straight_line(
         }
         if opts.check_self
             && opts.self_check_every > 0
-            && iter % opts.self_check_every == 0
+            && iter.is_multiple_of(opts.self_check_every)
             && check_self(model, data) != Contact::Free
         {
             break Stop::SelfCollision;

@@ -239,7 +239,7 @@ mod tests {
                 2.0,
                 2.5,
                 3.0,
-                3.14159,
+                std::f64::consts::PI - 1e-5,
                 std::f64::consts::PI,
             ] {
                 let w = a * t;

@@ -32,12 +32,13 @@ fn good_chain_loads() {
 
 #[test]
 fn each_bad_urdf_has_its_own_error() {
-    let cases: Vec<(&str, String, fn(&UrdfError) -> bool)> = vec![
+    type Check = fn(&UrdfError) -> bool;
+    let cases: Vec<(&str, String, Check)> = vec![
         ("missing tip", chain3(""), |e| matches!(e, UrdfError::MissingLink { link, .. } if link == "zz")),
-        ("joint to missing link", chain3(&format!(r#"<joint name="j3" type="fixed"><parent link="c"/><child link="nope"/></joint>"#)),
+        ("joint to missing link", chain3(r#"<joint name="j3" type="fixed"><parent link="c"/><child link="nope"/></joint>"#),
             |e| matches!(e, UrdfError::MissingLink { link, context } if link == "nope" && context.contains("j3"))),
         ("duplicate link", chain3(r#"<link name="b"/>"#), |e| matches!(e, UrdfError::DuplicateLink(l) if l == "b")),
-        ("duplicate joint", chain3(&format!(r#"<link name="d"/><joint name="j1" type="fixed"><parent link="c"/><child link="d"/></joint>"#)),
+        ("duplicate joint", chain3(r#"<link name="d"/><joint name="j1" type="fixed"><parent link="c"/><child link="d"/></joint>"#),
             |e| matches!(e, UrdfError::DuplicateJoint(j) if j == "j1")),
         ("two parents", chain3(r#"<joint name="j3" type="fixed"><parent link="a"/><child link="c"/></joint>"#),
             |e| matches!(e, UrdfError::Cycle { link, .. } if link == "c")),
