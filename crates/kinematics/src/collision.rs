@@ -120,22 +120,18 @@ impl Shape {
     /// The lowest `z` of the shape (m) when its body is at `body` (a frame
     /// in the base frame). Exact for every primitive.
     pub fn lowest_z(&self, body: &Pose) -> f64 {
-        let p = body.mul(&self.local);
-        let cz = p.pos.z;
+        // Only the z row of the shape's placement matters.
+        let row = body.rot.row(2);
+        let cz = row.dot(&self.local.pos.transpose()) + body.pos.z;
+        let rz = row * self.local.rot; // z components of the shape's axes
         match self.geometry {
             Geometry::Sphere { radius } => cz - radius,
-            Geometry::Capsule { radius, length } => {
-                cz - 0.5 * length * p.rot[(2, 2)].abs() - radius
-            }
+            Geometry::Capsule { radius, length } => cz - 0.5 * length * rz[2].abs() - radius,
             Geometry::Cylinder { radius, length } => {
-                let uz = p.rot[(2, 2)];
+                let uz = rz[2];
                 cz - 0.5 * length * uz.abs() - radius * (1.0 - uz * uz).max(0.0).sqrt()
             }
-            Geometry::Box { half } => {
-                cz - half.x * p.rot[(2, 0)].abs()
-                    - half.y * p.rot[(2, 1)].abs()
-                    - half.z * p.rot[(2, 2)].abs()
-            }
+            Geometry::Box { half } => cz - half.x * rz[0].abs() - half.y * rz[1].abs() - half.z * rz[2].abs(),
         }
     }
 }
