@@ -131,7 +131,9 @@ impl Shape {
                 let uz = rz[2];
                 cz - 0.5 * length * uz.abs() - radius * (1.0 - uz * uz).max(0.0).sqrt()
             }
-            Geometry::Box { half } => cz - half.x * rz[0].abs() - half.y * rz[1].abs() - half.z * rz[2].abs(),
+            Geometry::Box { half } => {
+                cz - half.x * rz[0].abs() - half.y * rz[1].abs() - half.z * rz[2].abs()
+            }
         }
     }
 }
