@@ -1,7 +1,12 @@
 //! Integration tests of graspmap-kinematics against independent truths.
 
+#[allow(unsafe_code)] // a counting global allocator
+mod alloc;
 mod common;
 mod fk;
 mod jacobian;
 mod loading;
 mod solver;
+
+#[global_allocator]
+static COUNTING: alloc::Counting = alloc::Counting;
