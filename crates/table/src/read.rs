@@ -1,0 +1,748 @@
+//! Reading tables (spec §10).
+//!
+//! [`TableReader::open`] checks a table directory before any row is read: the layout is
+//! complete (spec §4), every file's format version is readable (an unknown major is refused with
+//! [`ReadError::UnsupportedVersion`], naming both versions), every schema matches (spec §7,
+//! list columns by value type and length), all files belong to one table and each file's
+//! `graspmap.shard` matches its name. Then [`TableReader::batches`] streams Arrow record batches
+//! of one file kind across all parts in order, and [`TableReader::grasps`],
+//! [`TableReader::nodes`] and [`TableReader::beta_ranges`] decode them into row structs.
+//! [`open_file`] does the same checks for a single file.
+
+use std::collections::{HashMap, VecDeque};
+use std::fs::File;
+use std::path::{Path, PathBuf};
+
+use arrow_array::{
+    Array, BooleanArray, FixedSizeListArray, Float64Array, RecordBatch, StringArray, UInt32Array,
+};
+use parquet::arrow::arrow_reader::{ParquetRecordBatchReader, ParquetRecordBatchReaderBuilder};
+use parquet::errors::ParquetError;
+
+use crate::layout::{LayoutError, Listing, Shard, scan_dir};
+use crate::manifest::{Manifest, ManifestError, merge_manifests};
+use crate::meta::{MetaError, TableMeta};
+use crate::rotation::Quat;
+use crate::rows::{BetaRangeRow, GraspRow, NodeRow, RowError, Status};
+use crate::schema::{FileKind, SchemaError, check_schema, col};
+use crate::version::{FormatVersion, VersionError};
+
+/// Rows per record batch when reading.
+pub const READ_BATCH_ROWS: usize = 8192;
+
+/// A checked Parquet file: its metadata and a reader positioned at its first batch.
+pub struct OpenFile {
+    /// The file.
+    pub path: PathBuf,
+    /// Its `graspmap.*` metadata.
+    pub meta: TableMeta,
+    /// Its record batches.
+    pub batches: ParquetRecordBatchReader,
+}
+
+impl std::fmt::Debug for OpenFile {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("OpenFile")
+            .field("path", &self.path)
+            .field("meta", &self.meta)
+            .finish_non_exhaustive()
+    }
+}
+
+/// Opens one Parquet file of `kind`, checking its format version and schema (spec §10 rules 2–3).
+///
+/// # Errors
+///
+/// [`ReadError::Io`], [`ReadError::Parquet`], [`ReadError::UnsupportedVersion`],
+/// [`ReadError::Meta`] or [`ReadError::Schema`], each with the path.
+pub fn open_file(path: &Path, kind: FileKind) -> Result<OpenFile, ReadError> {
+    let file = File::open(path).map_err(|source| ReadError::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    let builder =
+        ParquetRecordBatchReaderBuilder::try_new(file).map_err(|source| ReadError::Parquet {
+            path: path.to_path_buf(),
+            source,
+        })?;
+    let kv: HashMap<String, String> = builder
+        .metadata()
+        .file_metadata()
+        .key_value_metadata()
+        .map(|pairs| {
+            pairs
+                .iter()
+                .filter_map(|p| p.value.clone().map(|v| (p.key.clone(), v)))
+                .collect()
+        })
+        .unwrap_or_default();
+    let meta = TableMeta::from_key_values(&kv).map_err(|source| match source {
+        MetaError::Version(VersionError::UnsupportedMajor { found, supported }) => {
+            ReadError::UnsupportedVersion {
+                path: path.to_path_buf(),
+                found,
+                supported,
+            }
+        }
+        source => ReadError::Meta {
+            path: path.to_path_buf(),
+            source,
+        },
+    })?;
+    check_schema(kind, builder.schema(), meta.format_version, meta.n_joints()).map_err(
+        |source| ReadError::Schema {
+            path: path.to_path_buf(),
+            source,
+        },
+    )?;
+    let batches = builder
+        .with_batch_size(READ_BATCH_ROWS)
+        .build()
+        .map_err(|source| ReadError::Parquet {
+            path: path.to_path_buf(),
+            source,
+        })?;
+    Ok(OpenFile {
+        path: path.to_path_buf(),
+        meta,
+        batches,
+    })
+}
+
+/// A checked table directory (spec §10). See the module documentation.
+#[derive(Debug, Clone)]
+pub struct TableReader {
+    listing: Listing,
+    meta: TableMeta,
+}
+
+impl TableReader {
+    /// Opens and checks the table in `dir`: layout, versions, schemas, table ids, shards. Reads
+    /// only the files' footers.
+    ///
+    /// # Errors
+    ///
+    /// [`ReadError::Layout`] for an incomplete or inconsistent directory, the errors of
+    /// [`open_file`] for any file, [`ReadError::TableMismatch`] when files belong to different
+    /// tables, [`ReadError::ShardMismatch`] when a file's `graspmap.shard` is not its name's.
+    pub fn open(dir: &Path) -> Result<TableReader, ReadError> {
+        let listing = scan_dir(dir)
+            .and_then(Listing::complete)
+            .map_err(ReadError::Layout)?;
+        let mut first: Option<TableMeta> = None;
+        for (&k, part) in &listing.parts {
+            let shard = listing.shard(k);
+            for kind in FileKind::ALL {
+                let path = part
+                    .parquet(kind)
+                    .expect("a complete listing has every file");
+                let file = open_file(path, kind)?;
+                if file.meta.shard != shard {
+                    return Err(ReadError::ShardMismatch {
+                        path: path.to_path_buf(),
+                        found: file.meta.shard,
+                        expected: shard,
+                    });
+                }
+                match &first {
+                    Some(m) if !m.same_table(&file.meta) => {
+                        return Err(ReadError::TableMismatch {
+                            path: path.to_path_buf(),
+                            expected: m.table_id.clone(),
+                            found: file.meta.table_id.clone(),
+                        });
+                    }
+                    Some(_) => {}
+                    None => first = Some(file.meta),
+                }
+            }
+        }
+        let mut meta = first.expect("a complete listing has at least one part");
+        meta.shard = Shard::UNSHARDED;
+        Ok(TableReader { listing, meta })
+    }
+
+    /// The table's metadata (with `shard` set to `1/1`: it stands for the whole table).
+    pub fn meta(&self) -> &TableMeta {
+        &self.meta
+    }
+
+    /// The files of the table.
+    pub fn listing(&self) -> &Listing {
+        &self.listing
+    }
+
+    /// The table's manifest: `manifest.json` when present, else the part manifests merged.
+    ///
+    /// # Errors
+    ///
+    /// The errors of [`Manifest::read`] and [`merge_manifests`].
+    pub fn manifest(&self) -> Result<Manifest, ManifestError> {
+        if self.listing.shard_count == 1 {
+            let part = &self.listing.parts[&1];
+            let path = part
+                .get(crate::layout::PartFile::Manifest)
+                .expect("complete listing");
+            return Manifest::read(path);
+        }
+        if let Some(path) = &self.listing.merged_manifest {
+            return Manifest::read(path);
+        }
+        let parts = self
+            .listing
+            .parts
+            .values()
+            .filter_map(|p| p.get(crate::layout::PartFile::Manifest))
+            .map(Manifest::read)
+            .collect::<Result<Vec<_>, _>>()?;
+        merge_manifests(&parts)
+    }
+
+    /// Record batches of `kind` across all parts, in part order (spec §4: the table's rows in
+    /// order). Each file is opened and checked again when reached.
+    pub fn batches(&self, kind: FileKind) -> Batches {
+        Batches {
+            kind,
+            files: self.listing.parquet_files(kind).into(),
+            current: None,
+        }
+    }
+
+    /// Every `grasps` row, in `(node_id, orient_id)` order, decoded and checked against the null
+    /// rules of spec §7.1.
+    pub fn grasps(&self) -> Rows<GraspRow> {
+        let n_joints = self.meta.n_joints();
+        Rows::new(self.batches(FileKind::Grasps), move |batch, path| {
+            let rows = decode_grasps(batch, n_joints).map_err(|source| ReadError::Decode {
+                path: path.to_path_buf(),
+                source,
+            })?;
+            for row in &rows {
+                row.check(n_joints).map_err(|source| ReadError::Row {
+                    path: path.to_path_buf(),
+                    source,
+                })?;
+            }
+            Ok(rows)
+        })
+    }
+
+    /// Every `nodes` row, in `node_id` order.
+    pub fn nodes(&self) -> Rows<NodeRow> {
+        Rows::new(self.batches(FileKind::Nodes), |batch, path| {
+            decode_nodes(batch).map_err(|source| ReadError::Decode {
+                path: path.to_path_buf(),
+                source,
+            })
+        })
+    }
+
+    /// Every `beta_ranges` row, in `(node_id, alpha, beta_min)` order.
+    pub fn beta_ranges(&self) -> Rows<BetaRangeRow> {
+        Rows::new(self.batches(FileKind::BetaRanges), |batch, path| {
+            decode_beta_ranges(batch).map_err(|source| ReadError::Decode {
+                path: path.to_path_buf(),
+                source,
+            })
+        })
+    }
+}
+
+/// Iterator over the record batches of one file kind across the parts of a table.
+pub struct Batches {
+    kind: FileKind,
+    files: VecDeque<PathBuf>,
+    current: Option<(PathBuf, ParquetRecordBatchReader)>,
+}
+
+impl std::fmt::Debug for Batches {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Batches")
+            .field("kind", &self.kind)
+            .field("files", &self.files)
+            .finish_non_exhaustive()
+    }
+}
+
+impl Batches {
+    /// The file the last batch came from.
+    pub fn current_path(&self) -> Option<&Path> {
+        self.current.as_ref().map(|(p, _)| p.as_path())
+    }
+}
+
+impl Iterator for Batches {
+    type Item = Result<RecordBatch, ReadError>;
+
+    fn next(&mut self) -> Option<Self::Item> {
+        loop {
+            if let Some((path, reader)) = &mut self.current {
+                match reader.next() {
+                    Some(Ok(batch)) => return Some(Ok(batch)),
+                    Some(Err(source)) => {
+                        let path = path.clone();
+                        self.files.clear();
+                        self.current = None;
+                        return Some(Err(ReadError::Arrow { path, source }));
+                    }
+                    None => self.current = None,
+                }
+            }
+            let path = self.files.pop_front()?;
+            match open_file(&path, self.kind) {
+                Ok(file) => self.current = Some((path, file.batches)),
+                Err(e) => {
+                    self.files.clear();
+                    return Some(Err(e));
+                }
+            }
+        }
+    }
+}
+
+type DecodeFn<T> = Box<dyn FnMut(&RecordBatch, &Path) -> Result<Vec<T>, ReadError>>;
+
+/// Iterator over decoded rows of one file kind; stops after the first error.
+pub struct Rows<T> {
+    batches: Batches,
+    decode: DecodeFn<T>,
+    buffer: VecDeque<T>,
+    failed: bool,
+}
+
+impl<T> std::fmt::Debug for Rows<T> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Rows")
+            .field("batches", &self.batches)
+            .field("buffered", &self.buffer.len())
+            .finish_non_exhaustive()
+    }
+}
+
+impl<T> Rows<T> {
+    fn new(
+        batches: Batches,
+        decode: impl FnMut(&RecordBatch, &Path) -> Result<Vec<T>, ReadError> + 'static,
+    ) -> Rows<T> {
+        Rows {
+            batches,
+            decode: Box::new(decode),
+            buffer: VecDeque::new(),
+            failed: false,
+        }
+    }
+}
+
+impl<T> Iterator for Rows<T> {
+    type Item = Result<T, ReadError>;
+
+    fn next(&mut self) -> Option<Self::Item> {
+        loop {
+            if let Some(row) = self.buffer.pop_front() {
+                return Some(Ok(row));
+            }
+            if self.failed {
+                return None;
+            }
+            let batch = match self.batches.next()? {
+                Ok(b) => b,
+                Err(e) => {
+                    self.failed = true;
+                    return Some(Err(e));
+                }
+            };
+            let path = self
+                .batches
+                .current_path()
+                .map(Path::to_path_buf)
+                .unwrap_or_default();
+            match (self.decode)(&batch, &path) {
+                Ok(rows) => self.buffer.extend(rows),
+                Err(e) => {
+                    self.failed = true;
+                    return Some(Err(e));
+                }
+            }
+        }
+    }
+}
+
+/// A value that cannot be decoded into a row struct.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("column {column:?}, row {row} of the batch: {reason}")]
+pub struct DecodeError {
+    /// The column.
+    pub column: String,
+    /// Row index within the record batch.
+    pub row: usize,
+    /// What is wrong.
+    pub reason: String,
+}
+
+fn column<'a, T: Array + 'static>(
+    batch: &'a RecordBatch,
+    name: &str,
+) -> Result<&'a T, DecodeError> {
+    let err = |reason: String| DecodeError {
+        column: name.to_owned(),
+        row: 0,
+        reason,
+    };
+    let array = batch
+        .column_by_name(name)
+        .ok_or_else(|| err("column missing from the batch".into()))?;
+    array.as_any().downcast_ref::<T>().ok_or_else(|| {
+        err(format!(
+            "unexpected type {} (check the schema first)",
+            array.data_type()
+        ))
+    })
+}
+
+fn required<A: Array>(array: &A, name: &str, i: usize) -> Result<(), DecodeError> {
+    if array.is_null(i) {
+        Err(DecodeError {
+            column: name.to_owned(),
+            row: i,
+            reason: "null in a required column".into(),
+        })
+    } else {
+        Ok(())
+    }
+}
+
+fn opt_f64(a: &Float64Array, i: usize) -> Option<f64> {
+    (!a.is_null(i)).then(|| a.value(i))
+}
+
+/// Decodes a record batch of the `grasps` schema (spec §7.1) into rows, for a table with
+/// `n_joints` joints. Checks that required values are present, `status` is known, `reachable`
+/// agrees with `status` and `q` elements are not null; the null rules are left to
+/// [`GraspRow::check`].
+///
+/// # Errors
+///
+/// The first undecodable value, naming column and row.
+pub fn decode_grasps(batch: &RecordBatch, n_joints: usize) -> Result<Vec<GraspRow>, DecodeError> {
+    let node_id = column::<UInt32Array>(batch, col::NODE_ID)?;
+    let orient_id = column::<UInt32Array>(batch, col::ORIENT_ID)?;
+    let f = |name| column::<Float64Array>(batch, name);
+    let (x, y, z, r, pan, tilt) = (
+        f(col::X)?,
+        f(col::Y)?,
+        f(col::Z)?,
+        f(col::R)?,
+        f(col::PAN)?,
+        f(col::TILT)?,
+    );
+    let (alpha, beta) = (f(col::ALPHA)?, f(col::BETA)?);
+    let (qx, qy, qz, qw) = (f(col::QX)?, f(col::QY)?, f(col::QZ)?, f(col::QW)?);
+    let reachable = column::<BooleanArray>(batch, col::REACHABLE)?;
+    let status = column::<StringArray>(batch, col::STATUS)?;
+    let strategy = column::<StringArray>(batch, col::STRATEGY)?;
+    let q = column::<FixedSizeListArray>(batch, col::Q)?;
+    let (manip, pos_err, rot_err) = (f(col::MANIPULABILITY)?, f(col::POS_ERR)?, f(col::ROT_ERR)?);
+    let steps = column::<UInt32Array>(batch, col::STEPS)?;
+    let recovered = column::<BooleanArray>(batch, col::RECOVERED)?;
+    if q.value_length() as usize != n_joints {
+        return Err(DecodeError {
+            column: col::Q.into(),
+            row: 0,
+            reason: format!(
+                "lists have {} values, the table has {n_joints} joints",
+                q.value_length()
+            ),
+        });
+    }
+    let q_values = q
+        .values()
+        .as_any()
+        .downcast_ref::<Float64Array>()
+        .ok_or_else(|| DecodeError {
+            column: col::Q.into(),
+            row: 0,
+            reason: "list values are not Float64".into(),
+        })?;
+    let mut rows = Vec::with_capacity(batch.num_rows());
+    for i in 0..batch.num_rows() {
+        for (a, name) in [
+            (node_id, col::NODE_ID),
+            (orient_id, col::ORIENT_ID),
+            (steps, col::STEPS),
+        ] {
+            required(a, name, i)?;
+        }
+        for (a, name) in [
+            (x, col::X),
+            (y, col::Y),
+            (z, col::Z),
+            (r, col::R),
+            (pan, col::PAN),
+            (tilt, col::TILT),
+            (qx, col::QX),
+            (qy, col::QY),
+            (qz, col::QZ),
+            (qw, col::QW),
+        ] {
+            required(a, name, i)?;
+        }
+        required(reachable, col::REACHABLE, i)?;
+        required(recovered, col::RECOVERED, i)?;
+        required(status, col::STATUS, i)?;
+        let st: Status = status
+            .value(i)
+            .parse()
+            .map_err(|e: crate::rows::UnknownStatus| DecodeError {
+                column: col::STATUS.into(),
+                row: i,
+                reason: e.to_string(),
+            })?;
+        if reachable.value(i) != (st == Status::Reached) {
+            return Err(DecodeError {
+                column: col::REACHABLE.into(),
+                row: i,
+                reason: format!("is {} but status is {st}", reachable.value(i)),
+            });
+        }
+        let joints = if q.is_null(i) {
+            None
+        } else {
+            let start = q.value_offset_at(i);
+            let mut values = Vec::with_capacity(n_joints);
+            for j in start..start + n_joints {
+                if q_values.is_null(j) {
+                    return Err(DecodeError {
+                        column: col::Q.into(),
+                        row: i,
+                        reason: format!("element {} is null", j - start),
+                    });
+                }
+                values.push(q_values.value(j));
+            }
+            Some(values)
+        };
+        rows.push(GraspRow {
+            node_id: node_id.value(i),
+            orient_id: orient_id.value(i),
+            position: [x.value(i), y.value(i), z.value(i)],
+            r: r.value(i),
+            pan: pan.value(i),
+            tilt: tilt.value(i),
+            alpha: opt_f64(alpha, i),
+            beta: opt_f64(beta, i),
+            rotation: Quat {
+                x: qx.value(i),
+                y: qy.value(i),
+                z: qz.value(i),
+                w: qw.value(i),
+            },
+            status: st,
+            strategy: (!strategy.is_null(i)).then(|| strategy.value(i).to_owned()),
+            q: joints,
+            manipulability: opt_f64(manip, i),
+            pos_err: opt_f64(pos_err, i),
+            rot_err: opt_f64(rot_err, i),
+            steps: steps.value(i),
+            recovered: recovered.value(i),
+        });
+    }
+    Ok(rows)
+}
+
+/// Decodes a record batch of the `nodes` schema (spec §7.2).
+///
+/// # Errors
+///
+/// The first undecodable value, naming column and row.
+pub fn decode_nodes(batch: &RecordBatch) -> Result<Vec<NodeRow>, DecodeError> {
+    let u = |name| column::<UInt32Array>(batch, name);
+    let f = |name| column::<Float64Array>(batch, name);
+    let (node_id, tried, count) = (
+        u(col::NODE_ID)?,
+        u(col::ORIENTATIONS_TRIED)?,
+        u(col::REACHABLE_COUNT)?,
+    );
+    let (x, y, z, r, pan, tilt) = (
+        f(col::X)?,
+        f(col::Y)?,
+        f(col::Z)?,
+        f(col::R)?,
+        f(col::PAN)?,
+        f(col::TILT)?,
+    );
+    let (index, max_m) = (f(col::REACHABILITY_INDEX)?, f(col::MAX_MANIPULABILITY)?);
+    let skipped = column::<BooleanArray>(batch, col::SKIPPED_UNREACHABLE)?;
+    let mut rows = Vec::with_capacity(batch.num_rows());
+    for i in 0..batch.num_rows() {
+        for (a, name) in [
+            (node_id, col::NODE_ID),
+            (tried, col::ORIENTATIONS_TRIED),
+            (count, col::REACHABLE_COUNT),
+        ] {
+            required(a, name, i)?;
+        }
+        for (a, name) in [
+            (x, col::X),
+            (y, col::Y),
+            (z, col::Z),
+            (r, col::R),
+            (pan, col::PAN),
+            (tilt, col::TILT),
+            (index, col::REACHABILITY_INDEX),
+        ] {
+            required(a, name, i)?;
+        }
+        required(skipped, col::SKIPPED_UNREACHABLE, i)?;
+        rows.push(NodeRow {
+            node_id: node_id.value(i),
+            position: [x.value(i), y.value(i), z.value(i)],
+            r: r.value(i),
+            pan: pan.value(i),
+            tilt: tilt.value(i),
+            orientations_tried: tried.value(i),
+            reachable_count: count.value(i),
+            reachability_index: index.value(i),
+            max_manipulability: opt_f64(max_m, i),
+            skipped_unreachable: skipped.value(i),
+        });
+    }
+    Ok(rows)
+}
+
+/// Decodes a record batch of the `beta_ranges` schema (spec §7.3).
+///
+/// # Errors
+///
+/// The first undecodable value, naming column and row.
+pub fn decode_beta_ranges(batch: &RecordBatch) -> Result<Vec<BetaRangeRow>, DecodeError> {
+    let u = |name| column::<UInt32Array>(batch, name);
+    let f = |name| column::<Float64Array>(batch, name);
+    let (node_id, len) = (u(col::NODE_ID)?, u(col::RUN_LENGTH)?);
+    let (x, y, z, alpha, lo, hi) = (
+        f(col::X)?,
+        f(col::Y)?,
+        f(col::Z)?,
+        f(col::ALPHA)?,
+        f(col::BETA_MIN)?,
+        f(col::BETA_MAX)?,
+    );
+    let mut rows = Vec::with_capacity(batch.num_rows());
+    for i in 0..batch.num_rows() {
+        required(node_id, col::NODE_ID, i)?;
+        required(len, col::RUN_LENGTH, i)?;
+        for (a, name) in [
+            (x, col::X),
+            (y, col::Y),
+            (z, col::Z),
+            (alpha, col::ALPHA),
+            (lo, col::BETA_MIN),
+            (hi, col::BETA_MAX),
+        ] {
+            required(a, name, i)?;
+        }
+        rows.push(BetaRangeRow {
+            node_id: node_id.value(i),
+            position: [x.value(i), y.value(i), z.value(i)],
+            alpha: alpha.value(i),
+            beta_min: lo.value(i),
+            beta_max: hi.value(i),
+            run_length: len.value(i),
+        });
+    }
+    Ok(rows)
+}
+
+/// Why reading a table failed.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum ReadError {
+    /// The directory is not a complete, consistent table (spec §4).
+    #[error(transparent)]
+    Layout(LayoutError),
+    /// A file could not be opened.
+    #[error("cannot open {}: {source}", path.display())]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The I/O error.
+        source: std::io::Error,
+    },
+    /// A file is not valid Parquet.
+    #[error("cannot read Parquet file {}: {source}", path.display())]
+    Parquet {
+        /// The file.
+        path: PathBuf,
+        /// The Parquet error.
+        source: ParquetError,
+    },
+    /// Decoding a record batch failed.
+    #[error("cannot decode a record batch of {}: {source}", path.display())]
+    Arrow {
+        /// The file.
+        path: PathBuf,
+        /// The Arrow error.
+        source: arrow_schema::ArrowError,
+    },
+    /// The file is of a major format version this reader does not know (spec §3).
+    #[error("{}: format version {found} is not supported; this reader supports {supported} (major {})", path.display(), supported.major)]
+    UnsupportedVersion {
+        /// The file.
+        path: PathBuf,
+        /// The file's version.
+        found: FormatVersion,
+        /// The version this reader supports.
+        supported: FormatVersion,
+    },
+    /// The key-value metadata is missing or malformed (spec §6).
+    #[error("{}: {source}", path.display())]
+    Meta {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong, naming the key.
+        source: MetaError,
+    },
+    /// The schema does not match the spec (spec §7).
+    #[error("{}: schema mismatch: {source}", path.display())]
+    Schema {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong, naming the column.
+        source: SchemaError,
+    },
+    /// A file's `graspmap.shard` is not the one its name says.
+    #[error("{}: metadata says shard {found}, the file name says {expected}", path.display())]
+    ShardMismatch {
+        /// The file.
+        path: PathBuf,
+        /// The shard in the metadata.
+        found: Shard,
+        /// The shard of the file name.
+        expected: Shard,
+    },
+    /// A file belongs to another table (or another run of it) than the first file read.
+    #[error("{}: belongs to table {found}, not {expected} (or differs in its other metadata)", path.display())]
+    TableMismatch {
+        /// The file.
+        path: PathBuf,
+        /// Table id of the first file.
+        expected: String,
+        /// Table id of this file.
+        found: String,
+    },
+    /// A value cannot be decoded.
+    #[error("{}: {source}", path.display())]
+    Decode {
+        /// The file.
+        path: PathBuf,
+        /// The column, row and reason.
+        source: DecodeError,
+    },
+    /// A decoded row breaks a rule of spec §7.1.
+    #[error("{}: {source}", path.display())]
+    Row {
+        /// The file.
+        path: PathBuf,
+        /// The rule, naming the column.
+        source: RowError,
+    },
+}

@@ -1,0 +1,7 @@
+//! Integration tests of graspmap-table: whole tables written and read through the public API.
+
+mod compat;
+mod golden;
+mod layout;
+mod roundtrip;
+mod util;
