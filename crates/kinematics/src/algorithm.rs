@@ -165,19 +165,9 @@ pub(crate) fn gram(model: &Model, data: &Data) -> Matrix6<f64> {
     let j = &data.jac;
     let mut g = Matrix6::zeros();
     if n >= 6 {
-        for c in 0..n {
-            let col = j.fixed_view::<6, 1>(0, c);
-            for a in 0..6 {
-                for b in a..6 {
-                    g[(a, b)] += col[a] * col[b];
-                }
-            }
-        }
-        for a in 0..6 {
-            for b in 0..a {
-                g[(a, b)] = g[(b, a)];
-            }
-        }
+        // Columns past n are zero, so the full fixed-size product is exact
+        // and lets the compiler unroll and vectorise it.
+        g = j * j.transpose();
     } else {
         g = Matrix6::identity();
         for a in 0..n {

@@ -4,6 +4,7 @@
 mod algorithm;
 pub mod collision;
 mod data;
+pub mod ik;
 mod model;
 pub mod rmrc;
 pub mod robot;
@@ -15,6 +16,7 @@ pub use algorithm::{
 };
 pub use collision::{Contact, Geometry, Shape, check_collisions, check_floor, check_self};
 pub use data::{Data, JointVec};
+pub use ik::{LmOptions, levenberg_marquardt};
 pub use model::{ChainSpec, Joint, JointKind, Link, MAX_DOF, Model, UrdfError, Warning};
 pub use rmrc::{Outcome, RmrcOptions, Stop, maximize_manipulability, rmrc};
 pub use robot::{MobileBase, Robot, RobotConfig, RobotError};

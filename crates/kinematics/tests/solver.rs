@@ -193,3 +193,41 @@ fn model_and_data_are_send_and_sync() {
     is::<graspmap_kinematics::Model>();
     is::<graspmap_kinematics::Data>();
 }
+
+#[test]
+fn levenberg_marquardt_from_random_seeds_reaches_what_the_line_misses() {
+    use graspmap_kinematics::{LmOptions, levenberg_marquardt};
+    let r = robot("ur5");
+    let model = &r.arm;
+    let mut data = model.new_data();
+    let mut rng = Rng(31);
+    let (mut tried, mut line, mut lm) = (0, 0, 0);
+    while tried < 200 {
+        let q = rng.config(model);
+        let target = *forward_kinematics(model, &mut data, &q);
+        if check_collisions(model, &data) != Contact::Free {
+            continue;
+        }
+        tried += 1;
+        line +=
+            rmrc(model, &mut data, r.home(), &target, &RmrcOptions::default()).converged as usize;
+        // Up to 8 random seeds.
+        for _ in 0..8 {
+            let seed = rng.config(model);
+            let out = levenberg_marquardt(model, &mut data, &seed, &target, &LmOptions::default());
+            if out.converged {
+                let got = *forward_kinematics(model, &mut data, &out.q);
+                let (dp, dr) = got.distance(&target);
+                assert!(dp <= 1e-4 && dr <= 1e-3 && model.within_limits(&out.q, 0.0));
+                assert_eq!(check_collisions(model, &data), Contact::Free);
+                lm += 1;
+                break;
+            }
+        }
+    }
+    println!("ur5: straight line reached {line}/{tried}, multi-start LM {lm}/{tried}");
+    assert!(
+        lm > line && lm as f64 >= 0.9 * tried as f64,
+        "LM {lm}/{tried}"
+    );
+}

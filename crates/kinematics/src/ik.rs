@@ -1,0 +1,179 @@
+//! Levenberg–Marquardt inverse kinematics: converge onto a pose from a seed.
+//!
+//! Unlike [`rmrc`](crate::rmrc()), no path is followed: each iteration
+//! takes the damped Gauss–Newton step `Δq = Jᵀ (J Jᵀ + μ I)⁻¹ e` for the
+//! pose error `e` and adapts `μ` (halved after a step that lowers the error,
+//! quadrupled and the step undone after one that does not), with joint
+//! limits clamping every step. It is the final convergence of the table
+//! generator's strategy ladder and, from random seeds, an IK independent of
+//! the straight line.
+
+use nalgebra::{Cholesky, Vector6};
+
+use crate::algorithm::{fill_jacobian, forward_kinematics, gram, manipulability_of};
+use crate::collision::{Contact, check_floor, check_self};
+use crate::data::{Data, JointVec};
+use crate::model::{MAX_DOF, Model};
+use crate::rmrc::{Outcome, Stop, clamp_into_limits};
+use crate::spatial::{Pose, log_so3};
+
+/// Levenberg–Marquardt settings. Lengths in metres, angles in radians.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LmOptions {
+    /// Position tolerance (m). Default 1e-4.
+    pub tol_pos: f64,
+    /// Rotation tolerance (rad). Default 1e-3.
+    pub tol_rot: f64,
+    /// Iteration budget. Default 60.
+    pub max_iters: u32,
+    /// Initial damping μ (m²). Default 1e-3.
+    pub initial_damping: f64,
+    /// Largest change of any joint in one iteration (rad or m). Default 0.5.
+    pub max_joint_step: f64,
+    /// Check the floor and self-collision at the solution. Default `true`.
+    pub check_collisions: bool,
+}
+
+impl Default for LmOptions {
+    fn default() -> Self {
+        Self {
+            tol_pos: 1e-4,
+            tol_rot: 1e-3,
+            max_iters: 60,
+            initial_damping: 1e-3,
+            max_joint_step: 0.5,
+            check_collisions: true,
+        }
+    }
+}
+
+#[inline]
+fn error(target: &Pose, at: &Pose) -> Vector6<f64> {
+    let ep = target.pos - at.pos;
+    let er = log_so3(&(target.rot * at.rot.transpose()));
+    Vector6::new(ep.x, ep.y, ep.z, er.x, er.y, er.z)
+}
+
+/// Converges from `q_seed` onto `target` (the TCP pose in the base frame).
+///
+/// Returns an [`Outcome`]: `Reached` when within tolerance, limits and free
+/// of collisions at the solution; `FloorCollision` / `SelfCollision` when the
+/// converged configuration collides; `JointLimit` or `NotConverged`
+/// otherwise. `min_manipulability` is the manipulability at the result; the
+/// path in between is not checked (there is none to execute). No allocation.
+pub fn levenberg_marquardt(
+    model: &Model,
+    data: &mut Data,
+    q_seed: &[f64],
+    target: &Pose,
+    opts: &LmOptions,
+) -> Outcome {
+    let n = model.dof();
+    let mut q = JointVec::from_slice(q_seed);
+    clamp_into_limits(model, &mut q);
+    forward_kinematics(model, data, &q);
+    fill_jacobian(model, data);
+    let mut e = error(target, &data.tcp);
+    let cost = |e: &Vector6<f64>| e.norm_squared();
+    let mut c = cost(&e);
+    let mut mu = opts.initial_damping;
+    let mut trial = q;
+    let mut iters = 0;
+    let mut clamped_any = false;
+    let mut stop = Stop::NotConverged;
+    while iters < opts.max_iters {
+        let (ep, er) = (e.fixed_rows::<3>(0).norm(), e.fixed_rows::<3>(3).norm());
+        if ep <= opts.tol_pos && er <= opts.tol_rot {
+            stop = Stop::Reached;
+            break;
+        }
+        iters += 1;
+        let mut g = gram(model, data);
+        let pad = n.min(6);
+        for i in 0..pad {
+            g[(i, i)] += mu;
+        }
+        let Some(ch) = Cholesky::new(g) else {
+            mu *= 4.0;
+            continue;
+        };
+        let mut dq = [0.0; MAX_DOF];
+        let j = &data.jac;
+        if n >= 6 {
+            let y = ch.solve(&e);
+            for k in 0..n {
+                dq[k] = j.fixed_view::<6, 1>(0, k).dot(&y);
+            }
+        } else {
+            let mut jte = Vector6::zeros();
+            for k in 0..n {
+                jte[k] = j.fixed_view::<6, 1>(0, k).dot(&e);
+            }
+            let x = ch.solve(&jte);
+            dq[..n].copy_from_slice(&x.as_slice()[..n]);
+        }
+        let big = dq[..n].iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let s = if big > opts.max_joint_step {
+            opts.max_joint_step / big
+        } else {
+            1.0
+        };
+        for k in 0..n {
+            trial[k] = q[k] + dq[k] * s;
+        }
+        let clamped = clamp_into_limits(model, &mut trial);
+        forward_kinematics(model, data, &trial);
+        let e_new = error(target, &data.tcp);
+        let c_new = cost(&e_new);
+        if c_new < c {
+            q = trial;
+            e = e_new;
+            c = c_new;
+            clamped_any |= clamped;
+            mu = (mu * 0.5).max(1e-9);
+            fill_jacobian(model, data);
+        } else {
+            mu *= 4.0;
+            if mu > 1e3 {
+                break;
+            }
+            forward_kinematics(model, data, &q);
+            fill_jacobian(model, data);
+        }
+    }
+    if stop != Stop::Reached {
+        let (ep, er) = (e.fixed_rows::<3>(0).norm(), e.fixed_rows::<3>(3).norm());
+        if ep <= opts.tol_pos && er <= opts.tol_rot {
+            stop = Stop::Reached;
+        } else if clamped_any
+            && model
+                .joints
+                .iter()
+                .zip(q.iter())
+                .any(|(jt, &v)| (v - jt.lower).abs() < 1e-9 || (v - jt.upper).abs() < 1e-9)
+        {
+            stop = Stop::JointLimit;
+        }
+    }
+    // `data` holds FK and J at `q`.
+    if stop == Stop::Reached && opts.check_collisions {
+        if check_floor(model, data) != Contact::Free {
+            stop = Stop::FloorCollision;
+        } else if check_self(model, data) != Contact::Free {
+            stop = Stop::SelfCollision;
+        }
+    }
+    let (pos_err, rot_err) = data.tcp.distance(target);
+    let w = manipulability_of(&gram(model, data)).0;
+    Outcome {
+        q,
+        converged: stop == Stop::Reached,
+        steps: iters,
+        pos_err,
+        rot_err,
+        manipulability: w,
+        min_manipulability: w,
+        recovered: false,
+        stop,
+    }
+}
