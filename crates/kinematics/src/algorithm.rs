@@ -163,13 +163,12 @@ pub fn jacobian_in(
 pub(crate) fn gram(model: &Model, data: &Data) -> Matrix6<f64> {
     let n = model.dof();
     let j = &data.jac;
-    let mut g = Matrix6::zeros();
     if n >= 6 {
         // Columns past n are zero, so the full fixed-size product is exact
         // and lets the compiler unroll and vectorise it.
-        g = j * j.transpose();
+        j * j.transpose()
     } else {
-        g = Matrix6::identity();
+        let mut g = Matrix6::identity();
         for a in 0..n {
             for b in a..n {
                 let v = j.fixed_view::<6, 1>(0, a).dot(&j.fixed_view::<6, 1>(0, b));
@@ -177,8 +176,8 @@ pub(crate) fn gram(model: &Model, data: &Data) -> Matrix6<f64> {
                 g[(b, a)] = v;
             }
         }
+        g
     }
-    g
 }
 
 /// Manipulability from a Gram matrix: `sqrt(det G)`, 0 when it is not
