@@ -404,6 +404,34 @@ impl Model {
                 .all(|(j, &v)| v.is_finite() && v >= j.lower - tol && v <= j.upper + tol)
     }
 
+    /// This model with more link pairs never checked against each other
+    /// (`floor` names the floor plane), as [`ChainSpec::allowed_pairs`] does
+    /// at load time. Names that are not links of the chain are ignored.
+    pub fn with_allowed_pairs(&self, pairs: &[(String, String)]) -> Model {
+        let mut m = self.clone();
+        let link_of = |shape: u16| m.links[m.shapes[shape as usize].link].name.as_str();
+        let allowed = |a: &str, b: &str| {
+            pairs
+                .iter()
+                .any(|(x, y)| (x == a && y == b) || (x == b && y == a))
+        };
+        let self_pairs = m
+            .self_pairs
+            .iter()
+            .copied()
+            .filter(|&(i, k)| !allowed(link_of(i), link_of(k)))
+            .collect();
+        let floor_shapes = m
+            .floor_shapes
+            .iter()
+            .copied()
+            .filter(|&i| !allowed(link_of(i), "floor"))
+            .collect();
+        m.self_pairs = self_pairs;
+        m.floor_shapes = floor_shapes;
+        m
+    }
+
     /// An upper bound on the distance from the base frame origin to the TCP
     /// (m) over all configurations: the sum of the fixed link lengths plus
     /// the prismatic travel. Cheap reach rejection for samplers.

@@ -1,0 +1,464 @@
+//! The grasp table sweep behind the `table-gen` binary.
+//!
+//! [`run`] samples the hand poses of a [`graspmap_table::Sampling`]
+//! (the paper's spherical grid and α/β orientations, or a uniform SO(3)
+//! grid), solves each with the strategy ladder of [`sweep`] on a rayon pool
+//! (waves of nodes, each node solved on its own, so the rows are the same
+//! for any thread count and shard layout), checkpoints every wave to disk,
+//! and writes a versioned table directory with `graspmap-table`
+//! (`docs/table-format.md`): `<out>/<robot>/<table-id>/`.
+//!
+//! Robustness: every wave of rows is written to
+//! `<out>/<robot>/.<table-id>.partial/<shard>/wave-NNNNNN.parquet` under a
+//! temporary name and renamed when complete; the table is assembled from the
+//! waves only at the end, in a hidden directory renamed into place (an
+//! unsharded run) or as the run's own part files with the part manifest
+//! written last (a shard). A run killed at any point leaves at most finished
+//! waves behind, and [`Job::resume`] picks them up.
+
+#![warn(missing_docs)]
+
+pub mod presets;
+pub mod sweep;
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::time::Instant;
+
+use graspmap_kinematics::JointKind as KinJointKind;
+use graspmap_table::layout::{PartFile, file_name};
+use graspmap_table::manifest::JointKind;
+use graspmap_table::read::open_file;
+use graspmap_table::write::{FileWriter, grasps_batch};
+use graspmap_table::{
+    FileKind, GraspRow, JointInfo, Manifest, RunInfo, RunInputs, Sampling, Shard, TableMeta,
+    TableWriter, WriterOptions, scan_dir,
+};
+use rayon::prelude::*;
+
+pub use presets::{Overrides, RobotSource};
+pub use sweep::{SolverSettings, Sweeper};
+
+/// The generator version recorded in every table (and hashed into its id).
+pub const GENERATOR_VERSION: &str = concat!("graspmap-table-gen ", env!("CARGO_PKG_VERSION"));
+
+/// Why a run failed. Each variant names the file, field or setting.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum GenError {
+    /// A robot directory that cannot be used.
+    #[error(transparent)]
+    Robot(graspmap_kinematics::RobotError),
+    /// A URDF given with `--urdf` that cannot be used.
+    #[error("{path}: {source}")]
+    Urdf {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong.
+        source: graspmap_kinematics::UrdfError,
+    },
+    /// A file or directory operation failed.
+    #[error("{path}: {source}")]
+    Io {
+        /// The path.
+        path: PathBuf,
+        /// The error.
+        source: std::io::Error,
+    },
+    /// A `[presets.<name>]` table of robot.toml is not a valid sampling.
+    #[error("{origin}/robot.toml: preset `{preset}`: {message}")]
+    Preset {
+        /// The robot.
+        origin: String,
+        /// The preset.
+        preset: String,
+        /// The parser's message.
+        message: String,
+    },
+    /// No preset of that name.
+    #[error("unknown preset `{preset}` (known: {})", known.join(", "))]
+    UnknownPreset {
+        /// The name asked for.
+        preset: String,
+        /// The names available.
+        known: Vec<String>,
+    },
+    /// No orientation scheme of that name.
+    #[error("unknown orientation scheme `{0}` (known: paper, uniform)")]
+    UnknownScheme(String),
+    /// The sampling settings are invalid.
+    #[error("preset `{preset}`: {source}")]
+    Sampling {
+        /// The preset.
+        preset: String,
+        /// What is wrong.
+        source: graspmap_table::SamplingError,
+    },
+    /// Metadata could not be built.
+    #[error(transparent)]
+    Meta(#[from] graspmap_table::MetaError),
+    /// Writing the table failed.
+    #[error(transparent)]
+    Write(#[from] graspmap_table::WriteError),
+    /// A checkpoint could not be read back.
+    #[error(transparent)]
+    Read(#[from] graspmap_table::ReadError),
+    /// The finished shards could not be merged.
+    #[error(transparent)]
+    Manifest(#[from] graspmap_table::ManifestError),
+}
+
+/// One table-generation run.
+#[derive(Clone, Debug)]
+pub struct Job {
+    /// The arm.
+    pub robot: RobotSource,
+    /// What to sample.
+    pub sampling: Sampling,
+    /// How to solve.
+    pub solver: SolverSettings,
+    /// The tables root (`<out>/<robot>/<table-id>/`).
+    pub out: PathBuf,
+    /// Worker threads (0: all cores).
+    pub threads: usize,
+    /// Which share of the nodes.
+    pub shard: Shard,
+    /// Continue from the checkpointed waves of an interrupted run.
+    pub resume: bool,
+    /// Replace an existing complete table (or part).
+    pub force: bool,
+    /// Nodes per wave (checkpoint granularity). Does not change the rows.
+    pub wave_nodes: u32,
+    /// Stop after this many waves, leaving the checkpoints (for tests of
+    /// interrupted runs). `None`: run to the end.
+    pub stop_after_waves: Option<u32>,
+}
+
+/// Progress, reported after every wave.
+#[derive(Clone, Copy, Debug)]
+pub struct Progress {
+    /// Poses done (including waves resumed from checkpoints).
+    pub done: u64,
+    /// Poses of this run.
+    pub total: u64,
+    /// Reachable poses so far.
+    pub reachable: u64,
+}
+
+/// What a run produced.
+#[derive(Clone, Debug)]
+pub enum Outcome {
+    /// A complete table (or this shard's part) with the same id existed and
+    /// was kept.
+    Kept {
+        /// The table directory.
+        dir: PathBuf,
+    },
+    /// The run stopped early on request ([`Job::stop_after_waves`]).
+    Interrupted {
+        /// Waves checkpointed.
+        waves: u32,
+    },
+    /// The table (or part) was written.
+    Written(Box<Summary>),
+}
+
+/// Figures of a finished run.
+#[derive(Clone, Debug)]
+pub struct Summary {
+    /// The table directory.
+    pub dir: PathBuf,
+    /// The table id.
+    pub table_id: String,
+    /// Rows written by this run (its shard).
+    pub rows: u64,
+    /// Reachable rows.
+    pub reachable: u64,
+    /// Reachable rows whose solution used the singularity recovery.
+    pub recovered: u64,
+    /// Reachable rows by strategy.
+    pub by_strategy: BTreeMap<String, u64>,
+    /// Rows by status.
+    pub by_status: BTreeMap<String, u64>,
+    /// Wall time of this run (s), assembly included.
+    pub wall_time_s: f64,
+    /// Poses solved by this run (excluding resumed waves).
+    pub solved: u64,
+    /// Threads used.
+    pub threads: usize,
+    /// Whether all shards of the table are now present.
+    pub complete: bool,
+    /// The manifest written.
+    pub manifest: Manifest,
+}
+
+impl Job {
+    /// The table metadata of this run.
+    pub fn meta(&self) -> Result<TableMeta, GenError> {
+        Ok(TableMeta::new(RunInputs {
+            robot: &self.robot.name,
+            urdf: self.robot.urdf_text.as_bytes(),
+            robot_toml: self.robot.toml_text.as_bytes(),
+            generator_version: GENERATOR_VERSION,
+            sampling: self.sampling.clone(),
+            solver: serde_json::to_value(&self.solver).expect("settings serialise"),
+            joint_names: self
+                .robot
+                .model
+                .joints()
+                .iter()
+                .map(|j| j.name.clone())
+                .collect(),
+            shard: self.shard,
+        })?)
+    }
+
+    /// `<out>/<robot>/<table-id>/`.
+    pub fn table_dir(&self) -> Result<PathBuf, GenError> {
+        Ok(self.out.join(&self.robot.name).join(self.meta()?.table_id))
+    }
+}
+
+fn io(path: &Path) -> impl FnOnce(std::io::Error) -> GenError + '_ {
+    move |source| GenError::Io {
+        path: path.to_owned(),
+        source,
+    }
+}
+
+fn joint_infos(robot: &RobotSource) -> Vec<JointInfo> {
+    robot
+        .model
+        .joints()
+        .iter()
+        .map(|j| JointInfo {
+            name: j.name.clone(),
+            kind: match j.kind {
+                KinJointKind::Revolute => JointKind::Revolute,
+                KinJointKind::Continuous => JointKind::Continuous,
+                KinJointKind::Prismatic => JointKind::Prismatic,
+            },
+            lower: j.lower.is_finite().then_some(j.lower),
+            upper: j.upper.is_finite().then_some(j.upper),
+        })
+        .collect()
+}
+
+/// Whether this run's part already exists complete in `dir`.
+fn part_exists(dir: &Path, shard: Shard) -> bool {
+    dir.join(file_name(PartFile::Manifest, shard)).is_file()
+}
+
+/// Runs `job`, calling `progress` after each wave.
+pub fn run(job: &Job, progress: &(dyn Fn(Progress) + Sync)) -> Result<Outcome, GenError> {
+    let start = Instant::now();
+    let meta = job.meta()?;
+    let robot_dir = job.out.join(&job.robot.name);
+    let table_dir = robot_dir.join(&meta.table_id);
+    if part_exists(&table_dir, job.shard) && !job.force {
+        return Ok(Outcome::Kept { dir: table_dir });
+    }
+    let shard_tag = format!("{}-of-{}", job.shard.index, job.shard.count);
+    let staging = robot_dir
+        .join(format!(".{}.partial", meta.table_id))
+        .join(&shard_tag);
+    if !job.resume && staging.exists() {
+        std::fs::remove_dir_all(&staging).map_err(io(&staging))?;
+    }
+    std::fs::create_dir_all(&staging).map_err(io(&staging))?;
+
+    let node_count = job.sampling.node_count() as u32;
+    let range = job.shard.node_range(node_count);
+    let n_orient = job.sampling.orientation_count();
+    let wave_nodes = job.wave_nodes.max(1);
+    let waves: Vec<(u32, u32)> = (range.start..range.end)
+        .step_by(wave_nodes as usize)
+        .map(|s| (s, (s + wave_nodes).min(range.end)))
+        .collect();
+    let total = u64::from(range.end - range.start) * n_orient;
+    let options = WriterOptions::default();
+    let n_joints = job.robot.model.dof();
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(job.threads)
+        .build()
+        .expect("a thread pool");
+    let threads = pool.current_num_threads();
+    let sweeper = Sweeper::new(
+        &job.robot.model,
+        &job.robot.home,
+        &job.sampling,
+        &job.solver,
+    );
+    let done = AtomicU64::new(0);
+    let reachable = AtomicU64::new(0);
+    let mut solved = 0u64;
+    let mut computed_waves = 0u32;
+    let wave_path = |w: usize| staging.join(format!("wave-{w:06}.parquet"));
+    for (w, &(a, b)) in waves.iter().enumerate() {
+        let path = wave_path(w);
+        let expected = u64::from(b - a) * n_orient;
+        if job.resume && path.is_file() {
+            let same = open_file(&path, FileKind::Grasps).is_ok_and(|f| f.meta.same_table(&meta));
+            if same {
+                let (rows, r) = scan_wave(&path, n_joints)?;
+                if rows == expected {
+                    done.fetch_add(rows, Ordering::Relaxed);
+                    reachable.fetch_add(r, Ordering::Relaxed);
+                    progress(Progress {
+                        done: done.load(Ordering::Relaxed),
+                        total,
+                        reachable: reachable.load(Ordering::Relaxed),
+                    });
+                    continue;
+                }
+            }
+        }
+        if job.stop_after_waves.is_some_and(|k| computed_waves >= k) {
+            return Ok(Outcome::Interrupted {
+                waves: computed_waves,
+            });
+        }
+        let nodes: Vec<_> = (a..b)
+            .map(|id| job.sampling.grid.node(id).expect("node in range"))
+            .collect();
+        let rows: Vec<GraspRow> = pool.install(|| {
+            nodes
+                .par_iter()
+                .map_init(
+                    || job.robot.model.new_data(),
+                    |data, node| sweeper.solve_node(data, node),
+                )
+                .flatten_iter()
+                .collect()
+        });
+        let r = rows.iter().filter(|r| r.reachable()).count() as u64;
+        let mut writer = FileWriter::create(&path, FileKind::Grasps, &meta, &options)?;
+        for chunk in rows.chunks(options.batch_rows.max(1)) {
+            let batch = grasps_batch(chunk, n_joints).map_err(|source| {
+                graspmap_table::WriteError::Arrow {
+                    path: path.clone(),
+                    source,
+                }
+            })?;
+            writer.write(&batch)?;
+        }
+        writer.close()?.commit()?;
+        computed_waves += 1;
+        solved += rows.len() as u64;
+        done.fetch_add(rows.len() as u64, Ordering::Relaxed);
+        reachable.fetch_add(r, Ordering::Relaxed);
+        progress(Progress {
+            done: done.load(Ordering::Relaxed),
+            total,
+            reachable: reachable.load(Ordering::Relaxed),
+        });
+    }
+
+    // Assemble the table from the checkpoints.
+    let unsharded = job.shard.is_unsharded();
+    let write_dir = if unsharded {
+        robot_dir.join(format!(".{}.tmp-{}", meta.table_id, std::process::id()))
+    } else {
+        table_dir.clone()
+    };
+    if unsharded && write_dir.exists() {
+        std::fs::remove_dir_all(&write_dir).map_err(io(&write_dir))?;
+    }
+    std::fs::create_dir_all(&write_dir).map_err(io(&write_dir))?;
+    if !unsharded && job.force && part_exists(&table_dir, job.shard) {
+        for kind in [FileKind::Grasps, FileKind::Nodes, FileKind::BetaRanges] {
+            let p = table_dir.join(file_name(PartFile::Parquet(kind), job.shard));
+            let _ = std::fs::remove_file(p);
+        }
+        let _ = std::fs::remove_file(table_dir.join(file_name(PartFile::Manifest, job.shard)));
+    }
+    let mut writer = TableWriter::create(&write_dir, meta.clone(), options)?;
+    let mut summary_rows = 0u64;
+    let mut recovered = 0u64;
+    let mut by_strategy = BTreeMap::new();
+    let mut by_status = BTreeMap::new();
+    for w in 0..waves.len() {
+        let file = open_file(&wave_path(w), FileKind::Grasps)?;
+        for batch in file.batches {
+            let batch = batch.map_err(|source| graspmap_table::ReadError::Arrow {
+                path: wave_path(w),
+                source,
+            })?;
+            let rows = graspmap_table::read::decode_grasps(&batch, n_joints).map_err(|e| {
+                graspmap_table::ReadError::Decode {
+                    path: wave_path(w),
+                    source: e,
+                }
+            })?;
+            for row in rows {
+                summary_rows += 1;
+                *by_status.entry(row.status.as_str().to_owned()).or_insert(0) += 1;
+                if let Some(s) = &row.strategy {
+                    *by_strategy.entry(s.clone()).or_insert(0) += 1;
+                    recovered += row.recovered as u64;
+                }
+                writer.push(row)?;
+            }
+        }
+    }
+    let manifest = writer.finish(RunInfo {
+        joints: joint_infos(&job.robot),
+        wall_time_s: start.elapsed().as_secs_f64(),
+        threads: threads as u32,
+    })?;
+    if unsharded {
+        if table_dir.exists() {
+            std::fs::remove_dir_all(&table_dir).map_err(io(&table_dir))?;
+        }
+        std::fs::rename(&write_dir, &table_dir).map_err(io(&table_dir))?;
+    }
+    std::fs::remove_dir_all(&staging).map_err(io(&staging))?;
+    if let Some(parent) = staging.parent() {
+        // Removes the `.partial` directory once no shard is left in it.
+        let _ = std::fs::remove_dir(parent);
+    }
+    let complete = scan_dir(&table_dir)
+        .map(|l| l.is_complete())
+        .unwrap_or(false);
+    let manifest = if complete && !unsharded {
+        graspmap_table::manifest::finalize_sharded(&table_dir)?
+    } else {
+        manifest
+    };
+    Ok(Outcome::Written(Box::new(Summary {
+        dir: table_dir,
+        table_id: meta.table_id.clone(),
+        rows: summary_rows,
+        reachable: by_status.get("reached").copied().unwrap_or(0),
+        recovered,
+        by_strategy,
+        by_status,
+        wall_time_s: start.elapsed().as_secs_f64(),
+        solved,
+        threads,
+        complete,
+        manifest,
+    })))
+}
+
+/// Rows and reachable rows of a checkpointed wave.
+fn scan_wave(path: &Path, n_joints: usize) -> Result<(u64, u64), GenError> {
+    let file = open_file(path, FileKind::Grasps)?;
+    let (mut rows_seen, mut n) = (0, 0);
+    for batch in file.batches {
+        let batch = batch.map_err(|source| graspmap_table::ReadError::Arrow {
+            path: path.to_owned(),
+            source,
+        })?;
+        let rows = graspmap_table::read::decode_grasps(&batch, n_joints).map_err(|e| {
+            graspmap_table::ReadError::Decode {
+                path: path.to_owned(),
+                source: e,
+            }
+        })?;
+        rows_seen += rows.len() as u64;
+        n += rows.iter().filter(|r| r.reachable()).count() as u64;
+    }
+    Ok((rows_seen, n))
+}

@@ -1,0 +1,469 @@
+//! The per-node strategy ladder.
+//!
+//! Every node is solved on its own, in a fixed order, so the rows do not
+//! depend on the thread count, the wave size or the shard layout. For each
+//! orientation, in `orient_id` order:
+//!
+//! 1. **straight_line** / **recovery** — the paper's method: RMRC along a
+//!    straight line from the home configuration, with the manipulability
+//!    recovery when the line meets a singularity or stalls;
+//! 2. **neighbour_seed** — Levenberg–Marquardt from the solution of a
+//!    nearby orientation of the same node already solved (the grid is dense,
+//!    so a neighbour's `q` is a few steps away);
+//! 3. **multi_home** — RMRC from each of a few extra start configurations
+//!    spread over joint space (farthest-point picks of seeded, collision-free
+//!    configurations), which cover other shoulder, elbow and wrist branches;
+//! 4. **lm_polish** — Levenberg–Marquardt from the closest miss so far.
+//!
+//! Then up to `neighbour_passes` sweeps over the orientations still
+//! unsolved retry step 2 with every solved neighbour, including those solved
+//! later in the first pass. Nodes farther from the arm base origin than the
+//! chain's reach bound are rejected without solving (`out_of_reach`).
+
+use graspmap_kinematics::{
+    Contact, Data, JointVec, LmOptions, Model, Outcome, Pose, RmrcOptions, Stop, check_collisions,
+    forward_kinematics, levenberg_marquardt, rmrc,
+};
+use graspmap_table::{GraspRow, Node, Sampling, Status, strategy};
+use serde::{Deserialize, Serialize};
+
+/// Solver settings of a sweep; part of the table id. Lengths in metres,
+/// angles in radians.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SolverSettings {
+    /// Position tolerance (m).
+    pub tol_pos: f64,
+    /// Rotation tolerance (rad).
+    pub tol_rot: f64,
+    /// RMRC waypoint spacing in position (m).
+    pub max_step_pos: f64,
+    /// RMRC waypoint spacing in rotation (rad).
+    pub max_step_rot: f64,
+    /// RMRC iteration budget per straight line.
+    pub max_steps: u32,
+    /// Manipulability below which a waypoint is singular.
+    pub singular_threshold: f64,
+    /// Whether the manipulability recovery is used.
+    pub recovery: bool,
+    /// Extra start configurations of the multi-home step.
+    pub extra_homes: u32,
+    /// Levenberg–Marquardt iteration budget.
+    pub lm_iters: u32,
+    /// Nearest orientations tried as seeds.
+    pub neighbours: u32,
+    /// Retry passes over unsolved orientations with solved neighbours.
+    pub neighbour_passes: u32,
+    /// Ladder steps beyond the paper's straight line (2–4 above).
+    pub ladder: bool,
+}
+
+impl Default for SolverSettings {
+    fn default() -> Self {
+        let r = RmrcOptions::default();
+        Self {
+            tol_pos: r.tol_pos,
+            tol_rot: r.tol_rot,
+            max_step_pos: r.max_step_pos,
+            max_step_rot: r.max_step_rot,
+            max_steps: r.max_steps,
+            singular_threshold: r.singular_threshold,
+            recovery: true,
+            extra_homes: 6,
+            lm_iters: 60,
+            neighbours: 4,
+            neighbour_passes: 2,
+            ladder: true,
+        }
+    }
+}
+
+impl SolverSettings {
+    /// The RMRC options.
+    pub fn rmrc(&self) -> RmrcOptions {
+        RmrcOptions {
+            tol_pos: self.tol_pos,
+            tol_rot: self.tol_rot,
+            max_step_pos: self.max_step_pos,
+            max_step_rot: self.max_step_rot,
+            max_steps: self.max_steps,
+            singular_threshold: self.singular_threshold,
+            recovery: self.recovery,
+            ..RmrcOptions::default()
+        }
+    }
+
+    /// The Levenberg–Marquardt options.
+    pub fn lm(&self) -> LmOptions {
+        LmOptions {
+            tol_pos: self.tol_pos,
+            tol_rot: self.tol_rot,
+            max_iters: self.lm_iters,
+            ..LmOptions::default()
+        }
+    }
+}
+
+/// Everything a worker needs to solve nodes; shared by reference.
+#[derive(Debug)]
+pub struct Sweeper<'a> {
+    model: &'a Model,
+    sampling: &'a Sampling,
+    home: JointVec,
+    homes: Vec<JointVec>,
+    /// For each orientation, the nearest others of the same node.
+    neighbours: Vec<Vec<u32>>,
+    reach: f64,
+    rmrc: RmrcOptions,
+    lm: LmOptions,
+    settings: SolverSettings,
+}
+
+struct Solved {
+    out: Outcome,
+    strategy: &'static str,
+    steps: u32,
+}
+
+impl<'a> Sweeper<'a> {
+    /// Prepares a sweep of `sampling` on `model` from `home`.
+    pub fn new(
+        model: &'a Model,
+        home: &[f64],
+        sampling: &'a Sampling,
+        settings: &SolverSettings,
+    ) -> Self {
+        let homes = extra_homes(model, home, settings.extra_homes as usize);
+        let neighbours = orientation_neighbours(sampling, settings.neighbours as usize);
+        Self {
+            model,
+            sampling,
+            home: JointVec::from_slice(home),
+            homes,
+            neighbours,
+            reach: model.reach_bound(),
+            rmrc: settings.rmrc(),
+            lm: settings.lm(),
+            settings: settings.clone(),
+        }
+    }
+
+    /// The extra start configurations of the multi-home step.
+    pub fn homes(&self) -> &[JointVec] {
+        &self.homes
+    }
+
+    /// Solves every orientation of `node`; rows in `orient_id` order.
+    pub fn solve_node(&self, data: &mut Data, node: &Node) -> Vec<GraspRow> {
+        let n = self.sampling.orientation_count() as usize;
+        let poses: Vec<_> = (0..n as u32)
+            .map(|o| {
+                self.sampling
+                    .pose_at(node, o)
+                    .expect("orientation id in range")
+            })
+            .collect();
+        let p = node.position;
+        if (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt() > self.reach {
+            return poses.iter().map(GraspRow::out_of_reach).collect();
+        }
+        let targets: Vec<Pose> = poses
+            .iter()
+            .map(|pose| {
+                let q = pose.rotation;
+                Pose::from_quaternion([q.x, q.y, q.z, q.w], pose.position())
+            })
+            .collect();
+        let mut solved: Vec<Option<Solved>> = (0..n).map(|_| None).collect();
+        let mut misses: Vec<(Outcome, u32)> = Vec::with_capacity(n);
+        for o in 0..n {
+            let (s, miss) = self.first_pass(data, &targets[o], o, &solved);
+            solved[o] = s;
+            misses.push(miss);
+        }
+        if self.settings.ladder {
+            for _ in 0..self.settings.neighbour_passes {
+                let mut changed = false;
+                for o in 0..n {
+                    if solved[o].is_some() {
+                        continue;
+                    }
+                    let (s, spent) =
+                        self.seeded_by_neighbours(data, &targets[o], o, &solved, usize::MAX);
+                    misses[o].1 += spent;
+                    if let Some(s) = s {
+                        solved[o] = Some(Solved {
+                            steps: misses[o].1,
+                            ..s
+                        });
+                        changed = true;
+                    }
+                }
+                if !changed {
+                    break;
+                }
+            }
+        }
+        poses
+            .iter()
+            .zip(solved)
+            .zip(misses)
+            .map(|((pose, s), (miss, miss_steps))| {
+                let base = GraspRow::out_of_reach(pose);
+                match s {
+                    Some(s) => GraspRow {
+                        status: Status::Reached,
+                        strategy: Some(s.strategy.to_owned()),
+                        q: Some(s.out.q.to_vec()),
+                        manipulability: Some(s.out.manipulability),
+                        pos_err: Some(s.out.pos_err),
+                        rot_err: Some(s.out.rot_err),
+                        steps: s.steps,
+                        recovered: s.out.recovered,
+                        ..base
+                    },
+                    None => GraspRow {
+                        status: status_of(miss.stop),
+                        pos_err: Some(miss.pos_err),
+                        rot_err: Some(miss.rot_err.min(std::f64::consts::PI)),
+                        steps: miss_steps,
+                        recovered: miss.recovered,
+                        ..base
+                    },
+                }
+            })
+            .collect()
+    }
+
+    /// Steps 1–4 for one orientation: the solution, if any, and the closest
+    /// miss with the steps spent.
+    fn first_pass(
+        &self,
+        data: &mut Data,
+        target: &Pose,
+        o: usize,
+        solved: &[Option<Solved>],
+    ) -> (Option<Solved>, (Outcome, u32)) {
+        let out = rmrc(self.model, data, &self.home, target, &self.rmrc);
+        let mut steps = out.steps;
+        if out.converged {
+            let strategy = if out.recovered {
+                strategy::RECOVERY
+            } else {
+                strategy::STRAIGHT_LINE
+            };
+            return (
+                Some(Solved {
+                    out,
+                    strategy,
+                    steps,
+                }),
+                (out, steps),
+            );
+        }
+        // The reported status of a miss is the paper's straight line's.
+        let paper = out;
+        if !self.settings.ladder {
+            return (None, (paper, steps));
+        }
+        let (s, spent) = self.seeded_by_neighbours(data, target, o, solved, o);
+        steps += spent;
+        if let Some(s) = s {
+            return (Some(Solved { steps, ..s }), (paper, steps));
+        }
+        let mut closest = out;
+        for h in &self.homes {
+            let out = rmrc(self.model, data, h, target, &self.rmrc);
+            steps += out.steps;
+            if out.converged {
+                return (
+                    Some(Solved {
+                        out,
+                        strategy: strategy::MULTI_HOME,
+                        steps,
+                    }),
+                    (paper, steps),
+                );
+            }
+            if miss_size(&out) < miss_size(&closest) {
+                closest = out;
+            }
+        }
+        // Polish the closest miss, then converge directly from the home and
+        // each extra start (no path: the straight lines from there failed).
+        let starts = std::iter::once(&closest.q)
+            .chain(std::iter::once(&self.home))
+            .chain(self.homes.iter());
+        for start in starts {
+            let out = levenberg_marquardt(self.model, data, start, target, &self.lm);
+            steps += out.steps;
+            if out.converged {
+                return (
+                    Some(Solved {
+                        out,
+                        strategy: strategy::LM_POLISH,
+                        steps,
+                    }),
+                    (paper, steps),
+                );
+            }
+        }
+        (None, (paper, steps))
+    }
+
+    /// Levenberg–Marquardt from the solutions of the nearest solved
+    /// orientations with index below `before`; the solution, if any, and the
+    /// iterations spent.
+    fn seeded_by_neighbours(
+        &self,
+        data: &mut Data,
+        target: &Pose,
+        o: usize,
+        solved: &[Option<Solved>],
+        before: usize,
+    ) -> (Option<Solved>, u32) {
+        let mut steps = 0;
+        for &k in &self.neighbours[o] {
+            let k = k as usize;
+            if k >= before {
+                continue;
+            }
+            let Some(seed) = &solved[k] else { continue };
+            let out = levenberg_marquardt(self.model, data, &seed.out.q, target, &self.lm);
+            steps += out.steps;
+            if out.converged {
+                let s = Solved {
+                    out,
+                    strategy: strategy::NEIGHBOUR_SEED,
+                    steps,
+                };
+                return (Some(s), steps);
+            }
+        }
+        (None, steps)
+    }
+}
+
+fn miss_size(o: &Outcome) -> f64 {
+    o.pos_err + 0.1 * o.rot_err
+}
+
+/// The table status of a solver stop.
+pub fn status_of(stop: Stop) -> Status {
+    match stop {
+        Stop::Reached => Status::Reached,
+        Stop::JointLimit => Status::JointLimit,
+        Stop::Singular => Status::Singular,
+        Stop::FloorCollision => Status::FloorCollision,
+        Stop::SelfCollision => Status::SelfCollision,
+        Stop::NotConverged => Status::NotConverged,
+    }
+}
+
+/// SplitMix64, for the seeded choice of extra homes.
+struct SplitMix(u64);
+impl SplitMix {
+    fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        lo + (hi - lo) * (((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64)
+    }
+}
+
+/// `count` collision-free configurations spread over joint space: from 2,000
+/// seeded candidates within the limits (rotations within ±π), repeatedly the
+/// one farthest (in wrapped joint distance) from home and the ones picked.
+pub fn extra_homes(model: &Model, home: &[f64], count: usize) -> Vec<JointVec> {
+    if count == 0 {
+        return Vec::new();
+    }
+    let mut rng = SplitMix(0x6772_6173_706d_6170); // "graspmap"
+    let mut data = model.new_data();
+    let mut candidates = Vec::new();
+    for _ in 0..2000 {
+        let q: Vec<f64> = model
+            .joints()
+            .iter()
+            .map(|j| {
+                let span = if j.kind.is_rotational() {
+                    std::f64::consts::PI
+                } else {
+                    1.0
+                };
+                rng.uniform(j.lower.max(-span), j.upper.min(span))
+            })
+            .collect();
+        forward_kinematics(model, &mut data, &q);
+        if check_collisions(model, &data) == Contact::Free {
+            candidates.push(JointVec::from_slice(&q));
+        }
+    }
+    let dist = |a: &[f64], b: &[f64]| -> f64 {
+        a.iter()
+            .zip(b)
+            .zip(model.joints())
+            .map(|((x, y), j)| {
+                let mut d = (x - y).abs();
+                if j.kind.is_rotational() {
+                    d %= 2.0 * std::f64::consts::PI;
+                    d = d.min(2.0 * std::f64::consts::PI - d);
+                }
+                d * d
+            })
+            .sum::<f64>()
+    };
+    let mut picked: Vec<JointVec> = Vec::new();
+    let mut nearest: Vec<f64> = candidates.iter().map(|c| dist(c, home)).collect();
+    while picked.len() < count && !candidates.is_empty() {
+        let (i, _) = nearest
+            .iter()
+            .enumerate()
+            .fold(
+                (0, f64::NEG_INFINITY),
+                |b, (i, &d)| if d > b.1 { (i, d) } else { b },
+            );
+        let c = candidates[i];
+        for (k, cand) in candidates.iter().enumerate() {
+            nearest[k] = nearest[k].min(dist(cand, &c));
+        }
+        picked.push(c);
+    }
+    picked
+}
+
+/// For each orientation id, the `k` nearest other orientations of the same
+/// node by rotation angle. The angle between two orientations of one node
+/// does not depend on the node (both schemes are node-frame relative or
+/// absolute), so node 0 stands for all.
+pub fn orientation_neighbours(sampling: &Sampling, k: usize) -> Vec<Vec<u32>> {
+    let n = sampling.orientation_count() as u32;
+    let Some(node) = sampling.grid.node(0) else {
+        return vec![Vec::new(); n as usize];
+    };
+    let rots: Vec<_> = (0..n)
+        .map(|o| {
+            sampling
+                .pose_at(&node, o)
+                .expect("orientation id in range")
+                .rotation
+        })
+        .collect();
+    (0..n as usize)
+        .map(|a| {
+            let mut others: Vec<(f64, u32)> = (0..n as usize)
+                .filter(|&b| b != a)
+                .map(|b| {
+                    let (p, q) = (&rots[a], &rots[b]);
+                    let dot = (p.x * q.x + p.y * q.y + p.z * q.z + p.w * q.w)
+                        .abs()
+                        .min(1.0);
+                    (2.0 * dot.acos(), b as u32)
+                })
+                .collect();
+            others.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
+            others.into_iter().take(k).map(|(_, b)| b).collect()
+        })
+        .collect()
+}

@@ -1,0 +1,359 @@
+//! End-to-end tests of `table-gen` through its binary.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use graspmap_kinematics::{
+    Contact, LmOptions, Pose, Robot, check_collisions, forward_kinematics, levenberg_marquardt,
+};
+use graspmap_table::{FileKind, GraspRow, Status, TableReader, scan_dir};
+
+fn repo() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+fn table_gen(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_table-gen"))
+        .current_dir(repo())
+        .args(args)
+        .output()
+        .expect("table-gen runs")
+}
+
+/// Runs table-gen and returns the table directory it reports.
+fn generate(out: &Path, extra: &[&str]) -> PathBuf {
+    let mut args = vec![
+        "--robot",
+        "robots/ur5",
+        "--quiet",
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    args.extend_from_slice(extra);
+    let o = table_gen(&args);
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        o.status.success(),
+        "table-gen failed: {}\n{}",
+        stdout,
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let line = stdout
+        .lines()
+        .find(|l| l.starts_with("table-gen: wrote ") || l.contains("already complete"))
+        .expect("a result line");
+    let path = line
+        .trim_start_matches("table-gen: wrote ")
+        .split(" is already complete")
+        .next()
+        .unwrap()
+        .to_owned();
+    PathBuf::from(path)
+}
+
+fn rows(dir: &Path) -> Vec<GraspRow> {
+    let reader = TableReader::open(dir).expect("table opens");
+    reader
+        .grasps()
+        .collect::<Result<Vec<_>, _>>()
+        .expect("rows decode")
+}
+
+/// A small grid for most tests: 3 radii × 3 pans × 3 tilts × 72 orientations.
+const SMALL: [&str; 6] = ["--pan-step", "120", "--tilt-step", "60", "--r-step", "0.3"];
+
+#[test]
+fn coarse_table_is_true_both_ways_on_ur5() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = generate(tmp.path(), &[]);
+    let reader = TableReader::open(&dir).unwrap();
+    let manifest = reader.manifest().unwrap();
+    let sampling = reader.meta().sampling.clone();
+    let all = rows(&dir);
+    assert_eq!(all.len() as u64, sampling.pose_count());
+    assert_eq!(manifest.counts.rows, sampling.pose_count());
+    assert!(
+        sampling.pose_count() <= 25_000,
+        "coarse preset is at most 25,000 poses"
+    );
+
+    // Every reachable row: FK of q reproduces the target within tolerance and limits.
+    let robot = Robot::from_dir(repo().join("robots/ur5")).unwrap();
+    let model = &robot.arm;
+    let mut data = model.new_data();
+    let target = |r: &GraspRow| {
+        Pose::from_quaternion(
+            [r.rotation.x, r.rotation.y, r.rotation.z, r.rotation.w],
+            r.position,
+        )
+    };
+    let mut reachable = 0;
+    for r in &all {
+        assert_eq!(r.reachable(), r.q.is_some());
+        if let Some(q) = &r.q {
+            reachable += 1;
+            assert!(model.within_limits(q, 0.0), "q outside limits: {r:?}");
+            let (dp, dr) = forward_kinematics(model, &mut data, q).distance(&target(r));
+            assert!(
+                dp <= 1e-4 && dr <= 1e-3,
+                "FK misses the target by {dp} m, {dr} rad"
+            );
+            assert_eq!(check_collisions(model, &data), Contact::Free);
+        }
+    }
+    assert!(reachable > 0);
+
+    // Recall: an independent IK (Levenberg–Marquardt from 24 seeded random
+    // starts, not the sweep's homes or neighbours) on a seeded sample of the
+    // rows marked unreachable by the solver (reach-bound rejects included).
+    let misses: Vec<&GraspRow> = all.iter().filter(|r| !r.reachable()).collect();
+    let mut s: u64 = 2024;
+    let mut next = || {
+        s = s
+            .wrapping_mul(6_364_136_223_846_793_005)
+            .wrapping_add(1_442_695_040_888_963_407);
+        (s >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let sample = 400.min(misses.len());
+    let mut found = 0;
+    for _ in 0..sample {
+        let r = misses[(next() * misses.len() as f64) as usize % misses.len()];
+        let t = target(r);
+        for _ in 0..24 {
+            let seed: Vec<f64> = model
+                .joints()
+                .iter()
+                .map(|j| {
+                    let (lo, hi) = (
+                        j.lower.max(-std::f64::consts::PI),
+                        j.upper.min(std::f64::consts::PI),
+                    );
+                    lo + (hi - lo) * next()
+                })
+                .collect();
+            if levenberg_marquardt(
+                model,
+                &mut data,
+                &seed,
+                &t,
+                &LmOptions {
+                    max_iters: 100,
+                    ..LmOptions::default()
+                },
+            )
+            .converged
+            {
+                found += 1;
+                break;
+            }
+        }
+    }
+    let missed_share = found as f64 / sample as f64;
+    let est_missed = missed_share * misses.len() as f64;
+    let recall = reachable as f64 / (reachable as f64 + est_missed);
+    println!(
+        "ur5 coarse: {} rows, {reachable} reachable ({:.1}%); independent IK reached {found}/{sample} sampled unreachable rows; estimated recall {:.2}%",
+        all.len(),
+        100.0 * reachable as f64 / all.len() as f64,
+        100.0 * recall
+    );
+    assert!(recall >= 0.995, "recall {recall}");
+}
+
+#[test]
+fn rows_are_the_same_for_any_thread_count() {
+    let (a, b) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
+    let mut one = SMALL.to_vec();
+    one.extend(["--threads", "1"]);
+    let mut two = SMALL.to_vec();
+    two.extend(["--threads", "2", "--wave-nodes", "5"]);
+    let da = generate(a.path(), &one);
+    let db = generate(b.path(), &two);
+    assert_eq!(da.file_name(), db.file_name(), "same inputs, same table id");
+    assert_eq!(rows(&da), rows(&db));
+}
+
+#[test]
+fn shards_together_equal_a_single_run() {
+    let (single, sharded) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
+    let whole = generate(single.path(), &SMALL);
+    for k in ["1/3", "2/3", "3/3"] {
+        let mut args = SMALL.to_vec();
+        args.extend(["--shard", k]);
+        generate(sharded.path(), &args);
+    }
+    let dir = sharded.path().join("ur5").join(whole.file_name().unwrap());
+    assert!(scan_dir(&dir).unwrap().is_complete());
+    assert!(
+        dir.join("manifest.json").is_file(),
+        "merged manifest once all shards are in"
+    );
+    assert_eq!(rows(&dir), rows(&whole));
+    let reader = TableReader::open(&dir).unwrap();
+    assert_eq!(reader.listing().parquet_files(FileKind::Grasps).len(), 3);
+}
+
+#[test]
+fn an_interrupted_run_resumed_equals_an_uninterrupted_one() {
+    let (straight, resumed) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
+    let whole = generate(straight.path(), &SMALL);
+    let mut first = SMALL.to_vec();
+    first.extend(["--wave-nodes", "4", "--stop-after-waves", "3"]);
+    let out = resumed.path().to_str().unwrap();
+    let o = table_gen(
+        &[
+            &["--robot", "robots/ur5", "--quiet", "--out", out][..],
+            &first,
+        ]
+        .concat(),
+    );
+    assert!(o.status.success());
+    assert!(String::from_utf8_lossy(&o.stdout).contains("stopped after 3 waves"));
+    // No table yet: only checkpoints in a hidden directory.
+    let robot_dir = resumed.path().join("ur5");
+    assert!(!robot_dir.join(whole.file_name().unwrap()).exists());
+    let mut again = SMALL.to_vec();
+    again.extend(["--wave-nodes", "4", "--resume"]);
+    let dir = generate(resumed.path(), &again);
+    assert_eq!(rows(&dir), rows(&whole));
+    let leftovers: Vec<_> = std::fs::read_dir(&robot_dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert_eq!(leftovers.len(), 1, "only the table remains: {leftovers:?}");
+}
+
+#[test]
+fn a_killed_run_leaves_no_table_and_resumes() {
+    let (straight, killed) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
+    let whole = generate(straight.path(), &[]);
+    let out = killed.path().to_str().unwrap();
+    let mut child = Command::new(env!("CARGO_BIN_EXE_table-gen"))
+        .current_dir(repo())
+        .args([
+            "--robot",
+            "robots/ur5",
+            "--quiet",
+            "--out",
+            out,
+            "--wave-nodes",
+            "4",
+            "--threads",
+            "1",
+        ])
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(400));
+    child.kill().unwrap(); // SIGKILL
+    child.wait().unwrap();
+    let table = killed.path().join("ur5").join(whole.file_name().unwrap());
+    if table.exists() {
+        // It finished before the kill: then it must be complete.
+        assert!(TableReader::open(&table).is_ok());
+    }
+    let dir = generate(killed.path(), &["--wave-nodes", "4", "--resume"]);
+    assert_eq!(rows(&dir), rows(&whole));
+}
+
+#[test]
+fn an_existing_table_is_kept_unless_forced() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = generate(tmp.path(), &SMALL);
+    let out = tmp.path().to_str().unwrap();
+    let o = table_gen(
+        &[
+            &["--robot", "robots/ur5", "--quiet", "--out", out][..],
+            &SMALL,
+        ]
+        .concat(),
+    );
+    assert!(o.status.success());
+    assert!(String::from_utf8_lossy(&o.stdout).contains("already complete; kept"));
+    let mut forced = SMALL.to_vec();
+    forced.push("--force");
+    assert_eq!(generate(tmp.path(), &forced), dir);
+}
+
+#[test]
+fn bad_inputs_exit_2_and_write_nothing() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("out");
+    let out_s = out.to_str().unwrap();
+    // A robot directory with a robot.toml that has an unknown field.
+    let bad = tmp.path().join("bad");
+    std::fs::create_dir(&bad).unwrap();
+    std::fs::copy(repo().join("robots/ur5/ur5.urdf"), bad.join("ur5.urdf")).unwrap();
+    let toml = std::fs::read_to_string(repo().join("robots/ur5/robot.toml")).unwrap();
+    std::fs::write(bad.join("robot.toml"), format!("colour = \"red\"\n{toml}")).unwrap();
+    let bad_s = bad.to_str().unwrap();
+    let urdf = repo().join("robots/ur5/ur5.urdf");
+    let urdf_s = urdf.to_str().unwrap();
+    let cases: Vec<(Vec<&str>, &str)> = vec![
+        (vec!["--robot", "robots/nope"], "robots/nope"),
+        (vec!["--robot", bad_s], "colour"),
+        (vec!["--robot", "robots/ur5", "--preset", "huge"], "huge"),
+        (
+            vec!["--robot", "robots/ur5", "--scheme", "spiral"],
+            "spiral",
+        ),
+        (vec!["--robot", "robots/ur5", "--r-step=-1"], "r_step"),
+        (vec!["--robot", "robots/ur5", "--shard", "3/2"], "--shard"),
+        (
+            vec![
+                "--urdf",
+                urdf_s,
+                "--base-link",
+                "base_link",
+                "--tip-link",
+                "hand",
+            ],
+            "hand",
+        ),
+    ];
+    for (args, needle) in cases {
+        let o = table_gen(&[&args[..], &["--quiet", "--out", out_s]].concat());
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert!(
+            err.contains(needle),
+            "{args:?}: `{err}` does not name `{needle}`"
+        );
+        assert!(!out.exists(), "{args:?} wrote something");
+    }
+}
+
+#[test]
+fn a_bare_urdf_gets_a_table_with_defaults() {
+    let tmp = tempfile::tempdir().unwrap();
+    let urdf = repo().join("robots/panda/panda.urdf");
+    let out = tmp.path().to_str().unwrap();
+    let o = table_gen(&[
+        "--urdf",
+        urdf.to_str().unwrap(),
+        "--base-link",
+        "panda_link0",
+        "--tip-link",
+        "panda_link8",
+        "--quiet",
+        "--out",
+        out,
+        "--pan-step",
+        "180",
+        "--tilt-step",
+        "60",
+        "--alpha-step",
+        "60",
+        "--beta-step",
+        "60",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let dir = std::fs::read_dir(tmp.path().join("panda"))
+        .unwrap()
+        .next()
+        .unwrap()
+        .unwrap()
+        .path();
+    let all = rows(&dir);
+    assert!(all.iter().any(|r| r.status == Status::Reached));
+    assert_eq!(TableReader::open(&dir).unwrap().meta().joint_names.len(), 7);
+}
