@@ -18,7 +18,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 /// Generate a grasp look-up table: sample hand poses on a spherical grid
 /// around the arm base, test each by RMRC from the home configuration (with
 /// singularity recovery and a strategy ladder), and write a versioned Parquet
-/// table to <OUT>/<robot>/<table-id>/.
+/// table to `OUT/ROBOT/TABLE_ID/`.
 #[derive(Parser, Debug)]
 #[command(version, about)]
 struct Args {
