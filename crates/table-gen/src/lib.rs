@@ -6,10 +6,10 @@
 //! (waves of nodes, each node solved on its own, so the rows are the same
 //! for any thread count and shard layout), checkpoints every wave to disk,
 //! and writes a versioned table directory with `graspmap-table`
-//! (`docs/table-format.md`): `<out>/<robot>/<table-id>/`.
+//! (`docs/table-format.md`): `OUT/ROBOT/TABLE_ID/`.
 //!
 //! Robustness: every wave of rows is written to
-//! `<out>/<robot>/.<table-id>.partial/<shard>/wave-NNNNNN.parquet` under a
+//! `OUT/ROBOT/.TABLE_ID.partial/K-of-N/wave-NNNNNN.parquet` under a
 //! temporary name and renamed when complete; the table is assembled from the
 //! waves only at the end, in a hidden directory renamed into place (an
 //! unsharded run) or as the run's own part files with the part manifest
@@ -118,7 +118,7 @@ pub struct Job {
     pub sampling: Sampling,
     /// How to solve.
     pub solver: SolverSettings,
-    /// The tables root (`<out>/<robot>/<table-id>/`).
+    /// The tables root (tables go to `out/ROBOT/TABLE_ID/`).
     pub out: PathBuf,
     /// Worker threads (0: all cores).
     pub threads: usize,
@@ -214,7 +214,7 @@ impl Job {
         })?)
     }
 
-    /// `<out>/<robot>/<table-id>/`.
+    /// `out/ROBOT/TABLE_ID/`.
     pub fn table_dir(&self) -> Result<PathBuf, GenError> {
         Ok(self.out.join(&self.robot.name).join(self.meta()?.table_id))
     }

@@ -34,7 +34,7 @@ struct Args {
     /// With --urdf: the arm's tip link (the TCP is its frame).
     #[arg(long)]
     tip_link: Option<String>,
-    /// Sampling preset: robot.toml's [presets.<name>], else built-in coarse, paper or fine.
+    /// Sampling preset: robot.toml's `[presets.NAME]`, else built-in coarse, paper or fine.
     #[arg(long, default_value = "coarse")]
     preset: String,
     /// Orientation scheme: paper (α about z_n, β about x_n) or uniform (SO(3) grid).
