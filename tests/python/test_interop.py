@@ -1,0 +1,97 @@
+"""Polars, pandas, pyarrow and DuckDB read graspmap tables with no plugin."""
+
+import json
+
+import duckdb
+import pandas as pd
+import polars as pl
+import pyarrow.parquet as pq
+
+GRASPS = {
+    "node_id": pl.UInt32, "orient_id": pl.UInt32,
+    "x": pl.Float64, "y": pl.Float64, "z": pl.Float64,
+    "r": pl.Float64, "pan": pl.Float64, "tilt": pl.Float64,
+    "alpha": pl.Float64, "beta": pl.Float64,
+    "qx": pl.Float64, "qy": pl.Float64, "qz": pl.Float64, "qw": pl.Float64,
+    "reachable": pl.Boolean, "status": pl.String, "strategy": pl.String,
+    "q": pl.Array(pl.Float64, 6),
+    "manipulability": pl.Float64, "pos_err": pl.Float64, "rot_err": pl.Float64,
+    "steps": pl.UInt32, "recovered": pl.Boolean,
+}
+NODES = {
+    "node_id": pl.UInt32, "x": pl.Float64, "y": pl.Float64, "z": pl.Float64,
+    "r": pl.Float64, "pan": pl.Float64, "tilt": pl.Float64,
+    "orientations_tried": pl.UInt32, "reachable_count": pl.UInt32,
+    "reachability_index": pl.Float64, "max_manipulability": pl.Float64,
+    "skipped_unreachable": pl.Boolean,
+}
+BETA = {
+    "node_id": pl.UInt32, "x": pl.Float64, "y": pl.Float64, "z": pl.Float64,
+    "alpha": pl.Float64, "beta_min": pl.Float64, "beta_max": pl.Float64, "run_length": pl.UInt32,
+}
+
+
+def test_polars_reads_every_file_with_the_documented_schema(table):
+    d, manifest = table
+    grasps = pl.read_parquet(d / "grasps.parquet")
+    assert dict(grasps.schema) == GRASPS
+    assert grasps.height == manifest["counts"]["rows"]
+    nodes = pl.read_parquet(d / "nodes.parquet")
+    assert dict(nodes.schema) == NODES
+    assert nodes.height == manifest["counts"]["nodes"]
+    beta = pl.read_parquet(d / "beta_ranges.parquet")
+    assert dict(beta.schema) == BETA
+    # Null rules: q and strategy present exactly on reachable rows.
+    assert grasps.filter(pl.col("reachable") != pl.col("q").is_not_null()).height == 0
+    assert grasps.filter(pl.col("reachable") != (pl.col("status") == "reached")).height == 0
+    assert grasps["reachable"].sum() == manifest["counts"]["reachable"]
+
+
+def test_reachability_index_recomputed_in_polars_matches_nodes_file(table):
+    d, _ = table
+    grasps = pl.read_parquet(d / "grasps.parquet")
+    per_node = grasps.group_by("node_id").agg(pl.col("reachable").mean().alias("index")).sort("node_id")
+    nodes = pl.read_parquet(d / "nodes.parquet").sort("node_id")
+    joined = per_node.join(nodes, on="node_id")
+    assert joined.height == nodes.height
+    assert (joined["index"] - joined["reachability_index"]).abs().max() < 1e-12
+
+
+def test_pandas_reads_the_same_rows(table):
+    d, manifest = table
+    df = pd.read_parquet(d / "grasps.parquet")
+    assert len(df) == manifest["counts"]["rows"]
+    assert list(df.columns) == list(GRASPS)
+    reach = df[df["reachable"]]
+    assert all(len(q) == 6 for q in reach["q"])
+    assert df.loc[~df["reachable"], "q"].isna().all()
+    # β runs per (node, α) from the grasps agree with beta_ranges.parquet.
+    beta = pd.read_parquet(d / "beta_ranges.parquet")
+    assert beta["run_length"].sum() == int(df[df["reachable"]].shape[0])
+
+
+def test_key_value_metadata_is_readable(table):
+    d, manifest = table
+    for name in ("grasps.parquet", "nodes.parquet", "beta_ranges.parquet"):
+        kv = {k.decode(): v.decode() for k, v in pq.ParquetFile(d / name).metadata.metadata.items()}
+        assert kv["graspmap.format_version"] == "1.0"
+        assert kv["graspmap.robot"] == "ur5"
+        assert kv["graspmap.table_id"] == d.name == manifest["table_id"]
+        assert kv["graspmap.shard"] == "1/1"
+        assert len(json.loads(kv["graspmap.joint_names"])) == 6
+        assert json.loads(kv["graspmap.sampling"]) == manifest["sampling"]
+
+
+def test_duckdb_reads_a_sharded_directory_as_one_table(table, sharded):
+    single, _ = table
+    con = duckdb.connect()
+    one = con.execute(
+        f"select count(*), sum(reachable::int), sum(node_id) from read_parquet('{single}/grasps.parquet')"
+    ).fetchone()
+    parts = con.execute(
+        f"select count(*), sum(reachable::int), sum(node_id) from read_parquet('{sharded}/grasps*.parquet')"
+    ).fetchone()
+    assert one == parts
+    # Polars reads the same glob as one frame, in part order.
+    lazy = pl.scan_parquet(str(sharded / "grasps-*.parquet")).collect()
+    assert lazy.equals(pl.read_parquet(single / "grasps.parquet"))
