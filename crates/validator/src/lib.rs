@@ -1,0 +1,22 @@
+#![doc = include_str!("../README.md")]
+#![warn(missing_docs)]
+
+pub mod coverage;
+mod error;
+pub mod findings;
+pub mod fnr;
+mod options;
+pub mod plot;
+mod progress;
+pub mod report;
+pub mod rng;
+pub mod stats;
+mod validate;
+
+pub use error::Error;
+pub use findings::{Issue, IssueKind, IssueSummary};
+pub use options::Options;
+pub use plot::write_figures;
+pub use progress::{NoProgress, Progress};
+pub use report::{CheckStatus, Report, Verdict};
+pub use validate::{LIMIT_SLACK, MANIPULABILITY_RTOL, TOLERANCE_SLACK, validate};

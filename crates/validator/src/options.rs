@@ -1,0 +1,121 @@
+//! What a validation run checks and how hard: [`Options`].
+
+use std::path::PathBuf;
+
+use graspmap_kinematics::LmOptions;
+
+/// Settings of [`validate`](crate::validate). Every field has a documented default
+/// ([`Options::default`]); the `table-validate` flags map one to one onto them.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Options {
+    /// The robot directory (`robot.toml` + URDF) to re-check the table against. `None`: the
+    /// string field `robot_dir` of the table's manifest, if it has one (a relative path is tried
+    /// against the current directory, then against the table directory); without either the
+    /// robot checks (staleness, forward kinematics, collisions, false negatives) are skipped.
+    /// Default `None`.
+    pub robot: Option<PathBuf>,
+    /// Seed of every random choice (samples and IK starts). Default 1.
+    pub seed: u64,
+    /// Check forward kinematics, collisions and manipulability on a seeded random subset of this
+    /// many reachable rows instead of on all of them. Default `None` (all rows).
+    pub fk_sample: Option<usize>,
+    /// Position tolerance (m) of the forward-kinematics check and the false-negative IK.
+    /// Default `None`: `tol_pos` of the table's solver settings, else 1e-4.
+    pub tol_pos: Option<f64>,
+    /// Rotation tolerance (rad), as [`Options::tol_pos`]. Default `None`: `tol_rot` of the solver
+    /// settings, else 1e-3.
+    pub tol_rot: Option<f64>,
+    /// Rows sampled for the false-negative estimate among the rows marked unreachable with
+    /// status `joint_limit`, `singular` or `not_converged`. 0 turns the estimate off.
+    /// Default 200.
+    pub fn_sample: usize,
+    /// Rows sampled separately among the `out_of_reach` rows (the reach bound's check).
+    /// Default 0.
+    pub fn_sample_out_of_reach: usize,
+    /// Random Levenberg–Marquardt starts per sampled row (seeds uniform within the joint limits),
+    /// after the seeds from stored solutions. Default 16.
+    pub fn_starts: usize,
+    /// Stored solutions kept per node as seeds for the rows of that node and of its grid
+    /// neighbours. Default 4.
+    pub fn_seeds_per_node: usize,
+    /// Levenberg–Marquardt settings of the false-negative IK; its tolerances are replaced by the
+    /// table's. Default [`LmOptions::default`] (60 iterations, collisions checked at the solution).
+    pub lm: LmOptions,
+    /// Thickness of the height slices (m). Default `None`: the grid's radius step.
+    pub slice_height: Option<f64>,
+    /// Smallest acceptable share of reachable poses (reachable rows / all rows), in `[0, 1]`.
+    /// Default `None` (no threshold).
+    pub min_coverage: Option<f64>,
+    /// Largest acceptable estimated false-negative share (point estimate), in `[0, 1]`.
+    /// Default `None` (no threshold).
+    pub max_false_negative: Option<f64>,
+    /// Examples kept per kind of finding. Default 5.
+    pub examples: usize,
+    /// Nodes listed as the worst in the report. Default 10.
+    pub worst_nodes: usize,
+}
+
+impl Default for Options {
+    fn default() -> Self {
+        Self {
+            robot: None,
+            seed: 1,
+            fk_sample: None,
+            tol_pos: None,
+            tol_rot: None,
+            fn_sample: 200,
+            fn_sample_out_of_reach: 0,
+            fn_starts: 16,
+            fn_seeds_per_node: 4,
+            lm: LmOptions::default(),
+            slice_height: None,
+            min_coverage: None,
+            max_false_negative: None,
+            examples: 5,
+            worst_nodes: 10,
+        }
+    }
+}
+
+impl Options {
+    /// Checks the settings that have a range.
+    ///
+    /// # Errors
+    ///
+    /// [`crate::Error::Options`] naming the setting.
+    pub fn check(&self) -> Result<(), crate::Error> {
+        let bad =
+            |setting: &'static str, reason: String| Err(crate::Error::Options { setting, reason });
+        for (setting, value) in [
+            ("min_coverage", self.min_coverage),
+            ("max_false_negative", self.max_false_negative),
+        ] {
+            if let Some(v) = value
+                && !(0.0..=1.0).contains(&v)
+            {
+                return bad(setting, format!("{v} is not a share in [0, 1]"));
+            }
+        }
+        for (setting, value) in [
+            ("tol_pos", self.tol_pos),
+            ("tol_rot", self.tol_rot),
+            ("slice_height", self.slice_height),
+        ] {
+            if let Some(v) = value
+                && !(v.is_finite() && v > 0.0)
+            {
+                return bad(setting, format!("{v} is not a positive number"));
+            }
+        }
+        if self.fk_sample == Some(0) {
+            return bad("fk_sample", "a sample needs at least one row".into());
+        }
+        if self.max_false_negative.is_some() && self.fn_sample == 0 {
+            return bad(
+                "max_false_negative",
+                "needs the false-negative estimate (fn_sample > 0)".into(),
+            );
+        }
+        Ok(())
+    }
+}
