@@ -28,6 +28,8 @@ type Draw<'a> = &'a dyn Fn(&mut [u8]) -> Result<(), String>;
 const FONT: &[u8] = include_bytes!("../assets/DejaVuSans-subset.ttf");
 const FAMILY: &str = "sans-serif";
 const SIZE: (u32, u32) = (960, 720);
+/// Width of the colour bar beside the index figures (px).
+const BAR_WIDTH: u32 = 130;
 /// The colour of index 0 (no reachable orientation).
 const ZERO: RGBColor = RGBColor(215, 215, 215);
 
@@ -124,11 +126,10 @@ where
     DB::ErrorType: 'static,
 {
     let mut chart = ChartBuilder::on(area)
-        .margin_top(40)
-        .margin_bottom(60)
-        .margin_right(20)
-        .y_label_area_size(50)
-        .caption("index", text(16))
+        .margin_top(60)
+        .margin_bottom(70)
+        .margin_right(30)
+        .y_label_area_size(60)
         .build_cartesian_2d(0.0..1.0, 0.0..1.0)
         .map_err(|e| e.to_string())?;
     chart
@@ -137,7 +138,10 @@ where
         .disable_x_axis()
         .disable_y_mesh()
         .y_labels(6)
+        .y_label_formatter(&|v| format!("{v:.1}"))
+        .y_desc("reachability index")
         .label_style(text(14))
+        .axis_desc_style(text(14))
         .draw()
         .map_err(|e| e.to_string())?;
     let steps = 100;
@@ -152,10 +156,43 @@ where
     Ok(())
 }
 
+/// The pixel size of the plotting area of an index figure (margins, caption of `caption` px,
+/// label areas as the figures use them), measured on a scratch chart with the same layout.
+fn plot_area_pixels(caption: u32) -> Result<(u32, u32), String> {
+    let mut scratch = vec![0u8; (SIZE.0 * SIZE.1 * 3) as usize];
+    let area = BitMapBackend::with_buffer(&mut scratch, SIZE).into_drawing_area();
+    let (main, _) = area.split_horizontally(SIZE.0 - BAR_WIDTH);
+    let chart = ChartBuilder::on(&main)
+        .margin(20)
+        .caption("x", text(caption))
+        .x_label_area_size(50)
+        .y_label_area_size(60)
+        .build_cartesian_2d(0.0..1.0, 0.0..1.0)
+        .map_err(|e| e.to_string())?;
+    Ok(chart.plotting_area().dim_in_pixel())
+}
+
+/// Widens the x range to the right, or the y range about its middle, so that a metre is as many
+/// pixels along x as along y in a plotting area of `pixels`.
+fn equal_scales(
+    (x0, x1): (f64, f64),
+    (y0, y1): (f64, f64),
+    pixels: (u32, u32),
+) -> ((f64, f64), (f64, f64)) {
+    let aspect = f64::from(pixels.0.max(1)) / f64::from(pixels.1.max(1));
+    let (w, h) = (x1 - x0, y1 - y0);
+    if w / h < aspect {
+        ((x0, x0 + h * aspect), (y0, y1))
+    } else {
+        let grow = (w / aspect - h) / 2.0;
+        ((x0, x1), (y0 - grow, y1 + grow))
+    }
+}
+
 fn draw_rz(c: &Coverage, buf: &mut [u8]) -> Result<(), String> {
     let root = BitMapBackend::with_buffer(buf, SIZE).into_drawing_area();
     root.fill(&WHITE).map_err(|e| e.to_string())?;
-    let (main, bar) = root.split_horizontally(SIZE.0 - 110);
+    let (main, bar) = root.split_horizontally(SIZE.0 - BAR_WIDTH);
     let g = &c.grid;
     let (n_tilt, n_pan) = (g.tilt_count() as usize, g.pan_count().max(1) as usize);
     // Mean index per (radius, tilt) cell, over the pans.
@@ -175,6 +212,11 @@ fn draw_rz(c: &Coverage, buf: &mut [u8]) -> Result<(), String> {
     let z0 = g.centre[2];
     let z_lo = z0 + r_outer * phi_lo.sin().min(0.0);
     let z_hi = z0 + r_outer * phi_hi.sin().max(0.0);
+    let ((x0, x1), (y0, y1)) = equal_scales(
+        (0.0, r_outer * 1.02),
+        (z_lo - 0.02, z_hi + 0.02),
+        plot_area_pixels(22)?,
+    );
     let mut chart = ChartBuilder::on(&main)
         .margin(20)
         .caption(
@@ -186,7 +228,7 @@ fn draw_rz(c: &Coverage, buf: &mut [u8]) -> Result<(), String> {
         )
         .x_label_area_size(50)
         .y_label_area_size(60)
-        .build_cartesian_2d(0.0..r_outer * 1.02, (z_lo - 0.02)..(z_hi + 0.02))
+        .build_cartesian_2d(x0..x1, y0..y1)
         .map_err(|e| e.to_string())?;
     chart
         .configure_mesh()
@@ -194,7 +236,8 @@ fn draw_rz(c: &Coverage, buf: &mut [u8]) -> Result<(), String> {
         .y_desc("z (m)")
         .label_style(text(14))
         .axis_desc_style(text(16))
-        .light_line_style(RGBColor(240, 240, 240))
+        .light_line_style(WHITE)
+        .bold_line_style(RGBColor(225, 225, 225))
         .draw()
         .map_err(|e| e.to_string())?;
     let cells = &cells;
@@ -237,7 +280,7 @@ fn draw_rz(c: &Coverage, buf: &mut [u8]) -> Result<(), String> {
 fn draw_top(c: &Coverage, height: Option<f64>, buf: &mut [u8]) -> Result<(), String> {
     let root = BitMapBackend::with_buffer(buf, SIZE).into_drawing_area();
     root.fill(&WHITE).map_err(|e| e.to_string())?;
-    let (main, bar) = root.split_horizontally(SIZE.0 - 110);
+    let (main, bar) = root.split_horizontally(SIZE.0 - BAR_WIDTH);
     let g = &c.grid;
     let h = c.slice_height;
     let slice = match height {
@@ -262,6 +305,13 @@ fn draw_top(c: &Coverage, height: Option<f64>, buf: &mut [u8]) -> Result<(), Str
         .map_or(height.unwrap_or(g.centre[2]), |s| s.z);
     let extent = (g.r_max + g.r_step) * 1.05;
     let (cx, cy) = (g.centre[0], g.centre[1]);
+    let (w_px, h_px) = plot_area_pixels(20)?;
+    let ((x0, x1), (y0, y1)) = equal_scales(
+        (cx - extent, cx + extent),
+        (cy - extent, cy + extent),
+        (w_px, h_px),
+    );
+    let ey = (y1 - y0) / 2.0;
     let title = match &slice {
         Some(s) => format!(
             "Top view at z = {:.3} m (slice {:.3} … {:.3} m): {} nodes, {} reached",
@@ -274,7 +324,7 @@ fn draw_top(c: &Coverage, height: Option<f64>, buf: &mut [u8]) -> Result<(), Str
         .caption(title, text(20))
         .x_label_area_size(50)
         .y_label_area_size(60)
-        .build_cartesian_2d((cx - extent)..(cx + extent), (cy - extent)..(cy + extent))
+        .build_cartesian_2d(x0..x1, y0..y1)
         .map_err(|e| e.to_string())?;
     chart
         .configure_mesh()
@@ -282,7 +332,8 @@ fn draw_top(c: &Coverage, height: Option<f64>, buf: &mut [u8]) -> Result<(), Str
         .y_desc("y (m)")
         .label_style(text(14))
         .axis_desc_style(text(16))
-        .light_line_style(RGBColor(240, 240, 240))
+        .light_line_style(WHITE)
+        .bold_line_style(RGBColor(225, 225, 225))
         .draw()
         .map_err(|e| e.to_string())?;
     if let Some(s) = &slice {
@@ -292,8 +343,7 @@ fn draw_top(c: &Coverage, height: Option<f64>, buf: &mut [u8]) -> Result<(), Str
             .filter(|v| v.position[2] >= s.z_min && v.position[2] < s.z_max)
             .collect();
         // Marker radius: a third of the radius step, in pixels.
-        let plot_px = f64::from(SIZE.0 - 110 - 100);
-        let px = ((g.r_step / (2.0 * extent)) * plot_px / 3.0).clamp(2.0, 14.0) as i32;
+        let px = (g.r_step / (2.0 * ey) * f64::from(h_px) / 3.0).clamp(2.0, 14.0) as i32;
         chart
             .draw_series(members.iter().map(|v| {
                 Circle::new(
@@ -304,8 +354,8 @@ fn draw_top(c: &Coverage, height: Option<f64>, buf: &mut [u8]) -> Result<(), Str
             }))
             .map_err(|e| e.to_string())?;
         for (rho, label) in [
-            (s.r_min_reached, "ρ_min reached"),
-            (s.r_max_reached, "ρ_max reached"),
+            (s.r_min_reached, "reached ρ min"),
+            (s.r_max_reached, "reached ρ max"),
         ] {
             if let Some(rho) = rho {
                 let circle: Vec<(f64, f64)> = (0..=180)
@@ -326,6 +376,7 @@ fn draw_top(c: &Coverage, height: Option<f64>, buf: &mut [u8]) -> Result<(), Str
         }
         chart
             .configure_series_labels()
+            .position(SeriesLabelPosition::UpperRight)
             .label_font(text(14))
             .background_style(WHITE.mix(0.8))
             .border_style(BLACK)
@@ -394,6 +445,20 @@ mod tests {
     #[test]
     fn the_embedded_font_parses() {
         assert!(plotters::style::register_font("graspmap-test", FontStyle::Normal, FONT).is_ok());
+    }
+
+    #[test]
+    fn equal_scales_give_as_many_pixels_per_metre_on_both_axes() {
+        for (xr, yr, px) in [
+            ((0.0, 1.0), (-0.5, 0.5), (800, 400)),
+            ((-2.0, 2.0), (0.0, 1.0), (300, 600)),
+        ] {
+            let ((x0, x1), (y0, y1)) = equal_scales(xr, yr, px);
+            let (sx, sy) = (f64::from(px.0) / (x1 - x0), f64::from(px.1) / (y1 - y0));
+            assert!((sx - sy).abs() < 1e-9 * sx, "{sx} {sy}");
+            // Ranges only grow.
+            assert!(x0 <= xr.0 && x1 >= xr.1 && y0 <= yr.0 && y1 >= yr.1);
+        }
     }
 
     #[test]

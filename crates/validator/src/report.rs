@@ -441,12 +441,8 @@ impl fmt::Display for Report {
             } else {
                 format!("  ({:.1}, {:.1}]", b.lo, b.hi)
             };
-            writeln!(
-                f,
-                "    {label} {:>7}  {}",
-                b.nodes,
-                bar(b.nodes, max_bin, 40)
-            )?;
+            let line = format!("    {label} {:>7}  {}", b.nodes, bar(b.nodes, max_bin, 40));
+            writeln!(f, "{}", line.trim_end())?;
         }
         writeln!(f, "  by radius shell:")?;
         writeln!(
@@ -532,13 +528,13 @@ impl fmt::Display for Report {
                 )?;
                 let max = w.histogram.iter().map(|b| b.count).max().unwrap_or(0);
                 for b in &w.histogram {
-                    writeln!(
-                        f,
+                    let line = format!(
                         "    {:>6.0}° {:>7}  {}",
                         b.width_deg,
                         b.count,
                         bar(b.count, max, 40)
-                    )?;
+                    );
+                    writeln!(f, "{}", line.trim_end())?;
                 }
             }
         }
