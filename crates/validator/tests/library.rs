@@ -101,6 +101,45 @@ fn a_fresh_coarse_table_passes_with_figures_counted_from_its_rows() {
     assert!(c.beta_widths.runs > 0);
 }
 
+/// The contract between the generator and the validator: a table written by `table-gen`'s
+/// library (full strategy ladder) passes every check, against the same robot directory.
+#[test]
+fn a_table_gen_table_passes() {
+    use graspmap_table_gen::{Job, Outcome, RobotSource, SolverSettings, run};
+    let fx = fixture();
+    let out = tempfile::tempdir().unwrap();
+    let job = Job {
+        robot: RobotSource::from_dir(&robot_dir()).unwrap(),
+        sampling: fx.sampling.clone(),
+        solver: SolverSettings::default(),
+        out: out.path().to_path_buf(),
+        threads: 0,
+        shard: graspmap_table::Shard::UNSHARDED,
+        resume: false,
+        force: false,
+        wave_nodes: 32,
+        stop_after_waves: None,
+    };
+    let Outcome::Written(summary) = run(&job, &|_| {}).unwrap() else {
+        panic!("a fresh run writes a table");
+    };
+    let report = validate(&summary.dir, &with_robot(), &NoProgress).unwrap();
+    assert_eq!(report.verdict, Verdict::Pass, "{report}");
+    assert_eq!(report.coverage.reachable, summary.reachable);
+    assert_eq!(report.fk.checked, summary.reachable);
+    assert_eq!(
+        report.table.generator_version,
+        format!("graspmap-table-gen {}", env!("CARGO_PKG_VERSION"))
+    );
+    // The ladder reaches at least what plain RMRC from home with an LM polish reaches.
+    let fixture_reachable = fx.rows.iter().filter(|r| r.reachable()).count() as u64;
+    assert!(
+        summary.reachable >= fixture_reachable,
+        "{} < {fixture_reachable}",
+        summary.reachable
+    );
+}
+
 #[test]
 fn a_sharded_table_passes_with_the_figures_of_the_unsharded_one() {
     let (_a, one) = fresh(1);
