@@ -188,7 +188,7 @@ pub fn validate(dir: &Path, options: &Options, progress: &dyn Progress) -> Resul
         compare_beta_ranges(&sampling, &scan, &beta_rows, &mut findings);
     }
     if let Some(m) = &manifest {
-        check_counts(m, &scan, &listing, &mut findings);
+        check_counts(m, &scan, &mut findings);
     }
 
     // Coverage.
@@ -1357,7 +1357,7 @@ fn compare_beta_ranges(
 }
 
 /// Manifest counts against the files, for the table and for each part (spec §8).
-fn check_counts(m: &Manifest, scan: &Scan, listing: &Listing, findings: &mut Findings) {
+fn check_counts(m: &Manifest, scan: &Scan, findings: &mut Findings) {
     let rows: u64 = scan.parts.values().map(|p| p.rows).sum();
     let nodes: u64 = scan.parts.values().map(|p| p.nodes).sum();
     if !scan.complete {
@@ -1390,7 +1390,6 @@ fn check_counts(m: &Manifest, scan: &Scan, listing: &Listing, findings: &mut Fin
             ));
         }
     }
-    let _ = listing;
 }
 
 fn beta_runs(rows: &[BetaRangeRow]) -> BetaRuns {
