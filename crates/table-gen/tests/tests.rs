@@ -357,3 +357,29 @@ fn a_bare_urdf_gets_a_table_with_defaults() {
     assert!(all.iter().any(|r| r.status == Status::Reached));
     assert_eq!(TableReader::open(&dir).unwrap().meta().joint_names.len(), 7);
 }
+
+#[test]
+fn the_uniform_scheme_writes_absolute_orientations_without_alpha_beta() {
+    let tmp = tempfile::tempdir().unwrap();
+    let mut args = SMALL.to_vec();
+    args.extend(["--scheme", "uniform", "--count", "40"]);
+    let dir = generate(tmp.path(), &args);
+    let reader = TableReader::open(&dir).unwrap();
+    assert_eq!(reader.meta().sampling.orientation_count(), 40);
+    let all = rows(&dir);
+    assert!(all.iter().all(|r| r.alpha.is_none() && r.beta.is_none()));
+    assert!(all.iter().any(|r| r.reachable()));
+    // The same orientation id is the same rotation at every node.
+    let first: Vec<_> = all
+        .iter()
+        .filter(|r| r.node_id == 0)
+        .map(|r| r.rotation)
+        .collect();
+    let other: Vec<_> = all
+        .iter()
+        .filter(|r| r.node_id == 5)
+        .map(|r| r.rotation)
+        .collect();
+    assert_eq!(first, other);
+    assert_eq!(reader.beta_ranges().count(), 0);
+}
