@@ -363,3 +363,36 @@ fn a_directory_that_is_no_table_is_an_open_error() {
         })
     ));
 }
+
+#[test]
+fn out_of_reach_rows_sampled_separately_are_not_reachable() {
+    // The fixture's outer radius (1.25 m) lies beyond the UR5's reach bound: no configuration
+    // reaches it, so the independent IK must find none of the sampled rows.
+    let fx = fixture();
+    let population = fx
+        .rows
+        .iter()
+        .filter(|r| r.status == Status::OutOfReach)
+        .count() as u64;
+    assert!(population > 0);
+    let (_tmp, dir) = fresh(1);
+    let options = Options {
+        fn_sample: 10,
+        fn_sample_out_of_reach: 25,
+        ..with_robot()
+    };
+    let report = validate(&dir, &options, &NoProgress).unwrap();
+    let oor = report.false_negatives.out_of_reach.as_ref().unwrap();
+    assert_eq!(oor.population, population);
+    assert_eq!((oor.estimate.trials, oor.estimate.successes), (25, 0));
+    assert!(oor.estimate.ci_high > 0.0 && oor.estimate.ci_high < 0.2);
+    // The main estimate is unaffected by the separate sample.
+    assert_eq!(report.false_negatives.estimate.unwrap().trials, 10);
+    assert!(
+        report
+            .false_negatives
+            .found
+            .iter()
+            .all(|f| f.status != "out_of_reach")
+    );
+}
