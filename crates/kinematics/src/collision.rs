@@ -175,6 +175,27 @@ pub fn check_floor(model: &Model, data: &Data) -> Contact {
     Contact::Free
 }
 
+/// Checks the shapes of the last body against the floor with the TCP at
+/// `tcp` (a pose in the base frame), without any configuration: the TCP pose
+/// fixes the last body's pose, so a target whose tool body would lie below
+/// the floor is infeasible for every `q`. A cheap rejection for samplers;
+/// the other bodies are not checked.
+pub fn check_floor_at_tcp(model: &Model, tcp: &Pose) -> Contact {
+    let Some(fz) = model.floor_z else {
+        return Contact::Free;
+    };
+    let last = model.dof();
+    let body = tcp.mul(&model.tcp_offset.inverse());
+    let limit = fz + model.margin;
+    for &i in &model.floor_shapes {
+        let s = &model.shapes[i as usize];
+        if s.body == last && s.lowest_z(&body) < limit {
+            return Contact::Floor { shape: i };
+        }
+    }
+    Contact::Free
+}
+
 /// Checks every non-adjacent, non-allowed shape pair (conservatively, see
 /// the module doc) from the body frames of the last forward kinematics call.
 #[inline]

@@ -14,7 +14,9 @@ pub use algorithm::{
     Frame, JacobianView, forward_kinematics, jacobian, jacobian_in, link_placement, manipulability,
     manipulability_gradient, tip_placement,
 };
-pub use collision::{Contact, Geometry, Shape, check_collisions, check_floor, check_self};
+pub use collision::{
+    Contact, Geometry, Shape, check_collisions, check_floor, check_floor_at_tcp, check_self,
+};
 pub use data::{Data, JointVec};
 pub use ik::{LmOptions, levenberg_marquardt};
 pub use model::{ChainSpec, Joint, JointKind, Link, MAX_DOF, Model, UrdfError, Warning};

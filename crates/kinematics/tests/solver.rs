@@ -231,3 +231,30 @@ fn levenberg_marquardt_from_random_seeds_reaches_what_the_line_misses() {
         "LM {lm}/{tried}"
     );
 }
+
+#[test]
+fn floor_check_at_the_tcp_agrees_with_the_full_check_for_the_last_body() {
+    use graspmap_kinematics::check_floor_at_tcp;
+    let r = robot("ur5");
+    let model = &r.arm;
+    let mut data = model.new_data();
+    let mut rng = Rng(41);
+    let (mut below, mut agree) = (0, 0);
+    for _ in 0..2000 {
+        let q = rng.config(model);
+        let tcp = *forward_kinematics(model, &mut data, &q);
+        let at_tcp = check_floor_at_tcp(model, &tcp);
+        if let Contact::Floor { shape } = at_tcp {
+            below += 1;
+            // Then the full check at this q sees the floor too (possibly another shape first).
+            assert!(matches!(
+                graspmap_kinematics::check_floor(model, &data),
+                Contact::Floor { .. }
+            ));
+            assert_eq!(model.shapes()[shape as usize].body, model.dof());
+        } else {
+            agree += 1;
+        }
+    }
+    assert!(below > 100 && agree > 100, "{below} below, {agree} not");
+}

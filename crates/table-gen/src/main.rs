@@ -115,6 +115,8 @@ fn input<E: Into<anyhow::Error>>(e: E) -> Failure {
 }
 
 fn real_main(args: Args) -> Result<(), Failure> {
+    use std::fmt::Write as _;
+    let mut report_text = String::new();
     let robot = match (&args.robot, &args.urdf) {
         (Some(dir), None) => RobotSource::from_dir(dir).map_err(input)?,
         (None, Some(urdf)) => RobotSource::from_urdf(
@@ -205,18 +207,23 @@ fn real_main(args: Args) -> Result<(), Failure> {
     bar.finish_and_clear();
     match outcome {
         Outcome::Kept { dir } => {
-            println!(
+            let _ = writeln!(
+                report_text,
                 "table-gen: {} is already complete; kept (use --force to regenerate)",
                 dir.display()
             );
         }
         Outcome::Interrupted { waves } => {
-            println!("table-gen: stopped after {waves} waves; continue with --resume");
+            let _ = writeln!(
+                report_text,
+                "table-gen: stopped after {waves} waves; continue with --resume"
+            );
         }
         Outcome::Written(s) => {
             let pct = |n: u64| 100.0 * n as f64 / s.rows.max(1) as f64;
-            println!("table-gen: wrote {}", s.dir.display());
-            println!(
+            let _ = writeln!(report_text, "table-gen: wrote {}", s.dir.display());
+            let _ = writeln!(
+                report_text,
                 "  rows {}  reachable {} ({:.1}%)  recovered {} ({:.1}%)",
                 s.rows,
                 s.reachable,
@@ -224,7 +231,8 @@ fn real_main(args: Args) -> Result<(), Failure> {
                 s.recovered,
                 pct(s.recovered)
             );
-            println!(
+            let _ = writeln!(
+                report_text,
                 "  wall {:.2} s  {:.0} poses/s  threads {}",
                 s.wall_time_s,
                 s.solved as f64 / s.wall_time_s.max(1e-9),
@@ -235,20 +243,24 @@ fn real_main(args: Args) -> Result<(), Failure> {
                 .iter()
                 .map(|(k, v)| format!("{k} {v}"))
                 .collect();
-            println!("  strategies: {}", strategies.join(", "));
+            let _ = writeln!(report_text, "  strategies: {}", strategies.join(", "));
             let statuses: Vec<String> = s
                 .by_status
                 .iter()
                 .map(|(k, v)| format!("{k} {v}"))
                 .collect();
-            println!("  statuses: {}", statuses.join(", "));
+            let _ = writeln!(report_text, "  statuses: {}", statuses.join(", "));
             if !s.complete {
-                println!(
+                let _ = writeln!(
+                    report_text,
                     "  shard {} written; the table is complete when all shards are",
                     job.shard
                 );
             }
         }
     }
+    // A closed pipe (`table-gen ... | head`) is not an error.
+    use std::io::Write as _;
+    let _ = std::io::stdout().write_all(report_text.as_bytes());
     Ok(())
 }

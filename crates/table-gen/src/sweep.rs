@@ -15,6 +15,10 @@
 //!    configurations), which cover other shoulder, elbow and wrist branches;
 //! 4. **lm_polish** — Levenberg–Marquardt from the closest miss so far.
 //!
+//! Before the ladder, a target whose tool body (the last link, placed by
+//! the target TCP pose itself) would lie below the floor is rejected as
+//! `floor_collision` without solving: no configuration can reach it.
+//!
 //! Then up to `neighbour_passes` sweeps over the orientations still
 //! unsolved retry step 2 with every solved neighbour, including those solved
 //! later in the first pass. Nodes farther from the arm base origin than the
@@ -22,7 +26,7 @@
 
 use graspmap_kinematics::{
     Contact, Data, JointVec, LmOptions, Model, Outcome, Pose, RmrcOptions, Stop, check_collisions,
-    forward_kinematics, levenberg_marquardt, rmrc,
+    check_floor_at_tcp, forward_kinematics, levenberg_marquardt, rmrc,
 };
 use graspmap_table::{GraspRow, Node, Sampling, Status, strategy};
 use serde::{Deserialize, Serialize};
@@ -174,9 +178,20 @@ impl<'a> Sweeper<'a> {
                 Pose::from_quaternion([q.x, q.y, q.z, q.w], pose.position())
             })
             .collect();
+        // Targets whose tool body would be below the floor are infeasible for
+        // every q: no solver runs (status floor_collision, steps 0, the
+        // residuals of the home configuration).
+        let home_tcp = *forward_kinematics(self.model, data, &self.home);
         let mut solved: Vec<Option<Solved>> = (0..n).map(|_| None).collect();
         let mut misses: Vec<(Outcome, u32)> = Vec::with_capacity(n);
+        let mut floored = vec![false; n];
         for o in 0..n {
+            if check_floor_at_tcp(self.model, &targets[o]) != Contact::Free {
+                floored[o] = true;
+                let (pos_err, rot_err) = home_tcp.distance(&targets[o]);
+                misses.push((floor_miss(&self.home, pos_err, rot_err), 0));
+                continue;
+            }
             let (s, miss) = self.first_pass(data, &targets[o], o, &solved);
             solved[o] = s;
             misses.push(miss);
@@ -185,7 +200,7 @@ impl<'a> Sweeper<'a> {
             for _ in 0..self.settings.neighbour_passes {
                 let mut changed = false;
                 for o in 0..n {
-                    if solved[o].is_some() {
+                    if solved[o].is_some() || floored[o] {
                         continue;
                     }
                     let (s, spent) =
@@ -341,6 +356,21 @@ impl<'a> Sweeper<'a> {
             }
         }
         (None, steps)
+    }
+}
+
+/// The outcome recorded for a target rejected by the floor check at the TCP.
+fn floor_miss(home: &JointVec, pos_err: f64, rot_err: f64) -> Outcome {
+    Outcome {
+        q: *home,
+        converged: false,
+        steps: 0,
+        pos_err,
+        rot_err,
+        manipulability: 0.0,
+        min_manipulability: 0.0,
+        recovered: false,
+        stop: Stop::FloorCollision,
     }
 }
 
