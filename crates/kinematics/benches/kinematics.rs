@@ -8,6 +8,7 @@ use std::hint::black_box;
 use std::path::PathBuf;
 
 use criterion::{Criterion, criterion_group, criterion_main};
+use graspmap_kinematics::sample::{SplitMix64, random_configuration};
 use graspmap_kinematics::{
     Contact, RmrcOptions, Robot, check_collisions, forward_kinematics, jacobian, rmrc,
 };
@@ -26,33 +27,15 @@ fn robot_dirs() -> Vec<PathBuf> {
     }
 }
 
-/// SplitMix64 for seeded inputs.
-struct Rng(u64);
-impl Rng {
-    fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        lo + (hi - lo) * (((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64)
-    }
-}
-
 fn bench(c: &mut Criterion) {
     for dir in robot_dirs() {
         let robot = Robot::from_dir(&dir).expect("robot directory");
         let name = robot.config.name.clone();
         let model = &robot.arm;
         let mut data = model.new_data();
-        let mut rng = Rng(42);
+        let mut rng = SplitMix64::new(42);
         let qs: Vec<Vec<f64>> = (0..256)
-            .map(|_| {
-                model
-                    .joints()
-                    .iter()
-                    .map(|j| rng.uniform(j.lower.max(-3.1), j.upper.min(3.1)))
-                    .collect()
-            })
+            .map(|_| random_configuration(model, &mut rng, 1.0))
             .collect();
 
         let mut i = 0;

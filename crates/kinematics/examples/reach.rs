@@ -12,6 +12,7 @@ use std::collections::BTreeMap;
 use std::process::ExitCode;
 use std::time::Instant;
 
+use graspmap_kinematics::sample::{SplitMix64, random_configuration};
 use graspmap_kinematics::{
     Contact, RmrcOptions, Robot, check_collisions, forward_kinematics, rmrc,
 };
@@ -23,7 +24,7 @@ fn main() -> ExitCode {
         return ExitCode::from(2);
     };
     let count: usize = args.next().and_then(|s| s.parse().ok()).unwrap_or(10_000);
-    let mut seed: u64 = args.next().and_then(|s| s.parse().ok()).unwrap_or(1);
+    let seed: u64 = args.next().and_then(|s| s.parse().ok()).unwrap_or(1);
     let robot = match Robot::from_dir(&dir) {
         Ok(r) => r,
         Err(e) => {
@@ -36,25 +37,10 @@ fn main() -> ExitCode {
     }
     let model = &robot.arm;
     let mut data = model.new_data();
-    let mut uniform = |lo: f64, hi: f64| {
-        seed = seed.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = seed;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        lo + (hi - lo) * (((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64)
-    };
+    let mut rng = SplitMix64::new(seed);
     let mut targets = Vec::with_capacity(count);
     while targets.len() < count {
-        let q: Vec<f64> = model
-            .joints()
-            .iter()
-            .map(|j| {
-                uniform(
-                    j.lower.max(-std::f64::consts::PI),
-                    j.upper.min(std::f64::consts::PI),
-                )
-            })
-            .collect();
+        let q = random_configuration(model, &mut rng, 1.0);
         let t = *forward_kinematics(model, &mut data, &q);
         if check_collisions(model, &data) == Contact::Free {
             targets.push(t);

@@ -8,6 +8,7 @@ pub mod ik;
 mod model;
 pub mod rmrc;
 pub mod robot;
+pub mod sample;
 pub mod spatial;
 
 pub use algorithm::{

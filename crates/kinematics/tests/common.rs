@@ -1,5 +1,6 @@
 //! Shared fixtures: robots from `robots/`, a seeded generator, DH products.
 
+use graspmap_kinematics::sample::{SplitMix64, random_configuration};
 use graspmap_kinematics::{ChainSpec, Model, Pose, Robot};
 use nalgebra::{Matrix3, Vector3};
 
@@ -17,39 +18,22 @@ pub fn ur5_five_dof() -> Model {
     Model::from_urdf_str(&urdf, &ChainSpec::new("base_link", "wrist_2_link")).unwrap()
 }
 
-/// SplitMix64: a tiny deterministic generator for seeded test inputs.
+/// Seeded test inputs.
 pub struct Rng(pub u64);
 
 impl Rng {
-    pub fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
+    fn next_generator(&mut self) -> SplitMix64 {
+        // One generator step per call keeps the seed sequence in `self.0`.
+        let mut g = SplitMix64::new(self.0);
+        self.0 = g.next_u64();
+        g
     }
     pub fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * ((self.next_u64() >> 11) as f64 / (1u64 << 53) as f64)
+        self.next_generator().uniform(lo, hi)
     }
-    /// A configuration within limits (continuous and very wide joints drawn in ±π, prismatic in ±2 m).
+    /// A configuration within limits (rotations within ±π, prismatic within ±2 m).
     pub fn config(&mut self, model: &Model) -> Vec<f64> {
-        model
-            .joints()
-            .iter()
-            .map(|j| {
-                let lo = j.lower.max(if j.kind.is_rotational() {
-                    -std::f64::consts::PI
-                } else {
-                    -2.0
-                });
-                let hi = j.upper.min(if j.kind.is_rotational() {
-                    std::f64::consts::PI
-                } else {
-                    2.0
-                });
-                self.uniform(lo, hi)
-            })
-            .collect()
+        random_configuration(model, &mut self.next_generator(), 2.0)
     }
 }
 

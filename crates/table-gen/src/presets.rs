@@ -3,6 +3,7 @@
 
 use std::path::Path;
 
+use graspmap_kinematics::sample::{SplitMix64, random_configuration};
 use graspmap_kinematics::{ChainSpec, Contact, Model, Robot, check_collisions, forward_kinematics};
 use graspmap_table::{NodeGrid, OrientationScheme, Sampling};
 
@@ -145,23 +146,10 @@ pub struct Overrides {
 /// configurations (m): an estimate of the reach, not a bound.
 pub fn estimate_reach(model: &Model) -> f64 {
     let mut data = model.new_data();
-    let mut s: u64 = 0x0072_6561_6368;
+    let mut rng = SplitMix64::new(0x0072_6561_6368); // "reach"
     let mut best: f64 = 0.0;
-    let mut q = vec![0.0; model.dof()];
     for _ in 0..20_000 {
-        for (v, j) in q.iter_mut().zip(model.joints()) {
-            s = s
-                .wrapping_mul(6_364_136_223_846_793_005)
-                .wrapping_add(1_442_695_040_888_963_407);
-            let u = (s >> 11) as f64 / (1u64 << 53) as f64;
-            let span = if j.kind.is_rotational() {
-                std::f64::consts::PI
-            } else {
-                1.0
-            };
-            let (lo, hi) = (j.lower.max(-span), j.upper.min(span));
-            *v = lo + (hi - lo) * u;
-        }
+        let q = random_configuration(model, &mut rng, 1.0);
         best = best.max(forward_kinematics(model, &mut data, &q).pos.norm());
     }
     best

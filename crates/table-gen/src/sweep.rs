@@ -24,6 +24,7 @@
 //! later in the first pass. Nodes farther from the arm base origin than the
 //! chain's reach bound are rejected without solving (`out_of_reach`).
 
+use graspmap_kinematics::sample::{SplitMix64, random_configuration};
 use graspmap_kinematics::{
     Contact, Data, JointVec, LmOptions, Model, Outcome, Pose, RmrcOptions, Stop, check_collisions,
     check_floor_at_tcp, forward_kinematics, levenberg_marquardt, rmrc,
@@ -390,18 +391,6 @@ pub fn status_of(stop: Stop) -> Status {
     }
 }
 
-/// SplitMix64, for the seeded choice of extra homes.
-struct SplitMix(u64);
-impl SplitMix {
-    fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        lo + (hi - lo) * (((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64)
-    }
-}
-
 /// `count` collision-free configurations spread over joint space: from 2,000
 /// seeded candidates within the limits (rotations within ±π), repeatedly the
 /// one farthest (in wrapped joint distance) from home and the ones picked.
@@ -409,22 +398,11 @@ pub fn extra_homes(model: &Model, home: &[f64], count: usize) -> Vec<JointVec> {
     if count == 0 {
         return Vec::new();
     }
-    let mut rng = SplitMix(0x6772_6173_706d_6170); // "graspmap"
+    let mut rng = SplitMix64::new(0x6772_6173_706d_6170); // "graspmap"
     let mut data = model.new_data();
     let mut candidates = Vec::new();
     for _ in 0..2000 {
-        let q: Vec<f64> = model
-            .joints()
-            .iter()
-            .map(|j| {
-                let span = if j.kind.is_rotational() {
-                    std::f64::consts::PI
-                } else {
-                    1.0
-                };
-                rng.uniform(j.lower.max(-span), j.upper.min(span))
-            })
-            .collect();
+        let q = random_configuration(model, &mut rng, 1.0);
         forward_kinematics(model, &mut data, &q);
         if check_collisions(model, &data) == Contact::Free {
             candidates.push(JointVec::from_slice(&q));

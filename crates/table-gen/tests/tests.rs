@@ -107,30 +107,14 @@ fn coarse_table_is_true_both_ways_on_ur5() {
     // starts, not the sweep's homes or neighbours) on a seeded sample of the
     // rows marked unreachable by the solver (reach-bound rejects included).
     let misses: Vec<&GraspRow> = all.iter().filter(|r| !r.reachable()).collect();
-    let mut s: u64 = 2024;
-    let mut next = || {
-        s = s
-            .wrapping_mul(6_364_136_223_846_793_005)
-            .wrapping_add(1_442_695_040_888_963_407);
-        (s >> 11) as f64 / (1u64 << 53) as f64
-    };
+    let mut rng = graspmap_kinematics::sample::SplitMix64::new(2024);
     let sample = 400.min(misses.len());
     let mut found = 0;
     for _ in 0..sample {
-        let r = misses[(next() * misses.len() as f64) as usize % misses.len()];
+        let r = misses[rng.below(misses.len() as u64) as usize];
         let t = target(r);
         for _ in 0..24 {
-            let seed: Vec<f64> = model
-                .joints()
-                .iter()
-                .map(|j| {
-                    let (lo, hi) = (
-                        j.lower.max(-std::f64::consts::PI),
-                        j.upper.min(std::f64::consts::PI),
-                    );
-                    lo + (hi - lo) * next()
-                })
-                .collect();
+            let seed = graspmap_kinematics::sample::random_configuration(model, &mut rng, 1.0);
             if levenberg_marquardt(
                 model,
                 &mut data,
