@@ -1,6 +1,6 @@
 //! The kinematics algorithms: free functions over `(&Model, &mut Data)`.
 
-use nalgebra::{Cholesky, Dyn, Matrix6, MatrixView, U1, U6, Vector3};
+use nalgebra::{Dyn, Matrix6, MatrixView, U1, U6, Vector3, Vector6};
 
 use crate::data::Data;
 use crate::model::{MAX_DOF, Model};
@@ -180,19 +180,91 @@ pub(crate) fn gram(model: &Model, data: &Data) -> Matrix6<f64> {
     }
 }
 
+/// The Cholesky factor `L` (`A = L Lᵀ`) of a symmetric positive definite
+/// 6×6 matrix, on the stack. Written out because the solver factors one or
+/// two such matrices per iteration and nalgebra's generic factorisation
+/// and solve were a fifth of the sweep's profile.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Chol6 {
+    l: [[f64; 6]; 6],
+    inv_diag: [f64; 6],
+}
+
+impl Chol6 {
+    /// Factors the lower triangle of `a`; `None` unless positive definite.
+    #[inline]
+    pub(crate) fn new(a: &Matrix6<f64>) -> Option<Self> {
+        let mut l = [[0.0; 6]; 6];
+        let mut inv_diag = [0.0; 6];
+        for j in 0..6 {
+            let mut d = a[(j, j)];
+            for k in 0..j {
+                d -= l[j][k] * l[j][k];
+            }
+            if d.is_nan() || d <= 0.0 {
+                return None;
+            }
+            let ljj = d.sqrt();
+            l[j][j] = ljj;
+            inv_diag[j] = 1.0 / ljj;
+            for i in j + 1..6 {
+                let mut s = a[(i, j)];
+                for k in 0..j {
+                    s -= l[i][k] * l[j][k];
+                }
+                l[i][j] = s * inv_diag[j];
+            }
+        }
+        Some(Self { l, inv_diag })
+    }
+
+    /// `sqrt(det A)`, the product of the diagonal of `L`.
+    #[inline]
+    pub(crate) fn sqrt_det(&self) -> f64 {
+        (0..6).map(|i| self.l[i][i]).product()
+    }
+
+    /// Solves `A x = b`.
+    #[inline]
+    pub(crate) fn solve(&self, b: &Vector6<f64>) -> Vector6<f64> {
+        let l = &self.l;
+        let mut y = [0.0; 6];
+        for i in 0..6 {
+            let mut s = b[i];
+            for k in 0..i {
+                s -= l[i][k] * y[k];
+            }
+            y[i] = s * self.inv_diag[i];
+        }
+        let mut x = [0.0; 6];
+        for i in (0..6).rev() {
+            let mut s = y[i];
+            for k in i + 1..6 {
+                s -= l[k][i] * x[k];
+            }
+            x[i] = s * self.inv_diag[i];
+        }
+        Vector6::from(x)
+    }
+
+    /// `A⁻¹`.
+    pub(crate) fn inverse(&self) -> Matrix6<f64> {
+        let mut inv = Matrix6::zeros();
+        for c in 0..6 {
+            let mut e = Vector6::zeros();
+            e[c] = 1.0;
+            inv.set_column(c, &self.solve(&e));
+        }
+        inv
+    }
+}
+
 /// Manipulability from a Gram matrix: `sqrt(det G)`, 0 when it is not
 /// positive definite.
 #[inline]
-pub(crate) fn manipulability_of(g: &Matrix6<f64>) -> (f64, Option<Cholesky<f64, U6>>) {
-    match Cholesky::new(*g) {
-        Some(ch) => {
-            let l = ch.l_dirty();
-            let mut d = 1.0;
-            for i in 0..6 {
-                d *= l[(i, i)];
-            }
-            (d.abs(), Some(ch))
-        }
+pub(crate) fn manipulability_of(g: &Matrix6<f64>) -> (f64, Option<Chol6>) {
+    match Chol6::new(g) {
+        Some(ch) => (ch.sqrt_det().abs(), Some(ch)),
         None => (0.0, None),
     }
 }
@@ -240,13 +312,13 @@ pub fn manipulability_gradient(model: &Model, data: &mut Data, q: &[f64], grad: 
     let mut m = data.jac;
     if n >= 6 {
         for c in 0..n {
-            let col: nalgebra::Vector6<f64> = data.jac.fixed_view::<6, 1>(0, c).into();
+            let col: Vector6<f64> = data.jac.fixed_view::<6, 1>(0, c).into();
             m.fixed_view_mut::<6, 1>(0, c).copy_from(&ch.solve(&col));
         }
     } else {
         let binv = ch.inverse();
         for c in 0..n {
-            let mut col = nalgebra::Vector6::zeros();
+            let mut col = Vector6::zeros();
             for d in 0..n {
                 col += data.jac.fixed_view::<6, 1>(0, d) * binv[(d, c)];
             }
@@ -285,4 +357,30 @@ pub fn manipulability_gradient(model: &Model, data: &mut Data, q: &[f64], grad: 
         grad[k] = w_used * s;
     }
     if w > 0.0 { w } else { 0.0 }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn chol6_solves_and_takes_determinants_like_a_general_lu() {
+        let mut s = crate::sample::SplitMix64::new(5);
+        for _ in 0..200 {
+            let m = Matrix6::from_fn(|_, _| s.uniform(-1.0, 1.0));
+            let a = m * m.transpose() + Matrix6::identity() * 1e-3;
+            let b = Vector6::from_fn(|_, _| s.uniform(-1.0, 1.0));
+            let ch = Chol6::new(&a).expect("positive definite");
+            let x = ch.solve(&b);
+            assert!((a * x - b).norm() < 1e-8 * (1.0 + x.norm()));
+            let det = a.lu().determinant();
+            assert!((ch.sqrt_det() - det.sqrt()).abs() < 1e-9 * det.sqrt().max(1e-12));
+            assert!((ch.inverse() * a - Matrix6::identity()).norm() < 1e-6);
+        }
+        // Not positive definite.
+        let mut a = Matrix6::identity();
+        a[(3, 3)] = -1.0;
+        assert!(Chol6::new(&a).is_none());
+        assert!(Chol6::new(&Matrix6::zeros()).is_none());
+    }
 }

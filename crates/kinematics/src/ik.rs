@@ -8,9 +8,9 @@
 //! generator's strategy ladder and, from random seeds, an IK independent of
 //! the straight line.
 
-use nalgebra::{Cholesky, Vector6};
+use nalgebra::Vector6;
 
-use crate::algorithm::{fill_jacobian, forward_kinematics, gram, manipulability_of};
+use crate::algorithm::{Chol6, fill_jacobian, forward_kinematics, gram, manipulability_of};
 use crate::collision::{Contact, check_floor, check_self};
 use crate::data::{Data, JointVec};
 use crate::model::{MAX_DOF, Model};
@@ -93,7 +93,7 @@ pub fn levenberg_marquardt(
         for i in 0..pad {
             g[(i, i)] += mu;
         }
-        let Some(ch) = Cholesky::new(g) else {
+        let Some(ch) = Chol6::new(&g) else {
             mu *= 4.0;
             continue;
         };

@@ -22,10 +22,10 @@
 //! In a sweep "unreachable" is data, so [`rmrc`] returns an [`Outcome`]
 //! with the reason it stopped, never an error.
 
-use nalgebra::{Cholesky, Vector3, Vector6};
+use nalgebra::{Vector3, Vector6};
 
 use crate::algorithm::{
-    fill_jacobian, forward_kinematics, gram, manipulability_gradient, manipulability_of,
+    Chol6, fill_jacobian, forward_kinematics, gram, manipulability_gradient, manipulability_of,
 };
 use crate::collision::{Contact, check_floor, check_self};
 use crate::data::{Data, JointVec};
@@ -326,7 +326,7 @@ fn dls_step(
             for i in 0..pad {
                 gd[(i, i)] += lambda2 + 1e-12;
             }
-            match Cholesky::new(gd) {
+            match Chol6::new(&gd) {
                 Some(c) => c,
                 None => {
                     dq.fill(0.0);
