@@ -303,6 +303,51 @@ pub fn segment_box_distance_squared(
     f1.min(f2).min(fa).min(fb)
 }
 
+/// A box obstacle in the chain's base frame, for [`check_obstacles`]: the world
+/// around the arm (tables, shelves, walls, the body the arm stands on).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BoxObstacle {
+    /// The box frame in the chain's base frame (the box is centred on its origin).
+    pub pose: Pose,
+    /// Half extents along the box's own x, y, z (m).
+    pub half: Vector3<f64>,
+    /// Only shapes of bodies with index `>= min_body` are checked against this
+    /// box (body 0 is the fixed base, body `i` moves with joint `i`): a
+    /// mounting body that the first links rest on sets 2 here.
+    pub min_body: usize,
+}
+
+/// Checks the shapes against box obstacles, from the body frames of the last
+/// forward kinematics call. Returns the first `(shape, obstacle)` pair (indices
+/// into [`Model::shapes`] and `obstacles`) closer than `margin`, if any.
+///
+/// Each shape is tested through its bounding capsule against the exact box
+/// (`segment_box_distance_squared`): exact for spheres and capsules,
+/// conservative for cylinders and box-shaped links (see the module doc).
+pub fn check_obstacles(
+    model: &Model,
+    data: &Data,
+    obstacles: &[BoxObstacle],
+    margin: f64,
+) -> Option<(usize, usize)> {
+    for (k, ob) in obstacles.iter().enumerate() {
+        let inv = ob.pose.inverse();
+        for (i, s) in model.shapes.iter().enumerate() {
+            if s.body < ob.min_body {
+                continue;
+            }
+            let to_box = inv.mul(&data.bodies[s.body]);
+            let p = to_box.transform_point(&s.seg_a);
+            let q = to_box.transform_point(&s.seg_b);
+            let r = s.radius + margin;
+            if segment_box_distance_squared(&p, &q, &ob.half) < r * r {
+                return Some((i, k));
+            }
+        }
+    }
+    None
+}
+
 /// Floor first, then self-collision.
 pub fn check_collisions(model: &Model, data: &Data) -> Contact {
     match check_floor(model, data) {

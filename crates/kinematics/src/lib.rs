@@ -16,7 +16,8 @@ pub use algorithm::{
     manipulability_gradient, tip_placement,
 };
 pub use collision::{
-    Contact, Geometry, Shape, check_collisions, check_floor, check_floor_at_tcp, check_self,
+    BoxObstacle, Contact, Geometry, Shape, check_collisions, check_floor, check_floor_at_tcp,
+    check_obstacles, check_self,
 };
 pub use data::{Data, JointVec};
 pub use ik::{LmOptions, levenberg_marquardt};

@@ -134,6 +134,11 @@ pub struct RobotConfig {
     /// the table tools.
     #[serde(default)]
     pub presets: toml::Table,
+    /// The gripper's collision boxes in the TCP frame, read and checked by the
+    /// query crate (`graspmap-query`, `docs/robot-format.md`); the kinematics
+    /// and the tables do not use it.
+    #[serde(default)]
+    pub gripper: Option<toml::Table>,
 }
 
 /// The mobile base of a mobile manipulator.

@@ -1,0 +1,172 @@
+//! `base-pose`: select base poses for a pick, place or pick-and-place scene from a grasp table.
+//!
+//! Exit codes: 0 a plan was found, 1 nothing is feasible (the reason is printed), 2 bad input
+//! (a missing file, a bad scene or robot field, a table that does not fit the robot).
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use anyhow::{Context, Result, bail};
+use clap::Parser;
+use graspmap_query::{
+    MobileRobot, Mode, Placement, Planner, QueryOptions, Scene, Symmetry, TableIndex, Weights,
+};
+
+/// Select where a mobile manipulator's base should stand to pick and place an object, from a
+/// grasp look-up table made by `table-gen`.
+#[derive(Parser, Debug)]
+#[command(name = "base-pose", version)]
+struct Args {
+    /// The table directory (`<out>/<robot>/<table-id>`), or a directory holding exactly one.
+    #[arg(long)]
+    table: PathBuf,
+    /// The robot directory (robot.toml with [mobile] and optionally [gripper]).
+    #[arg(long)]
+    robot: PathBuf,
+    /// The scene file (TOML, docs/scene-format.md).
+    #[arg(long)]
+    scene: PathBuf,
+    /// Also return up to K − 1 ranked alternatives.
+    #[arg(long, default_value_t = 1)]
+    top: usize,
+    /// Print JSON instead of text.
+    #[arg(long)]
+    json: bool,
+    /// Skip the RMRC refinement and the arm collision check (no `q` in the output).
+    #[arg(long)]
+    no_refine: bool,
+    /// Ranking weight of the drive distance (per m).
+    #[arg(long, default_value_t = Weights::default().distance)]
+    distance_weight: f64,
+    /// Ranking weight of the feasible β width (per rad).
+    #[arg(long, default_value_t = Weights::default().beta)]
+    beta_weight: f64,
+    /// Clearance between the footprint and the obstacles (m).
+    #[arg(long, default_value_t = QueryOptions::default().footprint_margin)]
+    footprint_margin: f64,
+}
+
+fn main() -> ExitCode {
+    let args = Args::parse();
+    match run(&args) {
+        Ok(found) => {
+            if found {
+                ExitCode::SUCCESS
+            } else {
+                ExitCode::from(1)
+            }
+        }
+        Err(e) => {
+            eprintln!("base-pose: error: {e:#}");
+            ExitCode::from(2)
+        }
+    }
+}
+
+/// The table directory: `dir` itself when it holds a manifest, else its only subdirectory that
+/// does.
+fn table_dir(dir: &Path) -> Result<PathBuf> {
+    if dir.join("manifest.json").is_file() {
+        return Ok(dir.to_path_buf());
+    }
+    let entries = std::fs::read_dir(dir).with_context(|| format!("--table {}", dir.display()))?;
+    let tables: Vec<PathBuf> = entries
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.join("manifest.json").is_file())
+        .collect();
+    match tables.as_slice() {
+        [one] => Ok(one.clone()),
+        [] => bail!(
+            "--table {}: not a table directory (no manifest.json)",
+            dir.display()
+        ),
+        _ => bail!(
+            "--table {}: holds {} tables; name one of them",
+            dir.display(),
+            tables.len()
+        ),
+    }
+}
+
+fn run(args: &Args) -> Result<bool> {
+    let scene = Scene::from_file(&args.scene)?;
+    let robot = MobileRobot::from_dir(&args.robot)?;
+    let dir = table_dir(&args.table)?;
+    let index = TableIndex::load(&dir, Symmetry::detect(&robot.kinematics.arm))?;
+    let opts = QueryOptions {
+        weights: Weights {
+            distance: args.distance_weight,
+            beta: args.beta_weight,
+        },
+        footprint_margin: args.footprint_margin,
+        top_k: args.top,
+        refine: !args.no_refine,
+        ..QueryOptions::default()
+    };
+    let planner = Planner::new(&index, &robot, opts)?;
+    let plan = planner.plan(&scene);
+    let mut out = std::io::stdout().lock();
+    if args.json {
+        let text = serde_json::to_string_pretty(&plan.to_json())?;
+        if writeln!(out, "{text}").is_err() {
+            return Ok(plan.mode != Mode::None);
+        }
+    } else {
+        let _ = write_text(&mut out, &plan);
+    }
+    Ok(plan.mode != Mode::None)
+}
+
+fn write_text(out: &mut impl Write, plan: &graspmap_query::Plan) -> std::io::Result<()> {
+    writeln!(
+        out,
+        "mode: {}  ({:.2} ms)",
+        plan.mode.as_str(),
+        plan.elapsed_ms
+    )?;
+    if let Some(r) = &plan.reason {
+        writeln!(out, "reason: {r}")?;
+    }
+    let show = |out: &mut dyn Write, p: &Placement| -> std::io::Result<()> {
+        let b = p.base;
+        write!(
+            out,
+            "  {:<5} base x {:.3} m  y {:.3} m  yaw {:.1}°  grasp {} turn {:.0}°",
+            p.phase.as_str(),
+            b.x,
+            b.y,
+            b.yaw.to_degrees(),
+            p.grasp.0,
+            p.grasp.1.to_degrees()
+        )?;
+        if let Some((lo, hi)) = p.beta_range {
+            write!(out, "  β {:.0}°..{:.0}°", lo.to_degrees(), hi.to_degrees())?;
+        }
+        if let Some(d) = p.path_length {
+            write!(out, "  drive {d:.2} m")?;
+        }
+        writeln!(out)?;
+        if let Some(q) = &p.q {
+            let q: Vec<String> = q.iter().map(|v| format!("{v:.4}")).collect();
+            writeln!(out, "        q [{}]", q.join(", "))?;
+        }
+        Ok(())
+    };
+    for p in plan.pick.iter().chain(&plan.place) {
+        show(out, p)?;
+    }
+    for (i, a) in plan.alternatives.iter().enumerate() {
+        writeln!(out, "alternative {} (score {:.3}):", i + 1, a.total)?;
+        show(out, &a.pick)?;
+        if let Some(p) = &a.place {
+            show(out, p)?;
+        }
+    }
+    let s = plan.stats;
+    writeln!(
+        out,
+        "searched {} grasps, {} candidates, {} feasible in the table, {} footprint and {} arm rejections",
+        s.grasps, s.candidates, s.feasible, s.footprint_rejected, s.arm_rejected
+    )
+}

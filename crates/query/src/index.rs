@@ -1,0 +1,674 @@
+//! The in-memory index of a grasp table: one feasibility bit per (node, orientation), the
+//! reachable `q` of every feasible row (as `f32`, a seed for refinement), and the rings of nodes
+//! (same radius and tilt) sorted by height. β runs are read off the bits.
+//!
+//! # Rotational symmetry
+//!
+//! When the arm's first joint turns the whole arm about the arm base z axis over a full turn or
+//! more, and the grid is centred on that axis, a hand pose turned about z by any angle is
+//! reachable exactly when the original is (turn the first joint by the same angle). The node frame
+//! turns with the pan (`docs/table-format.md` §2.2), so the (α, β) of a hand pose in its node frame
+//! do not depend on the pan. The index then answers for a *ring* (radius, tilt) rather than a node:
+//! a pose is feasible at a ring when any of the ring's nodes found it feasible, and the pan error
+//! of nearest-node look-up disappears. [`Symmetry::detect`] decides this from the arm model.
+
+use std::path::{Path, PathBuf};
+
+use arrow_array::{Array, BooleanArray, FixedSizeListArray, Float64Array, UInt32Array};
+use graspmap_table::{
+    FileKind, NodeGrid, OrientationScheme, Quat, TableMeta, TableReader, orient::super_fibonacci,
+};
+use nalgebra::{Isometry3, Matrix3, Rotation3, Vector3};
+use parquet::arrow::ProjectionMask;
+use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
+
+use crate::error::IndexError;
+use crate::geometry::rotation_distance;
+
+/// Whether the table may be turned about the arm base z axis (see the module doc).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Symmetry {
+    /// Use every node as it is; look-ups go to the nearest node, pan included.
+    None,
+    /// The first joint turns the arm about the arm base z axis, `+z` (`axis_sign = 1`) or `−z`
+    /// (`−1`), over at least a full turn.
+    FirstJointAboutZ {
+        /// +1 or −1.
+        axis_sign: f64,
+    },
+}
+
+impl Symmetry {
+    /// Detects the symmetry from the arm model: the first joint is revolute or continuous, its
+    /// axis is the arm base z axis (within 1e-9) and its range spans at least 2π.
+    #[cfg(feature = "kinematics")]
+    pub fn detect(model: &graspmap_kinematics::Model) -> Symmetry {
+        let Some(j) = model.joints().first() else {
+            return Symmetry::None;
+        };
+        if !j.kind.is_rotational() {
+            return Symmetry::None;
+        }
+        let axis = j.origin.rot * j.axis;
+        let on_axis = j.origin.pos.x.abs() < 1e-9 && j.origin.pos.y.abs() < 1e-9;
+        let full = j.upper - j.lower >= std::f64::consts::TAU - 1e-9;
+        if on_axis && full && (axis.z.abs() - 1.0).abs() < 1e-9 {
+            Symmetry::FirstJointAboutZ {
+                axis_sign: axis.z.signum(),
+            }
+        } else {
+            Symmetry::None
+        }
+    }
+}
+
+/// Tolerances of a look-up: how far a hand pose may be from the table sample that answers it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LookupTolerance {
+    /// Largest distance (m) from the hand position to the node position.
+    pub position: f64,
+    /// Largest rotation angle (rad) between the hand orientation and the orientation sample.
+    pub rotation: f64,
+}
+
+/// A ring of the grid: the nodes of one radius and one tilt.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Ring {
+    /// Radius index.
+    pub i_r: u32,
+    /// Tilt index.
+    pub i_tilt: u32,
+    /// Height of the ring's nodes (m, arm base frame).
+    pub z: f64,
+    /// Horizontal distance of the ring's nodes from the grid centre's vertical (m).
+    pub rho: f64,
+    /// Whether any node of the ring has a feasible orientation.
+    pub any_feasible: bool,
+}
+
+/// The answer of [`TableIndex::lookup`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Lookup {
+    /// The node whose row answers (with symmetry: a node of the ring that has the orientation
+    /// feasible, the nearest in pan; otherwise the nearest node).
+    pub node_id: u32,
+    /// The orientation sample.
+    pub orient_id: u32,
+    /// The table marks the sample reachable.
+    pub in_table: bool,
+    /// `in_table`, and both errors within the tolerances.
+    pub feasible: bool,
+    /// Distance (m) from the hand position to the node position (turned onto the hand's pan with
+    /// symmetry).
+    pub position_error: f64,
+    /// Rotation angle (rad) from the orientation sample to the hand orientation.
+    pub rotation_error: f64,
+    /// Paper scheme: `[β_min, β_max]` (rad) of the run of feasible β at this node and α that
+    /// holds the sample's β; `None` when infeasible or in the uniform scheme.
+    pub beta_run: Option<(f64, f64)>,
+    /// The hand's pan minus the answering node's pan (rad); the first joint turns by it (times the
+    /// axis sign) to carry the node's `q` onto the hand pose. 0 without symmetry.
+    pub pan_shift: f64,
+}
+
+impl Lookup {
+    fn outside() -> Lookup {
+        Lookup {
+            node_id: u32::MAX,
+            orient_id: u32::MAX,
+            in_table: false,
+            feasible: false,
+            position_error: f64::INFINITY,
+            rotation_error: f64::INFINITY,
+            beta_run: None,
+            pan_shift: 0.0,
+        }
+    }
+
+    /// Width of the β run (rad): `β_max − β_min + Δβ`; 0 when there is none.
+    pub fn beta_width(&self, beta_step: f64) -> f64 {
+        self.beta_run.map_or(0.0, |(lo, hi)| hi - lo + beta_step)
+    }
+}
+
+/// The loaded index of a grasp table. Immutable; share it between threads.
+#[derive(Clone, Debug)]
+pub struct TableIndex {
+    dir: PathBuf,
+    meta: TableMeta,
+    grid: NodeGrid,
+    scheme: OrientationScheme,
+    symmetry: Symmetry,
+    n_r: u32,
+    n_tilt: u32,
+    n_pan: u32,
+    n_orient: u32,
+    n_alpha: u32,
+    n_beta: u32,
+    full_turn: bool,
+    dof: usize,
+    words: usize,
+    node_bits: Vec<u64>,
+    ring_bits: Vec<u64>,
+    q: Vec<f32>,
+    rings: Vec<Ring>,
+    uniform: Vec<Quat>,
+    joint_limits: Vec<(f64, f64)>,
+    reachable_rows: u64,
+}
+
+fn decode_err(path: &Path, message: impl Into<String>) -> IndexError {
+    IndexError::Decode {
+        path: path.to_path_buf(),
+        message: message.into(),
+    }
+}
+
+impl TableIndex {
+    /// Loads the table in `dir` (a complete table directory, sharded or not) into an index.
+    /// Reads only the `node_id`, `orient_id`, `reachable` and `q` columns of `grasps`.
+    ///
+    /// `symmetry` is dropped to [`Symmetry::None`] when the grid centre is off the arm base z
+    /// axis.
+    ///
+    /// # Errors
+    ///
+    /// [`IndexError::Read`] when the directory fails the table reader's checks (layout, version,
+    /// schema, shards); [`IndexError::Decode`] for a row whose ids are out of range.
+    pub fn load(dir: impl AsRef<Path>, symmetry: Symmetry) -> Result<TableIndex, IndexError> {
+        let dir = dir.as_ref();
+        let reader = TableReader::open(dir)?;
+        let meta = reader.meta().clone();
+        let grid = meta.sampling.grid.clone();
+        let scheme = meta.sampling.orientations.clone();
+        let manifest = reader.manifest().map_err(|e| IndexError::Unsupported {
+            path: dir.to_path_buf(),
+            problem: format!("manifest: {e}"),
+        })?;
+        let joint_limits = manifest
+            .joints
+            .iter()
+            .map(|j| {
+                (
+                    j.lower.unwrap_or(f64::NEG_INFINITY),
+                    j.upper.unwrap_or(f64::INFINITY),
+                )
+            })
+            .collect();
+        let symmetry = if grid.centre[0].abs() > 1e-12 || grid.centre[1].abs() > 1e-12 {
+            Symmetry::None
+        } else {
+            symmetry
+        };
+        let (n_r, n_tilt, n_pan) = (
+            grid.r_count() as u32,
+            grid.tilt_count() as u32,
+            grid.pan_count() as u32,
+        );
+        let n_nodes = grid.node_count() as usize;
+        let n_orient = scheme.count() as u32;
+        let dof = meta.n_joints();
+        let words = (n_orient as usize).div_ceil(64);
+        let mut node_bits = vec![0u64; n_nodes * words];
+        let mut q = vec![f32::NAN; n_nodes * n_orient as usize * dof];
+        let mut reachable_rows = 0u64;
+        for path in reader.listing().parquet_files(FileKind::Grasps) {
+            let file = std::fs::File::open(&path).map_err(|e| decode_err(&path, e.to_string()))?;
+            let builder = ParquetRecordBatchReaderBuilder::try_new(file)
+                .map_err(|e| decode_err(&path, e.to_string()))?;
+            let mask = ProjectionMask::columns(
+                builder.parquet_schema(),
+                ["node_id", "orient_id", "reachable", "q"],
+            );
+            let batches = builder
+                .with_projection(mask)
+                .with_batch_size(65_536)
+                .build()
+                .map_err(|e| decode_err(&path, e.to_string()))?;
+            for batch in batches {
+                let batch = batch.map_err(|e| decode_err(&path, e.to_string()))?;
+                let column = |name: &str| {
+                    batch
+                        .column_by_name(name)
+                        .ok_or_else(|| decode_err(&path, format!("column `{name}` missing")))
+                };
+                let node_id = column("node_id")?
+                    .as_any()
+                    .downcast_ref::<UInt32Array>()
+                    .ok_or_else(|| decode_err(&path, "column `node_id` is not uint32"))?;
+                let orient_id = column("orient_id")?
+                    .as_any()
+                    .downcast_ref::<UInt32Array>()
+                    .ok_or_else(|| decode_err(&path, "column `orient_id` is not uint32"))?;
+                let reachable = column("reachable")?
+                    .as_any()
+                    .downcast_ref::<BooleanArray>()
+                    .ok_or_else(|| decode_err(&path, "column `reachable` is not boolean"))?;
+                let q_list = column("q")?
+                    .as_any()
+                    .downcast_ref::<FixedSizeListArray>()
+                    .ok_or_else(|| decode_err(&path, "column `q` is not a fixed-size list"))?;
+                if q_list.value_length() as usize != dof {
+                    return Err(decode_err(&path, "column `q` has the wrong length"));
+                }
+                let q_values = q_list
+                    .values()
+                    .as_any()
+                    .downcast_ref::<Float64Array>()
+                    .ok_or_else(|| decode_err(&path, "column `q` does not hold float64"))?;
+                let q_values = q_values.values();
+                for i in 0..batch.num_rows() {
+                    if !reachable.value(i) || reachable.is_null(i) {
+                        continue;
+                    }
+                    let (n, o) = (node_id.value(i) as usize, orient_id.value(i));
+                    if n >= n_nodes || o >= n_orient {
+                        return Err(decode_err(
+                            &path,
+                            format!("row {i}: node_id {n} or orient_id {o} out of the grid"),
+                        ));
+                    }
+                    if q_list.is_null(i) {
+                        return Err(decode_err(&path, format!("row {i}: reachable without q")));
+                    }
+                    node_bits[n * words + (o as usize >> 6)] |= 1u64 << (o & 63);
+                    let dst = (n * n_orient as usize + o as usize) * dof;
+                    let src = i * dof;
+                    for k in 0..dof {
+                        q[dst + k] = q_values[src + k] as f32;
+                    }
+                    reachable_rows += 1;
+                }
+            }
+        }
+        let n_rings = (n_r * n_tilt) as usize;
+        let mut ring_bits = vec![0u64; n_rings * words];
+        for ring in 0..n_rings {
+            for p in 0..n_pan as usize {
+                let node = ring * n_pan as usize + p;
+                for w in 0..words {
+                    ring_bits[ring * words + w] |= node_bits[node * words + w];
+                }
+            }
+        }
+        let mut rings = Vec::with_capacity(n_rings);
+        for i_r in 0..n_r {
+            for i_tilt in 0..n_tilt {
+                let r = grid.r_min + f64::from(i_r) * grid.r_step;
+                let tilt =
+                    (grid.tilt_min_deg + f64::from(i_tilt) * grid.tilt_step_deg).to_radians();
+                let ring = (i_r * n_tilt + i_tilt) as usize;
+                rings.push(Ring {
+                    i_r,
+                    i_tilt,
+                    z: grid.centre[2] + r * tilt.sin(),
+                    rho: r * tilt.cos(),
+                    any_feasible: ring_bits[ring * words..(ring + 1) * words]
+                        .iter()
+                        .any(|&w| w != 0),
+                });
+            }
+        }
+        rings.sort_by(|a, b| a.z.total_cmp(&b.z));
+        let (n_alpha, n_beta) = (scheme.alpha_count(), scheme.beta_count());
+        let uniform = match scheme {
+            OrientationScheme::Uniform { count } => {
+                (0..count).map(|i| super_fibonacci(i, count)).collect()
+            }
+            OrientationScheme::Paper { .. } => Vec::new(),
+        };
+        let full_turn = (f64::from(n_pan) * grid.pan_step_deg - 360.0).abs() < 1e-6
+            && grid.pan_max_deg - grid.pan_min_deg >= 360.0 - 1e-9;
+        Ok(TableIndex {
+            dir: dir.to_path_buf(),
+            meta,
+            grid,
+            scheme,
+            symmetry,
+            n_r,
+            n_tilt,
+            n_pan,
+            n_orient,
+            n_alpha,
+            n_beta,
+            full_turn,
+            dof,
+            words,
+            node_bits,
+            ring_bits,
+            q,
+            rings,
+            uniform,
+            joint_limits,
+            reachable_rows,
+        })
+    }
+
+    /// The table directory.
+    pub fn dir(&self) -> &Path {
+        &self.dir
+    }
+
+    /// The table's metadata.
+    pub fn meta(&self) -> &TableMeta {
+        &self.meta
+    }
+
+    /// The symmetry in use.
+    pub fn symmetry(&self) -> Symmetry {
+        self.symmetry
+    }
+
+    /// Number of joints of the table's `q`.
+    pub fn dof(&self) -> usize {
+        self.dof
+    }
+
+    /// Rows marked reachable.
+    pub fn reachable_rows(&self) -> u64 {
+        self.reachable_rows
+    }
+
+    /// The rings sorted by height.
+    pub fn rings(&self) -> &[Ring] {
+        &self.rings
+    }
+
+    /// The β step (rad) of the paper scheme; 0 in the uniform scheme.
+    pub fn beta_step(&self) -> f64 {
+        self.scheme.beta_step().map_or(0.0, f64::to_radians)
+    }
+
+    /// The α step (rad) of the paper scheme; `None` in the uniform scheme.
+    pub fn alpha_step(&self) -> Option<f64> {
+        match self.scheme {
+            OrientationScheme::Paper { alpha_step_deg, .. } => Some(alpha_step_deg.to_radians()),
+            OrientationScheme::Uniform { .. } => None,
+        }
+    }
+
+    /// The default look-up tolerances, from the grid steps: half the diagonal of a grid cell in
+    /// (radius, tilt at the largest radius, and pan at the largest radius without symmetry) for
+    /// position; half the diagonal of an (α, β) cell for the paper scheme, or 0.6 times the mean
+    /// spacing `(8π² / count)^(1/3)` of the uniform set.
+    pub fn default_tolerance(&self) -> LookupTolerance {
+        let g = &self.grid;
+        let arc = g.r_max * g.tilt_step_deg.to_radians();
+        let pan = match self.symmetry {
+            Symmetry::None => g.r_max * g.pan_step_deg.to_radians(),
+            Symmetry::FirstJointAboutZ { .. } => 0.0,
+        };
+        let position = 0.5 * (g.r_step * g.r_step + arc * arc + pan * pan).sqrt();
+        let rotation = match self.scheme {
+            OrientationScheme::Paper {
+                alpha_step_deg,
+                beta_step_deg,
+            } => {
+                0.5 * alpha_step_deg
+                    .to_radians()
+                    .hypot(beta_step_deg.to_radians())
+            }
+            OrientationScheme::Uniform { count } => {
+                let s = (8.0 * std::f64::consts::PI.powi(2) / f64::from(count.max(1))).cbrt();
+                0.6 * s
+            }
+        };
+        LookupTolerance { position, rotation }
+    }
+
+    fn bit(bits: &[u64], words: usize, row: usize, orient: u32) -> bool {
+        bits[row * words + (orient as usize >> 6)] >> (orient & 63) & 1 == 1
+    }
+
+    fn node_id(&self, i_r: u32, i_tilt: u32, i_pan: u32) -> u32 {
+        (i_r * self.n_tilt + i_tilt) * self.n_pan + i_pan
+    }
+
+    /// The `q` of a feasible `(node, orientation)` row, turned onto the hand's pan with symmetry
+    /// (the first joint moved by `pan_shift`, by a multiple of 2π more when that keeps it within
+    /// its limits). `None` when the look-up is not in the table.
+    pub fn seed(&self, lookup: &Lookup) -> Option<Vec<f64>> {
+        if !lookup.in_table {
+            return None;
+        }
+        Some(self.turned_q(lookup.node_id, lookup.orient_id, lookup.pan_shift))
+    }
+
+    /// Every seed for a look-up: with symmetry, the `q` of each node of the ring that has the
+    /// orientation feasible (each turned onto the hand's pan; the nodes' solutions often lie on
+    /// different inverse-kinematics branches), nearest pan first; otherwise the one node's `q`.
+    pub fn seeds(&self, lookup: &Lookup) -> Vec<Vec<f64>> {
+        if !lookup.in_table {
+            return Vec::new();
+        }
+        let Symmetry::FirstJointAboutZ { .. } = self.symmetry else {
+            return self.seed(lookup).into_iter().collect();
+        };
+        if self.alpha_step().is_none() {
+            return self.seed(lookup).into_iter().collect();
+        }
+        let node = lookup.node_id;
+        let i_pan = node % self.n_pan;
+        let first = node - i_pan;
+        let hand_pan = self.grid.node(node).map_or(0.0, |n| n.pan) + lookup.pan_shift;
+        let n = self.n_pan;
+        let mut out = Vec::new();
+        for d in 0..n {
+            for j in [(i_pan + d) % n, (i_pan + n - d % n) % n] {
+                let id = first + j;
+                if (d == 0 && j != i_pan) || out.iter().any(|(k, _)| *k == id) {
+                    continue;
+                }
+                if Self::bit(&self.node_bits, self.words, id as usize, lookup.orient_id) {
+                    let pan = self.grid.node(id).map_or(0.0, |n| n.pan);
+                    let shift = crate::geometry::wrap_angle(hand_pan - pan);
+                    out.push((id, self.turned_q(id, lookup.orient_id, shift)));
+                }
+            }
+        }
+        out.into_iter().map(|(_, q)| q).collect()
+    }
+
+    fn turned_q(&self, node_id: u32, orient_id: u32, pan_shift: f64) -> Vec<f64> {
+        let at = (node_id as usize * self.n_orient as usize + orient_id as usize) * self.dof;
+        let mut q: Vec<f64> = self.q[at..at + self.dof]
+            .iter()
+            .map(|&v| f64::from(v))
+            .collect();
+        if let Symmetry::FirstJointAboutZ { axis_sign } = self.symmetry {
+            let (lo, hi) = self
+                .joint_limits
+                .first()
+                .copied()
+                .unwrap_or((f64::NEG_INFINITY, f64::INFINITY));
+            let turned = q[0] + axis_sign * pan_shift;
+            let tau = std::f64::consts::TAU;
+            q[0] = (-2..=2)
+                .map(|k| turned + f64::from(k) * tau)
+                .filter(|v| *v >= lo && *v <= hi)
+                .min_by(|a, b| (a - q[0]).abs().total_cmp(&(b - q[0]).abs()))
+                .unwrap_or(turned.clamp(lo, hi));
+        }
+        q
+    }
+
+    /// Looks up a hand (TCP) pose given in the arm base frame: the nearest node (ring with
+    /// symmetry) and the nearest orientation sample, whether the table marks it reachable, and how
+    /// far the pose is from that sample. Cost: a few trigonometric calls and bit tests in the
+    /// paper scheme; a scan of the orientation set in the uniform scheme. No allocation.
+    pub fn lookup(&self, hand: &Isometry3<f64>, tol: &LookupTolerance) -> Lookup {
+        let g = &self.grid;
+        let p = hand.translation.vector - Vector3::from(g.centre);
+        let rho = p.x.hypot(p.y);
+        let r = p.norm();
+        let tilt = p.z.atan2(rho);
+        let pan_h = if rho > 1e-12 { p.y.atan2(p.x) } else { 0.0 };
+        let i_r = ((r - g.r_min) / g.r_step).round();
+        let tilt_step = g.tilt_step_deg.to_radians();
+        let i_t = ((tilt - g.tilt_min_deg.to_radians()) / tilt_step).round();
+        if !(i_r >= 0.0 && i_r < f64::from(self.n_r) && i_t >= 0.0 && i_t < f64::from(self.n_tilt))
+        {
+            return Lookup::outside();
+        }
+        let (i_r, i_t) = (i_r as u32, i_t as u32);
+        let ring = (i_r * self.n_tilt + i_t) as usize;
+        let pan_step = g.pan_step_deg.to_radians();
+        let pan_min = g.pan_min_deg.to_radians();
+        let nearest_pan = {
+            let k = ((pan_h - pan_min) / pan_step).round();
+            if self.full_turn {
+                Some((k.rem_euclid(f64::from(self.n_pan))) as u32)
+            } else {
+                // The pan range may not start at −π: try the hand's pan a turn either way.
+                [0.0, std::f64::consts::TAU, -std::f64::consts::TAU]
+                    .iter()
+                    .map(|s| ((pan_h + s - pan_min) / pan_step).round())
+                    .find(|k| *k >= 0.0 && *k < f64::from(self.n_pan))
+                    .map(|k| k as u32)
+            }
+        };
+        let symmetric = matches!(self.symmetry, Symmetry::FirstJointAboutZ { .. });
+        let (node_pan, i_pan) = if symmetric {
+            (pan_h, nearest_pan.unwrap_or(0))
+        } else {
+            let Some(i) = nearest_pan else {
+                return Lookup::outside();
+            };
+            (pan_min + f64::from(i) * pan_step, i)
+        };
+        let r_node = g.r_min + f64::from(i_r) * g.r_step;
+        let t_node = g.tilt_min_deg.to_radians() + f64::from(i_t) * tilt_step;
+        let node_pos = Vector3::new(
+            r_node * t_node.cos() * node_pan.cos(),
+            r_node * t_node.cos() * node_pan.sin(),
+            r_node * t_node.sin(),
+        );
+        let position_error = (p - node_pos).norm();
+        let r_hand: Matrix3<f64> = hand.rotation.to_rotation_matrix().into_inner();
+        let m = Rotation3::from_axis_angle(&Vector3::z_axis(), -node_pan).into_inner() * r_hand;
+        let (orient_id, rotation_error, alpha_index) = match self.scheme {
+            OrientationScheme::Paper {
+                alpha_step_deg,
+                beta_step_deg,
+            } => {
+                let (da, db) = (alpha_step_deg.to_radians(), beta_step_deg.to_radians());
+                let gamma = m[(1, 0)].atan2(m[(0, 0)]);
+                let i_a = ((gamma / da).round().rem_euclid(f64::from(self.n_alpha))) as u32;
+                let alpha = f64::from(i_a) * da;
+                let n = Rotation3::from_axis_angle(&Vector3::z_axis(), -alpha).into_inner() * m;
+                let mut b = n[(2, 1)].atan2(n[(1, 1)]).rem_euclid(std::f64::consts::TAU);
+                if b < std::f64::consts::FRAC_PI_2 {
+                    b += std::f64::consts::TAU;
+                }
+                let i_b = ((b - std::f64::consts::PI) / db)
+                    .round()
+                    .clamp(0.0, f64::from(self.n_beta - 1)) as u32;
+                let beta = std::f64::consts::PI + f64::from(i_b) * db;
+                let sample = Rotation3::from_axis_angle(&Vector3::z_axis(), alpha)
+                    * Rotation3::from_axis_angle(&Vector3::x_axis(), beta);
+                let err = rotation_distance(sample.matrix(), &m);
+                (i_a * self.n_beta + i_b, err, Some(i_a))
+            }
+            OrientationScheme::Uniform { .. } => {
+                // With symmetry the hand is carried onto the nearest pan node, so its orientation
+                // turns with it; the uniform set is fixed in the arm base frame.
+                let turned = if symmetric {
+                    let pan_j = pan_min + f64::from(i_pan) * pan_step;
+                    Rotation3::from_axis_angle(&Vector3::z_axis(), pan_j - pan_h).into_inner()
+                        * r_hand
+                } else {
+                    r_hand
+                };
+                let qh = nalgebra::UnitQuaternion::from_matrix(&turned);
+                let (mut best, mut best_dot) = (0u32, -1.0f64);
+                for (i, u) in self.uniform.iter().enumerate() {
+                    let d = (u.x * qh.i + u.y * qh.j + u.z * qh.k + u.w * qh.w).abs();
+                    if d > best_dot {
+                        best_dot = d;
+                        best = i as u32;
+                    }
+                }
+                (best, 2.0 * best_dot.min(1.0).acos(), None)
+            }
+        };
+        // Which node answers.
+        let uniform_symmetric = symmetric && alpha_index.is_none();
+        let (node_id, in_table) = if symmetric && !uniform_symmetric {
+            if Self::bit(&self.ring_bits, self.words, ring, orient_id) {
+                // The ring's node nearest in pan that has it.
+                let n = self.n_pan;
+                let found = (0..n)
+                    .flat_map(|d| [(i_pan + d) % n, (i_pan + n - d % n) % n])
+                    .map(|j| self.node_id(i_r, i_t, j))
+                    .find(|&id| Self::bit(&self.node_bits, self.words, id as usize, orient_id));
+                (
+                    found.unwrap_or(self.node_id(i_r, i_t, i_pan)),
+                    found.is_some(),
+                )
+            } else {
+                (self.node_id(i_r, i_t, i_pan), false)
+            }
+        } else {
+            let id = self.node_id(i_r, i_t, i_pan);
+            (
+                id,
+                Self::bit(&self.node_bits, self.words, id as usize, orient_id),
+            )
+        };
+        let pan_shift = if symmetric {
+            let node = self.grid.node(node_id).map_or(0.0, |n| n.pan);
+            crate::geometry::wrap_angle(pan_h - node)
+        } else {
+            0.0
+        };
+        let beta_run = match alpha_index {
+            Some(i_a) if in_table => {
+                let (bits, row) = if symmetric {
+                    (&self.ring_bits, ring)
+                } else {
+                    (&self.node_bits, node_id as usize)
+                };
+                let at = |j: u32| Self::bit(bits, self.words, row, i_a * self.n_beta + j);
+                let i_b = orient_id % self.n_beta;
+                let (mut lo, mut hi) = (i_b, i_b);
+                while lo > 0 && at(lo - 1) {
+                    lo -= 1;
+                }
+                while hi + 1 < self.n_beta && at(hi + 1) {
+                    hi += 1;
+                }
+                Some((
+                    self.scheme.beta(lo).unwrap_or(f64::NAN),
+                    self.scheme.beta(hi).unwrap_or(f64::NAN),
+                ))
+            }
+            _ => None,
+        };
+        Lookup {
+            node_id,
+            orient_id,
+            in_table,
+            feasible: in_table && position_error <= tol.position && rotation_error <= tol.rotation,
+            position_error,
+            rotation_error,
+            beta_run,
+            pan_shift,
+        }
+    }
+
+    /// Rings whose height is within `tol` (m) of `z` (arm base frame) and that have any feasible
+    /// orientation.
+    pub fn rings_near(&self, z: f64, tol: f64) -> impl Iterator<Item = &Ring> + '_ {
+        let start = self.rings.partition_point(|r| r.z < z - tol);
+        self.rings[start..]
+            .iter()
+            .take_while(move |r| r.z <= z + tol)
+            .filter(|r| r.any_feasible)
+    }
+
+    /// The pans (rad) of the grid's nodes.
+    pub(crate) fn pans(&self) -> impl Iterator<Item = f64> + '_ {
+        let g = &self.grid;
+        (0..self.n_pan).map(|i| (g.pan_min_deg + f64::from(i) * g.pan_step_deg).to_radians())
+    }
+}

@@ -1,0 +1,293 @@
+//! What a query returns: the chosen base poses with everything a planner needs to execute them,
+//! ranked alternatives, or the reason nothing was found. [`Plan::to_json`] gives the CLI's JSON.
+
+use nalgebra::Isometry3;
+use serde_json::{Value, json};
+
+use crate::geometry::{BasePose, row_major};
+use crate::index::Lookup;
+
+/// Which kind of answer a plan is.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Mode {
+    /// One base pose serves the pick and the place with a common grasp (or a pick-only query).
+    Single,
+    /// Two base poses, with drivable paths start → pick → place.
+    Two,
+    /// Nothing feasible; see [`Plan::reason`].
+    None,
+}
+
+impl Mode {
+    /// `"single"`, `"two"` or `"none"`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Mode::Single => "single",
+            Mode::Two => "two",
+            Mode::None => "none",
+        }
+    }
+}
+
+/// Which task a base pose serves.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Phase {
+    /// Picking the object up.
+    Pick,
+    /// Putting it down.
+    Place,
+}
+
+impl Phase {
+    /// `"pick"` or `"place"`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Phase::Pick => "pick",
+            Phase::Place => "place",
+        }
+    }
+}
+
+/// Why no (or no single) base pose was found.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Reason {
+    /// No table node with a feasible orientation lies at the hand's height.
+    OutOfReachAtHeight {
+        /// The phase.
+        phase: Phase,
+        /// The hand height in the arm base frame (m) of the first grasp.
+        height: f64,
+    },
+    /// Nodes exist at that height but no grasp's orientation is feasible there.
+    NoFeasibleGrasp {
+        /// The phase.
+        phase: Phase,
+    },
+    /// The gripper hits an obstacle at every grasp.
+    GripperCollides {
+        /// The phase.
+        phase: Phase,
+        /// The obstacle hit at the first grasp.
+        obstacle: String,
+    },
+    /// Every feasible base pose collides (footprint, or arm at the refined solution), or its
+    /// refinement failed.
+    EveryCandidateRejected {
+        /// The phase (the pick for a common pose).
+        phase: Phase,
+        /// Candidates whose footprint overlaps an obstacle.
+        footprint: usize,
+        /// Candidates whose arm hits an obstacle at the refined solution.
+        arm: usize,
+        /// Candidates whose refinement did not reach the hand pose.
+        refinement: usize,
+        /// Candidates the base cannot drive to.
+        unreachable: usize,
+    },
+    /// Pick and place are farther apart than `R_max(pick) + R_max(place)`.
+    TooFarForOnePose {
+        /// Distance between the pick and place hand positions (m).
+        distance: f64,
+        /// `R_max(pick) + R_max(place)` (m).
+        limit: f64,
+    },
+    /// No base pose serves both with the same grasp (the paper's Theorem 1 intersection is
+    /// empty).
+    NoCommonGrasp,
+    /// Poses exist for both, but the base cannot drive start → pick → place.
+    NoPath,
+}
+
+impl std::fmt::Display for Reason {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Reason::OutOfReachAtHeight { phase, height } => write!(
+                f,
+                "{}: out of reach at that height: no table node with a feasible orientation within the height tolerance of {height:.3} m (arm base frame)",
+                phase.as_str()
+            ),
+            Reason::NoFeasibleGrasp { phase } => write!(
+                f,
+                "{}: no grasp of the set is feasible in the table at that height",
+                phase.as_str()
+            ),
+            Reason::GripperCollides { phase, obstacle } => write!(
+                f,
+                "{}: the gripper hits an obstacle at every grasp (first: {obstacle:?})",
+                phase.as_str()
+            ),
+            Reason::EveryCandidateRejected {
+                phase,
+                footprint,
+                arm,
+                refinement,
+                unreachable,
+            } => write!(
+                f,
+                "{}: every candidate base pose is rejected ({footprint} footprint collisions, {arm} arm collisions, {refinement} failed refinements, {unreachable} not drivable from the start)",
+                phase.as_str()
+            ),
+            Reason::TooFarForOnePose { distance, limit } => write!(
+                f,
+                "pick and place are {distance:.3} m apart, more than R_max(pick) + R_max(place) = {limit:.3} m"
+            ),
+            Reason::NoCommonGrasp => write!(
+                f,
+                "no common grasp: no collision-free base pose serves both the pick and the place with the same grasp"
+            ),
+            Reason::NoPath => write!(
+                f,
+                "no path: the base cannot drive from the start to a pick pose and on to a place pose"
+            ),
+        }
+    }
+}
+
+/// The score of a base pose; lower is better: `total = w_d · distance − w_β · beta_width`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Score {
+    /// Distance term (m): straight-line distance from the start while ranking; the drive length
+    /// once the path is known.
+    pub distance: f64,
+    /// Width of the feasible β range around the grasp (rad); for a common pose, the mean of the
+    /// pick and place widths.
+    pub beta_width: f64,
+    /// The weighted total.
+    pub total: f64,
+}
+
+/// One chosen base pose and how the arm serves it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Placement {
+    /// The phase.
+    pub phase: Phase,
+    /// The base pose in the world.
+    pub base: BasePose,
+    /// The arm base frame in the world.
+    pub arm_base_in_world: Isometry3<f64>,
+    /// The hand (TCP) frame in the world.
+    pub hand_in_world: Isometry3<f64>,
+    /// The hand (TCP) frame in the arm base frame: the table's target.
+    pub hand_in_arm_base: Isometry3<f64>,
+    /// The grasp: index into the scene's grasp list, and its turn about the free axis (rad).
+    pub grasp: (usize, f64),
+    /// The table look-up that made it feasible.
+    pub lookup: Lookup,
+    /// `[β_min, β_max]` (rad) of the feasible β run at the looked-up node and α.
+    pub beta_range: Option<(f64, f64)>,
+    /// Score terms.
+    pub score: Score,
+    /// Joint values reaching `hand_in_arm_base` exactly (refined by RMRC from the table's `q`);
+    /// `None` without refinement.
+    pub q: Option<Vec<f64>>,
+    /// Position (m) and rotation (rad) residuals of `q`.
+    pub residual: Option<(f64, f64)>,
+    /// Drive length (m) to this pose: from the start for the first pose, from the pick pose for
+    /// the place pose of a two-pose plan; 0 for the place of a common pose.
+    pub path_length: Option<f64>,
+}
+
+/// A ranked alternative answer.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Alternative {
+    /// The pick pose.
+    pub pick: Placement,
+    /// The place pose (the same base for a common pose); `None` for pick-only queries.
+    pub place: Option<Placement>,
+    /// Total score of the pair.
+    pub total: f64,
+}
+
+/// Counters of the search, for diagnosis and benchmarks.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Stats {
+    /// Concrete grasps tried (free axes expanded).
+    pub grasps: usize,
+    /// Candidate base poses generated.
+    pub candidates: usize,
+    /// Candidates feasible in the table.
+    pub feasible: usize,
+    /// Candidates rejected by the footprint check.
+    pub footprint_rejected: usize,
+    /// Candidates rejected by the arm check or the refinement.
+    pub arm_rejected: usize,
+    /// Refinements run.
+    pub refinements: usize,
+}
+
+/// The answer to a query.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Plan {
+    /// The kind of answer.
+    pub mode: Mode,
+    /// Why nothing was found (mode `None`), or why a single pose was not possible (mode `Two`).
+    pub reason: Option<Reason>,
+    /// The pick pose.
+    pub pick: Option<Placement>,
+    /// The place pose.
+    pub place: Option<Placement>,
+    /// Further answers in rank order (`top_k − 1` at most).
+    pub alternatives: Vec<Alternative>,
+    /// Wall time of the query (ms).
+    pub elapsed_ms: f64,
+    /// Search counters.
+    pub stats: Stats,
+}
+
+fn deg(v: f64) -> f64 {
+    v.to_degrees()
+}
+
+impl Placement {
+    /// The placement as JSON (see `docs/scene-format.md`, "Output").
+    pub fn to_json(&self) -> Value {
+        json!({
+            "base": { "x": self.base.x, "y": self.base.y, "yaw": self.base.yaw },
+            "arm_base_in_world": row_major(&self.arm_base_in_world),
+            "hand_in_world": row_major(&self.hand_in_world),
+            "hand_in_arm_base": row_major(&self.hand_in_arm_base),
+            "grasp": { "index": self.grasp.0, "turn_deg": deg(self.grasp.1) },
+            "beta_range_deg": self.beta_range.map(|(a, b)| [deg(a), deg(b)]),
+            "score": {
+                "distance": self.score.distance,
+                "beta_width_deg": deg(self.score.beta_width),
+                "total": self.score.total,
+            },
+            "table": {
+                "node_id": self.lookup.node_id,
+                "orient_id": self.lookup.orient_id,
+                "position_error": self.lookup.position_error,
+                "rotation_error_deg": deg(self.lookup.rotation_error),
+            },
+            "q": self.q,
+            "residual": self.residual.map(|(p, r)| json!({ "position": p, "rotation": r })),
+            "path_length": self.path_length,
+        })
+    }
+}
+
+impl Plan {
+    /// The plan as JSON: `mode`, `reason`, `elapsed_ms`, `pick`, `place`, `alternatives`, `stats`.
+    pub fn to_json(&self) -> Value {
+        json!({
+            "mode": self.mode.as_str(),
+            "reason": self.reason.as_ref().map(|r| r.to_string()),
+            "elapsed_ms": self.elapsed_ms,
+            "pick": self.pick.as_ref().map(Placement::to_json),
+            "place": self.place.as_ref().map(Placement::to_json),
+            "alternatives": self.alternatives.iter().map(|a| json!({
+                "pick": a.pick.to_json(),
+                "place": a.place.as_ref().map(Placement::to_json),
+                "total": a.total,
+            })).collect::<Vec<_>>(),
+            "stats": {
+                "grasps": self.stats.grasps,
+                "candidates": self.stats.candidates,
+                "feasible": self.stats.feasible,
+                "footprint_rejected": self.stats.footprint_rejected,
+                "arm_rejected": self.stats.arm_rejected,
+                "refinements": self.stats.refinements,
+            },
+        })
+    }
+}

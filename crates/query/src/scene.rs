@@ -1,0 +1,508 @@
+//! Scenes: the robot's start pose, the obstacles, the object with its pick and place poses and
+//! its grasp set. The TOML form is documented field by field in `docs/scene-format.md`.
+//!
+//! World frame: z up, the floor at z = 0. Lengths in metres, angles in radians; `rpy` is URDF's
+//! `R = Rz(yaw) · Ry(pitch) · Rx(roll)`.
+
+use std::path::{Path, PathBuf};
+
+use nalgebra::{Isometry3, Unit, UnitQuaternion, Vector2, Vector3};
+use serde::Deserialize;
+
+use crate::error::SceneError;
+use crate::geometry::{BasePose, Obb, xyz_rpy};
+
+/// A scene to plan in.
+#[derive(Clone, Debug)]
+pub struct Scene {
+    /// The robot's start pose.
+    pub start: BasePose,
+    /// Obstacles (tables, shelves, walls, posts).
+    pub obstacles: Vec<Obstacle>,
+    /// The object to move.
+    pub object: Object,
+    /// Where the hand may hold the object.
+    pub grasps: GraspSet,
+}
+
+/// A named obstacle.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Obstacle {
+    /// Name, used in reasons and reports.
+    pub name: String,
+    /// Shape and placement.
+    pub shape: ObstacleShape,
+}
+
+/// The solid shape of an obstacle, world frame.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum ObstacleShape {
+    /// A box turned about the world z axis.
+    Box {
+        /// Centre (m).
+        center: [f64; 3],
+        /// Full extents along the box's own x, y, z (m).
+        size: [f64; 3],
+        /// Rotation about the world z axis (rad).
+        yaw: f64,
+    },
+    /// A cylinder with a vertical axis.
+    Cylinder {
+        /// Centre (m), half-way up the axis.
+        center: [f64; 3],
+        /// Radius (m).
+        radius: f64,
+        /// Height along z (m).
+        height: f64,
+    },
+}
+
+impl ObstacleShape {
+    /// Lowest and highest z (m).
+    pub fn z_range(&self) -> (f64, f64) {
+        match *self {
+            ObstacleShape::Box { center, size, .. } => {
+                (center[2] - 0.5 * size[2], center[2] + 0.5 * size[2])
+            }
+            ObstacleShape::Cylinder { center, height, .. } => {
+                (center[2] - 0.5 * height, center[2] + 0.5 * height)
+            }
+        }
+    }
+
+    /// The box, or the smallest vertical-axis box around the cylinder (3-D checks treat a
+    /// cylinder as this box: conservative by at most `(√2 − 1) · radius` at the corners).
+    pub fn bounding_box(&self) -> Obb {
+        match *self {
+            ObstacleShape::Box { center, size, yaw } => Obb {
+                centre: Vector3::from(center),
+                rot: nalgebra::Rotation3::from_axis_angle(&Vector3::z_axis(), yaw).into_inner(),
+                half: Vector3::from(size) * 0.5,
+            },
+            ObstacleShape::Cylinder {
+                center,
+                radius,
+                height,
+            } => Obb {
+                centre: Vector3::from(center),
+                rot: nalgebra::Matrix3::identity(),
+                half: Vector3::new(radius, radius, 0.5 * height),
+            },
+        }
+    }
+
+    /// Distance (m) in the floor plane from the shape's outline to convex polygon `poly` (world
+    /// x-y); 0 when they overlap. Exact for both shapes.
+    pub fn plan_distance(&self, poly: &[Vector2<f64>]) -> f64 {
+        match *self {
+            ObstacleShape::Box { center, size, yaw } => {
+                let (s, c) = yaw.sin_cos();
+                let (hx, hy) = (0.5 * size[0], 0.5 * size[1]);
+                let corners = [(-hx, -hy), (hx, -hy), (hx, hy), (-hx, hy)].map(|(x, y)| {
+                    Vector2::new(center[0] + c * x - s * y, center[1] + s * x + c * y)
+                });
+                crate::geometry::convex_distance(poly, &corners)
+            }
+            ObstacleShape::Cylinder { center, radius, .. } => {
+                crate::geometry::polygon_disc_distance(
+                    poly,
+                    Vector2::new(center[0], center[1]),
+                    radius,
+                )
+            }
+        }
+    }
+
+    /// Distance (m) in the floor plane from point `p` to the shape's outline; 0 inside.
+    pub fn plan_point_distance(&self, p: Vector2<f64>) -> f64 {
+        match *self {
+            ObstacleShape::Box { center, size, yaw } => {
+                let (s, c) = yaw.sin_cos();
+                let d = p - Vector2::new(center[0], center[1]);
+                let local = Vector2::new(c * d.x + s * d.y, -s * d.x + c * d.y);
+                let ex = (local.x.abs() - 0.5 * size[0]).max(0.0);
+                let ey = (local.y.abs() - 0.5 * size[1]).max(0.0);
+                ex.hypot(ey)
+            }
+            ObstacleShape::Cylinder { center, radius, .. } => {
+                ((p - Vector2::new(center[0], center[1])).norm() - radius).max(0.0)
+            }
+        }
+    }
+}
+
+/// The object: a box with its frame at its centre.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Object {
+    /// Name.
+    pub name: String,
+    /// Full extents along the object's own x, y, z (m).
+    pub size: [f64; 3],
+    /// The object frame in the world where it is picked.
+    pub pick: Isometry3<f64>,
+    /// The object frame in the world where it is placed; `None` for a pick-only query.
+    pub place: Option<Isometry3<f64>>,
+}
+
+impl Object {
+    /// The object's box at `pose`.
+    pub fn obb(&self, pose: &Isometry3<f64>) -> Obb {
+        Obb::placed(
+            pose,
+            &Obb {
+                centre: Vector3::zeros(),
+                rot: nalgebra::Matrix3::identity(),
+                half: Vector3::from(self.size) * 0.5,
+            },
+        )
+    }
+}
+
+/// One grasp of the grasp set: a TCP pose in the object frame, optionally free to turn.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Grasp {
+    /// The TCP frame in the object frame.
+    pub pose: Isometry3<f64>,
+    /// An axis of the object frame (through its origin) the grasp may turn about, and the step
+    /// (rad) over a full turn; `None` for a fixed grasp.
+    pub free: Option<(Unit<Vector3<f64>>, f64)>,
+}
+
+/// A concrete grasp: one turn of one [`Grasp`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct GraspInstance {
+    /// Index into [`GraspSet::grasps`].
+    pub source: usize,
+    /// The turn about the free axis (rad); 0 for a fixed grasp.
+    pub turn: f64,
+    /// The TCP frame in the object frame.
+    pub pose: Isometry3<f64>,
+}
+
+/// The grasp set of the object.
+#[derive(Clone, Debug, PartialEq, Default)]
+pub struct GraspSet {
+    /// The grasps, in the scene's order.
+    pub grasps: Vec<Grasp>,
+}
+
+impl GraspSet {
+    /// Every concrete grasp: each fixed grasp once, each free grasp at `turn = i · step` for
+    /// `i = 0 … ⌈2π/step⌉ − 1`, turned about its axis through the object origin:
+    /// `pose(turn) = Rot(axis, turn) · pose`.
+    pub fn instances(&self) -> Vec<GraspInstance> {
+        let mut out = Vec::new();
+        for (source, g) in self.grasps.iter().enumerate() {
+            match g.free {
+                None => out.push(GraspInstance {
+                    source,
+                    turn: 0.0,
+                    pose: g.pose,
+                }),
+                Some((axis, step)) => {
+                    let n = ((std::f64::consts::TAU / step) - 1e-9).ceil().max(1.0) as usize;
+                    for i in 0..n {
+                        let turn = i as f64 * step;
+                        let rot = UnitQuaternion::from_axis_angle(&axis, turn);
+                        out.push(GraspInstance {
+                            source,
+                            turn,
+                            pose: Isometry3::from_parts(Default::default(), rot) * g.pose,
+                        });
+                    }
+                }
+            }
+        }
+        out
+    }
+}
+
+// ---- The TOML form ----------------------------------------------------------------------------
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SceneFile {
+    start: StartFile,
+    #[serde(default)]
+    obstacles: Vec<ObstacleFile>,
+    object: ObjectFile,
+    grasps: Vec<GraspFile>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct StartFile {
+    x: f64,
+    y: f64,
+    #[serde(default)]
+    yaw: f64,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ObstacleFile {
+    name: String,
+    #[serde(default)]
+    shape: Option<String>,
+    center: [f64; 3],
+    #[serde(default)]
+    size: Option<[f64; 3]>,
+    #[serde(default)]
+    yaw: Option<f64>,
+    #[serde(default)]
+    radius: Option<f64>,
+    #[serde(default)]
+    height: Option<f64>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct PoseFile {
+    xyz: [f64; 3],
+    #[serde(default)]
+    rpy: [f64; 3],
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ObjectFile {
+    name: String,
+    size: [f64; 3],
+    pick: PoseFile,
+    #[serde(default)]
+    place: Option<PoseFile>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct GraspFile {
+    #[serde(default)]
+    xyz: [f64; 3],
+    #[serde(default)]
+    rpy: [f64; 3],
+    #[serde(default)]
+    free_axis: Option<[f64; 3]>,
+    #[serde(default)]
+    step_deg: Option<f64>,
+}
+
+struct Check<'a> {
+    path: &'a Option<PathBuf>,
+}
+
+impl Check<'_> {
+    fn err(&self, field: impl Into<String>, problem: impl Into<String>) -> SceneError {
+        SceneError::Invalid {
+            path: self.path.clone(),
+            field: field.into(),
+            problem: problem.into(),
+        }
+    }
+
+    fn finite(&self, field: &str, v: &[f64]) -> Result<(), SceneError> {
+        if v.iter().all(|x| x.is_finite()) {
+            Ok(())
+        } else {
+            Err(self.err(field, "must be finite numbers"))
+        }
+    }
+
+    fn positive(&self, field: &str, v: &[f64]) -> Result<(), SceneError> {
+        self.finite(field, v)?;
+        if v.iter().all(|&x| x > 0.0) {
+            Ok(())
+        } else {
+            Err(self.err(field, "must be positive"))
+        }
+    }
+}
+
+impl Scene {
+    /// Reads and checks a scene file.
+    ///
+    /// # Errors
+    ///
+    /// [`SceneError::Io`] when the file cannot be read, [`SceneError::Parse`] for TOML syntax, a
+    /// missing or unknown field or a wrong type, [`SceneError::Invalid`] for a value out of its
+    /// range; each names the file and the field.
+    pub fn from_file(path: impl AsRef<Path>) -> Result<Scene, SceneError> {
+        let path = path.as_ref();
+        let text = std::fs::read_to_string(path).map_err(|source| SceneError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        Scene::parse(&text, Some(path.to_path_buf()))
+    }
+
+    /// Parses and checks a scene from TOML text (see [`Scene::from_file`]).
+    ///
+    /// ```
+    /// let scene = graspmap_query::Scene::from_toml_str(r#"
+    ///     [start]
+    ///     x = 0.0
+    ///     y = 0.0
+    ///     [object]
+    ///     name = "block"
+    ///     size = [0.05, 0.05, 0.12]
+    ///     pick = { xyz = [1.0, 0.0, 0.78] }
+    ///     [[grasps]]
+    ///     rpy = [3.14159265, 0.0, 0.0]
+    ///     free_axis = [0.0, 0.0, 1.0]
+    ///     step_deg = 30.0
+    /// "#).unwrap();
+    /// assert_eq!(scene.grasps.instances().len(), 12);
+    /// ```
+    ///
+    /// # Errors
+    ///
+    /// As [`Scene::from_file`], without a path.
+    pub fn from_toml_str(text: &str) -> Result<Scene, SceneError> {
+        Scene::parse(text, None)
+    }
+
+    fn parse(text: &str, path: Option<PathBuf>) -> Result<Scene, SceneError> {
+        let file: SceneFile = toml::from_str(text).map_err(|e| SceneError::Parse {
+            path: path.clone(),
+            message: e.to_string(),
+        })?;
+        let c = Check { path: &path };
+        c.finite("start", &[file.start.x, file.start.y, file.start.yaw])?;
+        let mut obstacles = Vec::new();
+        for (i, o) in file.obstacles.iter().enumerate() {
+            let f = |name: &str| format!("obstacles[{i}].{name}");
+            if o.name.trim().is_empty() {
+                return Err(c.err(f("name"), "must not be empty"));
+            }
+            c.finite(&f("center"), &o.center)?;
+            let shape = match o.shape.as_deref().unwrap_or("box") {
+                "box" => {
+                    if o.radius.is_some() || o.height.is_some() {
+                        return Err(c.err(
+                            f("radius"),
+                            "radius and height belong to shape = \"cylinder\"; a box has size",
+                        ));
+                    }
+                    let size = o
+                        .size
+                        .ok_or_else(|| c.err(f("size"), "missing (a box needs size)"))?;
+                    c.positive(&f("size"), &size)?;
+                    let yaw = o.yaw.unwrap_or(0.0);
+                    c.finite(&f("yaw"), &[yaw])?;
+                    ObstacleShape::Box {
+                        center: o.center,
+                        size,
+                        yaw,
+                    }
+                }
+                "cylinder" => {
+                    if o.size.is_some() || o.yaw.is_some() {
+                        return Err(c.err(
+                            f("size"),
+                            "size and yaw belong to shape = \"box\"; a cylinder has radius and height",
+                        ));
+                    }
+                    let radius = o
+                        .radius
+                        .ok_or_else(|| c.err(f("radius"), "missing (a cylinder needs radius)"))?;
+                    let height = o
+                        .height
+                        .ok_or_else(|| c.err(f("height"), "missing (a cylinder needs height)"))?;
+                    c.positive(&f("radius"), &[radius])?;
+                    c.positive(&f("height"), &[height])?;
+                    ObstacleShape::Cylinder {
+                        center: o.center,
+                        radius,
+                        height,
+                    }
+                }
+                other => {
+                    return Err(c.err(
+                        f("shape"),
+                        format!("unknown shape {other:?}; expected \"box\" or \"cylinder\""),
+                    ));
+                }
+            };
+            if file.obstacles[..i].iter().any(|p| p.name == o.name) {
+                return Err(c.err(f("name"), format!("duplicate obstacle name {:?}", o.name)));
+            }
+            obstacles.push(Obstacle {
+                name: o.name.clone(),
+                shape,
+            });
+        }
+        let ob = &file.object;
+        if ob.name.trim().is_empty() {
+            return Err(c.err("object.name", "must not be empty"));
+        }
+        c.positive("object.size", &ob.size)?;
+        c.finite("object.pick.xyz", &ob.pick.xyz)?;
+        c.finite("object.pick.rpy", &ob.pick.rpy)?;
+        if let Some(p) = &ob.place {
+            c.finite("object.place.xyz", &p.xyz)?;
+            c.finite("object.place.rpy", &p.rpy)?;
+        }
+        if file.grasps.is_empty() {
+            return Err(c.err(
+                "grasps",
+                "the grasp set is empty: give at least one [[grasps]]",
+            ));
+        }
+        let mut grasps = Vec::new();
+        for (i, g) in file.grasps.iter().enumerate() {
+            let f = |name: &str| format!("grasps[{i}].{name}");
+            c.finite(&f("xyz"), &g.xyz)?;
+            c.finite(&f("rpy"), &g.rpy)?;
+            let free = match (g.free_axis, g.step_deg) {
+                (None, None) => None,
+                (None, Some(_)) => {
+                    return Err(c.err(f("step_deg"), "given without free_axis"));
+                }
+                (Some(axis), step) => {
+                    c.finite(&f("free_axis"), &axis)?;
+                    let v = Vector3::from(axis);
+                    if v.norm() < 1e-9 {
+                        return Err(c.err(f("free_axis"), "must not be the zero vector"));
+                    }
+                    let step = step.unwrap_or(10.0);
+                    if !(step.is_finite() && step > 0.0 && step <= 360.0) {
+                        return Err(c.err(f("step_deg"), "must be in (0, 360]"));
+                    }
+                    Some((Unit::new_normalize(v), step.to_radians()))
+                }
+            };
+            grasps.push(Grasp {
+                pose: xyz_rpy(g.xyz, g.rpy),
+                free,
+            });
+        }
+        Ok(Scene {
+            start: BasePose::new(file.start.x, file.start.y, file.start.yaw),
+            obstacles,
+            object: Object {
+                name: ob.name.clone(),
+                size: ob.size,
+                pick: xyz_rpy(ob.pick.xyz, ob.pick.rpy),
+                place: ob.place.as_ref().map(|p| xyz_rpy(p.xyz, p.rpy)),
+            },
+            grasps: GraspSet { grasps },
+        })
+    }
+
+    /// The obstacle the object rests on at `pose`: the highest obstacle whose top lies within
+    /// `tolerance` (m) of the object's lowest point and whose outline contains the object's
+    /// centre in the floor plane. `None` when the object stands on the floor or floats.
+    pub fn support_of(&self, pose: &Isometry3<f64>, tolerance: f64) -> Option<usize> {
+        let bottom = self.object.obb(pose).lowest_z();
+        let c = Vector2::new(pose.translation.x, pose.translation.y);
+        let mut best: Option<(usize, f64)> = None;
+        for (i, o) in self.obstacles.iter().enumerate() {
+            let (_, top) = o.shape.z_range();
+            if (top - bottom).abs() <= tolerance && o.shape.plan_point_distance(c) == 0.0 {
+                if best.is_none_or(|(_, t)| top > t) {
+                    best = Some((i, top));
+                }
+            }
+        }
+        best.map(|(i, _)| i)
+    }
+}
