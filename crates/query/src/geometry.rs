@@ -272,33 +272,72 @@ mod unit {
         assert_eq!(polygon_disc_distance(&a, Vector2::new(0.2, 0.1), 0.1), 0.0);
     }
 
+    fn inside(b: &Obb, p: Vector3<f64>) -> bool {
+        let l = b.rot.transpose() * (p - b.centre);
+        (0..3).all(|i| l[i].abs() <= b.half[i])
+    }
+
     #[test]
-    fn box_overlap_finds_edge_edge_separation() {
+    fn box_overlap_agrees_with_point_sampling() {
+        // Seeded boxes; a point of one box inside the other proves overlap, so the separating
+        // axis test must then report a depth. Near-touching pairs are common at these sizes.
+        let mut s = 1u64;
+        let mut rnd = || {
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (s >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut overlapping = 0;
+        for _ in 0..300 {
+            let mut random_box = |spread: f64| Obb {
+                centre: Vector3::new(rnd(), rnd(), rnd()) * spread,
+                rot: Rotation3::from_euler_angles(rnd() * 6.3, rnd() * 6.3, rnd() * 6.3)
+                    .into_inner(),
+                half: Vector3::new(0.1 + rnd() * 0.4, 0.05 + rnd() * 0.3, 0.1 + rnd() * 0.2),
+            };
+            let a = random_box(1.0);
+            let b = random_box(1.0);
+            let n = 8;
+            let mut hit = false;
+            for i in 0..=n {
+                for j in 0..=n {
+                    for k in 0..=n {
+                        let f = |t: usize| 2.0 * t as f64 / n as f64 - 1.0;
+                        let l = Vector3::new(f(i) * a.half.x, f(j) * a.half.y, f(k) * a.half.z);
+                        hit |= inside(&b, a.centre + a.rot * l);
+                    }
+                }
+            }
+            if hit {
+                overlapping += 1;
+                assert!(a.penetration(&b).is_some(), "{a:?} {b:?}");
+            }
+        }
+        assert!(overlapping > 30, "{overlapping}");
         let unit = Obb {
             centre: Vector3::zeros(),
             rot: Matrix3::identity(),
             half: Vector3::new(0.5, 0.5, 0.5),
         };
-        // Turned 45° about z and about x: separated only along an edge-edge axis when far enough.
-        let r = (Rotation3::from_axis_angle(&Vector3::z_axis(), std::f64::consts::FRAC_PI_4)
-            * Rotation3::from_axis_angle(&Vector3::x_axis(), std::f64::consts::FRAC_PI_4))
-        .into_inner();
-        let near = Obb {
-            centre: Vector3::new(1.0, 1.0, 0.0),
-            rot: r,
-            half: unit.half,
-        };
-        assert!(unit.penetration(&near).is_some());
-        let far = Obb {
-            centre: Vector3::new(1.3, 1.3, 0.0),
-            ..near
-        };
-        assert!(unit.penetration(&far).is_none());
         let shifted = Obb {
             centre: Vector3::new(0.9, 0.0, 0.0),
             ..unit
         };
         assert!((unit.penetration(&shifted).unwrap() - 0.1).abs() < 1e-12);
+        // Edge against edge: B turned 45° about z and x sits off A's corner edge; the face axes
+        // overlap but an edge-edge axis separates them.
+        let r = (Rotation3::from_axis_angle(&Vector3::z_axis(), std::f64::consts::FRAC_PI_4)
+            * Rotation3::from_axis_angle(&Vector3::y_axis(), std::f64::consts::FRAC_PI_4))
+        .into_inner();
+        let edge = Obb {
+            centre: Vector3::new(1.1, 1.1, 0.0),
+            rot: r,
+            half: Vector3::new(0.5, 0.5, 0.5),
+        };
+        let gap = 1.1 * std::f64::consts::SQRT_2 - 0.5f64.hypot(0.5) - 0.5;
+        assert!(gap > 0.0);
+        assert!(unit.penetration(&edge).is_none());
     }
 
     #[test]

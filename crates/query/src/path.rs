@@ -227,10 +227,13 @@ mod unit {
         let a = grid.cell(Vector2::new(0.55, 0.55)).unwrap();
         let b = grid.cell(Vector2::new(1.55, 0.55)).unwrap();
         let f = grid.distances_from(a);
-        let straight = 1.0;
-        assert!(f.get(b).is_finite());
-        // Around the wall: up to y = 1.5 and back down, at least 2 · 0.95 + 1.0.
-        assert!(f.get(b) > straight + 1.8, "{}", f.get(b));
+        // The shortest way round passes the wall's end at (1.0, 1.5): 2 · |(0.45, 0.95)| = 2.102
+        // m; an 8-connected path is at most 8.3% longer than the straight line it follows, plus
+        // four cells of slack: the blocked cells are wider than the wall and paths do not cut
+        // their corners.
+        let around = 2.0 * 0.45f64.hypot(0.95);
+        let d = f.get(b);
+        assert!(d >= around - 1e-9 && d <= around * 1.083 + 0.4, "{d}");
         let blocked = DriveGrid::new(
             Vector2::new(0.0, 0.0),
             Vector2::new(3.0, 3.0),

@@ -1,1 +1,627 @@
+//! End-to-end tests of the query against the committed reference table of `robots/mobile-ur5`.
+//!
+//! Every pose a test gets back is re-verified without the search's own code: the hand pose in
+//! the arm base frame is recomputed from the base pose, the mount in `robot.toml` and the scene's
+//! object pose and grasp; the table row the answer names is read with the table reader and must
+//! be reachable, with its target (turned about z onto the hand's pan, the table's symmetry) within
+//! the look-up tolerance of that hand pose; the refined `q` goes through the kinematics crate's
+//! forward kinematics and must reproduce the hand pose within 1e-4 m and 1e-3 rad, within limits;
+//! and points sampled over the grown footprint must lie outside every obstacle's outline.
 
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+
+use graspmap_kinematics::{Robot, forward_kinematics};
+use graspmap_query::{
+    BasePose, MobileRobot, Mode, ObstacleShape, Placement, Plan, Planner, QueryOptions, Reason,
+    Scene, Symmetry, TableIndex,
+};
+use graspmap_table::{GraspRow, TableReader};
+use nalgebra::{Isometry3, Rotation3, Vector2, Vector3};
+
+fn repo() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+fn reference_table() -> PathBuf {
+    let dir = repo().join("tables/reference/mobile-ur5");
+    let mut tables: Vec<PathBuf> = std::fs::read_dir(&dir)
+        .expect("tables/reference/mobile-ur5 exists")
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.join("manifest.json").is_file())
+        .collect();
+    assert_eq!(tables.len(), 1, "one reference table in {}", dir.display());
+    tables.pop().unwrap()
+}
+
+struct Fixture {
+    robot: MobileRobot,
+    index: TableIndex,
+    rows: HashMap<(u32, u32), GraspRow>,
+}
+
+fn fixture() -> &'static Fixture {
+    static F: std::sync::OnceLock<Fixture> = std::sync::OnceLock::new();
+    F.get_or_init(|| {
+        let robot = MobileRobot::from_dir(repo().join("robots/mobile-ur5")).expect("robot loads");
+        let table = reference_table();
+        let index = TableIndex::load(&table, Symmetry::detect(&robot.kinematics.arm))
+            .expect("reference table loads");
+        let rows = TableReader::open(&table)
+            .unwrap()
+            .grasps()
+            .map(|r| r.unwrap())
+            .map(|r| ((r.node_id, r.orient_id), r))
+            .collect();
+        Fixture { robot, index, rows }
+    })
+}
+
+fn planner(opts: QueryOptions) -> Planner<'static> {
+    let f = fixture();
+    Planner::new(&f.index, &f.robot, opts).expect("planner")
+}
+
+fn scene(name: &str) -> Scene {
+    Scene::from_file(repo().join("docs/examples").join(name)).expect("example scene parses")
+}
+
+/// The hand pose in the arm base frame, recomputed from the base pose, the robot.toml mount and
+/// the scene's object and grasps.
+fn recomputed_hand(scene: &Scene, p: &Placement) -> Isometry3<f64> {
+    let kin = Robot::from_dir(repo().join("robots/mobile-ur5")).unwrap();
+    let mount = kin.config.mobile.as_ref().unwrap().mount;
+    let mount = Isometry3::from_parts(
+        Vector3::from(mount.xyz).into(),
+        nalgebra::UnitQuaternion::from_euler_angles(mount.rpy[0], mount.rpy[1], mount.rpy[2]),
+    );
+    let base = Isometry3::from_parts(
+        Vector3::new(p.base.x, p.base.y, 0.0).into(),
+        nalgebra::UnitQuaternion::from_euler_angles(0.0, 0.0, p.base.yaw),
+    );
+    let object = match p.phase {
+        graspmap_query::Phase::Pick => scene.object.pick,
+        graspmap_query::Phase::Place => scene.object.place.unwrap(),
+    };
+    let g = &scene.grasps.grasps[p.grasp.0];
+    let grasp = match g.free {
+        Some((axis, _)) => {
+            Isometry3::from_parts(
+                Default::default(),
+                nalgebra::UnitQuaternion::from_axis_angle(&axis, p.grasp.1),
+            ) * g.pose
+        }
+        None => g.pose,
+    };
+    (base * mount).inverse() * object * grasp
+}
+
+fn inside_outline(shape: &ObstacleShape, p: Vector2<f64>) -> bool {
+    match *shape {
+        ObstacleShape::Box { center, size, yaw } => {
+            let d = p - Vector2::new(center[0], center[1]);
+            let (s, c) = yaw.sin_cos();
+            let l = Vector2::new(c * d.x + s * d.y, -s * d.x + c * d.y);
+            l.x.abs() <= 0.5 * size[0] && l.y.abs() <= 0.5 * size[1]
+        }
+        ObstacleShape::Cylinder { center, radius, .. } => {
+            (p - Vector2::new(center[0], center[1])).norm() <= radius
+        }
+    }
+}
+
+/// The rotation angle (rad) between two rotations, robust at 0 (atan2 of the quaternion parts).
+fn angle_between(a: &Rotation3<f64>, b: &Rotation3<f64>) -> f64 {
+    let q = nalgebra::UnitQuaternion::from_rotation_matrix(&(a.inverse() * b));
+    2.0 * q.imag().norm().atan2(q.scalar().abs())
+}
+
+/// Re-verifies one returned pose (see the module doc).
+fn verify(scene: &Scene, planner: &Planner<'_>, p: &Placement) {
+    let f = fixture();
+    let hand = recomputed_hand(scene, p);
+    let err = (hand.translation.vector - p.hand_in_arm_base.translation.vector).norm();
+    assert!(err < 1e-9, "reported hand_in_arm_base is off by {err} m");
+    // The table row named by the answer is reachable and close to the hand pose.
+    let row = &f.rows[&(p.lookup.node_id, p.lookup.orient_id)];
+    assert!(
+        row.reachable(),
+        "row {:?} is not reachable",
+        (row.node_id, row.orient_id)
+    );
+    let pan = |v: &Vector3<f64>| v.y.atan2(v.x);
+    let h = hand.translation.vector;
+    let row_pos = Vector3::from(row.position);
+    let turn = Rotation3::from_axis_angle(&Vector3::z_axis(), pan(&h) - pan(&row_pos));
+    let tol = planner.tolerance();
+    let pos_err = (turn * row_pos - h).norm();
+    assert!(
+        pos_err <= tol.position + 1e-9,
+        "position {pos_err} > {}",
+        tol.position
+    );
+    let q = row.rotation;
+    let row_rot =
+        nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(q.w, q.x, q.y, q.z));
+    let rot_err = angle_between(
+        &(turn * row_rot.to_rotation_matrix()),
+        &hand.rotation.to_rotation_matrix(),
+    );
+    assert!(
+        rot_err <= tol.rotation + 1e-9,
+        "rotation {rot_err} > {}",
+        tol.rotation
+    );
+    // Refined joints reproduce the hand pose.
+    if let Some(qv) = &p.q {
+        let model = &f.robot.kinematics.arm;
+        assert!(
+            model.within_limits(qv, 1e-9),
+            "q outside the limits: {qv:?}"
+        );
+        let mut data = model.new_data();
+        let tcp = *forward_kinematics(model, &mut data, qv);
+        let dp = (tcp.pos - h).norm();
+        let dr = angle_between(
+            &Rotation3::from_matrix_unchecked(tcp.rot),
+            &hand.rotation.to_rotation_matrix(),
+        );
+        assert!(
+            dp < 1e-4 && dr < 1e-3,
+            "FK(q) misses the hand by {dp} m, {dr} rad"
+        );
+    }
+    // The footprint, grown by the margin, clears every obstacle below the base top.
+    let margin = planner.options().footprint_margin;
+    let fp = &f.robot.footprint;
+    let (mut lo, mut hi) = (
+        Vector2::repeat(f64::INFINITY),
+        Vector2::repeat(f64::NEG_INFINITY),
+    );
+    for v in fp {
+        lo = lo.inf(v);
+        hi = hi.sup(v);
+    }
+    let (s, c) = p.base.yaw.sin_cos();
+    let n = 24;
+    for i in 0..=n {
+        for j in 0..=n {
+            let l = Vector2::new(
+                lo.x - margin + (hi.x - lo.x + 2.0 * margin) * i as f64 / n as f64,
+                lo.y - margin + (hi.y - lo.y + 2.0 * margin) * j as f64 / n as f64,
+            );
+            // Keep points within the margin of the (rectangular) footprint's outline.
+            let w = Vector2::new(p.base.x + c * l.x - s * l.y, p.base.y + s * l.x + c * l.y);
+            for o in &scene.obstacles {
+                if o.shape.z_range().0 < f.robot.base_height {
+                    assert!(
+                        !inside_outline(&o.shape, w),
+                        "footprint point {w:?} of base {:?} lies in {}",
+                        p.base,
+                        o.name
+                    );
+                }
+            }
+        }
+    }
+}
+
+fn verify_plan(scene: &Scene, planner: &Planner<'_>, plan: &Plan) {
+    for p in plan.pick.iter().chain(&plan.place) {
+        verify(scene, planner, p);
+    }
+    for a in &plan.alternatives {
+        verify(scene, planner, &a.pick);
+        if let Some(p) = &a.place {
+            verify(scene, planner, p);
+        }
+    }
+}
+
+#[test]
+fn reference_table_matches_the_robot_files() {
+    let source =
+        graspmap_table_gen::RobotSource::from_dir(&repo().join("robots/mobile-ur5")).unwrap();
+    let sampling =
+        graspmap_table_gen::presets::resolve(&source, "coarse", &Default::default()).unwrap();
+    let job = graspmap_table_gen::Job {
+        robot: source,
+        sampling,
+        solver: graspmap_table_gen::SolverSettings::default(),
+        out: repo().join("tables/reference"),
+        threads: 1,
+        shard: graspmap_table::Shard::UNSHARDED,
+        resume: false,
+        force: false,
+        wave_nodes: 64,
+        stop_after_waves: None,
+    };
+    let expected = job.table_dir().unwrap();
+    assert_eq!(
+        expected.file_name(),
+        reference_table().file_name(),
+        "tables/reference is stale: regenerate it (tables/README.md)"
+    );
+}
+
+#[test]
+fn two_tables_close_together_give_one_common_pose() {
+    let planner = planner(QueryOptions {
+        top_k: 3,
+        ..QueryOptions::default()
+    });
+    let scene = scene("two-tables.toml");
+    let plan = planner.plan(&scene);
+    assert_eq!(plan.mode, Mode::Single, "{:?}", plan.reason);
+    let (pick, place) = (plan.pick.as_ref().unwrap(), plan.place.as_ref().unwrap());
+    assert_eq!(pick.base, place.base, "a common pose is one base pose");
+    assert_eq!(pick.grasp, place.grasp, "with a common grasp");
+    assert!(pick.q.is_some() && place.q.is_some());
+    verify_plan(&scene, &planner, &plan);
+}
+
+#[test]
+fn far_table_gives_two_poses_and_rejects_colliding_ones() {
+    let planner = planner(QueryOptions {
+        top_k: 2,
+        ..QueryOptions::default()
+    });
+    let scene = scene("far-table.toml");
+    let plan = planner.plan(&scene);
+    assert_eq!(plan.mode, Mode::Two, "{:?}", plan.reason);
+    assert!(matches!(plan.reason, Some(Reason::TooFarForOnePose { .. })));
+    let (pick, place) = (plan.pick.as_ref().unwrap(), plan.place.as_ref().unwrap());
+    assert_eq!(pick.grasp, place.grasp, "no re-grasp while driving");
+    assert!(pick.base.distance(&place.base) > 1.0);
+    assert!(
+        plan.stats.footprint_rejected > 0,
+        "candidates inside the wall must be rejected"
+    );
+    // The drive around the wall is longer than the straight line.
+    let drive = pick.path_length.unwrap();
+    assert!(drive >= pick.base.distance(&scene.start) - 1e-9);
+    assert!(place.path_length.unwrap() >= pick.base.distance(&place.base) - 1e-9);
+    verify_plan(&scene, &planner, &plan);
+}
+
+#[test]
+fn out_of_reach_says_so() {
+    let plan = planner(QueryOptions::default()).plan(&scene("high-shelf.toml"));
+    assert_eq!(plan.mode, Mode::None);
+    assert!(
+        matches!(plan.reason, Some(Reason::OutOfReachAtHeight { .. })),
+        "{:?}",
+        plan.reason
+    );
+    assert!(plan.pick.is_none() && plan.place.is_none());
+}
+
+const BLOCK_ON_TABLE: &str = r#"
+[start]
+x = 0.0
+y = 0.0
+[[obstacles]]
+name = "table"
+center = [1.5, 0.0, 0.36]
+size = [0.8, 0.8, 0.72]
+[object]
+name = "block"
+size = [0.05, 0.05, 0.12]
+pick = { xyz = [1.2, 0.0, 0.78] }
+[[grasps]]
+rpy = [3.14159265, 0.0, 0.0]
+free_axis = [0.0, 0.0, 1.0]
+step_deg = 10.0
+"#;
+
+#[test]
+fn pick_only_scene_returns_a_verified_pose() {
+    let planner = planner(QueryOptions {
+        top_k: 4,
+        ..QueryOptions::default()
+    });
+    let scene = Scene::from_toml_str(BLOCK_ON_TABLE).unwrap();
+    let plan = planner.plan(&scene);
+    assert_eq!(plan.mode, Mode::Single, "{:?}", plan.reason);
+    assert!(plan.place.is_none());
+    assert!(!plan.alternatives.is_empty());
+    let totals: Vec<f64> = std::iter::once(plan.pick.as_ref().unwrap().score.total)
+        .chain(plan.alternatives.iter().map(|a| a.total))
+        .collect();
+    assert!(
+        totals.windows(2).all(|w| w[0] <= w[1]),
+        "ranked: {totals:?}"
+    );
+    verify_plan(&scene, &planner, &plan);
+}
+
+#[test]
+fn gripper_inside_a_closed_box_is_reported() {
+    // The block sits in a closed cabinet: every gripper pose hits it.
+    let text = BLOCK_ON_TABLE.replace(
+        "[object]",
+        "[[obstacles]]\nname = \"cabinet_lid\"\ncenter = [1.2, 0.0, 0.9]\nsize = [0.4, 0.4, 0.05]\n[object]",
+    );
+    let plan = planner(QueryOptions::default()).plan(&Scene::from_toml_str(&text).unwrap());
+    assert_eq!(plan.mode, Mode::None);
+    match plan.reason {
+        Some(Reason::GripperCollides { obstacle, .. }) => assert_eq!(obstacle, "cabinet_lid"),
+        other => panic!("{other:?}"),
+    }
+}
+
+#[test]
+fn a_walled_in_start_has_no_path() {
+    // Four walls around the start.
+    let mut text = BLOCK_ON_TABLE.to_string();
+    for (name, c, s) in [
+        ("w_n", [0.0, 0.8], [1.8, 0.1]),
+        ("w_s", [0.0, -0.8], [1.8, 0.1]),
+        ("w_e", [0.8, 0.0], [0.1, 1.8]),
+        ("w_w", [-0.8, 0.0], [0.1, 1.8]),
+    ] {
+        text = text.replace(
+            "[object]",
+            &format!(
+                "[[obstacles]]\nname = \"{name}\"\ncenter = [{}, {}, 0.5]\nsize = [{}, {}, 1.0]\n[object]",
+                c[0], c[1], s[0], s[1]
+            ),
+        );
+    }
+    let plan = planner(QueryOptions::default()).plan(&Scene::from_toml_str(&text).unwrap());
+    assert_eq!(plan.mode, Mode::None);
+    match plan.reason {
+        Some(Reason::EveryCandidateRejected { unreachable, .. }) => assert!(unreachable > 0),
+        other => panic!("{other:?}"),
+    }
+}
+
+#[test]
+fn without_refinement_there_is_no_q_and_the_table_still_holds() {
+    let planner = planner(QueryOptions {
+        refine: false,
+        ..QueryOptions::default()
+    });
+    let scene = scene("two-tables.toml");
+    let plan = planner.plan(&scene);
+    assert_ne!(plan.mode, Mode::None);
+    assert!(plan.pick.as_ref().unwrap().q.is_none());
+    verify_plan(&scene, &planner, &plan);
+}
+
+/// A small deterministic generator for the randomized scenes.
+struct Lcg(u64);
+
+impl Lcg {
+    fn next(&mut self) -> f64 {
+        self.0 = self
+            .0
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (self.0 >> 11) as f64 / (1u64 << 53) as f64
+    }
+    fn range(&mut self, a: f64, b: f64) -> f64 {
+        a + (b - a) * self.next()
+    }
+}
+
+#[test]
+fn randomized_scenes_return_only_verified_poses() {
+    let planner = planner(QueryOptions::default());
+    let mut rng = Lcg(7);
+    let (mut found, mut none) = (0, 0);
+    for _ in 0..24 {
+        let (tx, ty) = (rng.range(-2.0, 2.0), rng.range(-2.0, 2.0));
+        let th = rng.range(0.4, 0.9);
+        let (px, py) = (rng.range(-2.0, 2.0), rng.range(-2.0, 2.0));
+        let ph = rng.range(0.3, 0.9);
+        let text = format!(
+            r#"
+[start]
+x = 0.0
+y = 0.0
+yaw = {yaw}
+[[obstacles]]
+name = "pick_table"
+center = [{tx}, {ty}, {hz}]
+size = [0.6, 0.6, {th}]
+yaw = {tyaw}
+[[obstacles]]
+name = "place_table"
+center = [{px}, {py}, {pz}]
+size = [0.5, 0.7, {ph}]
+[object]
+name = "block"
+size = [0.05, 0.05, 0.12]
+pick = {{ xyz = [{ox}, {oy}, {oz}] }}
+place = {{ xyz = [{qx}, {qy}, {qz}], rpy = [0.0, 0.0, {qyaw}] }}
+[[grasps]]
+rpy = [3.14159265, 0.0, 0.0]
+free_axis = [0.0, 0.0, 1.0]
+step_deg = 15.0
+"#,
+            yaw = rng.range(-3.0, 3.0),
+            hz = th / 2.0,
+            tyaw = rng.range(-1.0, 1.0),
+            pz = ph / 2.0,
+            ox = tx + rng.range(-0.1, 0.1),
+            oy = ty + rng.range(-0.1, 0.1),
+            oz = th + 0.06,
+            qx = px + rng.range(-0.1, 0.1),
+            qy = py + rng.range(-0.1, 0.1),
+            qz = ph + 0.06,
+            qyaw = rng.range(-3.0, 3.0),
+        );
+        let scene = Scene::from_toml_str(&text).unwrap();
+        let plan = planner.plan(&scene);
+        if plan.mode == Mode::None {
+            none += 1;
+            assert!(plan.reason.is_some());
+            continue;
+        }
+        found += 1;
+        verify_plan(&scene, &planner, &plan);
+        // The start pose is not inside an obstacle here, so the path from it is finite.
+        assert!(plan.pick.as_ref().unwrap().path_length.unwrap().is_finite());
+        let _ = BasePose::new(0.0, 0.0, 0.0);
+    }
+    println!("randomized scenes: {found} with a plan, {none} without");
+    assert!(found >= 12, "only {found} of 24 random scenes found a plan");
+}
+
+#[test]
+fn bad_scenes_name_the_field() {
+    let cases: [(&str, &str); 6] = [
+        ("[start]\nx = 0.0\ny = 0.0\nz = 1.0\n", "z"),
+        (
+            &BLOCK_ON_TABLE.replace("size = [0.8, 0.8, 0.72]", "size = [0.8, -0.8, 0.72]"),
+            "obstacles[0].size",
+        ),
+        (
+            &BLOCK_ON_TABLE.replace("step_deg = 10.0", "step_deg = 0.0"),
+            "grasps[0].step_deg",
+        ),
+        (
+            &BLOCK_ON_TABLE.replace("free_axis = [0.0, 0.0, 1.0]", "free_axis = [0.0, 0.0, 0.0]"),
+            "grasps[0].free_axis",
+        ),
+        (
+            &BLOCK_ON_TABLE.replace("name = \"table\"", "name = \"table\"\nshape = \"cone\""),
+            "obstacles[0].shape",
+        ),
+        (
+            &BLOCK_ON_TABLE.replace("pick = { xyz = [1.2, 0.0, 0.78] }", ""),
+            "pick",
+        ),
+    ];
+    for (text, field) in cases {
+        let err = Scene::from_toml_str(text).expect_err(field).to_string();
+        assert!(err.contains(field), "error {err:?} does not name {field}");
+    }
+}
+
+#[cfg(feature = "cli")]
+mod cli {
+    use super::*;
+    use std::process::Command;
+
+    fn base_pose(args: &[&str]) -> std::process::Output {
+        Command::new(env!("CARGO_BIN_EXE_base-pose"))
+            .current_dir(repo())
+            .args(args)
+            .output()
+            .unwrap()
+    }
+
+    #[test]
+    fn json_output_has_the_documented_fields() {
+        let table = reference_table();
+        let o = base_pose(&[
+            "--table",
+            table.to_str().unwrap(),
+            "--robot",
+            "robots/mobile-ur5",
+            "--scene",
+            "docs/examples/far-table.toml",
+            "--top",
+            "2",
+            "--json",
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        assert_eq!(v["mode"], "two");
+        assert!(v["reason"].is_string());
+        assert!(v["elapsed_ms"].as_f64().unwrap() > 0.0);
+        for phase in ["pick", "place"] {
+            let p = &v[phase];
+            for key in ["x", "y", "yaw"] {
+                assert!(p["base"][key].is_f64(), "{phase}.base.{key}");
+            }
+            for key in ["arm_base_in_world", "hand_in_world", "hand_in_arm_base"] {
+                let m = p[key].as_array().unwrap();
+                assert_eq!(m.len(), 4);
+                assert_eq!(
+                    m[3],
+                    serde_json::json!([0.0, 0.0, 0.0, 1.0]),
+                    "{phase}.{key}"
+                );
+            }
+            assert_eq!(p["q"].as_array().unwrap().len(), 6);
+            assert_eq!(p["beta_range_deg"].as_array().unwrap().len(), 2);
+            assert!(p["grasp"]["index"].is_u64());
+            assert!(p["score"]["total"].is_f64());
+        }
+        assert_eq!(v["alternatives"].as_array().unwrap().len(), 1);
+    }
+
+    #[test]
+    fn exit_codes_and_errors() {
+        let table = reference_table();
+        let t = table.to_str().unwrap();
+        let none = base_pose(&[
+            "--table",
+            t,
+            "--robot",
+            "robots/mobile-ur5",
+            "--scene",
+            "docs/examples/high-shelf.toml",
+        ]);
+        assert_eq!(none.status.code(), Some(1));
+        assert!(String::from_utf8_lossy(&none.stdout).contains("out of reach"));
+        // The robot's directory holding one table is accepted as --table.
+        let ok = base_pose(&[
+            "--table",
+            "tables/reference/mobile-ur5",
+            "--robot",
+            "robots/mobile-ur5",
+            "--scene",
+            "docs/examples/two-tables.toml",
+            "--no-refine",
+        ]);
+        assert_eq!(
+            ok.status.code(),
+            Some(0),
+            "{}",
+            String::from_utf8_lossy(&ok.stderr)
+        );
+        let dir = tempfile::tempdir().unwrap();
+        let bad = dir.path().join("bad.toml");
+        std::fs::write(&bad, "[start]\nx = 0.0\ny = 0.0\n[object]\nname = \"b\"\nsize = [0.1, 0.1, 0.1]\npick = { xyz = [1.0, 0.0, 0.5] }\ngrasps = []\n").unwrap();
+        let o = base_pose(&[
+            "--table",
+            t,
+            "--robot",
+            "robots/mobile-ur5",
+            "--scene",
+            bad.to_str().unwrap(),
+        ]);
+        assert_eq!(o.status.code(), Some(2));
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(err.contains("bad.toml") && err.contains("grasps"), "{err}");
+        // A table of another robot.
+        let o = base_pose(&[
+            "--table",
+            t,
+            "--robot",
+            "robots/ur5",
+            "--scene",
+            "docs/examples/two-tables.toml",
+        ]);
+        assert_eq!(o.status.code(), Some(2));
+        assert!(
+            String::from_utf8_lossy(&o.stderr).contains("mobile"),
+            "{}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        let o = base_pose(&[
+            "--table",
+            "no/such/dir",
+            "--robot",
+            "robots/mobile-ur5",
+            "--scene",
+            "docs/examples/two-tables.toml",
+        ]);
+        assert_eq!(o.status.code(), Some(2));
+        assert!(String::from_utf8_lossy(&o.stderr).contains("no/such/dir"));
+    }
+}
