@@ -1,16 +1,20 @@
 #!/usr/bin/env bash
-# Every test of the project: the Rust workspace, then the Python interop tests
-# (Polars, pandas, pyarrow, DuckDB, pinned in tests/requirements.txt and
+# Every test of the project: the Rust workspace, the query CLI, then the Python
+# interop, analysis and README tests (Polars, pandas, pyarrow, DuckDB, matplotlib, pinned in tests/requirements.txt and
 # installed into a virtual environment under target/).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
 cargo test --workspace
+# The query crate's CLI tests (the `base-pose` binary needs the `cli` feature).
+cargo test -p graspmap-query --features cli --test tests
 
 venv="$PWD/target/py-venv"
 if [ ! -x "$venv/bin/python" ]; then
     python3 -m venv "$venv"
 fi
 "$venv/bin/pip" install -q --disable-pip-version-check -r tests/requirements.txt
-cargo build -q -p graspmap-table-gen --bin table-gen
+# The binaries the Python tests run (test_readme.py runs the README's commands with them).
+cargo build -q -p graspmap-table-gen -p graspmap-validator --bins
+cargo build -q -p graspmap-query --features cli --bin base-pose
 TABLE_GEN="$PWD/target/debug/table-gen" "$venv/bin/python" -m pytest -q tests/python

@@ -1,1 +1,188 @@
-fn main() {}
+//! Query benchmarks on the `paper`-preset table of `robots/mobile-ur5` (the UR5 arm of the
+//! mobile manipulator; about 1.37 million rows).
+//!
+//! `cargo bench -p graspmap-query --bench query`
+//!
+//! The table is generated into `target/bench-tables/` on first use (a release `table-gen` run,
+//! about two minutes on two cores). Scenes are seeded and randomized: a pick table and a place
+//! table of random size, height and yaw, with the block at a random spot on each; "single" scenes
+//! put the tables side by side (the paper's first simulation), "two" scenes put them 2.5–3.5 m
+//! apart (the second). Each benchmark iteration plans the next scene of its set, so the median is
+//! over many scenes.
+
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use graspmap_query::{MobileRobot, Mode, Planner, QueryOptions, Scene, Symmetry, TableIndex};
+
+fn repo() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+fn paper_table() -> PathBuf {
+    let out = repo().join("target/bench-tables");
+    let source = graspmap_table_gen::RobotSource::from_dir(&repo().join("robots/mobile-ur5"))
+        .expect("robot");
+    let sampling = graspmap_table_gen::presets::resolve(&source, "paper", &Default::default())
+        .expect("preset");
+    let job = graspmap_table_gen::Job {
+        robot: source,
+        sampling,
+        solver: graspmap_table_gen::SolverSettings::default(),
+        out,
+        threads: 0,
+        shard: graspmap_table::Shard::UNSHARDED,
+        resume: true,
+        force: false,
+        wave_nodes: 64,
+        stop_after_waves: None,
+    };
+    let dir = job.table_dir().expect("table dir");
+    if !dir.join("manifest.json").is_file() {
+        eprintln!("generating {} (once)", dir.display());
+        graspmap_table_gen::run(&job, &|_| {}).expect("table-gen");
+    }
+    dir
+}
+
+struct Lcg(u64);
+
+impl Lcg {
+    fn next(&mut self) -> f64 {
+        self.0 = self
+            .0
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (self.0 >> 11) as f64 / (1u64 << 53) as f64
+    }
+    fn range(&mut self, a: f64, b: f64) -> f64 {
+        a + (b - a) * self.next()
+    }
+}
+
+fn scenes(seed: u64, far: bool, n: usize) -> Vec<Scene> {
+    let mut rng = Lcg(seed);
+    (0..n)
+        .map(|_| {
+            let (tx, ty) = (rng.range(1.2, 2.0), rng.range(-1.0, 1.0));
+            let th = rng.range(0.5, 0.85);
+            let (dist, ang) = if far {
+                (rng.range(2.5, 3.5), rng.range(0.0, std::f64::consts::TAU))
+            } else {
+                (0.7, std::f64::consts::FRAC_PI_2)
+            };
+            let (px, py) = (tx + dist * ang.cos(), ty + dist * ang.sin());
+            let ph = if far { rng.range(0.5, 0.85) } else { th };
+            let text = format!(
+                r#"
+[start]
+x = 0.0
+y = 0.0
+yaw = {yaw}
+[[obstacles]]
+name = "pick_table"
+center = [{tx}, {ty}, {hz}]
+size = [0.8, 0.6, {th}]
+yaw = {tyaw}
+[[obstacles]]
+name = "place_table"
+center = [{px}, {py}, {pz}]
+size = [0.8, 0.6, {ph}]
+[object]
+name = "block"
+size = [0.05, 0.05, 0.12]
+pick = {{ xyz = [{ox}, {oy}, {oz}] }}
+place = {{ xyz = [{qx}, {qy}, {qz}], rpy = [0.0, 0.0, {qyaw}] }}
+[[grasps]]
+rpy = [3.14159265, 0.0, 0.0]
+free_axis = [0.0, 0.0, 1.0]
+step_deg = 10.0
+"#,
+                yaw = rng.range(-3.0, 3.0),
+                hz = th / 2.0,
+                tyaw = if far { rng.range(-0.5, 0.5) } else { 0.0 },
+                pz = ph / 2.0,
+                ox = tx - 0.25 + rng.range(-0.05, 0.05),
+                oy = ty + 0.15 + rng.range(-0.05, 0.05),
+                oz = th + 0.06,
+                qx = px - 0.25 + rng.range(-0.05, 0.05),
+                qy = py - 0.15 + rng.range(-0.05, 0.05),
+                qz = ph + 0.06,
+                qyaw = rng.range(-3.0, 3.0),
+            );
+            Scene::from_toml_str(&text).expect("scene")
+        })
+        .collect()
+}
+
+fn bench(c: &mut Criterion) {
+    let table = paper_table();
+    let robot = MobileRobot::from_dir(repo().join("robots/mobile-ur5")).expect("robot");
+    let symmetry = Symmetry::detect(&robot.kinematics.arm);
+    let mut g = c.benchmark_group("query");
+    g.sample_size(10).measurement_time(Duration::from_secs(10));
+    g.bench_function("table_load_paper", |b| {
+        b.iter(|| TableIndex::load(&table, symmetry).expect("load"))
+    });
+    drop(g);
+    let index = TableIndex::load(&table, symmetry).expect("load");
+    println!(
+        "table: {} ({} reachable rows)",
+        table.display(),
+        index.reachable_rows()
+    );
+    let mut g = c.benchmark_group("query");
+    g.sample_size(60).measurement_time(Duration::from_secs(8));
+    for (name, far) in [("single", false), ("two", true)] {
+        let set = scenes(if far { 11 } else { 5 }, far, 60);
+        for refine in [true, false] {
+            let planner = Planner::new(
+                &index,
+                &robot,
+                QueryOptions {
+                    refine,
+                    ..QueryOptions::default()
+                },
+            )
+            .expect("planner");
+            // What the set yields, once, outside the timing.
+            let plans: Vec<_> = (0..3)
+                .flat_map(|_| set.iter().map(|s| planner.plan(s)))
+                .collect();
+            let modes: Vec<Mode> = plans[..set.len()].iter().map(|p| p.mode).collect();
+            let mut ms: Vec<f64> = plans.iter().map(|p| p.elapsed_ms).collect();
+            ms.sort_by(f64::total_cmp);
+            println!(
+                "{name} scenes, refine {refine}: per-scene wall time median {:.3} ms, p90 {:.3} ms, max {:.3} ms ({} plans)",
+                ms[ms.len() / 2],
+                ms[ms.len() * 9 / 10],
+                ms[ms.len() - 1],
+                ms.len()
+            );
+            let count = |m: Mode| modes.iter().filter(|&&x| x == m).count();
+            println!(
+                "{name} scenes, refine {refine}: {} single, {} two, {} none of {}",
+                count(Mode::Single),
+                count(Mode::Two),
+                count(Mode::None),
+                set.len()
+            );
+            let mut i = 0;
+            let label = format!(
+                "{name}_base_{}",
+                if refine { "refined" } else { "table_only" }
+            );
+            g.bench_function(label, |b| {
+                b.iter(|| {
+                    i = (i + 1) % set.len();
+                    planner.plan(&set[i])
+                })
+            });
+        }
+    }
+    g.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);

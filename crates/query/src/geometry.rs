@@ -38,7 +38,7 @@ impl BasePose {
     }
 
     /// A base-frame point `p` in world coordinates.
-    pub(crate) fn to_world(&self, p: Vector2<f64>) -> Vector2<f64> {
+    pub(crate) fn to_world(self, p: Vector2<f64>) -> Vector2<f64> {
         let (s, c) = self.yaw.sin_cos();
         Vector2::new(self.x + c * p.x - s * p.y, self.y + s * p.x + c * p.y)
     }

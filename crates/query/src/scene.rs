@@ -497,10 +497,11 @@ impl Scene {
         let mut best: Option<(usize, f64)> = None;
         for (i, o) in self.obstacles.iter().enumerate() {
             let (_, top) = o.shape.z_range();
-            if (top - bottom).abs() <= tolerance && o.shape.plan_point_distance(c) == 0.0 {
-                if best.is_none_or(|(_, t)| top > t) {
-                    best = Some((i, top));
-                }
+            if (top - bottom).abs() <= tolerance
+                && o.shape.plan_point_distance(c) == 0.0
+                && best.is_none_or(|(_, t)| top > t)
+            {
+                best = Some((i, top));
             }
         }
         best.map(|(i, _)| i)

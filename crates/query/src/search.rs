@@ -156,6 +156,7 @@ struct Cand {
 #[derive(Clone, Copy, Debug, PartialEq)]
 enum Reject {
     Footprint,
+    #[cfg_attr(not(feature = "kinematics"), allow(dead_code))]
     Arm,
     Refine,
     Unreachable,
@@ -283,7 +284,7 @@ impl<'a> Planner<'a> {
         if !(opts.grid_resolution > 0.0 && opts.grid_resolution.is_finite()) {
             return Err(bad("grid_resolution", "must be positive"));
         }
-        if !(opts.uniform_yaw_step > 0.0) {
+        if opts.uniform_yaw_step.is_nan() || opts.uniform_yaw_step <= 0.0 {
             return Err(bad("uniform_yaw_step", "must be positive"));
         }
         if opts.refine && !cfg!(feature = "kinematics") {
@@ -614,7 +615,7 @@ impl<'a> Planner<'a> {
     }
 
     /// Drive length from the start to `base`; infinite when not drivable.
-    fn from_start(&self, ctx: &Ctx<'_>, base: &BasePose) -> f64 {
+    fn drive_from_start(&self, ctx: &Ctx<'_>, base: &BasePose) -> f64 {
         let start = ctx.start.get_or_init(|| {
             let (cell, len) = self.connect(ctx, &ctx.scene.start)?;
             Some((self.grid(ctx)?.distances_from(cell), len))
@@ -780,7 +781,7 @@ impl<'a> Planner<'a> {
                     continue;
                 }
             };
-            let drive = self.from_start(ctx, &c.base);
+            let drive = self.drive_from_start(ctx, &c.base);
             if !drive.is_finite() {
                 ctx.diag[0].count(Reject::Unreachable);
                 continue;
@@ -915,7 +916,7 @@ impl<'a> Planner<'a> {
                     continue;
                 }
             };
-            let drive = self.from_start(ctx, &c.base);
+            let drive = self.drive_from_start(ctx, &c.base);
             if !drive.is_finite() {
                 ctx.diag[0].count(Reject::Unreachable);
                 continue;
@@ -957,7 +958,7 @@ impl<'a> Planner<'a> {
                     continue;
                 }
             };
-            let drive = self.from_start(ctx, &c.base);
+            let drive = self.drive_from_start(ctx, &c.base);
             if !drive.is_finite() {
                 ctx.diag[0].count(Reject::Unreachable);
                 continue;

@@ -1,0 +1,53 @@
+"""Every command in the README is run here (or listed below with the reason it is not), so the
+README cannot rot. `cargo run [--release] -p PKG [--features F] --bin BIN -- ARGS` runs the
+debug binary that tests/run-all.sh built, in a scratch directory that links the repository's
+robots/ and docs/, so the walk-through's outputs (tables/, figures/) land there."""
+
+import os
+import pathlib
+import re
+import shlex
+import subprocess
+
+REPO = pathlib.Path(__file__).resolve().parents[2]
+
+# Commands not run by this test, and why.
+NOT_RUN = {
+    "bash tests/run-all.sh": "the test command itself; CI runs it",
+    "cargo bench -p graspmap-kinematics --bench kinematics": "benchmarks are not tests",
+    "cargo bench -p graspmap-table-gen --bench sweep": "benchmarks are not tests",
+    "cargo bench -p graspmap-query --bench query": "benchmarks are not tests",
+}
+
+
+def readme_commands():
+    text = (REPO / "README.md").read_text()
+    blocks = re.findall(r"```sh\n(.*?)```", text, flags=re.S)
+    return [line.strip() for b in blocks for line in b.splitlines() if line.strip()]
+
+
+def debug_binary(cmd):
+    m = re.match(r"cargo run (?:--release )?-p \S+ (?:--features \S+ )?--bin (\S+) -- (.*)", cmd)
+    assert m, f"README command not understood by this test: {cmd}"
+    return REPO / "target" / "debug" / m.group(1), m.group(2)
+
+
+def test_every_readme_command_runs(tmp_path):
+    for name in ("robots", "docs"):
+        os.symlink(REPO / name, tmp_path / name)
+    ran = 0
+    for cmd in readme_commands():
+        if cmd in NOT_RUN:
+            continue
+        exe, args = debug_binary(cmd)
+        assert exe.is_file(), f"{exe} not built (tests/run-all.sh builds it)"
+        # bash expands the README's globs (tables/mobile-ur5/v1-*) as a user's shell would.
+        out = subprocess.run(["bash", "-c", f"{shlex.quote(str(exe))} {args}"], cwd=tmp_path,
+                             capture_output=True, text=True)
+        assert out.returncode == 0, f"{cmd}\n{out.stdout}\n{out.stderr}"
+        ran += 1
+        if "base-pose" in cmd:
+            assert "mode: single" in out.stdout, out.stdout
+    assert ran >= 4
+    assert list((tmp_path / "figures").glob("*.png")), "the validator wrote no figures"
+    assert list((tmp_path / "tables" / "ur5").iterdir())
