@@ -456,7 +456,7 @@ impl TableIndex {
         for d in 0..n {
             for j in [(i_pan + d) % n, (i_pan + n - d % n) % n] {
                 let id = first + j;
-                if (d == 0 && j != i_pan) || out.iter().any(|(k, _)| *k == id) {
+                if out.iter().any(|(k, _)| *k == id) {
                     continue;
                 }
                 if Self::bit(&self.node_bits, self.words, id as usize, lookup.orient_id) {

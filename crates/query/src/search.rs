@@ -327,7 +327,7 @@ impl<'a> Planner<'a> {
     }
 
     /// Whether the footprint at `base`, grown by the margin, keeps clear of every obstacle that
-    /// reaches into the base's height band (and of `extra`).
+    /// reaches into the base's height band.
     pub fn footprint_free(&self, scene: &Scene, base: &BasePose) -> bool {
         let poly = self.robot.footprint_at(base, self.opts.footprint_margin);
         scene
