@@ -131,6 +131,19 @@ impl Lookup {
     }
 }
 
+/// See [`TableIndex::ring_sampler`]: a hand orientation `R = Rz(γ) · M₀` whose node-frame
+/// orientation on a ring at approach direction `φ` is `Rz(γ − φ) · M₀`; at `φ = γ − α_i` it is the
+/// sample `(α_i, β_{i_beta})` up to `rotation_error`, whatever the ring.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct RingSampler {
+    /// Angle (rad) of the hand's x axis about the world z axis.
+    pub gamma: f64,
+    /// The β sample index.
+    pub i_beta: u32,
+    /// Rotation angle (rad) from the sample to the hand orientation.
+    pub rotation_error: f64,
+}
+
 /// The loaded index of a grasp table. Immutable; share it between threads.
 #[derive(Clone, Debug)]
 pub struct TableIndex {
@@ -151,6 +164,9 @@ pub struct TableIndex {
     node_bits: Vec<u64>,
     ring_bits: Vec<u64>,
     q: Vec<f32>,
+    /// Per (answer row, orientation) with the bit set: the β indices `(lo, hi)` of the run of
+    /// feasible β that holds it (paper scheme). Answer rows are rings with symmetry, else nodes.
+    runs: Vec<(u8, u8)>,
     rings: Vec<Ring>,
     uniform: Vec<Quat>,
     joint_limits: Vec<(f64, f64)>,
@@ -311,12 +327,46 @@ impl TableIndex {
         }
         rings.sort_by(|a, b| a.z.total_cmp(&b.z));
         let (n_alpha, n_beta) = (scheme.alpha_count(), scheme.beta_count());
+        if n_beta > 256 {
+            return Err(IndexError::Unsupported {
+                path: dir.to_path_buf(),
+                problem: format!("{n_beta} β samples per α; the index holds at most 256"),
+            });
+        }
         let uniform = match scheme {
             OrientationScheme::Uniform { count } => {
                 (0..count).map(|i| super_fibonacci(i, count)).collect()
             }
             OrientationScheme::Paper { .. } => Vec::new(),
         };
+        let symmetric = matches!(symmetry, Symmetry::FirstJointAboutZ { .. });
+        let answer_bits = if symmetric { &ring_bits } else { &node_bits };
+        let mut runs = Vec::new();
+        if let OrientationScheme::Paper { .. } = scheme {
+            let rows = answer_bits.len() / words.max(1);
+            runs = vec![(0u8, 0u8); rows * n_orient as usize];
+            let bit = |row: usize, o: u32| Self::bit(answer_bits, words, row, o);
+            for row in 0..rows {
+                for i_a in 0..n_alpha {
+                    let mut j = 0;
+                    while j < n_beta {
+                        if !bit(row, i_a * n_beta + j) {
+                            j += 1;
+                            continue;
+                        }
+                        let lo = j;
+                        while j + 1 < n_beta && bit(row, i_a * n_beta + j + 1) {
+                            j += 1;
+                        }
+                        for b in lo..=j {
+                            runs[row * n_orient as usize + (i_a * n_beta + b) as usize] =
+                                (lo as u8, j as u8);
+                        }
+                        j += 1;
+                    }
+                }
+            }
+        }
         let full_turn = (f64::from(n_pan) * grid.pan_step_deg - 360.0).abs() < 1e-6
             && grid.pan_max_deg - grid.pan_min_deg >= 360.0 - 1e-9;
         Ok(TableIndex {
@@ -337,6 +387,7 @@ impl TableIndex {
             node_bits,
             ring_bits,
             q,
+            runs,
             rings,
             uniform,
             joint_limits,
@@ -500,18 +551,10 @@ impl TableIndex {
         let g = &self.grid;
         let p = hand.translation.vector - Vector3::from(g.centre);
         let rho = p.x.hypot(p.y);
-        let r = p.norm();
-        let tilt = p.z.atan2(rho);
         let pan_h = if rho > 1e-12 { p.y.atan2(p.x) } else { 0.0 };
-        let i_r = ((r - g.r_min) / g.r_step).round();
-        let tilt_step = g.tilt_step_deg.to_radians();
-        let i_t = ((tilt - g.tilt_min_deg.to_radians()) / tilt_step).round();
-        if !(i_r >= 0.0 && i_r < f64::from(self.n_r) && i_t >= 0.0 && i_t < f64::from(self.n_tilt))
-        {
+        let Some((i_r, i_t)) = self.nearest_ring(rho, p.z) else {
             return Lookup::outside();
-        }
-        let (i_r, i_t) = (i_r as u32, i_t as u32);
-        let ring = (i_r * self.n_tilt + i_t) as usize;
+        };
         let pan_step = g.pan_step_deg.to_radians();
         let pan_min = g.pan_min_deg.to_radians();
         let nearest_pan = {
@@ -527,7 +570,7 @@ impl TableIndex {
                     .map(|k| k as u32)
             }
         };
-        let symmetric = matches!(self.symmetry, Symmetry::FirstJointAboutZ { .. });
+        let symmetric = self.is_symmetric();
         let (node_pan, i_pan) = if symmetric {
             (pan_h, nearest_pan.unwrap_or(0))
         } else {
@@ -537,7 +580,7 @@ impl TableIndex {
             (pan_min + f64::from(i) * pan_step, i)
         };
         let r_node = g.r_min + f64::from(i_r) * g.r_step;
-        let t_node = g.tilt_min_deg.to_radians() + f64::from(i_t) * tilt_step;
+        let t_node = (g.tilt_min_deg + f64::from(i_t) * g.tilt_step_deg).to_radians();
         let node_pos = Vector3::new(
             r_node * t_node.cos() * node_pan.cos(),
             r_node * t_node.cos() * node_pan.sin(),
@@ -545,29 +588,12 @@ impl TableIndex {
         );
         let position_error = (p - node_pos).norm();
         let r_hand: Matrix3<f64> = hand.rotation.to_rotation_matrix().into_inner();
-        let m = Rotation3::from_axis_angle(&Vector3::z_axis(), -node_pan).into_inner() * r_hand;
-        let (orient_id, rotation_error, alpha_index) = match self.scheme {
-            OrientationScheme::Paper {
-                alpha_step_deg,
-                beta_step_deg,
-            } => {
-                let (da, db) = (alpha_step_deg.to_radians(), beta_step_deg.to_radians());
-                let gamma = m[(1, 0)].atan2(m[(0, 0)]);
-                let i_a = ((gamma / da).round().rem_euclid(f64::from(self.n_alpha))) as u32;
-                let alpha = f64::from(i_a) * da;
-                let n = Rotation3::from_axis_angle(&Vector3::z_axis(), -alpha).into_inner() * m;
-                let mut b = n[(2, 1)].atan2(n[(1, 1)]).rem_euclid(std::f64::consts::TAU);
-                if b < std::f64::consts::FRAC_PI_2 {
-                    b += std::f64::consts::TAU;
-                }
-                let i_b = ((b - std::f64::consts::PI) / db)
-                    .round()
-                    .clamp(0.0, f64::from(self.n_beta - 1)) as u32;
-                let beta = std::f64::consts::PI + f64::from(i_b) * db;
-                let sample = Rotation3::from_axis_angle(&Vector3::z_axis(), alpha)
-                    * Rotation3::from_axis_angle(&Vector3::x_axis(), beta);
-                let err = rotation_distance(sample.matrix(), &m);
-                (i_a * self.n_beta + i_b, err, Some(i_a))
+        let (orient_id, rotation_error) = match self.scheme {
+            OrientationScheme::Paper { .. } => {
+                let m =
+                    Rotation3::from_axis_angle(&Vector3::z_axis(), -node_pan).into_inner() * r_hand;
+                let (i_a, i_b, err) = self.decompose(&m);
+                (i_a * self.n_beta + i_b, err)
             }
             OrientationScheme::Uniform { .. } => {
                 // With symmetry the hand is carried onto the nearest pan node, so its orientation
@@ -588,62 +614,117 @@ impl TableIndex {
                         best = i as u32;
                     }
                 }
-                (best, 2.0 * best_dot.min(1.0).acos(), None)
+                (best, 2.0 * best_dot.min(1.0).acos())
             }
         };
-        // Which node answers.
-        let uniform_symmetric = symmetric && alpha_index.is_none();
-        let (node_id, in_table) = if symmetric && !uniform_symmetric {
-            if Self::bit(&self.ring_bits, self.words, ring, orient_id) {
-                // The ring's node nearest in pan that has it.
-                let n = self.n_pan;
-                let found = (0..n)
-                    .flat_map(|d| [(i_pan + d) % n, (i_pan + n - d % n) % n])
-                    .map(|j| self.node_id(i_r, i_t, j))
-                    .find(|&id| Self::bit(&self.node_bits, self.words, id as usize, orient_id));
-                (
-                    found.unwrap_or(self.node_id(i_r, i_t, i_pan)),
-                    found.is_some(),
-                )
-            } else {
-                (self.node_id(i_r, i_t, i_pan), false)
-            }
+        self.answer(
+            (i_r, i_t, i_pan),
+            pan_h,
+            orient_id,
+            position_error,
+            rotation_error,
+            tol,
+        )
+    }
+
+    fn is_symmetric(&self) -> bool {
+        matches!(self.symmetry, Symmetry::FirstJointAboutZ { .. })
+    }
+
+    /// The nearest (radius, tilt) indices of a point at horizontal distance `rho` and height `z`
+    /// from the grid centre, if inside the grid.
+    fn nearest_ring(&self, rho: f64, z: f64) -> Option<(u32, u32)> {
+        let g = &self.grid;
+        let i_r = ((rho.hypot(z) - g.r_min) / g.r_step).round();
+        let tilt = z.atan2(rho);
+        let i_t = ((tilt - g.tilt_min_deg.to_radians()) / g.tilt_step_deg.to_radians()).round();
+        (i_r >= 0.0 && i_r < f64::from(self.n_r) && i_t >= 0.0 && i_t < f64::from(self.n_tilt))
+            .then_some((i_r as u32, i_t as u32))
+    }
+
+    /// The nearest (α, β) sample of a rotation `m` given in a node frame (paper scheme): the α
+    /// nearest to the angle of `m`'s x axis about z, then the β nearest to what is left, and the
+    /// rotation angle (rad) from that sample to `m`.
+    fn decompose(&self, m: &Matrix3<f64>) -> (u32, u32, f64) {
+        let (da, db) = match self.scheme {
+            OrientationScheme::Paper {
+                alpha_step_deg,
+                beta_step_deg,
+            } => (alpha_step_deg.to_radians(), beta_step_deg.to_radians()),
+            OrientationScheme::Uniform { .. } => unreachable!("decompose is for the paper scheme"),
+        };
+        let gamma = m[(1, 0)].atan2(m[(0, 0)]);
+        let i_a = ((gamma / da).round().rem_euclid(f64::from(self.n_alpha))) as u32;
+        let alpha = f64::from(i_a) * da;
+        let n = Rotation3::from_axis_angle(&Vector3::z_axis(), -alpha).into_inner() * m;
+        let mut b = n[(2, 1)].atan2(n[(1, 1)]).rem_euclid(std::f64::consts::TAU);
+        if b < std::f64::consts::FRAC_PI_2 {
+            b += std::f64::consts::TAU;
+        }
+        let i_b = ((b - std::f64::consts::PI) / db)
+            .round()
+            .clamp(0.0, f64::from(self.n_beta - 1)) as u32;
+        let beta = std::f64::consts::PI + f64::from(i_b) * db;
+        let sample = Rotation3::from_axis_angle(&Vector3::z_axis(), alpha)
+            * Rotation3::from_axis_angle(&Vector3::x_axis(), beta);
+        (i_a, i_b, rotation_distance(sample.matrix(), m))
+    }
+
+    /// The row of the bits that answer for node `(i_r, i_t, i_pan)`: its ring with symmetry in the
+    /// paper scheme, else the node itself.
+    fn answer_row(&self, i_r: u32, i_t: u32, i_pan: u32) -> usize {
+        if self.is_symmetric() && self.alpha_step().is_some() {
+            (i_r * self.n_tilt + i_t) as usize
         } else {
-            let id = self.node_id(i_r, i_t, i_pan);
-            (
-                id,
-                Self::bit(&self.node_bits, self.words, id as usize, orient_id),
-            )
+            self.node_id(i_r, i_t, i_pan) as usize
+        }
+    }
+
+    fn answer_bits(&self) -> &[u64] {
+        if self.is_symmetric() && self.alpha_step().is_some() {
+            &self.ring_bits
+        } else {
+            &self.node_bits
+        }
+    }
+
+    /// The look-up's answer once the node indices and the orientation sample are known.
+    fn answer(
+        &self,
+        (i_r, i_t, i_pan): (u32, u32, u32),
+        pan_h: f64,
+        orient_id: u32,
+        position_error: f64,
+        rotation_error: f64,
+        tol: &LookupTolerance,
+    ) -> Lookup {
+        let row = self.answer_row(i_r, i_t, i_pan);
+        let in_table = Self::bit(self.answer_bits(), self.words, row, orient_id);
+        let nearest = self.node_id(i_r, i_t, i_pan);
+        let node_id = if in_table && row != nearest as usize {
+            // The ring answers: the node of the ring nearest in pan that has the orientation.
+            let n = self.n_pan;
+            (0..n)
+                .flat_map(|d| [(i_pan + d) % n, (i_pan + n - d % n) % n])
+                .map(|j| self.node_id(i_r, i_t, j))
+                .find(|&id| Self::bit(&self.node_bits, self.words, id as usize, orient_id))
+                .unwrap_or(nearest)
+        } else {
+            nearest
         };
-        let pan_shift = if symmetric {
+        let pan_shift = if self.is_symmetric() {
             let node = self.grid.node(node_id).map_or(0.0, |n| n.pan);
             crate::geometry::wrap_angle(pan_h - node)
         } else {
             0.0
         };
-        let beta_run = match alpha_index {
-            Some(i_a) if in_table => {
-                let (bits, row) = if symmetric {
-                    (&self.ring_bits, ring)
-                } else {
-                    (&self.node_bits, node_id as usize)
-                };
-                let at = |j: u32| Self::bit(bits, self.words, row, i_a * self.n_beta + j);
-                let i_b = orient_id % self.n_beta;
-                let (mut lo, mut hi) = (i_b, i_b);
-                while lo > 0 && at(lo - 1) {
-                    lo -= 1;
-                }
-                while hi + 1 < self.n_beta && at(hi + 1) {
-                    hi += 1;
-                }
-                Some((
-                    self.scheme.beta(lo).unwrap_or(f64::NAN),
-                    self.scheme.beta(hi).unwrap_or(f64::NAN),
-                ))
-            }
-            _ => None,
-        };
+        let beta_run = (in_table && !self.runs.is_empty()).then(|| {
+            let (lo, hi) = self.runs[row * self.n_orient as usize + orient_id as usize];
+            (
+                self.scheme.beta(u32::from(lo)).unwrap_or(f64::NAN),
+                self.scheme.beta(u32::from(hi)).unwrap_or(f64::NAN),
+            )
+        });
         Lookup {
             node_id,
             orient_id,
@@ -654,6 +735,51 @@ impl TableIndex {
             beta_run,
             pan_shift,
         }
+    }
+
+    /// The fast path of candidate generation: for a hand orientation `r_world` (world frame, whose
+    /// z axis is the arm base's) and a hand height `z` (arm base frame), the rings and α samples
+    /// that a base pose can put the hand on exactly. Only with symmetry in the paper scheme
+    /// (`None` otherwise). See [`RingSampler`].
+    pub(crate) fn ring_sampler(&self, r_world: &Matrix3<f64>) -> Option<RingSampler> {
+        if !(self.is_symmetric() && self.alpha_step().is_some()) {
+            return None;
+        }
+        let gamma = r_world[(1, 0)].atan2(r_world[(0, 0)]);
+        let m0 = Rotation3::from_axis_angle(&Vector3::z_axis(), -gamma).into_inner() * r_world;
+        let (_, i_beta, rotation_error) = self.decompose(&m0);
+        Some(RingSampler {
+            gamma,
+            i_beta,
+            rotation_error,
+        })
+    }
+
+    /// Whether the hand at horizontal distance `ring.rho` and height `z` (arm base frame) looks
+    /// up `ring` itself, and its position error (m) there.
+    pub(crate) fn on_ring(&self, ring: &Ring, z: f64) -> Option<f64> {
+        let zc = z - self.grid.centre[2];
+        (self.nearest_ring(ring.rho, zc) == Some((ring.i_r, ring.i_tilt))).then(|| (z - ring.z).abs())
+    }
+
+    /// The answer-row bit and the β run width (rad) of `(ring, i_alpha, i_beta)`, when feasible.
+    pub(crate) fn ring_sample(&self, ring: &Ring, i_alpha: u32, i_beta: u32) -> Option<f64> {
+        let row = (ring.i_r * self.n_tilt + ring.i_tilt) as usize;
+        let o = i_alpha * self.n_beta + i_beta;
+        Self::bit(&self.ring_bits, self.words, row, o).then(|| {
+            let (lo, hi) = self.runs[row * self.n_orient as usize + o as usize];
+            f64::from(hi - lo + 1) * self.beta_step()
+        })
+    }
+
+    /// Number of α samples (paper scheme).
+    pub(crate) fn alpha_count(&self) -> u32 {
+        self.n_alpha
+    }
+
+    /// Number of β samples per α (paper scheme).
+    pub(crate) fn beta_count(&self) -> u32 {
+        self.n_beta
     }
 
     /// Rings whose height is within `tol` (m) of `z` (arm base frame) and that have any feasible

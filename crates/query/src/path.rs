@@ -6,30 +6,34 @@
 //! in place. Base poses next to a table are often closer than that radius to it; such a pose is
 //! joined to the grid by driving straight, heading fixed, until the base reaches a free cell (its
 //! real footprint checked every half cell on the way). The path length is the sum of those
-//! straight legs and the grid path (m). A grid path is found by Dijkstra's algorithm over the
-//! whole grid from one source (A* with a zero heuristic), so one search answers every goal.
+//! straight legs and the grid path (m). Grid paths are found by A* with the octile distance as
+//! heuristic (admissible and consistent on an 8-connected grid), and a cell's occupancy is
+//! computed the first time a search touches it, so a query pays for the cells near its paths
+//! only.
 
+use std::cell::RefCell;
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
 
 use nalgebra::Vector2;
 
 use crate::geometry::BasePose;
+use crate::scene::ObstacleShape;
+
+const UNKNOWN: u8 = 0;
+const FREE: u8 = 1;
+const BLOCKED: u8 = 2;
 
 /// The occupancy grid.
-#[derive(Clone, Debug)]
+#[derive(Debug)]
 pub struct DriveGrid {
     origin: Vector2<f64>,
     resolution: f64,
     nx: usize,
     ny: usize,
-    blocked: Vec<bool>,
-}
-
-/// Distances (m) from one source cell to every cell; infinite where unreachable.
-#[derive(Clone, Debug)]
-pub struct DistanceField {
-    dist: Vec<f64>,
+    inflate: f64,
+    obstacles: Vec<ObstacleShape>,
+    state: RefCell<Vec<u8>>,
 }
 
 #[derive(Copy, Clone, PartialEq)]
@@ -39,7 +43,7 @@ impl Eq for Entry {}
 
 impl Ord for Entry {
     fn cmp(&self, other: &Self) -> Ordering {
-        other.0.total_cmp(&self.0).then(self.1.cmp(&other.1))
+        other.0.total_cmp(&self.0).then(other.1.cmp(&self.1))
     }
 }
 
@@ -51,30 +55,24 @@ impl PartialOrd for Entry {
 
 impl DriveGrid {
     /// A grid over `[min, max]` (m, world x-y) with square cells of `resolution` (m); a cell is
-    /// blocked when `clearance(centre) < inflate`.
+    /// blocked when its centre is closer than `inflate` (m) to an obstacle's outline.
     pub fn new(
         min: Vector2<f64>,
         max: Vector2<f64>,
         resolution: f64,
         inflate: f64,
-        clearance: impl Fn(Vector2<f64>) -> f64,
+        obstacles: Vec<ObstacleShape>,
     ) -> DriveGrid {
         let nx = (((max.x - min.x) / resolution).ceil() as usize).max(1);
         let ny = (((max.y - min.y) / resolution).ceil() as usize).max(1);
-        let mut blocked = vec![false; nx * ny];
-        for j in 0..ny {
-            for i in 0..nx {
-                let c = min
-                    + Vector2::new((i as f64 + 0.5) * resolution, (j as f64 + 0.5) * resolution);
-                blocked[j * nx + i] = clearance(c) < inflate;
-            }
-        }
         DriveGrid {
             origin: min,
             resolution,
             nx,
             ny,
-            blocked,
+            inflate,
+            obstacles,
+            state: RefCell::new(vec![UNKNOWN; nx * ny]),
         }
     }
 
@@ -98,24 +96,48 @@ impl DriveGrid {
         (i < self.nx && j < self.ny).then_some(j * self.nx + i)
     }
 
-    /// Whether cell `c` is free.
+    /// Whether cell `c` is free (computed on first use).
     pub fn is_free(&self, c: usize) -> bool {
-        !self.blocked[c]
+        let mut state = self.state.borrow_mut();
+        if state[c] == UNKNOWN {
+            let (i, j) = (c % self.nx, c / self.nx);
+            let centre = self.origin
+                + Vector2::new(
+                    (i as f64 + 0.5) * self.resolution,
+                    (j as f64 + 0.5) * self.resolution,
+                );
+            let blocked = self
+                .obstacles
+                .iter()
+                .any(|o| o.plan_point_distance(centre) < self.inflate);
+            state[c] = if blocked { BLOCKED } else { FREE };
+        }
+        state[c] == FREE
     }
 
-    /// Distances from cell `source` over free cells, 8-connected (diagonal steps `√2 ·
-    /// resolution`, and only when both side cells are free, so paths do not cut corners).
-    pub fn distances_from(&self, source: usize) -> DistanceField {
-        let mut dist = vec![f64::INFINITY; self.nx * self.ny];
-        if self.blocked[source] {
-            return DistanceField { dist };
+    /// Length (m) of the shortest 8-connected path over free cells from cell `from` to cell `to`
+    /// (diagonal steps `√2 · resolution`, and only when both side cells are free, so paths do not
+    /// cut corners); infinite when there is none.
+    pub fn path_length(&self, from: usize, to: usize) -> f64 {
+        if !self.is_free(from) || !self.is_free(to) {
+            return f64::INFINITY;
         }
-        let mut heap = BinaryHeap::new();
-        dist[source] = 0.0;
-        heap.push(Entry(0.0, source));
         let (h, d) = (self.resolution, self.resolution * std::f64::consts::SQRT_2);
-        while let Some(Entry(du, u)) = heap.pop() {
-            if du > dist[u] {
+        let (ti, tj) = ((to % self.nx) as f64, (to / self.nx) as f64);
+        let heuristic = |c: usize| {
+            let dx = ((c % self.nx) as f64 - ti).abs();
+            let dy = ((c / self.nx) as f64 - tj).abs();
+            h * dx.max(dy) + (d - h) * dx.min(dy)
+        };
+        let mut g = vec![f64::INFINITY; self.nx * self.ny];
+        let mut heap = BinaryHeap::new();
+        g[from] = 0.0;
+        heap.push(Entry(heuristic(from), from));
+        while let Some(Entry(f, u)) = heap.pop() {
+            if u == to {
+                return g[u];
+            }
+            if f > g[u] + heuristic(u) + 1e-12 {
                 continue;
             }
             let (i, j) = ((u % self.nx) as isize, (u / self.nx) as isize);
@@ -134,27 +156,27 @@ impl DriveGrid {
                     continue;
                 }
                 let v = b as usize * self.nx + a as usize;
-                if self.blocked[v] {
+                if !self.is_free(v) {
                     continue;
                 }
                 let step = if di != 0 && dj != 0 {
                     let side1 = j as usize * self.nx + a as usize;
                     let side2 = b as usize * self.nx + i as usize;
-                    if self.blocked[side1] || self.blocked[side2] {
+                    if !self.is_free(side1) || !self.is_free(side2) {
                         continue;
                     }
                     d
                 } else {
                     h
                 };
-                let nd = du + step;
-                if nd < dist[v] {
-                    dist[v] = nd;
-                    heap.push(Entry(nd, v));
+                let ng = g[u] + step;
+                if ng < g[v] {
+                    g[v] = ng;
+                    heap.push(Entry(ng + heuristic(v), v));
                 }
             }
         }
-        DistanceField { dist }
+        f64::INFINITY
     }
 
     /// Joins `pose` to a free cell: the cell itself when free, else the nearest free cell reached
@@ -197,50 +219,48 @@ impl DriveGrid {
     }
 }
 
-impl DistanceField {
-    /// Distance (m) to cell `c`; infinite when unreachable.
-    pub fn get(&self, c: usize) -> f64 {
-        self.dist[c]
-    }
-}
-
 #[cfg(test)]
 mod unit {
     use super::*;
 
+    fn wall(x: f64, y_max: f64) -> ObstacleShape {
+        // A wall x in [x − 0.1, x + 0.1], y in [−1, y_max], as a box.
+        ObstacleShape::Box {
+            center: [x, 0.5 * (y_max - 1.0), 0.5],
+            size: [0.2, y_max + 1.0, 1.0],
+            yaw: 0.0,
+        }
+    }
+
     #[test]
-    fn dijkstra_goes_around_a_wall() {
+    fn a_star_goes_around_a_wall() {
         // A wall at x in [0.9, 1.1], y < 1.5, in a 3 m x 3 m grid with 0.1 m cells.
         let grid = DriveGrid::new(
             Vector2::new(0.0, 0.0),
             Vector2::new(3.0, 3.0),
             0.1,
-            0.0,
-            |p| {
-                if p.x > 0.9 && p.x < 1.1 && p.y < 1.5 {
-                    -1.0
-                } else {
-                    1.0
-                }
-            },
+            1e-9,
+            vec![wall(1.0, 1.5)],
         );
         let a = grid.cell(Vector2::new(0.55, 0.55)).unwrap();
         let b = grid.cell(Vector2::new(1.55, 0.55)).unwrap();
-        let f = grid.distances_from(a);
         // The shortest way round passes the wall's end at (1.0, 1.5): 2 · |(0.45, 0.95)| = 2.102
         // m; an 8-connected path is at most 8.3% longer than the straight line it follows, plus
         // four cells of slack: the blocked cells are wider than the wall and paths do not cut
         // their corners.
         let around = 2.0 * 0.45f64.hypot(0.95);
-        let d = f.get(b);
+        let d = grid.path_length(a, b);
         assert!(d >= around - 1e-9 && d <= around * 1.083 + 0.4, "{d}");
+        // Symmetric, and zero to itself.
+        assert!((grid.path_length(b, a) - d).abs() < 1e-9);
+        assert_eq!(grid.path_length(a, a), 0.0);
         let blocked = DriveGrid::new(
             Vector2::new(0.0, 0.0),
             Vector2::new(3.0, 3.0),
             0.1,
-            0.0,
-            |p| if p.x > 0.9 && p.x < 1.1 { -1.0 } else { 1.0 },
+            1e-9,
+            vec![wall(1.0, 3.5)],
         );
-        assert!(blocked.distances_from(a).get(b).is_infinite());
+        assert!(blocked.path_length(a, b).is_infinite());
     }
 }

@@ -19,13 +19,14 @@
 //! pose does not depend on the base).
 
 use std::cell::OnceCell;
+use std::collections::{BinaryHeap, HashMap};
 use std::time::Instant;
 
 use nalgebra::{Isometry3, Vector2};
 
 use crate::geometry::{BasePose, Obb, wrap_angle};
 use crate::index::{Lookup, LookupTolerance, TableIndex};
-use crate::path::{DistanceField, DriveGrid};
+use crate::path::DriveGrid;
 use crate::plan::{Alternative, Mode, Phase, Placement, Plan, Reason, Score, Stats};
 use crate::robot::MobileRobot;
 use crate::scene::{GraspInstance, ObstacleShape, Scene};
@@ -224,7 +225,8 @@ struct Ctx<'s> {
     base_obstacles: Vec<ObstacleShape>,
     object_at_pick: Option<ObstacleShape>,
     grid: OnceCell<Option<DriveGrid>>,
-    start: OnceCell<Option<(DistanceField, f64)>>,
+    /// Where the start joins the grid.
+    start: OnceCell<Option<(usize, f64)>>,
     stats: Stats,
     diag: [Diag; 2],
     /// Refinements run per phase (bounded by `max_checks`).
@@ -494,80 +496,6 @@ impl<'a> Planner<'a> {
         self.opts.weights.distance * start.distance(base) - self.opts.weights.beta * beta
     }
 
-    /// Ranked candidates of one phase (each grasp whose gripper is free in `need` phases).
-    fn candidates(&self, ctx: &mut Ctx<'_>, phase: Phase, need: &[Phase]) -> Vec<Cand> {
-        let p = phase_index(phase);
-        let mut out = Vec::new();
-        let mut bases = Vec::new();
-        let bs = self.index.beta_step();
-        for k in 0..ctx.grasps.len() {
-            let any_rings = self.generate(&ctx.hands[p][k], &mut bases);
-            ctx.diag[p].rings |= any_rings;
-            if !need.iter().all(|&n| ctx.gripper_ok[phase_index(n)][k]) {
-                continue;
-            }
-            for base in &bases {
-                ctx.stats.candidates += 1;
-                let look = self.lookup(base, &ctx.hands[p][k]);
-                if !look.feasible {
-                    continue;
-                }
-                ctx.stats.feasible += 1;
-                ctx.diag[p].feasible += 1;
-                let beta = look.beta_width(bs);
-                let mut looks = [None, None];
-                looks[p] = Some(look);
-                out.push(Cand {
-                    k,
-                    base: *base,
-                    looks,
-                    beta,
-                    score: self.score(&ctx.scene.start, base, beta),
-                });
-            }
-        }
-        out.sort_by(|a, b| a.score.total_cmp(&b.score));
-        out
-    }
-
-    /// Candidates that serve both phases with the same grasp, from either side's rings.
-    fn common_candidates(&self, ctx: &mut Ctx<'_>) -> Vec<Cand> {
-        let mut out = Vec::new();
-        let mut bases = Vec::new();
-        let bs = self.index.beta_step();
-        for k in 0..ctx.grasps.len() {
-            for p in 0..2 {
-                let any = self.generate(&ctx.hands[p][k], &mut bases);
-                ctx.diag[p].rings |= any;
-                if !(ctx.gripper_ok[0][k] && ctx.gripper_ok[1][k]) {
-                    continue;
-                }
-                for base in &bases {
-                    ctx.stats.candidates += 1;
-                    let a = self.lookup(base, &ctx.hands[0][k]);
-                    if !a.feasible {
-                        continue;
-                    }
-                    let b = self.lookup(base, &ctx.hands[1][k]);
-                    if !b.feasible {
-                        continue;
-                    }
-                    ctx.stats.feasible += 1;
-                    let beta = 0.5 * (a.beta_width(bs) + b.beta_width(bs));
-                    out.push(Cand {
-                        k,
-                        base: *base,
-                        looks: [Some(a), Some(b)],
-                        beta,
-                        score: self.score(&ctx.scene.start, base, beta),
-                    });
-                }
-            }
-        }
-        out.sort_by(|a, b| a.score.total_cmp(&b.score));
-        out
-    }
-
     fn grid<'c>(&self, ctx: &'c Ctx<'_>) -> Option<&'c DriveGrid> {
         ctx.grid
             .get_or_init(|| {
@@ -597,18 +525,18 @@ impl<'a> Planner<'a> {
                     res *= 1.5;
                 }
                 let inflate = self.robot.circumscribed_radius() + self.opts.footprint_margin;
-                let obstacles = &ctx.base_obstacles;
-                Some(DriveGrid::new(lo, hi, res, inflate, |p| {
-                    obstacles
-                        .iter()
-                        .map(|s| s.plan_point_distance(p))
-                        .fold(f64::INFINITY, f64::min)
-                }))
+                Some(DriveGrid::new(
+                    lo,
+                    hi,
+                    res,
+                    inflate,
+                    ctx.base_obstacles.clone(),
+                ))
             })
             .as_ref()
     }
 
-    /// Where `pose` joins the grid, and the straight length to it.
+    /// Where `pose` joins the grid (a free cell), and the length of the straight drive to it.
     fn connect(&self, ctx: &Ctx<'_>, pose: &BasePose) -> Option<(usize, f64)> {
         let grid = self.grid(ctx)?;
         grid.connect(pose, 2.0, |p| self.footprint_free(ctx.scene, p))
@@ -616,15 +544,19 @@ impl<'a> Planner<'a> {
 
     /// Drive length from the start to `base`; infinite when not drivable.
     fn drive_from_start(&self, ctx: &Ctx<'_>, base: &BasePose) -> f64 {
-        let start = ctx.start.get_or_init(|| {
-            let (cell, len) = self.connect(ctx, &ctx.scene.start)?;
-            Some((self.grid(ctx)?.distances_from(cell), len))
-        });
-        let Some((field, len0)) = start else {
-            return f64::INFINITY;
-        };
-        match self.connect(ctx, base) {
-            Some((cell, len)) => len0 + field.get(cell) + len,
+        let start = *ctx
+            .start
+            .get_or_init(|| self.connect(ctx, &ctx.scene.start));
+        match (start, self.connect(ctx, base)) {
+            (Some(from), Some(to)) => self.drive(ctx, from, to),
+            _ => f64::INFINITY,
+        }
+    }
+
+    /// Drive length between two joined poses (see [`Planner::connect`]).
+    fn drive(&self, ctx: &Ctx<'_>, (from, len0): (usize, f64), (to, len1): (usize, f64)) -> f64 {
+        match self.grid(ctx) {
+            Some(grid) => len0 + grid.path_length(from, to) + len1,
             None => f64::INFINITY,
         }
     }
@@ -767,42 +699,6 @@ impl<'a> Planner<'a> {
         }
     }
 
-    fn pick_only(&self, ctx: &mut Ctx<'_>) -> Plan {
-        let cands = self.candidates(ctx, Phase::Pick, &[Phase::Pick]);
-        let mut found: Vec<Alternative> = Vec::new();
-        for c in &cands {
-            if ctx.refines[0] >= self.opts.max_checks || ctx.refines[1] >= self.opts.max_checks {
-                break;
-            }
-            let checked = match self.check_phase(ctx, c, Phase::Pick) {
-                Ok(x) => x,
-                Err(r) => {
-                    self.count(ctx, 0, r);
-                    continue;
-                }
-            };
-            let drive = self.drive_from_start(ctx, &c.base);
-            if !drive.is_finite() {
-                ctx.diag[0].count(Reject::Unreachable);
-                continue;
-            }
-            let mut pick = self.placement(ctx, c, Phase::Pick, checked, drive);
-            pick.path_length = Some(drive);
-            let total = pick.score.total;
-            found.push(Alternative {
-                pick,
-                place: None,
-                total,
-            });
-            if found.len() >= self.opts.top_k {
-                break;
-            }
-        }
-        self.finish(found, Mode::Single, None, || {
-            ctx.diag[0].reason(Phase::Pick, self.hand_height(ctx, 0))
-        })
-    }
-
     fn count(&self, ctx: &mut Ctx<'_>, p: usize, r: Reject) {
         ctx.diag[p].count(r);
         match r {
@@ -893,78 +789,252 @@ impl<'a> Planner<'a> {
             }
         }
         plan
+        }
+
+    /// Table-feasible base poses of phase `p` for grasp `k`, each with `key(base, β width)`.
+    ///
+    /// With a rotationally symmetric table in the paper scheme, the hand lands exactly on a ring
+    /// and an α sample, so one bit test and the precomputed β run answer each candidate (the fast
+    /// path; the full look-up runs again for the candidates the ranking reaches). Otherwise each
+    /// generated base pose is looked up.
+    fn gather(
+        &self,
+        ctx: &mut Ctx<'_>,
+        p: usize,
+        k: usize,
+        key: &dyn Fn(&BasePose, f64) -> f64,
+        out: &mut Vec<Item>,
+    ) {
+        let hand = ctx.hands[p][k];
+        let z = hand.translation.z - self.robot.arm_base_height();
+        let r = hand.rotation.to_rotation_matrix().into_inner();
+        let Some(sampler) = self.index.ring_sampler(&r) else {
+            let mut bases = Vec::new();
+            ctx.diag[p].rings |= self.generate(&hand, &mut bases);
+            for base in &bases {
+                ctx.stats.candidates += 1;
+                let look = self.lookup(base, &hand);
+                if look.feasible {
+                    ctx.stats.feasible += 1;
+                    ctx.diag[p].feasible += 1;
+                    let beta = look.beta_width(self.index.beta_step());
+                    out.push(Item {
+                        key: key(base, beta),
+                        base: *base,
+                        k,
+                    });
+                }
+            }
+            return;
+        };
+        let mut rings = self.index.rings_near(z, self.height_tol).peekable();
+        ctx.diag[p].rings |= rings.peek().is_some();
+        if sampler.rotation_error > self.tol.rotation {
+            return;
+        }
+        let da = self.index.alpha_step().expect("the fast path is the paper scheme");
+        let n_alpha = self.index.alpha_count();
+        let mount = self.robot.mount.translation.vector.xy();
+        let (sm, cm) = self.robot.mount_yaw().sin_cos();
+        let g = hand.translation.vector.xy();
+        for ring in rings {
+            let Some(pos_err) = self.index.on_ring(ring, z) else {
+                continue;
+            };
+            if pos_err > self.tol.position {
+                continue;
+            }
+            for i_a in 0..n_alpha {
+                ctx.stats.candidates += 1;
+                let Some(beta) = self.index.ring_sample(ring, i_a, sampler.i_beta) else {
+                    continue;
+                };
+                ctx.stats.feasible += 1;
+                ctx.diag[p].feasible += 1;
+                // Approach direction φ = γ − α: the arm base stands at g − ρ (cos φ, sin φ) and
+                // faces the hand; the base yaw is φ minus the mount's yaw.
+                let phi = sampler.gamma - f64::from(i_a) * da;
+                let (sp, cp) = phi.sin_cos();
+                let (sy, cy) = (sp * cm - cp * sm, cp * cm + sp * sm);
+                let x = g.x - ring.rho * cp - (cy * mount.x - sy * mount.y);
+                let y = g.y - ring.rho * sp - (sy * mount.x + cy * mount.y);
+                let base = BasePose::new(x, y, wrap_angle(phi - self.robot.mount_yaw()));
+                out.push(Item {
+                    key: key(&base, beta),
+                    base,
+                    k,
+                });
+            }
+        }
     }
 
-    fn common(&self, ctx: &mut Ctx<'_>) -> Vec<Alternative> {
-        let cands = self.common_candidates(ctx);
-        let mut found = Vec::new();
-        for c in &cands {
-            if ctx.refines[0] >= self.opts.max_checks || ctx.refines[1] >= self.opts.max_checks {
-                break;
+    /// The exact candidate of an item for the phases in `phases`: their full look-ups (all
+    /// feasible) and the score `w_d · distance − w_β · mean β width`, distance from `from`.
+    fn exact(&self, ctx: &Ctx<'_>, item: &Item, phases: &[usize], from: &BasePose) -> Option<Cand> {
+        let mut looks = [None, None];
+        let mut beta = 0.0;
+        for &p in phases {
+            let look = self.lookup(&item.base, &ctx.hands[p][item.k]);
+            if !look.feasible {
+                return None;
             }
-            let pick = match self.check_phase(ctx, c, Phase::Pick) {
-                Ok(x) => x,
+            beta += look.beta_width(self.index.beta_step());
+            looks[p] = Some(look);
+        }
+        beta /= phases.len() as f64;
+        Some(Cand {
+            k: item.k,
+            base: item.base,
+            looks,
+            beta,
+            score: self.score(from, &item.base, beta),
+        })
+    }
+
+    /// Footprint and (with refinement) arm checks of a candidate in each of `phases`, with the
+    /// rejection counted; the checked joints per phase when all pass.
+    fn check(&self, ctx: &mut Ctx<'_>, c: &Cand, phases: &[Phase]) -> Option<Vec<Checked>> {
+        let mut out = Vec::with_capacity(phases.len());
+        for &phase in phases {
+            match self.check_phase(ctx, c, phase) {
+                Ok(x) => out.push(x),
                 Err(r) => {
-                    self.count(ctx, 0, r);
-                    continue;
+                    self.count(ctx, phase_index(phase), r);
+                    return None;
                 }
+            }
+        }
+        Some(out)
+    }
+
+    fn budget_left(&self, ctx: &Ctx<'_>) -> bool {
+        ctx.refines[0] < self.opts.max_checks && ctx.refines[1] < self.opts.max_checks
+    }
+
+    /// The best checked, drivable candidates from `ranker` (at most `top_k`), scored with the drive
+    /// length from the start.
+    fn best_from_start(
+        &self,
+        ctx: &mut Ctx<'_>,
+        ranker: &mut Ranker,
+        phases: &[Phase],
+        exact_phases: &[usize],
+        want: usize,
+    ) -> Vec<(Cand, Vec<Checked>, f64)> {
+        let mut found = Vec::new();
+        let start = ctx.scene.start;
+        while found.len() < want && self.budget_left(ctx) {
+            let Some((_, c)) = ranker.next(|it| self.exact(ctx, it, exact_phases, &start)) else {
+                break;
             };
-            let place = match self.check_phase(ctx, c, Phase::Place) {
-                Ok(x) => x,
-                Err(r) => {
-                    self.count(ctx, 1, r);
-                    continue;
-                }
+            let Some(checked) = self.check(ctx, &c, phases) else {
+                continue;
             };
             let drive = self.drive_from_start(ctx, &c.base);
             if !drive.is_finite() {
                 ctx.diag[0].count(Reject::Unreachable);
                 continue;
             }
-            let mut a = self.placement(ctx, c, Phase::Pick, pick, drive);
-            let mut b = self.placement(ctx, c, Phase::Place, place, 0.0);
-            a.path_length = Some(drive);
-            b.path_length = Some(0.0);
-            let w = &self.opts.weights;
-            let total = w.distance * drive - w.beta * c.beta;
-            found.push(Alternative {
-                pick: a,
-                place: Some(b),
-                total,
-            });
-            if found.len() >= self.opts.top_k {
-                break;
-            }
+            found.push((c, checked, drive));
         }
         found
     }
 
-    fn two(&self, ctx: &mut Ctx<'_>) -> TwoResult {
-        let picks = self.candidates(ctx, Phase::Pick, &[Phase::Pick, Phase::Place]);
-        let places = self.candidates(ctx, Phase::Place, &[Phase::Pick, Phase::Place]);
-        // Valid picks, best first.
-        let mut valid: Vec<(Cand, Checked, f64)> = Vec::new();
-        for c in &picks {
-            if ctx.refines[0] >= self.opts.max_checks || ctx.refines[1] >= self.opts.max_checks {
-                break;
+    fn pick_only(&self, ctx: &mut Ctx<'_>) -> Plan {
+        let mut items = Vec::new();
+        let start = ctx.scene.start;
+        for k in 0..ctx.grasps.len() {
+            if ctx.gripper_ok[0][k] {
+                self.gather(ctx, 0, k, &|b, beta| self.score(&start, b, beta), &mut items);
+            } else {
+                ctx.diag[0].rings |= self.generate(&ctx.hands[0][k], &mut Vec::new());
             }
-            if valid.len() >= self.opts.beam {
-                break;
-            }
-            let checked = match self.check_phase(ctx, c, Phase::Pick) {
-                Ok(x) => x,
-                Err(r) => {
-                    self.count(ctx, 0, r);
-                    continue;
+        }
+        let mut ranker = Ranker::new(items);
+        let found = self.best_from_start(ctx, &mut ranker, &[Phase::Pick], &[0], self.opts.top_k);
+        let found = found
+            .into_iter()
+            .map(|(c, mut checked, drive)| {
+                let mut pick = self.placement(ctx, &c, Phase::Pick, checked.remove(0), drive);
+                pick.path_length = Some(drive);
+                let total = pick.score.total;
+                Alternative {
+                    pick,
+                    place: None,
+                    total,
                 }
-            };
-            let drive = self.drive_from_start(ctx, &c.base);
-            if !drive.is_finite() {
-                ctx.diag[0].count(Reject::Unreachable);
+            })
+            .collect();
+        self.finish(found, Mode::Single, None, || {
+            ctx.diag[0].reason(Phase::Pick, self.hand_height(ctx, 0))
+        })
+    }
+
+    /// Poses that serve both phases with the same grasp, gathered from either side's rings; the
+    /// ranking key bounds the other side's β width by its largest value.
+    fn common(&self, ctx: &mut Ctx<'_>) -> Vec<Alternative> {
+        let mut items = Vec::new();
+        let start = ctx.scene.start;
+        let w = self.opts.weights;
+        let beta_max = self.index.beta_step() * f64::from(self.index.beta_count());
+        let bound = |b: &BasePose, beta: f64| {
+            w.distance * start.distance(b) - w.beta * 0.5 * (beta + beta_max)
+        };
+        for k in 0..ctx.grasps.len() {
+            for p in 0..2 {
+                if ctx.gripper_ok[0][k] && ctx.gripper_ok[1][k] {
+                    self.gather(ctx, p, k, &bound, &mut items);
+                } else {
+                    ctx.diag[p].rings |= self.generate(&ctx.hands[p][k], &mut Vec::new());
+                }
+            }
+        }
+        let mut ranker = Ranker::new(items);
+        let found = self.best_from_start(
+            ctx,
+            &mut ranker,
+            &[Phase::Pick, Phase::Place],
+            &[0, 1],
+            self.opts.top_k,
+        );
+        found
+            .into_iter()
+            .map(|(c, mut checked, drive)| {
+                let place = checked.pop().expect("two phases checked");
+                let pick = checked.pop().expect("two phases checked");
+                let mut a = self.placement(ctx, &c, Phase::Pick, pick, drive);
+                let mut b = self.placement(ctx, &c, Phase::Place, place, 0.0);
+                a.path_length = Some(drive);
+                b.path_length = Some(0.0);
+                let total = w.distance * drive - w.beta * c.beta;
+                Alternative {
+                    pick: a,
+                    place: Some(b),
+                    total,
+                }
+            })
+            .collect()
+    }
+
+    /// Two poses: the best `beam` checked, drivable picks, each paired with the best checked place
+    /// poses of the same grasp that the base can drive to from it.
+    fn two(&self, ctx: &mut Ctx<'_>) -> TwoResult {
+        let start = ctx.scene.start;
+        let both = |ctx: &Ctx<'_>, k: usize| ctx.gripper_ok[0][k] && ctx.gripper_ok[1][k];
+        let mut picks = Vec::new();
+        let mut places: Vec<Vec<Item>> = vec![Vec::new(); ctx.grasps.len()];
+        for k in 0..ctx.grasps.len() {
+            if !both(ctx, k) {
+                for p in 0..2 {
+                    ctx.diag[p].rings |= self.generate(&ctx.hands[p][k], &mut Vec::new());
+                }
                 continue;
             }
-            valid.push((*c, checked, drive));
+            self.gather(ctx, 0, k, &|b, beta| self.score(&start, b, beta), &mut picks);
+            self.gather(ctx, 1, k, &|_, beta| -beta, &mut places[k]);
         }
+        let mut ranker = Ranker::new(picks);
+        let valid = self.best_from_start(ctx, &mut ranker, &[Phase::Pick], &[0], self.opts.beam);
         if valid.is_empty() {
             let z = self.hand_height(ctx, 0);
             return TwoResult {
@@ -972,52 +1042,51 @@ impl<'a> Planner<'a> {
                 failure: Some(ctx.diag[0].reason(Phase::Pick, z)),
             };
         }
-        // Place candidates are checked once each, whichever pick they pair with.
-        let mut place_checks: Vec<Option<Result<Checked, Reject>>> = vec![None; places.len()];
+        // Place poses are checked once each, whichever pick they pair with.
+        let mut place_checks: HashMap<(usize, usize), Result<Checked, Reject>> = HashMap::new();
         let mut pairs = Vec::new();
         let mut any_place = false;
         let w = self.opts.weights;
         for (pc, pick_checked, drive) in &valid {
-            let Some(grid) = self.grid(ctx) else { break };
-            let Some((cell, len0)) = self.connect(ctx, &pc.base) else {
+            let Some(from) = self.connect(ctx, &pc.base) else {
                 continue;
             };
-            let field = grid.distances_from(cell);
-            let mut order: Vec<(f64, usize)> = places
+            let items: Vec<Item> = places[pc.k]
                 .iter()
-                .enumerate()
-                .filter(|(_, q)| q.k == pc.k)
-                .map(|(i, q)| (w.distance * pc.base.distance(&q.base) - w.beta * q.beta, i))
+                .map(|it| Item {
+                    // The gathered key is −β; the bound adds the distance from this pick.
+                    key: w.distance * pc.base.distance(&it.base) + w.beta * it.key,
+                    ..*it
+                })
                 .collect();
-            order.sort_by(|a, b| a.0.total_cmp(&b.0));
+            let mut ranker = Ranker::new(items);
             let mut taken = 0;
-            for &(_, i) in &order {
-                if taken >= self.opts.top_k || ctx.refines[1] >= self.opts.max_checks {
+            while taken < self.opts.top_k && ctx.refines[1] < self.opts.max_checks {
+                let Some((i, qc)) = ranker.next(|it| self.exact(ctx, it, &[1], &pc.base)) else {
                     break;
-                }
-                let qc = places[i];
-                let result = match &place_checks[i] {
+                };
+                let result = match place_checks.get(&(pc.k, i)) {
                     Some(r) => r.clone(),
                     None => {
                         let r = self.check_phase(ctx, &qc, Phase::Place);
                         if let Err(e) = r {
                             self.count(ctx, 1, e);
                         }
-                        place_checks[i] = Some(r.clone());
+                        place_checks.insert((pc.k, i), r.clone());
                         r
                     }
                 };
                 let Ok(place_checked) = result else { continue };
                 any_place = true;
-                let Some((qcell, len1)) = self.connect(ctx, &qc.base) else {
+                let Some(to) = self.connect(ctx, &qc.base) else {
                     continue;
                 };
-                let leg = len0 + field.get(qcell) + len1;
+                let leg = self.drive(ctx, from, to);
                 if !leg.is_finite() {
                     continue;
                 }
                 taken += 1;
-                let mut a = self.placement(ctx, pc, Phase::Pick, pick_checked.clone(), *drive);
+                let mut a = self.placement(ctx, pc, Phase::Pick, pick_checked[0].clone(), *drive);
                 a.path_length = Some(*drive);
                 let b = self.placement(ctx, &qc, Phase::Place, place_checked, leg);
                 let total = w.distance * (drive + leg) - w.beta * 0.5 * (pc.beta + qc.beta);
@@ -1045,4 +1114,72 @@ impl<'a> Planner<'a> {
 struct TwoResult {
     pairs: Vec<Alternative>,
     failure: Option<Reason>,
+}
+
+/// A table-feasible candidate before its exact score: the ranking key (a lower bound of the
+/// score), the base pose and the grasp.
+#[derive(Clone, Copy, Debug)]
+struct Item {
+    key: f64,
+    base: BasePose,
+    k: usize,
+}
+
+/// Min-heap entry: (key, index), ties broken by index so the order is deterministic.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Key(f64, usize);
+
+impl Eq for Key {}
+
+impl Ord for Key {
+    fn cmp(&self, other: &Self) -> std::cmp::Ordering {
+        other.0.total_cmp(&self.0).then(other.1.cmp(&self.1))
+    }
+}
+
+impl PartialOrd for Key {
+    fn partial_cmp(&self, other: &Self) -> Option<std::cmp::Ordering> {
+        Some(self.cmp(other))
+    }
+}
+
+/// Best-first order over items whose keys are lower bounds of their exact scores: an item's exact
+/// score is computed only when its key comes up, and a candidate is returned once no pending key
+/// can beat it. Building is linear (a heap over the keys); each step is logarithmic.
+struct Ranker {
+    items: Vec<Item>,
+    pending: BinaryHeap<Key>,
+    ready: BinaryHeap<Key>,
+    exact: Vec<(usize, Cand)>,
+}
+
+impl Ranker {
+    fn new(items: Vec<Item>) -> Ranker {
+        let keys: Vec<Key> = items.iter().enumerate().map(|(i, it)| Key(it.key, i)).collect();
+        Ranker {
+            items,
+            pending: BinaryHeap::from(keys),
+            ready: BinaryHeap::new(),
+            exact: Vec::new(),
+        }
+    }
+
+    /// The next candidate in exact score order, with its item index; `exact` gives an item's
+    /// candidate (`None`: not feasible after all).
+    fn next(&mut self, mut exact: impl FnMut(&Item) -> Option<Cand>) -> Option<(usize, Cand)> {
+        loop {
+            let bound = self.pending.peek().map_or(f64::INFINITY, |k| k.0);
+            if let Some(&Key(score, slot)) = self.ready.peek() {
+                if score <= bound {
+                    self.ready.pop();
+                    return Some(self.exact[slot]);
+                }
+            }
+            let Key(_, i) = self.pending.pop()?;
+            if let Some(c) = exact(&self.items[i]) {
+                self.ready.push(Key(c.score, self.exact.len()));
+                self.exact.push((i, c));
+            }
+        }
+    }
 }
