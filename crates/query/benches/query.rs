@@ -153,6 +153,14 @@ fn bench(c: &mut Criterion) {
             let modes: Vec<Mode> = plans[..set.len()].iter().map(|p| p.mode).collect();
             let mut ms: Vec<f64> = plans.iter().map(|p| p.elapsed_ms).collect();
             ms.sort_by(f64::total_cmp);
+            let mut refinements: Vec<usize> = plans.iter().map(|p| p.stats.refinements).collect();
+            refinements.sort_unstable();
+            println!(
+                "{name} scenes, refine {refine}: refinements per plan median {}, p90 {}, max {}",
+                refinements[refinements.len() / 2],
+                refinements[refinements.len() * 9 / 10],
+                refinements[refinements.len() - 1]
+            );
             println!(
                 "{name} scenes, refine {refine}: per-scene wall time median {:.3} ms, p90 {:.3} ms, max {:.3} ms ({} plans)",
                 ms[ms.len() / 2],

@@ -34,7 +34,10 @@ impl BasePose {
 
     /// Euclidean distance of the positions (m), heading ignored.
     pub fn distance(&self, other: &BasePose) -> f64 {
-        (self.x - other.x).hypot(self.y - other.y)
+        // Not `hypot`: the ranking calls this for every candidate, and libm's hypot (overflow-
+        // safe) costs several times a square root; base coordinates are far from overflow.
+        let (dx, dy) = (self.x - other.x, self.y - other.y);
+        (dx * dx + dy * dy).sqrt()
     }
 
     /// A base-frame point `p` in world coordinates.

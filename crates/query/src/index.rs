@@ -759,7 +759,8 @@ impl TableIndex {
     /// up `ring` itself, and its position error (m) there.
     pub(crate) fn on_ring(&self, ring: &Ring, z: f64) -> Option<f64> {
         let zc = z - self.grid.centre[2];
-        (self.nearest_ring(ring.rho, zc) == Some((ring.i_r, ring.i_tilt))).then(|| (z - ring.z).abs())
+        (self.nearest_ring(ring.rho, zc) == Some((ring.i_r, ring.i_tilt)))
+            .then(|| (z - ring.z).abs())
     }
 
     /// The answer-row bit and the β run width (rad) of `(ring, i_alpha, i_beta)`, when feasible.

@@ -211,7 +211,8 @@ pub struct Stats {
     pub footprint_rejected: usize,
     /// Candidates rejected by the arm check or the refinement.
     pub arm_rejected: usize,
-    /// Refinements run.
+    /// Refinements run: targets solved by RMRC (a target in the arm base frame that several
+    /// candidates share is solved once per query).
     pub refinements: usize,
 }
 

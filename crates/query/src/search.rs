@@ -76,7 +76,8 @@ pub struct QueryOptions {
     pub uniform_yaw_step: f64,
     /// Valid pick poses to pair with place poses in the two-pose search. Default 6.
     pub beam: usize,
-    /// Refinements to run at most per phase before giving up. Default 400.
+    /// Refinements (targets solved by RMRC, see [`Stats::refinements`]) to run at most per phase
+    /// before giving up. Default 400.
     pub max_checks: usize,
     /// Distinct table seeds (inverse-kinematics branches) tried per candidate. Default 4.
     pub seeds_per_candidate: usize,
@@ -231,7 +232,15 @@ struct Ctx<'s> {
     diag: [Diag; 2],
     /// Refinements run per phase (bounded by `max_checks`).
     refines: [usize; 2],
+    /// RMRC solutions by target in the arm base frame (see [`Planner::refine`]).
+    #[cfg(feature = "kinematics")]
+    solutions: std::cell::RefCell<HashMap<[i64; 7], std::rc::Rc<Solutions>>>,
 }
+
+/// The seeds' reached solutions of one target, in seed order: `(q, position residual, rotation
+/// residual)`.
+#[cfg(feature = "kinematics")]
+type Solutions = Vec<(Vec<f64>, f64, f64)>;
 
 fn phase_index(p: Phase) -> usize {
     match p {
@@ -410,6 +419,8 @@ impl<'a> Planner<'a> {
             start: OnceCell::new(),
             diag,
             refines: [0, 0],
+            #[cfg(feature = "kinematics")]
+            solutions: Default::default(),
         }
     }
 
@@ -582,11 +593,18 @@ impl<'a> Planner<'a> {
                 residual: None,
             });
         }
-        ctx.stats.refinements += 1;
-        ctx.refines[p] += 1;
-        self.refine(ctx, c, phase, &ctx.hands[p][c.k])
+        let (result, solved) = self.refine(ctx, c, phase, &ctx.hands[p][c.k]);
+        if solved {
+            ctx.stats.refinements += 1;
+            ctx.refines[p] += 1;
+        }
+        result
     }
 
+    /// RMRC from the table's seeds to the exact hand pose, then the arm at each reached solution
+    /// against the obstacles; the first free one wins. The solutions depend only on the target in
+    /// the arm base frame, which grasps turned about a vertical axis share across base poses, so
+    /// they are kept per query by target; the second value says whether RMRC ran (a cache miss).
     #[cfg(feature = "kinematics")]
     fn refine(
         &self,
@@ -594,20 +612,50 @@ impl<'a> Planner<'a> {
         c: &Cand,
         phase: Phase,
         hand: &Isometry3<f64>,
-    ) -> Result<Checked, Reject> {
+    ) -> (Result<Checked, Reject>, bool) {
         use graspmap_kinematics::{
             BoxObstacle, Pose, RmrcOptions, Stop, check_obstacles, forward_kinematics, rmrc,
         };
-        let look = c.looks[phase_index(phase)].ok_or(Reject::Refine)?;
+        let Some(look) = c.looks[phase_index(phase)] else {
+            return (Err(Reject::Refine), false);
+        };
         let arm_in_world = self.arm_base_in_world(&c.base);
         let world_to_arm = arm_in_world.inverse();
         let hand_in_arm = world_to_arm * hand;
         let model = &self.robot.kinematics.arm;
         let mut data = model.new_data();
-        let target = Pose::new(
-            hand_in_arm.rotation.to_rotation_matrix().into_inner(),
-            hand_in_arm.translation.vector,
-        );
+        let key = target_key(&hand_in_arm);
+        let cached = ctx.solutions.borrow().get(&key).cloned();
+        let solved = cached.is_none();
+        let solutions = cached.unwrap_or_else(|| {
+            let target = Pose::new(
+                hand_in_arm.rotation.to_rotation_matrix().into_inner(),
+                hand_in_arm.translation.vector,
+            );
+            let mut tried: Vec<Vec<f64>> = Vec::new();
+            let mut reached = Vec::new();
+            for seed in self.index.seeds(&look) {
+                // Seeds within 0.2 rad of one already tried lead to the same solution.
+                let near = |t: &Vec<f64>| t.iter().zip(&seed).all(|(a, b)| (a - b).abs() < 0.2);
+                if tried.iter().any(near) {
+                    continue;
+                }
+                if tried.len() >= self.opts.seeds_per_candidate {
+                    break;
+                }
+                let out = rmrc(model, &mut data, &seed, &target, &RmrcOptions::default());
+                tried.push(seed);
+                if out.stop == Stop::Reached {
+                    reached.push((out.q.to_vec(), out.pos_err, out.rot_err));
+                }
+            }
+            let solutions = std::rc::Rc::new(reached);
+            ctx.solutions.borrow_mut().insert(key, solutions.clone());
+            solutions
+        });
+        if solutions.is_empty() {
+            return (Err(Reject::Refine), solved);
+        }
         let to_arm = |b: Obb| {
             let placed = Obb::placed(&world_to_arm, &b);
             BoxObstacle {
@@ -625,33 +673,17 @@ impl<'a> Planner<'a> {
             .iter()
             .map(|o| to_arm(o.shape.bounding_box()))
             .collect();
-        let mut result = Err(Reject::Refine);
-        let mut tried: Vec<Vec<f64>> = Vec::new();
-        for seed in self.index.seeds(&look) {
-            // Seeds within 0.2 rad of one already tried lead to the same solution.
-            let near = |t: &Vec<f64>| t.iter().zip(&seed).all(|(a, b)| (a - b).abs() < 0.2);
-            if tried.iter().any(near) {
-                continue;
+        for (q, pos_err, rot_err) in solutions.iter() {
+            forward_kinematics(model, &mut data, q);
+            if check_obstacles(model, &data, &obstacles, 0.0).is_none() {
+                let checked = Checked {
+                    q: Some(q.clone()),
+                    residual: Some((*pos_err, *rot_err)),
+                };
+                return (Ok(checked), solved);
             }
-            if tried.len() >= self.opts.seeds_per_candidate {
-                break;
-            }
-            tried.push(seed.clone());
-            let out = rmrc(model, &mut data, &seed, &target, &RmrcOptions::default());
-            if out.stop != Stop::Reached {
-                continue;
-            }
-            forward_kinematics(model, &mut data, &out.q);
-            if check_obstacles(model, &data, &obstacles, 0.0).is_some() {
-                result = Err(Reject::Arm);
-                continue;
-            }
-            return Ok(Checked {
-                q: Some(out.q.to_vec()),
-                residual: Some((out.pos_err, out.rot_err)),
-            });
         }
-        result
+        (Err(Reject::Arm), solved)
     }
 
     #[cfg(not(feature = "kinematics"))]
@@ -661,8 +693,8 @@ impl<'a> Planner<'a> {
         _c: &Cand,
         _phase: Phase,
         _hand: &Isometry3<f64>,
-    ) -> Result<Checked, Reject> {
-        Err(Reject::Refine)
+    ) -> (Result<Checked, Reject>, bool) {
+        (Err(Reject::Refine), false)
     }
 
     fn placement(
@@ -789,7 +821,7 @@ impl<'a> Planner<'a> {
             }
         }
         plan
-        }
+    }
 
     /// Table-feasible base poses of phase `p` for grasp `k`, each with `key(base, β width)`.
     ///
@@ -832,11 +864,22 @@ impl<'a> Planner<'a> {
         if sampler.rotation_error > self.tol.rotation {
             return;
         }
-        let da = self.index.alpha_step().expect("the fast path is the paper scheme");
+        let da = self
+            .index
+            .alpha_step()
+            .expect("the fast path is the paper scheme");
         let n_alpha = self.index.alpha_count();
         let mount = self.robot.mount.translation.vector.xy();
         let (sm, cm) = self.robot.mount_yaw().sin_cos();
         let g = hand.translation.vector.xy();
+        // Approach directions φ_i = γ − α_i, computed once for all rings.
+        let dirs: Vec<(f64, f64, f64)> = (0..n_alpha)
+            .map(|i| {
+                let phi = sampler.gamma - f64::from(i) * da;
+                let (sp, cp) = phi.sin_cos();
+                (phi, sp, cp)
+            })
+            .collect();
         for ring in rings {
             let Some(pos_err) = self.index.on_ring(ring, z) else {
                 continue;
@@ -851,10 +894,9 @@ impl<'a> Planner<'a> {
                 };
                 ctx.stats.feasible += 1;
                 ctx.diag[p].feasible += 1;
-                // Approach direction φ = γ − α: the arm base stands at g − ρ (cos φ, sin φ) and
-                // faces the hand; the base yaw is φ minus the mount's yaw.
-                let phi = sampler.gamma - f64::from(i_a) * da;
-                let (sp, cp) = phi.sin_cos();
+                // The arm base stands at g − ρ (cos φ, sin φ) and faces the hand; the base yaw
+                // is φ minus the mount's yaw.
+                let (phi, sp, cp) = dirs[i_a as usize];
                 let (sy, cy) = (sp * cm - cp * sm, cp * cm + sp * sm);
                 let x = g.x - ring.rho * cp - (cy * mount.x - sy * mount.y);
                 let y = g.y - ring.rho * sp - (sy * mount.x + cy * mount.y);
@@ -945,7 +987,13 @@ impl<'a> Planner<'a> {
         let start = ctx.scene.start;
         for k in 0..ctx.grasps.len() {
             if ctx.gripper_ok[0][k] {
-                self.gather(ctx, 0, k, &|b, beta| self.score(&start, b, beta), &mut items);
+                self.gather(
+                    ctx,
+                    0,
+                    k,
+                    &|b, beta| self.score(&start, b, beta),
+                    &mut items,
+                );
             } else {
                 ctx.diag[0].rings |= self.generate(&ctx.hands[0][k], &mut Vec::new());
             }
@@ -1030,7 +1078,13 @@ impl<'a> Planner<'a> {
                 }
                 continue;
             }
-            self.gather(ctx, 0, k, &|b, beta| self.score(&start, b, beta), &mut picks);
+            self.gather(
+                ctx,
+                0,
+                k,
+                &|b, beta| self.score(&start, b, beta),
+                &mut picks,
+            );
             self.gather(ctx, 1, k, &|_, beta| -beta, &mut places[k]);
         }
         let mut ranker = Ranker::new(picks);
@@ -1111,6 +1165,26 @@ impl<'a> Planner<'a> {
     }
 }
 
+/// A target pose in the arm base frame as a hash key: position to 0.1 µm, the canonical
+/// quaternion to 1e-9.
+#[cfg(feature = "kinematics")]
+fn target_key(t: &Isometry3<f64>) -> [i64; 7] {
+    let p = t.translation.vector;
+    let mut q = t.rotation.into_inner().coords;
+    if q.w < 0.0 {
+        q = -q;
+    }
+    [
+        (p.x * 1e7).round() as i64,
+        (p.y * 1e7).round() as i64,
+        (p.z * 1e7).round() as i64,
+        (q.x * 1e9).round() as i64,
+        (q.y * 1e9).round() as i64,
+        (q.z * 1e9).round() as i64,
+        (q.w * 1e9).round() as i64,
+    ]
+}
+
 struct TwoResult {
     pairs: Vec<Alternative>,
     failure: Option<Reason>,
@@ -1155,7 +1229,11 @@ struct Ranker {
 
 impl Ranker {
     fn new(items: Vec<Item>) -> Ranker {
-        let keys: Vec<Key> = items.iter().enumerate().map(|(i, it)| Key(it.key, i)).collect();
+        let keys: Vec<Key> = items
+            .iter()
+            .enumerate()
+            .map(|(i, it)| Key(it.key, i))
+            .collect();
         Ranker {
             items,
             pending: BinaryHeap::from(keys),
