@@ -550,7 +550,7 @@ impl TableIndex {
     pub fn lookup(&self, hand: &Isometry3<f64>, tol: &LookupTolerance) -> Lookup {
         let g = &self.grid;
         let p = hand.translation.vector - Vector3::from(g.centre);
-        let rho = p.x.hypot(p.y);
+        let rho = (p.x * p.x + p.y * p.y).sqrt();
         let pan_h = if rho > 1e-12 { p.y.atan2(p.x) } else { 0.0 };
         let Some((i_r, i_t)) = self.nearest_ring(rho, p.z) else {
             return Lookup::outside();
@@ -635,7 +635,7 @@ impl TableIndex {
     /// from the grid centre, if inside the grid.
     fn nearest_ring(&self, rho: f64, z: f64) -> Option<(u32, u32)> {
         let g = &self.grid;
-        let i_r = ((rho.hypot(z) - g.r_min) / g.r_step).round();
+        let i_r = (((rho * rho + z * z).sqrt() - g.r_min) / g.r_step).round();
         let tilt = z.atan2(rho);
         let i_t = ((tilt - g.tilt_min_deg.to_radians()) / g.tilt_step_deg.to_radians()).round();
         (i_r >= 0.0 && i_r < f64::from(self.n_r) && i_t >= 0.0 && i_t < f64::from(self.n_tilt))

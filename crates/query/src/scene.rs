@@ -122,7 +122,7 @@ impl ObstacleShape {
                 let local = Vector2::new(c * d.x + s * d.y, -s * d.x + c * d.y);
                 let ex = (local.x.abs() - 0.5 * size[0]).max(0.0);
                 let ey = (local.y.abs() - 0.5 * size[1]).max(0.0);
-                ex.hypot(ey)
+                (ex * ex + ey * ey).sqrt()
             }
             ObstacleShape::Cylinder { center, radius, .. } => {
                 ((p - Vector2::new(center[0], center[1])).norm() - radius).max(0.0)

@@ -829,14 +829,7 @@ impl<'a> Planner<'a> {
     /// and an α sample, so one bit test and the precomputed β run answer each candidate (the fast
     /// path; the full look-up runs again for the candidates the ranking reaches). Otherwise each
     /// generated base pose is looked up.
-    fn gather(
-        &self,
-        ctx: &mut Ctx<'_>,
-        p: usize,
-        k: usize,
-        key: &dyn Fn(&BasePose, f64) -> f64,
-        out: &mut Vec<Item>,
-    ) {
+    fn gather(&self, ctx: &mut Ctx<'_>, p: usize, k: usize, key: KeySpec, out: &mut Vec<Item>) {
         let hand = ctx.hands[p][k];
         let z = hand.translation.z - self.robot.arm_base_height();
         let r = hand.rotation.to_rotation_matrix().into_inner();
@@ -851,7 +844,7 @@ impl<'a> Planner<'a> {
                     ctx.diag[p].feasible += 1;
                     let beta = look.beta_width(self.index.beta_step());
                     out.push(Item {
-                        key: key(base, beta),
+                        key: key.of(&self.opts.weights, base, beta),
                         base: *base,
                         k,
                     });
@@ -872,14 +865,19 @@ impl<'a> Planner<'a> {
         let mount = self.robot.mount.translation.vector.xy();
         let (sm, cm) = self.robot.mount_yaw().sin_cos();
         let g = hand.translation.vector.xy();
-        // Approach directions φ_i = γ − α_i, computed once for all rings.
-        let dirs: Vec<(f64, f64, f64)> = (0..n_alpha)
+        // Per approach direction φ_i = γ − α_i, once for all rings: its unit vector, the base yaw
+        // (φ minus the mount's yaw: the arm faces the hand) and the mount offset turned by it.
+        let mount_yaw = self.robot.mount_yaw();
+        let dirs: Vec<(f64, f64, f64, f64, f64)> = (0..n_alpha)
             .map(|i| {
                 let phi = sampler.gamma - f64::from(i) * da;
                 let (sp, cp) = phi.sin_cos();
-                (phi, sp, cp)
+                let (sy, cy) = (sp * cm - cp * sm, cp * cm + sp * sm);
+                let (mx, my) = (cy * mount.x - sy * mount.y, sy * mount.x + cy * mount.y);
+                (cp, sp, wrap_angle(phi - mount_yaw), mx, my)
             })
             .collect();
+        let w = &self.opts.weights;
         for ring in rings {
             let Some(pos_err) = self.index.on_ring(ring, z) else {
                 continue;
@@ -894,15 +892,11 @@ impl<'a> Planner<'a> {
                 };
                 ctx.stats.feasible += 1;
                 ctx.diag[p].feasible += 1;
-                // The arm base stands at g − ρ (cos φ, sin φ) and faces the hand; the base yaw
-                // is φ minus the mount's yaw.
-                let (phi, sp, cp) = dirs[i_a as usize];
-                let (sy, cy) = (sp * cm - cp * sm, cp * cm + sp * sm);
-                let x = g.x - ring.rho * cp - (cy * mount.x - sy * mount.y);
-                let y = g.y - ring.rho * sp - (sy * mount.x + cy * mount.y);
-                let base = BasePose::new(x, y, wrap_angle(phi - self.robot.mount_yaw()));
+                // The arm base stands at g − ρ (cos φ, sin φ).
+                let (cp, sp, yaw, mx, my) = dirs[i_a as usize];
+                let base = BasePose::new(g.x - ring.rho * cp - mx, g.y - ring.rho * sp - my, yaw);
                 out.push(Item {
-                    key: key(&base, beta),
+                    key: key.of(w, &base, beta),
                     base,
                     k,
                 });
@@ -987,13 +981,7 @@ impl<'a> Planner<'a> {
         let start = ctx.scene.start;
         for k in 0..ctx.grasps.len() {
             if ctx.gripper_ok[0][k] {
-                self.gather(
-                    ctx,
-                    0,
-                    k,
-                    &|b, beta| self.score(&start, b, beta),
-                    &mut items,
-                );
+                self.gather(ctx, 0, k, KeySpec::from_start(start), &mut items);
             } else {
                 ctx.diag[0].rings |= self.generate(&ctx.hands[0][k], &mut Vec::new());
             }
@@ -1025,13 +1013,15 @@ impl<'a> Planner<'a> {
         let start = ctx.scene.start;
         let w = self.opts.weights;
         let beta_max = self.index.beta_step() * f64::from(self.index.beta_count());
-        let bound = |b: &BasePose, beta: f64| {
-            w.distance * start.distance(b) - w.beta * 0.5 * (beta + beta_max)
+        let bound = KeySpec {
+            from: Some(start),
+            beta_scale: 0.5,
+            beta_offset: 0.5 * beta_max,
         };
         for k in 0..ctx.grasps.len() {
             for p in 0..2 {
                 if ctx.gripper_ok[0][k] && ctx.gripper_ok[1][k] {
-                    self.gather(ctx, p, k, &bound, &mut items);
+                    self.gather(ctx, p, k, bound, &mut items);
                 } else {
                     ctx.diag[p].rings |= self.generate(&ctx.hands[p][k], &mut Vec::new());
                 }
@@ -1078,14 +1068,8 @@ impl<'a> Planner<'a> {
                 }
                 continue;
             }
-            self.gather(
-                ctx,
-                0,
-                k,
-                &|b, beta| self.score(&start, b, beta),
-                &mut picks,
-            );
-            self.gather(ctx, 1, k, &|_, beta| -beta, &mut places[k]);
+            self.gather(ctx, 0, k, KeySpec::from_start(start), &mut picks);
+            self.gather(ctx, 1, k, KeySpec::beta_only(), &mut places[k]);
         }
         let mut ranker = Ranker::new(picks);
         let valid = self.best_from_start(ctx, &mut ranker, &[Phase::Pick], &[0], self.opts.beam);
@@ -1108,8 +1092,8 @@ impl<'a> Planner<'a> {
             let items: Vec<Item> = places[pc.k]
                 .iter()
                 .map(|it| Item {
-                    // The gathered key is −β; the bound adds the distance from this pick.
-                    key: w.distance * pc.base.distance(&it.base) + w.beta * it.key,
+                    // The gathered key is −w_β · β; add the distance from this pick.
+                    key: w.distance * pc.base.distance(&it.base) + it.key,
                     ..*it
                 })
                 .collect();
@@ -1188,6 +1172,41 @@ fn target_key(t: &Isometry3<f64>) -> [i64; 7] {
 struct TwoResult {
     pairs: Vec<Alternative>,
     failure: Option<Reason>,
+}
+
+/// How [`Planner::gather`] keys a candidate: `w_d · distance(from, base) − w_β · (beta_scale · β
+/// + beta_offset)`, the distance term left out without `from`.
+#[derive(Clone, Copy, Debug)]
+struct KeySpec {
+    from: Option<BasePose>,
+    beta_scale: f64,
+    beta_offset: f64,
+}
+
+impl KeySpec {
+    /// The exact single-phase score from `start`.
+    fn from_start(start: BasePose) -> KeySpec {
+        KeySpec {
+            from: Some(start),
+            beta_scale: 1.0,
+            beta_offset: 0.0,
+        }
+    }
+
+    /// `−w_β · β`: rekeyed later (the two-pose search's places, keyed by the pick they pair with).
+    fn beta_only() -> KeySpec {
+        KeySpec {
+            from: None,
+            beta_scale: 1.0,
+            beta_offset: 0.0,
+        }
+    }
+
+    #[inline]
+    fn of(&self, w: &Weights, base: &BasePose, beta: f64) -> f64 {
+        let d = self.from.map_or(0.0, |f| w.distance * f.distance(base));
+        d - w.beta * (self.beta_scale * beta + self.beta_offset)
+    }
 }
 
 /// A table-feasible candidate before its exact score: the ranking key (a lower bound of the
