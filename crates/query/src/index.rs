@@ -167,6 +167,9 @@ pub struct TableIndex {
     /// Per (answer row, orientation) with the bit set: the β indices `(lo, hi)` of the run of
     /// feasible β that holds it (paper scheme). Answer rows are rings with symmetry, else nodes.
     runs: Vec<(u8, u8)>,
+    /// With symmetry in the paper scheme, per (ring, β index): the widest feasible β run (in β
+    /// steps) over the ring's α samples at that β; 0 when no α has it.
+    ring_beta_max: Vec<u8>,
     rings: Vec<Ring>,
     uniform: Vec<Quat>,
     joint_limits: Vec<(f64, f64)>,
@@ -367,6 +370,22 @@ impl TableIndex {
                 }
             }
         }
+        let mut ring_beta_max = Vec::new();
+        if symmetric && !runs.is_empty() {
+            ring_beta_max = vec![0u8; n_rings * n_beta as usize];
+            for ring in 0..n_rings {
+                for i_a in 0..n_alpha {
+                    for j in 0..n_beta {
+                        let o = i_a * n_beta + j;
+                        if Self::bit(&ring_bits, words, ring, o) {
+                            let (lo, hi) = runs[ring * n_orient as usize + o as usize];
+                            let m = &mut ring_beta_max[ring * n_beta as usize + j as usize];
+                            *m = (*m).max(hi - lo + 1);
+                        }
+                    }
+                }
+            }
+        }
         let full_turn = (f64::from(n_pan) * grid.pan_step_deg - 360.0).abs() < 1e-6
             && grid.pan_max_deg - grid.pan_min_deg >= 360.0 - 1e-9;
         Ok(TableIndex {
@@ -388,6 +407,7 @@ impl TableIndex {
             ring_bits,
             q,
             runs,
+            ring_beta_max,
             rings,
             uniform,
             joint_limits,
@@ -771,6 +791,14 @@ impl TableIndex {
             let (lo, hi) = self.runs[row * self.n_orient as usize + o as usize];
             f64::from(hi - lo + 1) * self.beta_step()
         })
+    }
+
+    /// The widest feasible β run (rad) over the α samples of `ring` at β index `i_beta`; 0 when
+    /// no α of the ring has that β feasible (fast path only).
+    pub(crate) fn ring_beta_max(&self, ring: &Ring, i_beta: u32) -> f64 {
+        let row = (ring.i_r * self.n_tilt + ring.i_tilt) as usize;
+        f64::from(self.ring_beta_max[row * self.n_beta as usize + i_beta as usize])
+            * self.beta_step()
     }
 
     /// Number of α samples (paper scheme).

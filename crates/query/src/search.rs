@@ -25,7 +25,7 @@ use std::time::Instant;
 use nalgebra::{Isometry3, Vector2};
 
 use crate::geometry::{BasePose, Obb, wrap_angle};
-use crate::index::{Lookup, LookupTolerance, TableIndex};
+use crate::index::{Lookup, LookupTolerance, Ring, TableIndex};
 use crate::path::DriveGrid;
 use crate::plan::{Alternative, Mode, Phase, Placement, Plan, Reason, Score, Stats};
 use crate::robot::MobileRobot;
@@ -823,13 +823,16 @@ impl<'a> Planner<'a> {
         plan
     }
 
-    /// Table-feasible base poses of phase `p` for grasp `k`, each with `key(base, β width)`.
+    /// Table-feasible base poses of phase `p` for grasp `k`, keyed by `key`, into `out`.
     ///
-    /// With a rotationally symmetric table in the paper scheme, the hand lands exactly on a ring
-    /// and an α sample, so one bit test and the precomputed β run answer each candidate (the fast
-    /// path; the full look-up runs again for the candidates the ranking reaches). Otherwise each
-    /// generated base pose is looked up.
-    fn gather(&self, ctx: &mut Ctx<'_>, p: usize, k: usize, key: KeySpec, out: &mut Vec<Item>) {
+    /// With a rotationally symmetric table in the paper scheme (the fast path) the hand lands
+    /// exactly on a ring and an α sample, so one bit test and the precomputed β run answer each
+    /// candidate, and the full look-up runs again only for the candidates the ranking reaches.
+    /// There, with `key.from` set, a ring becomes one [`Group`] keyed by a lower bound of its
+    /// candidates' keys (the base centres lie on a circle about the hand; the β term is bounded by
+    /// the ring's widest run at that β) and is expanded into items only when the bound comes up.
+    /// Otherwise each generated base pose is looked up here.
+    fn gather(&self, ctx: &mut Ctx<'_>, p: usize, k: usize, key: KeySpec, out: &mut Gathered) {
         let hand = ctx.hands[p][k];
         let z = hand.translation.z - self.robot.arm_base_height();
         let r = hand.rotation.to_rotation_matrix().into_inner();
@@ -843,7 +846,7 @@ impl<'a> Planner<'a> {
                     ctx.stats.feasible += 1;
                     ctx.diag[p].feasible += 1;
                     let beta = look.beta_width(self.index.beta_step());
-                    out.push(Item {
+                    out.items.push(Item {
                         key: key.of(&self.opts.weights, base, beta),
                         base: *base,
                         k,
@@ -861,45 +864,146 @@ impl<'a> Planner<'a> {
             .index
             .alpha_step()
             .expect("the fast path is the paper scheme");
-        let n_alpha = self.index.alpha_count();
         let mount = self.robot.mount.translation.vector.xy();
-        let (sm, cm) = self.robot.mount_yaw().sin_cos();
-        let g = hand.translation.vector.xy();
+        let mount_yaw = self.robot.mount_yaw();
+        let (sm, cm) = mount_yaw.sin_cos();
+        // The mount offset in the frame of the approach direction: the base centre is
+        // g − Rz(φ) · (ρ e_x + offset).
+        let offset = Vector2::new(cm * mount.x + sm * mount.y, -sm * mount.x + cm * mount.y);
         // Per approach direction φ_i = γ − α_i, once for all rings: its unit vector, the base yaw
         // (φ minus the mount's yaw: the arm faces the hand) and the mount offset turned by it.
-        let mount_yaw = self.robot.mount_yaw();
-        let dirs: Vec<(f64, f64, f64, f64, f64)> = (0..n_alpha)
+        let dirs: Vec<Dir> = (0..self.index.alpha_count())
             .map(|i| {
                 let phi = sampler.gamma - f64::from(i) * da;
                 let (sp, cp) = phi.sin_cos();
                 let (sy, cy) = (sp * cm - cp * sm, cp * cm + sp * sm);
-                let (mx, my) = (cy * mount.x - sy * mount.y, sy * mount.x + cy * mount.y);
-                (cp, sp, wrap_angle(phi - mount_yaw), mx, my)
+                Dir {
+                    cos: cp,
+                    sin: sp,
+                    yaw: wrap_angle(phi - mount_yaw),
+                    mount: Vector2::new(cy * mount.x - sy * mount.y, sy * mount.x + cy * mount.y),
+                }
             })
             .collect();
-        let w = &self.opts.weights;
+        let g = hand.translation.vector.xy();
+        let fan = out.fans.len();
+        let mut grouped = false;
         for ring in rings {
             let Some(pos_err) = self.index.on_ring(ring, z) else {
                 continue;
             };
-            if pos_err > self.tol.position {
+            let beta_max = self.index.ring_beta_max(ring, sampler.i_beta);
+            if pos_err > self.tol.position || beta_max == 0.0 {
+                ctx.stats.candidates += dirs.len();
                 continue;
             }
-            for i_a in 0..n_alpha {
-                ctx.stats.candidates += 1;
-                let Some(beta) = self.index.ring_sample(ring, i_a, sampler.i_beta) else {
-                    continue;
-                };
-                ctx.stats.feasible += 1;
-                ctx.diag[p].feasible += 1;
-                // The arm base stands at g − ρ (cos φ, sin φ).
-                let (cp, sp, yaw, mx, my) = dirs[i_a as usize];
-                let base = BasePose::new(g.x - ring.rho * cp - mx, g.y - ring.rho * sp - my, yaw);
-                out.push(Item {
-                    key: key.of(w, &base, beta),
-                    base,
+            match key.from {
+                Some(from) => {
+                    let radius = (Vector2::new(ring.rho, 0.0) + offset).norm();
+                    let d = ((from.x - g.x).powi(2) + (from.y - g.y).powi(2)).sqrt();
+                    let w = &self.opts.weights;
+                    out.groups.push(Group {
+                        key: w.distance * (d - radius).abs()
+                            - w.beta * (key.beta_scale * beta_max + key.beta_offset),
+                        fan,
+                        ring: *ring,
+                        p,
+                        k,
+                        spec: key,
+                    });
+                    grouped = true;
+                }
+                None => self.expand_ring(
+                    ctx,
+                    &dirs,
+                    g,
+                    ring,
+                    sampler.i_beta,
+                    p,
                     k,
-                });
+                    key,
+                    &mut out.items,
+                ),
+            }
+        }
+        if grouped {
+            out.fans.push(Fan {
+                i_beta: sampler.i_beta,
+                g,
+                dirs,
+            });
+        }
+    }
+
+    /// The items of one ring of a fan (see [`Planner::gather`]).
+    fn expand_ring(
+        &self,
+        ctx: &mut Ctx<'_>,
+        dirs: &[Dir],
+        g: Vector2<f64>,
+        ring: &Ring,
+        i_beta: u32,
+        p: usize,
+        k: usize,
+        key: KeySpec,
+        out: &mut Vec<Item>,
+    ) {
+        let w = &self.opts.weights;
+        for (i_a, dir) in dirs.iter().enumerate() {
+            ctx.stats.candidates += 1;
+            let Some(beta) = self.index.ring_sample(ring, i_a as u32, i_beta) else {
+                continue;
+            };
+            ctx.stats.feasible += 1;
+            ctx.diag[p].feasible += 1;
+            // The arm base stands at g − ρ (cos φ, sin φ).
+            let base = BasePose::new(
+                g.x - ring.rho * dir.cos - dir.mount.x,
+                g.y - ring.rho * dir.sin - dir.mount.y,
+                dir.yaw,
+            );
+            out.push(Item {
+                key: key.of(w, &base, beta),
+                base,
+                k,
+            });
+        }
+    }
+
+    /// The next candidate of `ranker` in exact score order (see [`Ranker::next`]).
+    fn next(
+        &self,
+        ctx: &mut Ctx<'_>,
+        ranker: &mut Ranker,
+        phases: &[usize],
+        from: &BasePose,
+    ) -> Option<(usize, Cand)> {
+        loop {
+            match ranker.step() {
+                Step::Done => return None,
+                Step::Ready(i, c) => return Some((i, c)),
+                Step::Item(i) => {
+                    let item = ranker.items[i];
+                    if let Some(c) = self.exact(ctx, &item, phases, from) {
+                        ranker.ready(i, c);
+                    }
+                }
+                Step::Group(group) => {
+                    let fan = &ranker.fans[group.fan];
+                    let mut items = Vec::new();
+                    self.expand_ring(
+                        ctx,
+                        &fan.dirs,
+                        fan.g,
+                        &group.ring,
+                        fan.i_beta,
+                        group.p,
+                        group.k,
+                        group.spec,
+                        &mut items,
+                    );
+                    ranker.push_items(items);
+                }
             }
         }
     }
@@ -960,7 +1064,7 @@ impl<'a> Planner<'a> {
         let mut found = Vec::new();
         let start = ctx.scene.start;
         while found.len() < want && self.budget_left(ctx) {
-            let Some((_, c)) = ranker.next(|it| self.exact(ctx, it, exact_phases, &start)) else {
+            let Some((_, c)) = self.next(ctx, ranker, exact_phases, &start) else {
                 break;
             };
             let Some(checked) = self.check(ctx, &c, phases) else {
@@ -977,7 +1081,7 @@ impl<'a> Planner<'a> {
     }
 
     fn pick_only(&self, ctx: &mut Ctx<'_>) -> Plan {
-        let mut items = Vec::new();
+        let mut items = Gathered::default();
         let start = ctx.scene.start;
         for k in 0..ctx.grasps.len() {
             if ctx.gripper_ok[0][k] {
@@ -1009,7 +1113,7 @@ impl<'a> Planner<'a> {
     /// Poses that serve both phases with the same grasp, gathered from either side's rings; the
     /// ranking key bounds the other side's β width by its largest value.
     fn common(&self, ctx: &mut Ctx<'_>) -> Vec<Alternative> {
-        let mut items = Vec::new();
+        let mut items = Gathered::default();
         let start = ctx.scene.start;
         let w = self.opts.weights;
         let beta_max = self.index.beta_step() * f64::from(self.index.beta_count());
@@ -1059,8 +1163,9 @@ impl<'a> Planner<'a> {
     fn two(&self, ctx: &mut Ctx<'_>) -> TwoResult {
         let start = ctx.scene.start;
         let both = |ctx: &Ctx<'_>, k: usize| ctx.gripper_ok[0][k] && ctx.gripper_ok[1][k];
-        let mut picks = Vec::new();
-        let mut places: Vec<Vec<Item>> = vec![Vec::new(); ctx.grasps.len()];
+        let mut picks = Gathered::default();
+        let mut places: Vec<Gathered> =
+            (0..ctx.grasps.len()).map(|_| Gathered::default()).collect();
         for k in 0..ctx.grasps.len() {
             if !both(ctx, k) {
                 for p in 0..2 {
@@ -1090,6 +1195,7 @@ impl<'a> Planner<'a> {
                 continue;
             };
             let items: Vec<Item> = places[pc.k]
+                .items
                 .iter()
                 .map(|it| Item {
                     // The gathered key is −w_β · β; add the distance from this pick.
@@ -1097,10 +1203,13 @@ impl<'a> Planner<'a> {
                     ..*it
                 })
                 .collect();
-            let mut ranker = Ranker::new(items);
+            let mut ranker = Ranker::new(Gathered {
+                items,
+                ..Gathered::default()
+            });
             let mut taken = 0;
             while taken < self.opts.top_k && ctx.refines[1] < self.opts.max_checks {
-                let Some((i, qc)) = ranker.next(|it| self.exact(ctx, it, &[1], &pc.base)) else {
+                let Some((i, qc)) = self.next(ctx, &mut ranker, &[1], &pc.base) else {
                     break;
                 };
                 let result = match place_checks.get(&(pc.k, i)) {
@@ -1218,15 +1327,58 @@ struct Item {
     k: usize,
 }
 
-/// Min-heap entry: (key, index), ties broken by index so the order is deterministic.
+/// What [`Planner::gather`] collects: items, and (fast path) rings not yet expanded with the
+/// fans of approach directions they share.
+#[derive(Debug, Default)]
+struct Gathered {
+    fans: Vec<Fan>,
+    groups: Vec<Group>,
+    items: Vec<Item>,
+}
+
+/// The approach directions of one grasp and phase (fast path).
+#[derive(Debug)]
+struct Fan {
+    i_beta: u32,
+    /// The hand position in the world floor plane (m).
+    g: Vector2<f64>,
+    dirs: Vec<Dir>,
+}
+
+/// One approach direction: unit vector, base yaw, mount offset turned by that yaw.
+#[derive(Clone, Copy, Debug)]
+struct Dir {
+    cos: f64,
+    sin: f64,
+    yaw: f64,
+    mount: Vector2<f64>,
+}
+
+/// A ring of one fan, keyed by a lower bound of its items' keys.
+#[derive(Clone, Copy, Debug)]
+struct Group {
+    key: f64,
+    fan: usize,
+    ring: Ring,
+    p: usize,
+    k: usize,
+    spec: KeySpec,
+}
+
+/// Min-heap entry: (key, 0 for an item or 1 for a group, index), ties broken by kind and index
+/// so the order is deterministic.
 #[derive(Clone, Copy, Debug, PartialEq)]
-struct Key(f64, usize);
+struct Key(f64, u8, usize);
 
 impl Eq for Key {}
 
 impl Ord for Key {
     fn cmp(&self, other: &Self) -> std::cmp::Ordering {
-        other.0.total_cmp(&self.0).then(other.1.cmp(&self.1))
+        other
+            .0
+            .total_cmp(&self.0)
+            .then(other.1.cmp(&self.1))
+            .then(other.2.cmp(&self.2))
     }
 }
 
@@ -1236,10 +1388,25 @@ impl PartialOrd for Key {
     }
 }
 
-/// Best-first order over items whose keys are lower bounds of their exact scores: an item's exact
-/// score is computed only when its key comes up, and a candidate is returned once no pending key
-/// can beat it. Building is linear (a heap over the keys); each step is logarithmic.
+/// What the ranker wants next.
+enum Step {
+    /// Nothing is left.
+    Done,
+    /// The next candidate in exact score order: no pending key can beat it.
+    Ready(usize, Cand),
+    /// An item whose exact score is wanted ([`Ranker::ready`] takes it).
+    Item(usize),
+    /// A group to expand ([`Ranker::push_items`] takes its items).
+    Group(Group),
+}
+
+/// Best-first order over entries whose keys are lower bounds of their exact scores: an item's
+/// exact score is computed only when its key comes up, a group is expanded only when its bound
+/// does, and a candidate is returned once no pending key can beat it. Building is linear (a heap
+/// over the keys); each step is logarithmic.
 struct Ranker {
+    fans: Vec<Fan>,
+    groups: Vec<Group>,
     items: Vec<Item>,
     pending: BinaryHeap<Key>,
     ready: BinaryHeap<Key>,
@@ -1247,36 +1414,47 @@ struct Ranker {
 }
 
 impl Ranker {
-    fn new(items: Vec<Item>) -> Ranker {
-        let keys: Vec<Key> = items
-            .iter()
-            .enumerate()
-            .map(|(i, it)| Key(it.key, i))
+    fn new(g: Gathered) -> Ranker {
+        let keys: Vec<Key> = (g.items.iter().enumerate().map(|(i, it)| Key(it.key, 0, i)))
+            .chain(g.groups.iter().enumerate().map(|(j, gr)| Key(gr.key, 1, j)))
             .collect();
         Ranker {
-            items,
+            fans: g.fans,
+            groups: g.groups,
+            items: g.items,
             pending: BinaryHeap::from(keys),
             ready: BinaryHeap::new(),
             exact: Vec::new(),
         }
     }
 
-    /// The next candidate in exact score order, with its item index; `exact` gives an item's
-    /// candidate (`None`: not feasible after all).
-    fn next(&mut self, mut exact: impl FnMut(&Item) -> Option<Cand>) -> Option<(usize, Cand)> {
-        loop {
-            let bound = self.pending.peek().map_or(f64::INFINITY, |k| k.0);
-            if let Some(&Key(score, slot)) = self.ready.peek() {
-                if score <= bound {
-                    self.ready.pop();
-                    return Some(self.exact[slot]);
-                }
-            }
-            let Key(_, i) = self.pending.pop()?;
-            if let Some(c) = exact(&self.items[i]) {
-                self.ready.push(Key(c.score, self.exact.len()));
-                self.exact.push((i, c));
-            }
+    fn step(&mut self) -> Step {
+        let bound = self.pending.peek().map_or(f64::INFINITY, |k| k.0);
+        if let Some(&Key(score, _, slot)) = self.ready.peek()
+            && score <= bound
+        {
+            self.ready.pop();
+            let (i, c) = self.exact[slot];
+            return Step::Ready(i, c);
+        }
+        match self.pending.pop() {
+            None => Step::Done,
+            Some(Key(_, 0, i)) => Step::Item(i),
+            Some(Key(_, _, j)) => Step::Group(self.groups[j]),
+        }
+    }
+
+    /// Item `i`'s exact candidate.
+    fn ready(&mut self, i: usize, c: Cand) {
+        self.ready.push(Key(c.score, 0, self.exact.len()));
+        self.exact.push((i, c));
+    }
+
+    /// A group's items.
+    fn push_items(&mut self, items: Vec<Item>) {
+        for it in items {
+            self.pending.push(Key(it.key, 0, self.items.len()));
+            self.items.push(it);
         }
     }
 }
