@@ -17,6 +17,12 @@
 //! on the occupancy grid, and, with refinement, RMRC from the table's `q` to the exact hand pose
 //! and the arm at that solution against the obstacles. The gripper is checked once per grasp (its
 //! pose does not depend on the base).
+//!
+//! The ranking never builds the whole candidate list when it need not: with a rotationally
+//! symmetric table in the paper scheme a candidate is answered by one bit test, the candidates of
+//! one ring and grasp are kept as a group under a lower bound of their scores until that bound
+//! comes up, and a candidate's full look-up (for a common pose, the other phase's too) runs only
+//! when its bound does (`Ranker`). The order returned is the exact score order.
 
 use std::cell::OnceCell;
 use std::collections::{BinaryHeap, HashMap};
