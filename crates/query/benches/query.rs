@@ -46,20 +46,10 @@ fn paper_table() -> PathBuf {
     dir
 }
 
-struct Lcg(u64);
+#[path = "../tests/support/scenes.rs"]
+mod scenes;
 
-impl Lcg {
-    fn next(&mut self) -> f64 {
-        self.0 = self
-            .0
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        (self.0 >> 11) as f64 / (1u64 << 53) as f64
-    }
-    fn range(&mut self, a: f64, b: f64) -> f64 {
-        a + (b - a) * self.next()
-    }
-}
+use scenes::{Lcg, Table, TwoTables};
 
 fn scenes(seed: u64, far: bool, n: usize) -> Vec<Scene> {
     let mut rng = Lcg(seed);
@@ -74,43 +64,35 @@ fn scenes(seed: u64, far: bool, n: usize) -> Vec<Scene> {
             };
             let (px, py) = (tx + dist * ang.cos(), ty + dist * ang.sin());
             let ph = if far { rng.range(0.5, 0.85) } else { th };
-            let text = format!(
-                r#"
-[start]
-x = 0.0
-y = 0.0
-yaw = {yaw}
-[[obstacles]]
-name = "pick_table"
-center = [{tx}, {ty}, {hz}]
-size = [0.8, 0.6, {th}]
-yaw = {tyaw}
-[[obstacles]]
-name = "place_table"
-center = [{px}, {py}, {pz}]
-size = [0.8, 0.6, {ph}]
-[object]
-name = "block"
-size = [0.05, 0.05, 0.12]
-pick = {{ xyz = [{ox}, {oy}, {oz}] }}
-place = {{ xyz = [{qx}, {qy}, {qz}], rpy = [0.0, 0.0, {qyaw}] }}
-[[grasps]]
-rpy = [3.14159265, 0.0, 0.0]
-free_axis = [0.0, 0.0, 1.0]
-step_deg = 10.0
-"#,
-                yaw = rng.range(-3.0, 3.0),
-                hz = th / 2.0,
-                tyaw = if far { rng.range(-0.5, 0.5) } else { 0.0 },
-                pz = ph / 2.0,
-                ox = tx - 0.25 + rng.range(-0.05, 0.05),
-                oy = ty + 0.15 + rng.range(-0.05, 0.05),
-                oz = th + 0.06,
-                qx = px - 0.25 + rng.range(-0.05, 0.05),
-                qy = py - 0.15 + rng.range(-0.05, 0.05),
-                qz = ph + 0.06,
-                qyaw = rng.range(-3.0, 3.0),
-            );
+            let start_yaw = rng.range(-3.0, 3.0);
+            let pick_table = Table {
+                xy: [tx, ty],
+                size: [0.8, 0.6],
+                height: th,
+                yaw: if far { rng.range(-0.5, 0.5) } else { 0.0 },
+            };
+            let pick = [
+                tx - 0.25 + rng.range(-0.05, 0.05),
+                ty + 0.15 + rng.range(-0.05, 0.05),
+            ];
+            let place = [
+                px - 0.25 + rng.range(-0.05, 0.05),
+                py - 0.15 + rng.range(-0.05, 0.05),
+            ];
+            let text = scenes::two_tables(&TwoTables {
+                start_yaw,
+                pick_table,
+                place_table: Table {
+                    xy: [px, py],
+                    size: [0.8, 0.6],
+                    height: ph,
+                    yaw: 0.0,
+                },
+                pick,
+                place,
+                place_yaw: rng.range(-3.0, 3.0),
+                step_deg: 10.0,
+            });
             Scene::from_toml_str(&text).expect("scene")
         })
         .collect()

@@ -13,8 +13,8 @@ use std::path::{Path, PathBuf};
 
 use graspmap_kinematics::{Robot, forward_kinematics};
 use graspmap_query::{
-    BasePose, MobileRobot, Mode, ObstacleShape, Placement, Plan, Planner, QueryOptions, Reason,
-    Scene, Symmetry, TableIndex,
+    MobileRobot, Mode, ObstacleShape, Placement, Plan, Planner, QueryOptions, Reason, Scene,
+    Symmetry, TableIndex,
 };
 use graspmap_table::{GraspRow, TableReader};
 use nalgebra::{Isometry3, Rotation3, Vector2, Vector3};
@@ -389,21 +389,10 @@ fn without_refinement_there_is_no_q_and_the_table_still_holds() {
     verify_plan(&scene, &planner, &plan);
 }
 
-/// A small deterministic generator for the randomized scenes.
-struct Lcg(u64);
+#[path = "support/scenes.rs"]
+mod scenes;
 
-impl Lcg {
-    fn next(&mut self) -> f64 {
-        self.0 = self
-            .0
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        (self.0 >> 11) as f64 / (1u64 << 53) as f64
-    }
-    fn range(&mut self, a: f64, b: f64) -> f64 {
-        a + (b - a) * self.next()
-    }
-}
+use scenes::{Lcg, Table, TwoTables};
 
 #[test]
 fn randomized_scenes_return_only_verified_poses() {
@@ -415,43 +404,29 @@ fn randomized_scenes_return_only_verified_poses() {
         let th = rng.range(0.4, 0.9);
         let (px, py) = (rng.range(-2.0, 2.0), rng.range(-2.0, 2.0));
         let ph = rng.range(0.3, 0.9);
-        let text = format!(
-            r#"
-[start]
-x = 0.0
-y = 0.0
-yaw = {yaw}
-[[obstacles]]
-name = "pick_table"
-center = [{tx}, {ty}, {hz}]
-size = [0.6, 0.6, {th}]
-yaw = {tyaw}
-[[obstacles]]
-name = "place_table"
-center = [{px}, {py}, {pz}]
-size = [0.5, 0.7, {ph}]
-[object]
-name = "block"
-size = [0.05, 0.05, 0.12]
-pick = {{ xyz = [{ox}, {oy}, {oz}] }}
-place = {{ xyz = [{qx}, {qy}, {qz}], rpy = [0.0, 0.0, {qyaw}] }}
-[[grasps]]
-rpy = [3.14159265, 0.0, 0.0]
-free_axis = [0.0, 0.0, 1.0]
-step_deg = 15.0
-"#,
-            yaw = rng.range(-3.0, 3.0),
-            hz = th / 2.0,
-            tyaw = rng.range(-1.0, 1.0),
-            pz = ph / 2.0,
-            ox = tx + rng.range(-0.1, 0.1),
-            oy = ty + rng.range(-0.1, 0.1),
-            oz = th + 0.06,
-            qx = px + rng.range(-0.1, 0.1),
-            qy = py + rng.range(-0.1, 0.1),
-            qz = ph + 0.06,
-            qyaw = rng.range(-3.0, 3.0),
-        );
+        let start_yaw = rng.range(-3.0, 3.0);
+        let pick_table = Table {
+            xy: [tx, ty],
+            size: [0.6, 0.6],
+            height: th,
+            yaw: rng.range(-1.0, 1.0),
+        };
+        let pick = [tx + rng.range(-0.1, 0.1), ty + rng.range(-0.1, 0.1)];
+        let place = [px + rng.range(-0.1, 0.1), py + rng.range(-0.1, 0.1)];
+        let text = scenes::two_tables(&TwoTables {
+            start_yaw,
+            pick_table,
+            place_table: Table {
+                xy: [px, py],
+                size: [0.5, 0.7],
+                height: ph,
+                yaw: 0.0,
+            },
+            pick,
+            place,
+            place_yaw: rng.range(-3.0, 3.0),
+            step_deg: 15.0,
+        });
         let scene = Scene::from_toml_str(&text).unwrap();
         let plan = planner.plan(&scene);
         if plan.mode == Mode::None {
@@ -463,7 +438,6 @@ step_deg = 15.0
         verify_plan(&scene, &planner, &plan);
         // The start pose is not inside an obstacle here, so the path from it is finite.
         assert!(plan.pick.as_ref().unwrap().path_length.unwrap().is_finite());
-        let _ = BasePose::new(0.0, 0.0, 0.0);
     }
     println!("randomized scenes: {found} with a plan, {none} without");
     assert!(found >= 12, "only {found} of 24 random scenes found a plan");
