@@ -512,10 +512,7 @@ impl TableIndex {
         if !lookup.in_table {
             return Vec::new();
         }
-        let Symmetry::FirstJointAboutZ { .. } = self.symmetry else {
-            return self.seed(lookup).into_iter().collect();
-        };
-        if self.alpha_step().is_none() {
+        if !(self.is_symmetric() && self.alpha_step().is_some()) {
             return self.seed(lookup).into_iter().collect();
         }
         let node = lookup.node_id;

@@ -509,6 +509,12 @@ impl<'a> Planner<'a> {
         any
     }
 
+    /// Whether any ring with a feasible orientation lies at the height of `hand` (world).
+    fn rings_at(&self, hand: &Isometry3<f64>) -> bool {
+        let z = hand.translation.z - self.robot.arm_base_height();
+        self.index.rings_near(z, self.height_tol).next().is_some()
+    }
+
     fn score(&self, start: &BasePose, base: &BasePose, beta: f64) -> f64 {
         self.opts.weights.distance * start.distance(base) - self.opts.weights.beta * beta
     }
@@ -1093,7 +1099,7 @@ impl<'a> Planner<'a> {
             if ctx.gripper_ok[0][k] {
                 self.gather(ctx, 0, k, KeySpec::from_start(start), &mut items);
             } else {
-                ctx.diag[0].rings |= self.generate(&ctx.hands[0][k], &mut Vec::new());
+                ctx.diag[0].rings |= self.rings_at(&ctx.hands[0][k]);
             }
         }
         let mut ranker = Ranker::new(items);
@@ -1133,7 +1139,7 @@ impl<'a> Planner<'a> {
                 if ctx.gripper_ok[0][k] && ctx.gripper_ok[1][k] {
                     self.gather(ctx, p, k, bound, &mut items);
                 } else {
-                    ctx.diag[p].rings |= self.generate(&ctx.hands[p][k], &mut Vec::new());
+                    ctx.diag[p].rings |= self.rings_at(&ctx.hands[p][k]);
                 }
             }
         }
@@ -1175,7 +1181,7 @@ impl<'a> Planner<'a> {
         for k in 0..ctx.grasps.len() {
             if !both(ctx, k) {
                 for p in 0..2 {
-                    ctx.diag[p].rings |= self.generate(&ctx.hands[p][k], &mut Vec::new());
+                    ctx.diag[p].rings |= self.rings_at(&ctx.hands[p][k]);
                 }
                 continue;
             }
