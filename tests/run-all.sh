@@ -5,9 +5,10 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-cargo test --workspace
-# The query crate's CLI tests (the `base-pose` binary needs the `cli` feature).
-cargo test -p graspmap-query --features cli --test tests
+# One feature set for every cargo command here (the query crate's `cli` feature
+# adds the `base-pose` binary and its tests), so that dependencies are built once.
+features=(--workspace --features graspmap-query/cli)
+cargo test "${features[@]}"
 
 venv="$PWD/target/py-venv"
 if [ ! -x "$venv/bin/python" ]; then
@@ -15,6 +16,5 @@ if [ ! -x "$venv/bin/python" ]; then
 fi
 "$venv/bin/pip" install -q --disable-pip-version-check -r tests/requirements.txt
 # The binaries the Python tests run (test_readme.py runs the README's commands with them).
-cargo build -q -p graspmap-table-gen -p graspmap-validator --bins
-cargo build -q -p graspmap-query --features cli --bin base-pose
+cargo build -q "${features[@]}" --bins
 TABLE_GEN="$PWD/target/debug/table-gen" "$venv/bin/python" -m pytest -q tests/python
