@@ -1,9 +1,9 @@
 //! The kinematics algorithms: free functions over `(&Model, &mut Data)`.
 
-use nalgebra::{Dyn, Matrix6, MatrixView, U1, U6, Vector3, Vector6};
+use nalgebra::{Dyn, Matrix3, Matrix6, MatrixView, U1, U6, Vector3, Vector6};
 
 use crate::data::Data;
-use crate::model::{MAX_DOF, Model};
+use crate::model::{FastJoint, Joint, MAX_DOF, Model, OriginRot};
 use crate::spatial::Pose;
 
 /// The frame a Jacobian (or a twist) is expressed in.
@@ -51,22 +51,90 @@ pub fn forward_kinematics<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> &
         q.len(),
         model.dof()
     );
+    // The running pose stays in a local: reading it back from `data.bodies`
+    // right after storing it stalled on store-to-load forwarding.
+    let mut p = data.bodies[0];
     for (i, j) in model.joints.iter().enumerate() {
-        let (rl, tl) = if j.kind.is_rotational() {
-            let (s, c) = q[i].sin_cos();
-            (j.r_a + j.r_b * s + j.r_c * (1.0 - c), j.origin.pos)
-        } else {
-            (j.r_a, j.origin.pos + j.origin_axis * q[i])
+        let (next, axis) = match &j.fast {
+            Some(f) => fast_joint(&p, j, f, q[i]),
+            None => {
+                let (rl, tl) = if j.kind.is_rotational() {
+                    let (s, c) = q[i].sin_cos();
+                    (j.r_a + j.r_b * s + j.r_c * (1.0 - c), j.origin.pos)
+                } else {
+                    (j.r_a, j.origin.pos + j.origin_axis * q[i])
+                };
+                let next = Pose {
+                    rot: p.rot * rl,
+                    pos: p.rot * tl + p.pos,
+                };
+                (next, p.rot * j.origin_axis)
+            }
         };
-        let p = data.bodies[i];
-        data.axes[i] = p.rot * j.origin_axis;
-        data.bodies[i + 1] = Pose {
-            rot: p.rot * rl,
-            pos: p.rot * tl + p.pos,
-        };
+        data.axes[i] = axis;
+        data.bodies[i + 1] = next;
+        p = next;
     }
-    data.tcp = data.bodies[model.dof()].mul(&model.tcp_offset);
+    data.tcp = p.mul(&model.tcp_offset);
     &data.tcp
+}
+
+/// One joint of forward kinematics with its axis along a coordinate axis of
+/// its frame: `M = P · O` (a column shuffle when `O` is a signed
+/// permutation), then the rotation about `e_k` mixes two columns of `M`.
+#[inline(always)]
+fn fast_joint(p: &Pose, j: &Joint, f: &FastJoint, q: f64) -> (Pose, Vector3<f64>) {
+    let m: [Vector3<f64>; 3] = match &f.origin {
+        OriginRot::Permutation { perm, sign } => {
+            // Selected by value, not by a run-time index into `p.rot`, which
+            // would send the running pose through memory.
+            let c = [
+                p.rot.column(0).into_owned(),
+                p.rot.column(1).into_owned(),
+                p.rot.column(2).into_owned(),
+            ];
+            let pick = |r: u8| match r {
+                0 => c[0],
+                1 => c[1],
+                _ => c[2],
+            };
+            [
+                pick(perm[0]) * sign[0],
+                pick(perm[1]) * sign[1],
+                pick(perm[2]) * sign[2],
+            ]
+        }
+        OriginRot::General(o) => {
+            let m = p.rot * o;
+            [
+                m.column(0).into_owned(),
+                m.column(1).into_owned(),
+                m.column(2).into_owned(),
+            ]
+        }
+    };
+    let k = f.axis as usize;
+    let axis = m[k] * f.axis_sign;
+    let base = p.rot * j.origin.pos + p.pos;
+    let next = if j.kind.is_rotational() {
+        let (s, c) = (f.axis_sign * q).sin_cos();
+        let [m0, m1, m2] = m;
+        let cols = match k {
+            0 => [m0, m1 * c + m2 * s, m2 * c - m1 * s],
+            1 => [m0 * c - m2 * s, m1, m0 * s + m2 * c],
+            _ => [m0 * c + m1 * s, m1 * c - m0 * s, m2],
+        };
+        Pose {
+            rot: Matrix3::from_columns(&cols),
+            pos: base,
+        }
+    } else {
+        Pose {
+            rot: Matrix3::from_columns(&m),
+            pos: base + axis * q,
+        }
+    };
+    (next, axis)
 }
 
 /// The frame of link `link` (an index into [`Model::links`]) in the base
@@ -163,7 +231,10 @@ pub fn jacobian_in(
 pub(crate) fn gram(model: &Model, data: &Data) -> Matrix6<f64> {
     let n = model.dof();
     let j = &data.jac;
-    if n >= 6 {
+    if n == 6 {
+        let j6 = j.fixed_columns::<6>(0);
+        j6 * j6.transpose()
+    } else if n > 6 {
         // Columns past n are zero, so the full fixed-size product is exact
         // and lets the compiler unroll and vectorise it.
         j * j.transpose()
@@ -382,5 +453,91 @@ mod tests {
         a[(3, 3)] = -1.0;
         assert!(Chol6::new(&a).is_none());
         assert!(Chol6::new(&Matrix6::zeros()).is_none());
+    }
+}
+
+#[cfg(test)]
+mod fast_path_tests {
+    use super::*;
+    use crate::model::ChainSpec;
+
+    /// A chain with every axis kind: ±x, ±y, ±z, a skew axis, prismatic
+    /// joints, origins in multiples of π/2 and general ones.
+    const URDF: &str = r#"<robot name="mixed">
+      <link name="l0"/><link name="l1"/><link name="l2"/><link name="l3"/><link name="l4"/>
+      <link name="l5"/><link name="l6"/><link name="l7"/>
+      <joint name="j1" type="revolute"><parent link="l0"/><child link="l1"/>
+        <origin xyz="0 0 0.1" rpy="1.5707963267948966 0 0"/><axis xyz="0 0 1"/>
+        <limit lower="-3" upper="3" effort="1" velocity="1"/></joint>
+      <joint name="j2" type="revolute"><parent link="l1"/><child link="l2"/>
+        <origin xyz="0.2 0.01 0" rpy="0.3 -0.2 0.9"/><axis xyz="0 -1 0"/>
+        <limit lower="-3" upper="3" effort="1" velocity="1"/></joint>
+      <joint name="j3" type="prismatic"><parent link="l2"/><child link="l3"/>
+        <origin xyz="0 0.1 0.05" rpy="0 3.141592653589793 -1.5707963267948966"/><axis xyz="-1 0 0"/>
+        <limit lower="-0.5" upper="0.5" effort="1" velocity="1"/></joint>
+      <joint name="j4" type="continuous"><parent link="l3"/><child link="l4"/>
+        <origin xyz="0.1 0 0.2" rpy="0 0 0"/><axis xyz="1 0 0"/></joint>
+      <joint name="j5" type="revolute"><parent link="l4"/><child link="l5"/>
+        <origin xyz="0 0 0.1" rpy="0 0 0"/><axis xyz="0.6 0 0.8"/>
+        <limit lower="-3" upper="3" effort="1" velocity="1"/></joint>
+      <joint name="j6" type="prismatic"><parent link="l5"/><child link="l6"/>
+        <origin xyz="0.03 0 0.1" rpy="0.1 0.2 0.3"/><axis xyz="0 0 -1"/>
+        <limit lower="-0.5" upper="0.5" effort="1" velocity="1"/></joint>
+      <joint name="j7" type="revolute"><parent link="l6"/><child link="l7"/>
+        <origin xyz="0 0.05 0.1" rpy="-1.5707963267948966 0 1.5707963267948966"/><axis xyz="0 1 0"/>
+        <limit lower="-3" upper="3" effort="1" velocity="1"/></joint>
+    </robot>"#;
+
+    #[test]
+    fn the_coordinate_axis_path_matches_the_general_one() {
+        let fast = Model::from_urdf_str(URDF, &ChainSpec::new("l0", "l7")).unwrap();
+        let kinds: Vec<_> = fast
+            .joints
+            .iter()
+            .map(|j| match &j.fast {
+                None => "general",
+                Some(f) => match f.origin {
+                    OriginRot::Permutation { .. } => "permutation",
+                    OriginRot::General(_) => "rotated",
+                },
+            })
+            .collect();
+        assert_eq!(
+            kinds,
+            [
+                "permutation",
+                "rotated",
+                "permutation",
+                "permutation",
+                "general",
+                "rotated",
+                "permutation"
+            ]
+        );
+        let mut slow = fast.clone();
+        for j in &mut slow.joints {
+            j.fast = None;
+        }
+        let (mut a, mut b) = (fast.new_data(), slow.new_data());
+        let mut rng = crate::sample::SplitMix64::new(5);
+        for _ in 0..1000 {
+            let q = crate::sample::random_configuration(&fast, &mut rng, 0.5);
+            forward_kinematics(&fast, &mut a, &q);
+            forward_kinematics(&slow, &mut b, &q);
+            for i in 0..=fast.dof() {
+                assert!(
+                    (a.bodies[i].rot - b.bodies[i].rot).amax() < 1e-12,
+                    "body {i}"
+                );
+                assert!(
+                    (a.bodies[i].pos - b.bodies[i].pos).amax() < 1e-12,
+                    "body {i}"
+                );
+            }
+            for i in 0..fast.dof() {
+                assert!((a.axes[i] - b.axes[i]).amax() < 1e-12, "axis {i}");
+            }
+            assert!((a.tcp.pos - b.tcp.pos).amax() < 1e-12);
+        }
     }
 }

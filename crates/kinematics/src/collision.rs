@@ -79,6 +79,10 @@ pub struct Shape {
     pub(crate) radius: f64,
     // Half extents when the shape is a box (tested exactly against segments).
     pub(crate) box_half: Option<Vector3<f64>>,
+    // Bounding sphere of the bounding capsule, in the body frame: a cheap
+    // first test of a pair.
+    pub(crate) center: Vector3<f64>,
+    pub(crate) bound: f64,
 }
 
 impl Shape {
@@ -114,6 +118,8 @@ impl Shape {
                 Geometry::Box { half } => Some(half),
                 _ => None,
             },
+            center: local.pos,
+            bound: half + radius,
         }
     }
 
@@ -217,6 +223,13 @@ pub fn check_self(model: &Model, data: &Data) -> Contact {
 
 /// Whether two shapes, their bodies at `pa` and `pb`, come within `margin`.
 fn shapes_collide(a: &Shape, pa: &Pose, b: &Shape, pb: &Pose, margin: f64) -> bool {
+    // Bounding spheres apart: most pairs of a chain, most of the time.
+    let reach = a.bound + b.bound + margin;
+    if (pa.transform_point(&a.center) - pb.transform_point(&b.center)).norm_squared()
+        >= reach * reach
+    {
+        return false;
+    }
     // A box against a swept sphere is tested exactly; the smaller of two
     // boxes is bounded by its capsule.
     let (boxed, other, pbox, pother) = match (a.box_half, b.box_half) {

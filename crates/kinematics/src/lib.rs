@@ -6,6 +6,7 @@ pub mod collision;
 mod data;
 pub mod ik;
 mod model;
+mod reach;
 pub mod rmrc;
 pub mod robot;
 pub mod sample;
@@ -22,6 +23,7 @@ pub use collision::{
 pub use data::{Data, JointVec};
 pub use ik::{LmOptions, levenberg_marquardt};
 pub use model::{ChainSpec, Joint, JointKind, Link, MAX_DOF, Model, UrdfError, Warning};
+pub use reach::ReachBounds;
 pub use rmrc::{Outcome, RmrcOptions, Stop, maximize_manipulability, rmrc};
 pub use robot::{MobileBase, Robot, RobotConfig, RobotError};
 pub use spatial::Pose;

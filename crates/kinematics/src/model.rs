@@ -57,6 +57,60 @@ pub struct Joint {
     pub(crate) r_b: Matrix3<f64>,
     pub(crate) r_c: Matrix3<f64>,
     pub(crate) origin_axis: Vector3<f64>,
+    // The same motion for the common case of an axis along ±x, ±y or ±z of
+    // the joint frame, which forward kinematics evaluates with fewer
+    // products (`None` otherwise).
+    pub(crate) fast: Option<FastJoint>,
+}
+
+/// A joint whose axis is `axis_sign · e_axis` in its own frame; its origin
+/// rotation is kept as a signed column permutation where it is one (URDF
+/// `rpy` in multiples of π/2, as DH-derived descriptions have).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct FastJoint {
+    pub(crate) axis: u8,
+    pub(crate) axis_sign: f64,
+    pub(crate) origin: OriginRot,
+}
+
+/// The rotation of a joint origin: column `c` is `sign[c] · e_perm[c]`, or
+/// a general matrix.
+#[derive(Clone, Copy, Debug)]
+pub(crate) enum OriginRot {
+    Permutation { perm: [u8; 3], sign: [f64; 3] },
+    General(Matrix3<f64>),
+}
+
+impl FastJoint {
+    fn new(axis: &Vector3<f64>, rot: &Matrix3<f64>) -> Option<FastJoint> {
+        const EPS: f64 = 1e-12;
+        let k = (0..3).find(|&k| (axis[k].abs() - 1.0).abs() < EPS)?;
+        if (0..3).any(|i| i != k && axis[i].abs() > EPS) {
+            return None;
+        }
+        let mut perm = [0u8; 3];
+        let mut sign = [0.0; 3];
+        let mut permutation = true;
+        for c in 0..3 {
+            let col = rot.column(c);
+            match (0..3).find(|&r| (col[r].abs() - 1.0).abs() < EPS) {
+                Some(r) if (0..3).all(|i| i == r || col[i].abs() < EPS) => {
+                    perm[c] = r as u8;
+                    sign[c] = col[r].signum();
+                }
+                _ => permutation = false,
+            }
+        }
+        Some(FastJoint {
+            axis: k as u8,
+            axis_sign: axis[k].signum(),
+            origin: if permutation {
+                OriginRot::Permutation { perm, sign }
+            } else {
+                OriginRot::General(*rot)
+            },
+        })
+    }
 }
 
 /// A URDF link that moves rigidly with one body of the chain.
@@ -637,6 +691,7 @@ fn build(robot: &urdf_rs::Robot, spec: &ChainSpec) -> Result<Model, UrdfError> {
             r_b: origin.rot * k,
             r_c: origin.rot * k * k,
             origin_axis: origin.rot * axis,
+            fast: FastJoint::new(&axis, &origin.rot),
         });
         links.push(Link {
             name: j.child.link.clone(),

@@ -61,6 +61,10 @@ struct Args {
     /// Only the paper's straight line from home (with recovery), no strategy ladder.
     #[arg(long)]
     paper_only: bool,
+    /// Run the solver on every target, also those outside the chain's reach
+    /// shell (which no configuration reaches; they are `out_of_reach` otherwise).
+    #[arg(long)]
+    no_reach_shell: bool,
     /// Tables root directory.
     #[arg(long, default_value = "tables")]
     out: PathBuf,
@@ -147,6 +151,7 @@ fn real_main(args: Args) -> Result<(), Failure> {
     let sampling = presets::resolve(&robot, &args.preset, &overrides).map_err(input)?;
     let solver = SolverSettings {
         ladder: !args.paper_only,
+        reach_shell: !args.no_reach_shell,
         ..SolverSettings::default()
     };
     let job = Job {

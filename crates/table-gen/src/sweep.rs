@@ -15,9 +15,13 @@
 //!    configurations), which cover other shoulder, elbow and wrist branches;
 //! 4. **lm_polish** — Levenberg–Marquardt from the closest miss so far.
 //!
-//! Before the ladder, a target whose tool body (the last link, placed by
-//! the target TCP pose itself) would lie below the floor is rejected as
-//! `floor_collision` without solving: no configuration can reach it.
+//! Before the ladder, two checks that hold for every configuration reject
+//! a target without solving: one whose wrist point lies outside the chain's
+//! reach shell ([`ReachBounds`]: the distance between a point on the first
+//! joint's axis and one on the last joint's axis, which the target pose
+//! fixes) is `out_of_reach`; one whose tool body (the last link, placed by
+//! the target TCP pose itself) would lie below the floor is
+//! `floor_collision`.
 //!
 //! Then up to `neighbour_passes` sweeps over the orientations still
 //! unsolved retry step 2 with every solved neighbour, including those solved
@@ -26,8 +30,8 @@
 
 use graspmap_kinematics::sample::{SplitMix64, random_configuration};
 use graspmap_kinematics::{
-    Contact, Data, JointVec, LmOptions, Model, Outcome, Pose, RmrcOptions, Stop, check_collisions,
-    check_floor_at_tcp, forward_kinematics, levenberg_marquardt, rmrc,
+    Contact, Data, JointVec, LmOptions, Model, Outcome, Pose, ReachBounds, RmrcOptions, Stop,
+    check_collisions, check_floor_at_tcp, forward_kinematics, levenberg_marquardt, rmrc,
 };
 use graspmap_table::{GraspRow, Node, Sampling, Status, strategy};
 use serde::{Deserialize, Serialize};
@@ -61,6 +65,11 @@ pub struct SolverSettings {
     pub neighbour_passes: u32,
     /// Ladder steps beyond the paper's straight line (2–4 above).
     pub ladder: bool,
+    /// Reject targets outside the reach shell of the chain without solving
+    /// ([`ReachBounds`]). Absent from the settings of tables written before
+    /// it existed, which did not use it.
+    #[serde(default)]
+    pub reach_shell: bool,
 }
 
 impl Default for SolverSettings {
@@ -79,6 +88,7 @@ impl Default for SolverSettings {
             neighbours: 4,
             neighbour_passes: 2,
             ladder: true,
+            reach_shell: true,
         }
     }
 }
@@ -119,6 +129,7 @@ pub struct Sweeper<'a> {
     /// For each orientation, the nearest others of the same node.
     neighbours: Vec<Vec<u32>>,
     reach: f64,
+    shell: Option<ReachBounds>,
     rmrc: RmrcOptions,
     lm: LmOptions,
     settings: SolverSettings,
@@ -147,6 +158,11 @@ impl<'a> Sweeper<'a> {
             homes,
             neighbours,
             reach: model.reach_bound(),
+            shell: if settings.reach_shell {
+                ReachBounds::new(model)
+            } else {
+                None
+            },
             rmrc: settings.rmrc(),
             lm: settings.lm(),
             settings: settings.clone(),
@@ -185,10 +201,20 @@ impl<'a> Sweeper<'a> {
         let home_tcp = *forward_kinematics(self.model, data, &self.home);
         let mut solved: Vec<Option<Solved>> = (0..n).map(|_| None).collect();
         let mut misses: Vec<(Outcome, u32)> = Vec::with_capacity(n);
-        let mut floored = vec![false; n];
+        // Rejected before solving: outside the reach shell, or below the floor.
+        let mut skipped = vec![false; n];
+        let mut outside = vec![false; n];
         for o in 0..n {
+            if let Some(shell) = &self.shell
+                && !shell.admits(&targets[o], self.rmrc.tol_pos, self.rmrc.tol_rot)
+            {
+                skipped[o] = true;
+                outside[o] = true;
+                misses.push((floor_miss(&self.home, 0.0, 0.0), 0));
+                continue;
+            }
             if check_floor_at_tcp(self.model, &targets[o]) != Contact::Free {
-                floored[o] = true;
+                skipped[o] = true;
                 let (pos_err, rot_err) = home_tcp.distance(&targets[o]);
                 misses.push((floor_miss(&self.home, pos_err, rot_err), 0));
                 continue;
@@ -201,7 +227,7 @@ impl<'a> Sweeper<'a> {
             for _ in 0..self.settings.neighbour_passes {
                 let mut changed = false;
                 for o in 0..n {
-                    if solved[o].is_some() || floored[o] {
+                    if solved[o].is_some() || skipped[o] {
                         continue;
                     }
                     let (s, spent) =
@@ -224,8 +250,12 @@ impl<'a> Sweeper<'a> {
             .iter()
             .zip(solved)
             .zip(misses)
-            .map(|((pose, s), (miss, miss_steps))| {
+            .zip(outside)
+            .map(|(((pose, s), (miss, miss_steps)), outside)| {
                 let base = GraspRow::out_of_reach(pose);
+                if outside {
+                    return base;
+                }
                 match s {
                     Some(s) => GraspRow {
                         status: Status::Reached,
