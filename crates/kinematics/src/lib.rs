@@ -23,7 +23,7 @@ pub use collision::{
 pub use data::{Data, JointVec};
 pub use ik::{LmOptions, levenberg_marquardt};
 pub use model::{ChainSpec, Joint, JointKind, Link, MAX_DOF, Model, UrdfError, Warning};
-pub use reach::ReachBounds;
-pub use rmrc::{Outcome, RmrcOptions, Stop, maximize_manipulability, rmrc};
+pub use reach::{ReachBounds, WristCircle};
+pub use rmrc::{Outcome, RmrcOptions, RmrcStart, Stop, maximize_manipulability, rmrc, rmrc_from};
 pub use robot::{MobileBase, Robot, RobotConfig, RobotError};
 pub use spatial::Pose;

@@ -18,6 +18,16 @@
 //! would sit in the column above the base, the costliest rows of a table to
 //! prove unreachable by solving.
 //!
+//! One step further in: a point `P` of the second-to-last axis is carried
+//! by the body before the last joint, so in the TCP frame it lies on a
+//! circle about the last axis (radius `d5` on the UR5, where `P` is the
+//! wrist 1–wrist 2 intersection). Its distance to `A` depends on neither the
+//! first joint nor the second-to-last, and has its own range over all
+//! configurations (`√((|a2| − |a3|)² + d4²)` to `√((|a2| + |a3|)² + d4²)` on
+//! the UR5); a target whose whole circle lies outside that range is
+//! unreachable too. The distances from `A` to a circle have a closed form, so
+//! the test costs a few dozen flops.
+//!
 //! `A` is the point of the first axis closest to the second, `W` the point of
 //! the last axis closest to the one before (each axis's origin where the two
 //! are parallel). The extrema come from a multi-start projected gradient
@@ -45,6 +55,37 @@ pub struct ReachBounds {
     max: f64,
     radial: (f64, f64),
     height: (f64, f64),
+    second: Option<WristCircle>,
+}
+
+/// The circle, in the TCP frame, on which the last joint carries a point of
+/// the joint axis before it; with the bounds of that point's distance to
+/// the anchor over all configurations.
+#[derive(Clone, Debug, PartialEq)]
+pub struct WristCircle {
+    /// Centre, on the last joint's axis (m, TCP frame).
+    pub center: Vector3<f64>,
+    /// Unit normal: the last joint's axis (TCP frame).
+    pub normal: Vector3<f64>,
+    /// Radius (m).
+    pub radius: f64,
+    /// Smallest distance of the point to the anchor, as found by the search (m).
+    pub min: f64,
+    /// Largest distance of the point to the anchor, as found by the search (m).
+    pub max: f64,
+}
+
+/// A point fixed in one body of the chain (`bodies[body]`).
+#[derive(Clone, Copy)]
+struct Carried {
+    body: usize,
+    local: Vector3<f64>,
+}
+
+impl Carried {
+    fn at(&self, data: &Data) -> Vector3<f64> {
+        data.bodies[self.body].transform_point(&self.local)
+    }
 }
 
 /// What the search bounds: the distance to the anchor, the distance to the
@@ -86,7 +127,8 @@ impl ReachBounds {
         let (pm, am) = (data.bodies[n - 1].pos, data.axes[n - 2]);
         let anchor = closest_on_first(&p0, &a0, &p1, &a1);
         let wrist_base = closest_on_first(&pl, &al, &pm, &am);
-        let wrist = data.tcp.inverse().transform_point(&wrist_base);
+        let tcp_inv = data.tcp.inverse();
+        let wrist = tcp_inv.transform_point(&wrist_base);
         let mut b = ReachBounds {
             anchor,
             axis: a0,
@@ -95,10 +137,38 @@ impl ReachBounds {
             max: 0.0,
             radial: (0.0, 0.0),
             height: (0.0, 0.0),
+            second: None,
         };
-        (b.min, b.max) = b.search(model, &mut data, Measure::Anchor);
-        b.radial = b.search(model, &mut data, Measure::Radial);
-        b.height = b.search(model, &mut data, Measure::Height);
+        let w = Carried {
+            body: n,
+            local: data.bodies[n].inverse().transform_point(&wrist_base),
+        };
+        (b.min, b.max) = b.search(model, &mut data, w, Measure::Anchor);
+        b.radial = b.search(model, &mut data, w, Measure::Radial);
+        b.height = b.search(model, &mut data, w, Measure::Height);
+        if n >= 3 && model.joints()[n - 1].kind.is_rotational() {
+            // The point of the second-to-last axis closest to the axis before
+            // it, carried by body n - 1: the last joint turns it on a circle
+            // about the last axis. (The searches moved `data`: back to q0.)
+            forward_kinematics(model, &mut data, &q0);
+            let (pk, ak) = (data.bodies[n - 2].pos, data.axes[n - 3]);
+            let second_base = closest_on_first(&pm, &am, &pk, &ak);
+            let p2 = Carried {
+                body: n - 1,
+                local: data.bodies[n - 1].inverse().transform_point(&second_base),
+            };
+            let p_tcp = tcp_inv.transform_point(&second_base);
+            let normal = tcp_inv.rot * al;
+            let center = wrist + normal * (p_tcp - wrist).dot(&normal);
+            let (min, max) = b.search(model, &mut data, p2, Measure::Anchor);
+            b.second = Some(WristCircle {
+                center,
+                normal,
+                radius: (p_tcp - center).norm(),
+                min,
+                max,
+            });
+        }
         Some(b)
     }
 
@@ -142,6 +212,12 @@ impl ReachBounds {
         self.height
     }
 
+    /// The circle of the second point and its distance bounds; `None` for
+    /// chains of fewer than three joints or ending in a prismatic one.
+    pub fn second_point(&self) -> Option<&WristCircle> {
+        self.second.as_ref()
+    }
+
     /// The distance between the anchor and the wrist point placed by the TCP
     /// pose `tcp` (base frame).
     pub fn distance(&self, tcp: &Pose) -> f64 {
@@ -164,11 +240,23 @@ impl ReachBounds {
         let slack = tol_pos + tol_rot * self.wrist.norm() + Self::SLACK;
         let (d, r, h) = self.measures(tcp);
         let inside = |v: f64, (lo, hi): (f64, f64)| v >= lo - slack && v <= hi + slack;
-        inside(d, (self.min, self.max)) && inside(r, self.radial) && inside(h, self.height)
-    }
-
-    fn wrist_at(&self, data: &Data) -> Vector3<f64> {
-        data.tcp.transform_point(&self.wrist)
+        if !(inside(d, (self.min, self.max)) && inside(r, self.radial) && inside(h, self.height)) {
+            return false;
+        }
+        let Some(c) = &self.second else {
+            return true;
+        };
+        // The distances from the anchor to the points of the circle span
+        // [√(v_n² + (v_p − ρ)²), √(v_n² + (v_p + ρ)²)].
+        let center = tcp.transform_point(&c.center);
+        let normal = tcp.rot * c.normal;
+        let v = self.anchor - center;
+        let vn = v.dot(&normal);
+        let vp = (v - normal * vn).norm();
+        let near = (vn * vn + (vp - c.radius) * (vp - c.radius)).sqrt();
+        let far = (vn * vn + (vp + c.radius) * (vp + c.radius)).sqrt();
+        let slack = tol_pos + tol_rot * (c.center.norm() + c.radius) + Self::SLACK;
+        far >= c.min - slack && near <= c.max + slack
     }
 
     /// The measure at the wrist point `w`, and the vector `c` whose dot
@@ -195,7 +283,7 @@ impl ReachBounds {
     }
 
     /// Multi-start projected gradient search for the extrema of a measure.
-    fn search(&self, model: &Model, data: &mut Data, m: Measure) -> (f64, f64) {
+    fn search(&self, model: &Model, data: &mut Data, point: Carried, m: Measure) -> (f64, f64) {
         const SAMPLES: usize = 4096;
         const REFINED: usize = 12;
         let n = model.dof();
@@ -213,16 +301,16 @@ impl ReachBounds {
                 *v = rng.uniform(lo, hi);
             }
             forward_kinematics(model, data, &q);
-            seeds.push((self.measure(&self.wrist_at(data), m).0, q));
+            seeds.push((self.measure(&point.at(data), m).0, q));
         }
         seeds.sort_by(|a, b| a.0.total_cmp(&b.0));
         let mut min = seeds[0].0;
         let mut max = seeds[SAMPLES - 1].0;
         for (_, q) in seeds.iter().take(REFINED) {
-            min = min.min(-self.refine(model, data, q, m, -1.0));
+            min = min.min(-self.refine(model, data, q, point, m, -1.0));
         }
         for (_, q) in seeds.iter().rev().take(REFINED) {
-            max = max.max(self.refine(model, data, q, m, 1.0));
+            max = max.max(self.refine(model, data, q, point, m, 1.0));
         }
         (Self::metres(min, m), Self::metres(max, m))
     }
@@ -230,21 +318,30 @@ impl ReachBounds {
     /// Gradient ascent of `sign · measure` from `q`, projected onto the
     /// limits, with a step halved until it improves; the best value of
     /// `sign · measure` reached.
-    fn refine(&self, model: &Model, data: &mut Data, q: &JointVec, m: Measure, sign: f64) -> f64 {
+    fn refine(
+        &self,
+        model: &Model,
+        data: &mut Data,
+        q: &JointVec,
+        point: Carried,
+        m: Measure,
+        sign: f64,
+    ) -> f64 {
         let n = model.dof();
         let mut q = *q;
         let value = |data: &mut Data, q: &JointVec| {
             forward_kinematics(model, data, q);
-            sign * self.measure(&self.wrist_at(data), m).0
+            sign * self.measure(&point.at(data), m).0
         };
         let mut f = value(data, &q);
         let mut step = 0.2;
         for _ in 0..400 {
             // `data` holds FK at q.
-            let w = self.wrist_at(data);
+            let w = point.at(data);
             let c = self.measure(&w, m).1;
             let mut g = [0.0; MAX_DOF];
-            for (i, j) in model.joints().iter().enumerate() {
+            // Only the joints before the point's body move it.
+            for (i, j) in model.joints().iter().enumerate().take(point.body) {
                 let dw = if j.kind.is_rotational() {
                     data.axes[i].cross(&(w - data.bodies[i + 1].pos))
                 } else {

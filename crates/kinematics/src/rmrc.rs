@@ -154,7 +154,7 @@ impl std::fmt::Display for Stop {
 }
 
 /// What one solve found.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Outcome {
     /// The final configuration (within limits); the solution when
     /// `converged`.
@@ -205,6 +205,85 @@ pub fn rmrc(
     target: &Pose,
     opts: &RmrcOptions,
 ) -> Outcome {
+    solve(model, data, q_start, target, opts, |data| {
+        let mut q = JointVec::from_slice(q_start);
+        clamp_into_limits(model, &mut q);
+        let steps = maximize_manipulability(model, data, &mut q, opts);
+        (q, steps)
+    })
+}
+
+/// A start configuration with its manipulability recovery done ahead.
+///
+/// The recovery climbs from the start configuration whatever the target, so
+/// a sweep that starts many solves from one configuration can climb once:
+/// [`rmrc_from`] with an `RmrcStart` returns what [`rmrc`] returns from its
+/// `q`, for the same options, steps included (the recovery's steps are
+/// counted in every outcome that uses it, as a one-off solve counts them).
+#[derive(Clone, Debug, PartialEq)]
+pub struct RmrcStart {
+    q: JointVec,
+    recovered: JointVec,
+    recovery_steps: u32,
+}
+
+impl RmrcStart {
+    /// `q` clamped into the limits, and the configuration the recovery
+    /// reaches from there with `opts` (used only if `opts.recovery`).
+    pub fn new(model: &Model, q: &[f64], opts: &RmrcOptions) -> RmrcStart {
+        let mut start = JointVec::from_slice(q);
+        clamp_into_limits(model, &mut start);
+        let mut recovered = start;
+        let mut data = model.new_data();
+        let recovery_steps = if opts.recovery {
+            maximize_manipulability(model, &mut data, &mut recovered, opts)
+        } else {
+            0
+        };
+        RmrcStart {
+            q: start,
+            recovered,
+            recovery_steps,
+        }
+    }
+
+    /// The start configuration (within the limits).
+    pub fn q(&self) -> &[f64] {
+        &self.q
+    }
+
+    /// The configuration of locally maximal manipulability the recovery
+    /// reaches from it.
+    pub fn recovered(&self) -> &[f64] {
+        &self.recovered
+    }
+}
+
+/// [`rmrc`] from a start whose recovery is already done; `opts` must be the
+/// options the start was made with.
+pub fn rmrc_from(
+    model: &Model,
+    data: &mut Data,
+    start: &RmrcStart,
+    target: &Pose,
+    opts: &RmrcOptions,
+) -> Outcome {
+    solve(model, data, &start.q, target, opts, |_| {
+        (start.recovered, start.recovery_steps)
+    })
+}
+
+/// The straight line, then, if it met a singularity or stalled, the
+/// recovery (`recover` gives the configuration and the steps it took) and
+/// the straight line again from there.
+fn solve(
+    model: &Model,
+    data: &mut Data,
+    q_start: &[f64],
+    target: &Pose,
+    opts: &RmrcOptions,
+    recover: impl FnOnce(&mut Data) -> (JointVec, u32),
+) -> Outcome {
     let mut steps = 0;
     let first = straight_line(model, data, q_start, target, opts, &mut steps);
     let retry = matches!(
@@ -214,9 +293,8 @@ pub fn rmrc(
     if first.converged || !opts.recovery || !retry {
         return Outcome { steps, ..first };
     }
-    let mut q = JointVec::from_slice(q_start);
-    clamp_into_limits(model, &mut q);
-    steps += maximize_manipulability(model, data, &mut q, opts);
+    let (q, recovery_steps) = recover(data);
+    steps += recovery_steps;
     let mut second = straight_line(model, data, &q, target, opts, &mut steps);
     second.recovered = true;
     second.steps = steps;

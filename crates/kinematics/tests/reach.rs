@@ -37,6 +37,18 @@ fn ur5_shell_matches_the_dh_closed_form() {
         "height {:?}",
         b.height()
     );
+    // The wrist 1-wrist 2 intersection circles the wrist 3 axis at d5 from the wrist centre; its
+    // distance to the shoulder is that of a two-link arm (a2, a3) with the offset d4.
+    let c = b.second_point().expect("a revolute last joint");
+    let (center, normal, radius, lo, hi) = (c.center, c.normal, c.radius, c.min, c.max);
+    assert!((center - b.wrist_in_tcp()).norm() < 1e-9 && (normal.z.abs() - 1.0).abs() < 1e-12);
+    assert!((radius - d5).abs() < 1e-9, "radius {radius}");
+    let near = ((a2 - a3) * (a2 - a3) + d4 * d4).sqrt();
+    let far = ((a2 + a3) * (a2 + a3) + d4 * d4).sqrt();
+    assert!(
+        (lo - near).abs() < 1e-6 && (hi - far).abs() < 1e-6,
+        "second point [{lo}, {hi}] vs [{near}, {far}]"
+    );
 }
 
 #[test]
@@ -103,20 +115,48 @@ fn a_wrist_in_the_column_above_the_base_is_rejected() {
 }
 
 #[test]
-fn a_target_beyond_the_shell_is_rejected_and_one_just_inside_is_not() {
+fn a_wrist_whose_second_circle_misses_the_forearm_range_is_rejected() {
+    let ur5 = robot("ur5");
+    let b = ReachBounds::new(&ur5.arm).unwrap();
+    let (radius, hi) = (
+        b.second_point().unwrap().radius,
+        b.second_point().unwrap().max,
+    );
+    // Wrist centre at 0.85 m from the shoulder (inside the wrist shell, 0.918 m), the hand's
+    // z axis (the wrist 3 axis) pointing radially outwards: the circle of radius d5 about it
+    // lies at sqrt(0.85² + d5²) ≈ 0.855 m from the shoulder, beyond the forearm's 0.824 m.
+    let dir = nalgebra::Vector3::new(0.6, 0.0, 0.8);
+    let w = b.anchor() + dir * 0.85;
+    let rot = nalgebra::Rotation3::face_towards(&dir, &nalgebra::Vector3::y()).into_inner();
+    let tcp = graspmap_kinematics::Pose::new(rot, w + dir * 0.0823);
+    let (d, r, h) = b.measures(&tcp);
+    assert!((d - 0.85).abs() < 1e-9 && r > b.radial().0 && h < b.height().1);
+    assert!(
+        (0.85f64 * 0.85 + radius * radius).sqrt() > hi + 0.02,
+        "radius {radius}, hi {hi}"
+    );
+    assert!(!b.admits(&tcp, 1e-4, 1e-3));
+    // Turned so that the wrist 3 axis is tangential, the circle comes back within reach.
+    let side = nalgebra::Vector3::new(0.0, 1.0, 0.0);
+    let rot = nalgebra::Rotation3::face_towards(&side, &dir).into_inner();
+    let tcp = graspmap_kinematics::Pose::new(rot, w + side * 0.0823);
+    assert!(b.admits(&tcp, 1e-4, 1e-3));
+}
+
+#[test]
+fn a_target_moved_beyond_the_shell_is_rejected() {
     let ur5 = robot("ur5");
     let b = ReachBounds::new(&ur5.arm).unwrap();
     let mut data = ur5.arm.new_data();
-    // Stretch the arm along its own plane, then move the target outwards along the
-    // shoulder-to-wrist direction: the wrist point moves with it.
+    // A reachable pose, then the same pose moved outwards along the shoulder-to-wrist
+    // direction (the wrist point moves with it) to 1 cm beyond the shell.
     let q = [0.3, -0.4, 0.0, 0.0, 1.2, 0.7];
     let tcp = *forward_kinematics(&ur5.arm, &mut data, &q);
+    assert!(b.admits(&tcp, 1e-4, 1e-3));
     let d = b.distance(&tcp);
     let dir = (tcp.transform_point(&b.wrist_in_tcp()) - b.anchor()).normalize();
     let mut beyond = tcp;
     beyond.pos += dir * (b.max() - d + 0.01);
+    assert!((b.distance(&beyond) - b.max() - 0.01).abs() < 1e-9);
     assert!(!b.admits(&beyond, 1e-4, 1e-3));
-    let mut inside = tcp;
-    inside.pos += dir * (b.max() - d - 0.001);
-    assert!(b.admits(&inside, 1e-4, 1e-3));
 }

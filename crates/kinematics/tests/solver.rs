@@ -1,7 +1,8 @@
 //! RMRC against targets reachable by construction, singular crossings and collisions.
 
 use graspmap_kinematics::{
-    Contact, Model, RmrcOptions, Stop, check_collisions, forward_kinematics, rmrc,
+    Contact, Model, RmrcOptions, RmrcStart, Stop, check_collisions, forward_kinematics, rmrc,
+    rmrc_from,
 };
 
 use crate::common::*;
@@ -257,4 +258,26 @@ fn floor_check_at_the_tcp_agrees_with_the_full_check_for_the_last_body() {
         }
     }
     assert!(below > 100 && agree > 100, "{below} below, {agree} not");
+}
+
+#[test]
+fn a_start_with_its_recovery_done_ahead_gives_the_same_outcomes() {
+    for name in ["ur5", "panda"] {
+        let r = robot(name);
+        let model = &r.arm;
+        let opts = RmrcOptions::default();
+        let start = RmrcStart::new(model, r.home(), &opts);
+        let mut data = model.new_data();
+        let mut rng = Rng(77);
+        let mut recovered = 0;
+        for _ in 0..300 {
+            let q = rng.config(model);
+            let target = *forward_kinematics(model, &mut data, &q);
+            let a = rmrc(model, &mut data, r.home(), &target, &opts);
+            let b = rmrc_from(model, &mut data, &start, &target, &opts);
+            assert_eq!(a, b, "{name}");
+            recovered += a.recovered as usize;
+        }
+        assert!(recovered > 0, "{name}: no target used the recovery");
+    }
 }

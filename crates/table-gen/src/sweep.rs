@@ -28,10 +28,11 @@
 //! later in the first pass. Nodes farther from the arm base origin than the
 //! chain's reach bound are rejected without solving (`out_of_reach`).
 
+use graspmap_kinematics::rmrc::clamp_into_limits;
 use graspmap_kinematics::sample::{SplitMix64, random_configuration};
 use graspmap_kinematics::{
-    Contact, Data, JointVec, LmOptions, Model, Outcome, Pose, ReachBounds, RmrcOptions, Stop,
-    check_collisions, check_floor_at_tcp, forward_kinematics, levenberg_marquardt, rmrc,
+    Contact, Data, JointVec, LmOptions, Model, Outcome, Pose, ReachBounds, RmrcOptions, RmrcStart,
+    Stop, check_collisions, check_floor_at_tcp, forward_kinematics, levenberg_marquardt, rmrc_from,
 };
 use graspmap_table::{GraspRow, Node, Sampling, Status, strategy};
 use serde::{Deserialize, Serialize};
@@ -126,6 +127,10 @@ pub struct Sweeper<'a> {
     sampling: &'a Sampling,
     home: JointVec,
     homes: Vec<JointVec>,
+    // The home and the extra homes with their manipulability recovery done
+    // once (it does not depend on the target).
+    home_start: RmrcStart,
+    home_starts: Vec<RmrcStart>,
     /// For each orientation, the nearest others of the same node.
     neighbours: Vec<Vec<u32>>,
     reach: f64,
@@ -151,11 +156,19 @@ impl<'a> Sweeper<'a> {
     ) -> Self {
         let homes = extra_homes(model, home, settings.extra_homes as usize);
         let neighbours = orientation_neighbours(sampling, settings.neighbours as usize);
+        let rmrc = settings.rmrc();
+        let home_start = RmrcStart::new(model, home, &rmrc);
+        let home_starts = homes
+            .iter()
+            .map(|h| RmrcStart::new(model, h, &rmrc))
+            .collect();
         Self {
             model,
             sampling,
             home: JointVec::from_slice(home),
             homes,
+            home_start,
+            home_starts,
             neighbours,
             reach: model.reach_bound(),
             shell: if settings.reach_shell {
@@ -246,7 +259,7 @@ impl<'a> Sweeper<'a> {
                 }
             }
         }
-        poses
+        let mut rows: Vec<GraspRow> = poses
             .iter()
             .zip(solved)
             .zip(misses)
@@ -278,7 +291,46 @@ impl<'a> Sweeper<'a> {
                     },
                 }
             })
-            .collect()
+            .collect();
+        for (row, target) in rows.iter_mut().zip(&targets) {
+            self.round_row(data, target, row);
+        }
+        rows
+    }
+
+    /// Rounds a row's floats to the precision the table stores
+    /// (`docs/table-format.md`, section 5): `q` to [`Q_BITS`] significant
+    /// bits, clamped into the limits, with `pos_err` and `rot_err` those of
+    /// the rounded `q`; `pos_err`, `rot_err` and `manipulability` to
+    /// [`DIAGNOSTIC_BITS`]. A reachable row whose rounded `q` or residuals
+    /// would leave the tolerance keeps its values unrounded.
+    fn round_row(&self, data: &mut Data, target: &Pose, row: &mut GraspRow) {
+        let (tol_pos, tol_rot) = (self.rmrc.tol_pos, self.rmrc.tol_rot);
+        if let Some(q) = &row.q {
+            let mut r = JointVec::from_slice(q);
+            for v in r.iter_mut() {
+                *v = round_mantissa(*v, Q_BITS);
+            }
+            clamp_into_limits(self.model, &mut r);
+            let (pos_err, rot_err) = forward_kinematics(self.model, data, &r).distance(target);
+            if pos_err <= tol_pos && rot_err <= tol_rot {
+                row.q = Some(r.to_vec());
+                row.pos_err = Some(pos_err);
+                row.rot_err = Some(rot_err);
+            }
+        }
+        let reached = row.q.is_some();
+        let round = |v: &mut Option<f64>, tol: f64| {
+            if let Some(x) = *v {
+                let r = round_mantissa(x, DIAGNOSTIC_BITS);
+                if !(reached && x <= tol && r > tol) {
+                    *v = Some(r);
+                }
+            }
+        };
+        round(&mut row.pos_err, tol_pos);
+        round(&mut row.rot_err, tol_rot);
+        round(&mut row.manipulability, f64::INFINITY);
     }
 
     /// Steps 1–4 for one orientation: the solution, if any, and the closest
@@ -290,7 +342,7 @@ impl<'a> Sweeper<'a> {
         o: usize,
         solved: &[Option<Solved>],
     ) -> (Option<Solved>, (Outcome, u32)) {
-        let out = rmrc(self.model, data, &self.home, target, &self.rmrc);
+        let out = rmrc_from(self.model, data, &self.home_start, target, &self.rmrc);
         let mut steps = out.steps;
         if out.converged {
             let strategy = if out.recovered {
@@ -318,8 +370,8 @@ impl<'a> Sweeper<'a> {
             return (Some(Solved { steps, ..s }), (paper, steps));
         }
         let mut closest = out;
-        for h in &self.homes {
-            let out = rmrc(self.model, data, h, target, &self.rmrc);
+        for h in &self.home_starts {
+            let out = rmrc_from(self.model, data, h, target, &self.rmrc);
             steps += out.steps;
             if out.converged {
                 return (
@@ -388,6 +440,28 @@ impl<'a> Sweeper<'a> {
         }
         (None, steps)
     }
+}
+
+/// Significant bits of the mantissa kept in `q` (52 in a full `f64`): a
+/// relative rounding error of at most 2⁻³³, under 1e-9 rad within ±2π.
+pub const Q_BITS: u32 = 32;
+
+/// Significant bits kept in `pos_err`, `rot_err` and `manipulability`: a
+/// relative rounding error of at most 2⁻²¹ (about 5e-7).
+pub const DIAGNOSTIC_BITS: u32 = 20;
+
+/// `x` rounded to nearest with `bits` explicit mantissa bits (ties away
+/// from zero); zeros, subnormals, infinities and NaN unchanged.
+pub fn round_mantissa(x: f64, bits: u32) -> f64 {
+    if bits >= 52 || !x.is_normal() {
+        return x;
+    }
+    let drop = 52 - bits;
+    let b = x.to_bits();
+    // Adding half of the dropped part carries into the kept bits (and, at a
+    // power of two, into the exponent) exactly as rounding to nearest does.
+    let r = (b + (1u64 << (drop - 1))) & !((1u64 << drop) - 1);
+    f64::from_bits(r)
 }
 
 /// The outcome recorded for a target rejected by the floor check at the TCP.
@@ -504,4 +578,42 @@ pub fn orientation_neighbours(sampling: &Sampling, k: usize) -> Vec<Vec<u32>> {
             others.into_iter().take(k).map(|(_, b)| b).collect()
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn mantissa_rounding_matches_f32_and_its_error_bound() {
+        let mut rng = SplitMix64::new(9);
+        for _ in 0..100_000 {
+            let x = (rng.next_f64() - 0.5) * 10f64.powi(rng.below(12) as i32 - 6);
+            // 23 bits is f32's mantissa: the same value as the hardware's
+            // conversion, except at exact ties (ties to even there).
+            let r = round_mantissa(x, 23);
+            let f = x as f32 as f64;
+            let tie = (x - f).abs() == (r - x).abs() && r != f;
+            assert!(r == f || tie, "{x:e}: {r:e} vs f32 {f:e}");
+            for bits in [Q_BITS, DIAGNOSTIC_BITS] {
+                let r = round_mantissa(x, bits);
+                assert!((r - x).abs() <= x.abs() * 2f64.powi(-(bits as i32) - 1));
+                assert_eq!(r.to_bits() & ((1u64 << (52 - bits)) - 1), 0);
+            }
+        }
+        // Ties away from zero, carries into the exponent, specials unchanged.
+        assert_eq!(
+            round_mantissa(1.0 + 2f64.powi(-33), 32),
+            1.0 + 2f64.powi(-32)
+        );
+        assert_eq!(
+            round_mantissa(-(1.0 + 2f64.powi(-33)), 32),
+            -(1.0 + 2f64.powi(-32))
+        );
+        assert_eq!(round_mantissa(2.0 - 2f64.powi(-40), 32), 2.0);
+        for x in [0.0, -0.0, f64::INFINITY, f64::MIN_POSITIVE / 4.0] {
+            assert_eq!(round_mantissa(x, 20).to_bits(), x.to_bits());
+        }
+        assert!(round_mantissa(f64::NAN, 20).is_nan());
+    }
 }
