@@ -21,7 +21,7 @@ struct Args {
     /// The table directory (`<out>/<robot>/<table-id>`), or a directory holding exactly one.
     #[arg(long)]
     table: PathBuf,
-    /// The robot directory (robot.toml with [mobile] and optionally [gripper]).
+    /// The robot directory (robot.toml with a mobile section and optionally a gripper section).
     #[arg(long)]
     robot: PathBuf,
     /// The scene file (TOML, docs/scene-format.md).
