@@ -32,6 +32,10 @@ pub struct LmOptions {
     pub max_joint_step: f64,
     /// Check the floor and self-collision at the solution. Default `true`.
     pub check_collisions: bool,
+    /// Give up when this many iterations in a row lowered the squared pose
+    /// error by less than 1 % of the best so far (a local minimum away from
+    /// the target); 0, the default, runs to `max_iters`.
+    pub stall_iters: u32,
 }
 
 impl Default for LmOptions {
@@ -43,6 +47,7 @@ impl Default for LmOptions {
             initial_damping: 1e-3,
             max_joint_step: 0.5,
             check_collisions: true,
+            stall_iters: 0,
         }
     }
 }
@@ -81,11 +86,24 @@ pub fn levenberg_marquardt(
     let mut iters = 0;
     let mut clamped_any = false;
     let mut stop = Stop::NotConverged;
+    let mut best = c;
+    let mut since_best = 0;
     while iters < opts.max_iters {
         let (ep, er) = (e.fixed_rows::<3>(0).norm(), e.fixed_rows::<3>(3).norm());
         if ep <= opts.tol_pos && er <= opts.tol_rot {
             stop = Stop::Reached;
             break;
+        }
+        if opts.stall_iters > 0 {
+            if c < 0.99 * best {
+                best = c;
+                since_best = 0;
+            } else {
+                since_best += 1;
+                if since_best > opts.stall_iters {
+                    break;
+                }
+            }
         }
         iters += 1;
         let mut g = gram(model, data);

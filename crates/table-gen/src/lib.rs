@@ -10,11 +10,14 @@
 //!
 //! Robustness: every wave of rows is written to
 //! `OUT/ROBOT/.TABLE_ID.partial/K-of-N/wave-NNNNNN.parquet` under a
-//! temporary name and renamed when complete; the table is assembled from the
-//! waves only at the end, in a hidden directory renamed into place (an
-//! unsharded run) or as the run's own part files with the part manifest
-//! written last (a shard). A run killed at any point leaves at most finished
-//! waves behind, and [`Job::resume`] picks them up.
+//! temporary name and renamed when complete. A writer thread does that while
+//! the pool computes the next wave, and feeds the same rows to the table
+//! being written in `.partial/K-of-N/table/`, which moves into place at the
+//! end: renamed to `OUT/ROBOT/TABLE_ID/` (an unsharded run), or its part
+//! files moved into that directory with the part manifest last (a shard). A
+//! run killed at any point leaves at most finished waves behind, all under
+//! `.partial/`, and [`Job::resume`] picks them up (rebuilding the table from
+//! the checkpoints and the waves it still computes).
 
 #![warn(missing_docs)]
 
@@ -295,77 +298,100 @@ pub fn run(job: &Job, progress: &(dyn Fn(Progress) + Sync)) -> Result<Outcome, G
     let mut solved = 0u64;
     let mut computed_waves = 0u32;
     let wave_path = |w: usize| staging.join(format!("wave-{w:06}.parquet"));
-    for (w, &(a, b)) in waves.iter().enumerate() {
-        let path = wave_path(w);
-        let expected = u64::from(b - a) * n_orient;
-        if job.resume && path.is_file() {
-            let same = open_file(&path, FileKind::Grasps).is_ok_and(|f| f.meta.same_table(&meta));
-            if same {
-                let (rows, r) = scan_wave(&path, n_joints)?;
-                if rows == expected {
-                    done.fetch_add(rows, Ordering::Relaxed);
-                    reachable.fetch_add(r, Ordering::Relaxed);
-                    progress(Progress {
-                        done: done.load(Ordering::Relaxed),
-                        total,
-                        reachable: reachable.load(Ordering::Relaxed),
-                    });
-                    continue;
-                }
-            }
-        }
-        if job.stop_after_waves.is_some_and(|k| computed_waves >= k) {
-            return Ok(Outcome::Interrupted {
-                waves: computed_waves,
-            });
-        }
-        let nodes: Vec<_> = (a..b)
-            .map(|id| job.sampling.grid.node(id).expect("node in range"))
-            .collect();
-        let rows: Vec<GraspRow> = pool.install(|| {
-            nodes
-                .par_iter()
-                .map_init(
-                    || job.robot.model.new_data(),
-                    |data, node| sweeper.solve_node(data, node),
-                )
-                .flatten_iter()
-                .collect()
-        });
-        let r = rows.iter().filter(|r| r.reachable()).count() as u64;
-        let mut writer = FileWriter::create(&path, FileKind::Grasps, &meta, &options)?;
-        for chunk in rows.chunks(options.batch_rows.max(1)) {
-            let batch = grasps_batch(chunk, n_joints).map_err(|source| {
-                graspmap_table::WriteError::Arrow {
-                    path: path.clone(),
-                    source,
-                }
-            })?;
-            writer.write(&batch)?;
-        }
-        writer.close()?.commit()?;
-        computed_waves += 1;
-        solved += rows.len() as u64;
-        done.fetch_add(rows.len() as u64, Ordering::Relaxed);
-        reachable.fetch_add(r, Ordering::Relaxed);
-        progress(Progress {
-            done: done.load(Ordering::Relaxed),
-            total,
-            reachable: reachable.load(Ordering::Relaxed),
-        });
-    }
 
-    // Assemble the table from the checkpoints.
-    let unsharded = job.shard.is_unsharded();
-    let write_dir = if unsharded {
-        robot_dir.join(format!(".{}.tmp-{}", meta.table_id, std::process::id()))
-    } else {
-        table_dir.clone()
-    };
-    if unsharded && write_dir.exists() {
+    // The table is written in the staging directory by a writer thread, fed
+    // wave by wave while the pool computes the next one: the thread first
+    // checkpoints a computed wave, then pushes its rows (nodes and β runs
+    // follow from them). On completion the files move into place.
+    let write_dir = staging.join("table");
+    if write_dir.exists() {
         std::fs::remove_dir_all(&write_dir).map_err(io(&write_dir))?;
     }
     std::fs::create_dir_all(&write_dir).map_err(io(&write_dir))?;
+    let writer = TableWriter::create(&write_dir, meta.clone(), options.clone())?;
+    let (tx, rx) = std::sync::mpsc::sync_channel::<Wave>(1);
+    let (fed, interrupted) = std::thread::scope(|scope| {
+        let feeder = scope.spawn(|| feed(writer, rx, &wave_path, &meta, &options, n_joints));
+        let interrupted = (|| -> Result<Option<u32>, GenError> {
+            for (w, &(a, b)) in waves.iter().enumerate() {
+                let path = wave_path(w);
+                let expected = u64::from(b - a) * n_orient;
+                if job.resume && path.is_file() {
+                    let same =
+                        open_file(&path, FileKind::Grasps).is_ok_and(|f| f.meta.same_table(&meta));
+                    if same {
+                        let rows = read_wave(&path, n_joints)?;
+                        if rows.len() as u64 == expected {
+                            let r = rows.iter().filter(|r| r.reachable()).count() as u64;
+                            done.fetch_add(expected, Ordering::Relaxed);
+                            reachable.fetch_add(r, Ordering::Relaxed);
+                            progress(Progress {
+                                done: done.load(Ordering::Relaxed),
+                                total,
+                                reachable: reachable.load(Ordering::Relaxed),
+                            });
+                            let wave = Wave {
+                                index: w,
+                                rows,
+                                checkpoint: false,
+                            };
+                            if tx.send(wave).is_err() {
+                                // The writer stopped on an error, reported below.
+                                return Ok(None);
+                            }
+                            continue;
+                        }
+                    }
+                }
+                if job.stop_after_waves.is_some_and(|k| computed_waves >= k) {
+                    return Ok(Some(computed_waves));
+                }
+                let nodes: Vec<_> = (a..b)
+                    .map(|id| job.sampling.grid.node(id).expect("node in range"))
+                    .collect();
+                let rows: Vec<GraspRow> = pool.install(|| {
+                    nodes
+                        .par_iter()
+                        .map_init(
+                            || job.robot.model.new_data(),
+                            |data, node| sweeper.solve_node(data, node),
+                        )
+                        .flatten_iter()
+                        .collect()
+                });
+                let r = rows.iter().filter(|r| r.reachable()).count() as u64;
+                computed_waves += 1;
+                solved += rows.len() as u64;
+                done.fetch_add(rows.len() as u64, Ordering::Relaxed);
+                reachable.fetch_add(r, Ordering::Relaxed);
+                let wave = Wave {
+                    index: w,
+                    rows,
+                    checkpoint: true,
+                };
+                if tx.send(wave).is_err() {
+                    return Ok(None);
+                }
+                progress(Progress {
+                    done: done.load(Ordering::Relaxed),
+                    total,
+                    reachable: reachable.load(Ordering::Relaxed),
+                });
+            }
+            Ok(None)
+        })();
+        drop(tx);
+        let fed = feeder.join().expect("the writer thread does not panic");
+        (fed, interrupted)
+    });
+    let (writer, tally) = fed?;
+    if let Some(waves) = interrupted? {
+        // The checkpoints stay for --resume; the table being written goes.
+        drop(writer);
+        std::fs::remove_dir_all(&write_dir).map_err(io(&write_dir))?;
+        return Ok(Outcome::Interrupted { waves });
+    }
+    let unsharded = job.shard.is_unsharded();
     if !unsharded && job.force && part_exists(&table_dir, job.shard) {
         for kind in [FileKind::Grasps, FileKind::Nodes, FileKind::BetaRanges] {
             let p = table_dir.join(file_name(PartFile::Parquet(kind), job.shard));
@@ -373,35 +399,12 @@ pub fn run(job: &Job, progress: &(dyn Fn(Progress) + Sync)) -> Result<Outcome, G
         }
         let _ = std::fs::remove_file(table_dir.join(file_name(PartFile::Manifest, job.shard)));
     }
-    let mut writer = TableWriter::create(&write_dir, meta.clone(), options)?;
-    let mut summary_rows = 0u64;
-    let mut recovered = 0u64;
-    let mut by_strategy = BTreeMap::new();
-    let mut by_status = BTreeMap::new();
-    for w in 0..waves.len() {
-        let file = open_file(&wave_path(w), FileKind::Grasps)?;
-        for batch in file.batches {
-            let batch = batch.map_err(|source| graspmap_table::ReadError::Arrow {
-                path: wave_path(w),
-                source,
-            })?;
-            let rows = graspmap_table::read::decode_grasps(&batch, n_joints).map_err(|e| {
-                graspmap_table::ReadError::Decode {
-                    path: wave_path(w),
-                    source: e,
-                }
-            })?;
-            for row in rows {
-                summary_rows += 1;
-                *by_status.entry(row.status.as_str().to_owned()).or_insert(0) += 1;
-                if let Some(s) = &row.strategy {
-                    *by_strategy.entry(s.clone()).or_insert(0) += 1;
-                    recovered += row.recovered as u64;
-                }
-                writer.push(row)?;
-            }
-        }
-    }
+    let Tally {
+        rows: summary_rows,
+        recovered,
+        by_strategy,
+        by_status,
+    } = tally;
     let manifest = writer.finish(RunInfo {
         joints: joint_infos(&job.robot),
         wall_time_s: start.elapsed().as_secs_f64(),
@@ -412,6 +415,21 @@ pub fn run(job: &Job, progress: &(dyn Fn(Progress) + Sync)) -> Result<Outcome, G
             std::fs::remove_dir_all(&table_dir).map_err(io(&table_dir))?;
         }
         std::fs::rename(&write_dir, &table_dir).map_err(io(&table_dir))?;
+    } else {
+        // A shard's parts join the shared table directory, its manifest last
+        // (the part's commit marker).
+        std::fs::create_dir_all(&table_dir).map_err(io(&table_dir))?;
+        let parts = [
+            PartFile::Parquet(FileKind::Grasps),
+            PartFile::Parquet(FileKind::Nodes),
+            PartFile::Parquet(FileKind::BetaRanges),
+            PartFile::Manifest,
+        ];
+        for part in parts {
+            let name = file_name(part, job.shard);
+            let to = table_dir.join(&name);
+            std::fs::rename(write_dir.join(&name), &to).map_err(io(&to))?;
+        }
     }
     std::fs::remove_dir_all(&staging).map_err(io(&staging))?;
     if let Some(parent) = staging.parent() {
@@ -442,23 +460,81 @@ pub fn run(job: &Job, progress: &(dyn Fn(Progress) + Sync)) -> Result<Outcome, G
     })))
 }
 
-/// Rows and reachable rows of a checkpointed wave.
-fn scan_wave(path: &Path, n_joints: usize) -> Result<(u64, u64), GenError> {
+/// One wave of rows for the writer thread, in wave order.
+struct Wave {
+    index: usize,
+    rows: Vec<GraspRow>,
+    /// Computed by this run (write its checkpoint) rather than resumed.
+    checkpoint: bool,
+}
+
+/// Counts for the run's summary.
+#[derive(Default)]
+struct Tally {
+    rows: u64,
+    recovered: u64,
+    by_strategy: BTreeMap<String, u64>,
+    by_status: BTreeMap<String, u64>,
+}
+
+/// The writer thread: checkpoints each computed wave, then pushes every
+/// wave's rows into the table; returns the writer, ready to finish.
+fn feed(
+    mut writer: TableWriter,
+    waves: std::sync::mpsc::Receiver<Wave>,
+    wave_path: &(dyn Fn(usize) -> PathBuf + Sync),
+    meta: &TableMeta,
+    options: &WriterOptions,
+    n_joints: usize,
+) -> Result<(TableWriter, Tally), GenError> {
+    let mut tally = Tally::default();
+    for wave in waves {
+        if wave.checkpoint {
+            let path = wave_path(wave.index);
+            let mut file = FileWriter::create(&path, FileKind::Grasps, meta, options)?;
+            for chunk in wave.rows.chunks(options.batch_rows.max(1)) {
+                let batch = grasps_batch(chunk, n_joints).map_err(|source| {
+                    graspmap_table::WriteError::Arrow {
+                        path: path.clone(),
+                        source,
+                    }
+                })?;
+                file.write(&batch)?;
+            }
+            file.close()?.commit()?;
+        }
+        for row in wave.rows {
+            tally.rows += 1;
+            *tally
+                .by_status
+                .entry(row.status.as_str().to_owned())
+                .or_insert(0) += 1;
+            if let Some(s) = &row.strategy {
+                *tally.by_strategy.entry(s.clone()).or_insert(0) += 1;
+                tally.recovered += row.recovered as u64;
+            }
+            writer.push(row)?;
+        }
+    }
+    Ok((writer, tally))
+}
+
+/// The rows of a checkpointed wave.
+fn read_wave(path: &Path, n_joints: usize) -> Result<Vec<GraspRow>, GenError> {
     let file = open_file(path, FileKind::Grasps)?;
-    let (mut rows_seen, mut n) = (0, 0);
+    let mut rows = Vec::new();
     for batch in file.batches {
         let batch = batch.map_err(|source| graspmap_table::ReadError::Arrow {
             path: path.to_owned(),
             source,
         })?;
-        let rows = graspmap_table::read::decode_grasps(&batch, n_joints).map_err(|e| {
+        let decoded = graspmap_table::read::decode_grasps(&batch, n_joints).map_err(|e| {
             graspmap_table::ReadError::Decode {
                 path: path.to_owned(),
                 source: e,
             }
         })?;
-        rows_seen += rows.len() as u64;
-        n += rows.iter().filter(|r| r.reachable()).count() as u64;
+        rows.extend(decoded);
     }
-    Ok((rows_seen, n))
+    Ok(rows)
 }

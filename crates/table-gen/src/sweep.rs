@@ -71,6 +71,11 @@ pub struct SolverSettings {
     /// it existed, which did not use it.
     #[serde(default)]
     pub reach_shell: bool,
+    /// Levenberg–Marquardt gives up after this many iterations in a row
+    /// without a 1 % gain ([`LmOptions::stall_iters`]); 0 (tables written
+    /// before it existed) runs every polish to `lm_iters`.
+    #[serde(default)]
+    pub lm_stall: u32,
 }
 
 impl Default for SolverSettings {
@@ -90,6 +95,7 @@ impl Default for SolverSettings {
             neighbour_passes: 2,
             ladder: true,
             reach_shell: true,
+            lm_stall: 8,
         }
     }
 }
@@ -115,6 +121,7 @@ impl SolverSettings {
             tol_pos: self.tol_pos,
             tol_rot: self.tol_rot,
             max_iters: self.lm_iters,
+            stall_iters: self.lm_stall,
             ..LmOptions::default()
         }
     }
@@ -216,6 +223,8 @@ impl<'a> Sweeper<'a> {
         let mut misses: Vec<(Outcome, u32)> = Vec::with_capacity(n);
         // Rejected before solving: outside the reach shell, or below the floor.
         let mut skipped = vec![false; n];
+        // Per orientation, which of its neighbours' solutions were tried as seeds.
+        let mut tried = vec![0u64; n];
         let mut outside = vec![false; n];
         for o in 0..n {
             if let Some(shell) = &self.shell
@@ -232,7 +241,7 @@ impl<'a> Sweeper<'a> {
                 misses.push((floor_miss(&self.home, pos_err, rot_err), 0));
                 continue;
             }
-            let (s, miss) = self.first_pass(data, &targets[o], o, &solved);
+            let (s, miss) = self.first_pass(data, &targets[o], o, &solved, &mut tried[o]);
             solved[o] = s;
             misses.push(miss);
         }
@@ -243,8 +252,14 @@ impl<'a> Sweeper<'a> {
                     if solved[o].is_some() || skipped[o] {
                         continue;
                     }
-                    let (s, spent) =
-                        self.seeded_by_neighbours(data, &targets[o], o, &solved, usize::MAX);
+                    let (s, spent) = self.seeded_by_neighbours(
+                        data,
+                        &targets[o],
+                        o,
+                        &solved,
+                        usize::MAX,
+                        &mut tried[o],
+                    );
                     misses[o].1 += spent;
                     if let Some(s) = s {
                         solved[o] = Some(Solved {
@@ -341,6 +356,7 @@ impl<'a> Sweeper<'a> {
         target: &Pose,
         o: usize,
         solved: &[Option<Solved>],
+        tried: &mut u64,
     ) -> (Option<Solved>, (Outcome, u32)) {
         let out = rmrc_from(self.model, data, &self.home_start, target, &self.rmrc);
         let mut steps = out.steps;
@@ -364,7 +380,7 @@ impl<'a> Sweeper<'a> {
         if !self.settings.ladder {
             return (None, (paper, steps));
         }
-        let (s, spent) = self.seeded_by_neighbours(data, target, o, solved, o);
+        let (s, spent) = self.seeded_by_neighbours(data, target, o, solved, o, tried);
         steps += spent;
         if let Some(s) = s {
             return (Some(Solved { steps, ..s }), (paper, steps));
@@ -419,14 +435,20 @@ impl<'a> Sweeper<'a> {
         o: usize,
         solved: &[Option<Solved>],
         before: usize,
+        tried: &mut u64,
     ) -> (Option<Solved>, u32) {
         let mut steps = 0;
-        for &k in &self.neighbours[o] {
+        for (slot, &k) in self.neighbours[o].iter().enumerate() {
             let k = k as usize;
-            if k >= before {
+            // A neighbour's solution never changes once found, and the
+            // polish is deterministic: a seed tried once is not tried again.
+            // (Only the first 64 neighbours are tracked.)
+            let bit = if slot < 64 { 1u64 << slot } else { 0 };
+            if k >= before || *tried & bit != 0 {
                 continue;
             }
             let Some(seed) = &solved[k] else { continue };
+            *tried |= bit;
             let out = levenberg_marquardt(self.model, data, &seed.out.q, target, &self.lm);
             steps += out.steps;
             if out.converged {

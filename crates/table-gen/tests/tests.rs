@@ -44,6 +44,7 @@ fn generate(out: &Path, extra: &[&str]) -> PathBuf {
         .expect("a result line");
     let path = line
         .trim_start_matches("table-gen: wrote ")
+        .trim_start_matches("table-gen: ")
         .split(" is already complete")
         .next()
         .unwrap()
@@ -227,7 +228,29 @@ fn a_killed_run_leaves_no_table_and_resumes() {
         ])
         .spawn()
         .unwrap();
-    std::thread::sleep(std::time::Duration::from_millis(400));
+    // Kill it as soon as a first wave is checkpointed (or after 5 s).
+    let staged = |dir: &Path| -> bool {
+        let Ok(entries) = std::fs::read_dir(dir) else {
+            return false;
+        };
+        entries.flatten().any(|e| {
+            let p = e.path();
+            p.is_dir() && staged_wave(&p)
+        })
+    };
+    fn staged_wave(dir: &Path) -> bool {
+        std::fs::read_dir(dir).is_ok_and(|entries| {
+            entries.flatten().any(|e| {
+                let name = e.file_name().to_string_lossy().into_owned();
+                (name.starts_with("wave-") && name.ends_with(".parquet")) || staged_wave(&e.path())
+            })
+        })
+    }
+    let robot_dir = killed.path().join("ur5");
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(5);
+    while !staged(&robot_dir) && std::time::Instant::now() < deadline {
+        std::thread::sleep(std::time::Duration::from_millis(2));
+    }
     child.kill().unwrap(); // SIGKILL
     child.wait().unwrap();
     let table = killed.path().join("ur5").join(whole.file_name().unwrap());
@@ -237,6 +260,13 @@ fn a_killed_run_leaves_no_table_and_resumes() {
     }
     let dir = generate(killed.path(), &["--wave-nodes", "4", "--resume"]);
     assert_eq!(rows(&dir), rows(&whole));
+    // Whatever the kill interrupted (a checkpoint, the table being written),
+    // it lived under the hidden staging directory, which the resumed run removed.
+    let leftovers: Vec<_> = std::fs::read_dir(killed.path().join("ur5"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert_eq!(leftovers.len(), 1, "only the table remains: {leftovers:?}");
 }
 
 #[test]
