@@ -251,14 +251,18 @@ pub(crate) fn gram(model: &Model, data: &Data) -> Matrix6<f64> {
     }
 }
 
-/// The Cholesky factor `L` (`A = L Lᵀ`) of a symmetric positive definite
-/// 6×6 matrix, on the stack. Written out because the solver factors one or
-/// two such matrices per iteration and nalgebra's generic factorisation
-/// and solve were a fifth of the sweep's profile.
+/// The factorisation `A = L D Lᵀ` (`L` unit lower triangular, `D`
+/// diagonal and positive) of a symmetric positive definite 6×6 matrix, on
+/// the stack: a Cholesky factorisation without its square roots. Written
+/// out because the solver factors one or two such matrices per iteration and
+/// nalgebra's generic factorisation and solve were a fifth of the sweep's
+/// profile; the square roots of the plain Cholesky factor sat on the
+/// factorisation's dependency chain, one per column.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct Chol6 {
     l: [[f64; 6]; 6],
-    inv_diag: [f64; 6],
+    d: [f64; 6],
+    inv_d: [f64; 6],
 }
 
 impl Chol6 {
@@ -266,33 +270,37 @@ impl Chol6 {
     #[inline]
     pub(crate) fn new(a: &Matrix6<f64>) -> Option<Self> {
         let mut l = [[0.0; 6]; 6];
-        let mut inv_diag = [0.0; 6];
+        // ld[i][k] = L[i][k] · D[k], kept to save a product per term.
+        let mut ld = [[0.0; 6]; 6];
+        let mut d = [0.0; 6];
+        let mut inv_d = [0.0; 6];
         for j in 0..6 {
-            let mut d = a[(j, j)];
+            let mut dj = a[(j, j)];
             for k in 0..j {
-                d -= l[j][k] * l[j][k];
+                dj -= ld[j][k] * l[j][k];
             }
-            if d.is_nan() || d <= 0.0 {
+            if dj.is_nan() || dj <= 0.0 {
                 return None;
             }
-            let ljj = d.sqrt();
-            l[j][j] = ljj;
-            inv_diag[j] = 1.0 / ljj;
+            d[j] = dj;
+            inv_d[j] = 1.0 / dj;
+            l[j][j] = 1.0;
             for i in j + 1..6 {
                 let mut s = a[(i, j)];
                 for k in 0..j {
-                    s -= l[i][k] * l[j][k];
+                    s -= ld[i][k] * l[j][k];
                 }
-                l[i][j] = s * inv_diag[j];
+                ld[i][j] = s;
+                l[i][j] = s * inv_d[j];
             }
         }
-        Some(Self { l, inv_diag })
+        Some(Self { l, d, inv_d })
     }
 
-    /// `sqrt(det A)`, the product of the diagonal of `L`.
+    /// `sqrt(det A)`: the square root of the product of `D`.
     #[inline]
     pub(crate) fn sqrt_det(&self) -> f64 {
-        (0..6).map(|i| self.l[i][i]).product()
+        self.d.iter().product::<f64>().sqrt()
     }
 
     /// Solves `A x = b`.
@@ -305,15 +313,15 @@ impl Chol6 {
             for k in 0..i {
                 s -= l[i][k] * y[k];
             }
-            y[i] = s * self.inv_diag[i];
+            y[i] = s;
         }
         let mut x = [0.0; 6];
         for i in (0..6).rev() {
-            let mut s = y[i];
+            let mut s = y[i] * self.inv_d[i];
             for k in i + 1..6 {
                 s -= l[k][i] * x[k];
             }
-            x[i] = s * self.inv_diag[i];
+            x[i] = s;
         }
         Vector6::from(x)
     }

@@ -88,6 +88,8 @@ pub fn levenberg_marquardt(
     let mut stop = Stop::NotConverged;
     let mut best = c;
     let mut since_best = 0;
+    // Whether the body frames in `data` are those of `q`.
+    let mut bodies_at_q = true;
     while iters < opts.max_iters {
         let (ep, er) = (e.fixed_rows::<3>(0).norm(), e.fixed_rows::<3>(3).norm());
         if ep <= opts.tol_pos && er <= opts.tol_rot {
@@ -140,6 +142,9 @@ pub fn levenberg_marquardt(
             trial[k] = q[k] + dq[k] * s;
         }
         let clamped = clamp_into_limits(model, &mut trial);
+        // Forward kinematics at the trial overwrites `data`; a rejected trial
+        // only needs the TCP and the Jacobian at `q` back, not the bodies.
+        let (tcp_q, jac_q) = (data.tcp, data.jac);
         forward_kinematics(model, data, &trial);
         let e_new = error(target, &data.tcp);
         let c_new = cost(&e_new);
@@ -150,14 +155,20 @@ pub fn levenberg_marquardt(
             clamped_any |= clamped;
             mu = (mu * 0.5).max(1e-9);
             fill_jacobian(model, data);
+            bodies_at_q = true;
         } else {
+            data.tcp = tcp_q;
+            data.jac = jac_q;
+            bodies_at_q = false;
             mu *= 4.0;
             if mu > 1e3 {
                 break;
             }
-            forward_kinematics(model, data, &q);
-            fill_jacobian(model, data);
         }
+    }
+    if !bodies_at_q {
+        forward_kinematics(model, data, &q);
+        fill_jacobian(model, data);
     }
     if stop != Stop::Reached {
         let (ep, er) = (e.fixed_rows::<3>(0).norm(), e.fixed_rows::<3>(3).norm());
