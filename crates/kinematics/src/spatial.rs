@@ -181,6 +181,21 @@ pub fn log_so3(r: &Matrix3<f64>) -> Vector3<f64> {
     );
     let s2 = v.norm(); // 2 sin θ
     let c2 = r[(0, 0)] + r[(1, 1)] + r[(2, 2)] - 1.0; // 2 cos θ
+    if c2 > 0.0 && s2 <= 0.3 {
+        // θ ≤ 8.6°, the solvers' usual case: θ / sin θ = asin(s) / s as a
+        // series in s = sin θ (relative error below 1e-16), without atan2.
+        let s = 0.5 * s2;
+        let z = s * s;
+        let ratio = 1.0
+            + z * (1.0 / 6.0
+                + z * (3.0 / 40.0
+                    + z * (5.0 / 112.0
+                        + z * (35.0 / 1152.0
+                            + z * (63.0 / 2816.0
+                                + z * (231.0 / 13312.0
+                                    + z * (143.0 / 10240.0 + z * (6435.0 / 557_056.0))))))));
+        return v * (0.5 * ratio);
+    }
     let theta = s2.atan2(c2);
     if c2 > -1.2 {
         // θ below about 2.2 rad: θ / sin θ is well conditioned.
@@ -221,6 +236,39 @@ pub fn exp_so3(w: &Vector3<f64>) -> Matrix3<f64> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_small_angle_series_matches_atan2() {
+        let mut rng = crate::sample::SplitMix64::new(3);
+        for _ in 0..20_000 {
+            let axis = Vector3::new(
+                rng.uniform(-1.0, 1.0),
+                rng.uniform(-1.0, 1.0),
+                rng.uniform(-1.0, 1.0),
+            )
+            .normalize();
+            let angle = rng.uniform(0.0, 0.25);
+            let r = axis_angle_matrix(&axis, angle);
+            let w = log_so3(&r);
+            // The general formula, as log_so3 takes it above 8.6°.
+            let v = Vector3::new(
+                r[(2, 1)] - r[(1, 2)],
+                r[(0, 2)] - r[(2, 0)],
+                r[(1, 0)] - r[(0, 1)],
+            );
+            let theta = v.norm().atan2(r.trace() - 1.0);
+            let general = if v.norm() > 0.0 {
+                v * (theta / v.norm())
+            } else {
+                v
+            };
+            assert!(
+                (w - general).norm() <= 4e-16 * (1.0 + angle),
+                "{angle}: {w} vs {general}"
+            );
+            assert!((w - axis * angle).norm() <= 1e-14, "{angle}");
+        }
+    }
 
     #[test]
     fn log_exp_round_trip_over_angle_range() {
