@@ -260,38 +260,46 @@ pub(crate) fn gram(model: &Model, data: &Data) -> Matrix6<f64> {
 /// factorisation's dependency chain, one per column.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct Chol6 {
-    l: [[f64; 6]; 6],
+    // The strictly lower triangle of L, row by row: L[i][k] (k < i) at
+    // i (i - 1) / 2 + k. Packed so that zeroing it is a few stores, not a
+    // call to memset.
+    l: [f64; 15],
     d: [f64; 6],
     inv_d: [f64; 6],
+}
+
+/// The index of `L[i][k]`, `k < i`, in [`Chol6`]'s packed triangle.
+#[inline(always)]
+const fn tri(i: usize, k: usize) -> usize {
+    i * (i - 1) / 2 + k
 }
 
 impl Chol6 {
     /// Factors the lower triangle of `a`; `None` unless positive definite.
     #[inline]
     pub(crate) fn new(a: &Matrix6<f64>) -> Option<Self> {
-        let mut l = [[0.0; 6]; 6];
-        // ld[i][k] = L[i][k] · D[k], kept to save a product per term.
-        let mut ld = [[0.0; 6]; 6];
+        let mut l = [0.0; 15];
+        // L[i][k] · D[k], kept to save a product per term.
+        let mut ld = [0.0; 15];
         let mut d = [0.0; 6];
         let mut inv_d = [0.0; 6];
         for j in 0..6 {
             let mut dj = a[(j, j)];
             for k in 0..j {
-                dj -= ld[j][k] * l[j][k];
+                dj -= ld[tri(j, k)] * l[tri(j, k)];
             }
             if dj.is_nan() || dj <= 0.0 {
                 return None;
             }
             d[j] = dj;
             inv_d[j] = 1.0 / dj;
-            l[j][j] = 1.0;
             for i in j + 1..6 {
                 let mut s = a[(i, j)];
                 for k in 0..j {
-                    s -= ld[i][k] * l[j][k];
+                    s -= ld[tri(i, k)] * l[tri(j, k)];
                 }
-                ld[i][j] = s;
-                l[i][j] = s * inv_d[j];
+                ld[tri(i, j)] = s;
+                l[tri(i, j)] = s * inv_d[j];
             }
         }
         Some(Self { l, d, inv_d })
@@ -311,7 +319,7 @@ impl Chol6 {
         for i in 0..6 {
             let mut s = b[i];
             for k in 0..i {
-                s -= l[i][k] * y[k];
+                s -= l[tri(i, k)] * y[k];
             }
             y[i] = s;
         }
@@ -319,7 +327,7 @@ impl Chol6 {
         for i in (0..6).rev() {
             let mut s = y[i] * self.inv_d[i];
             for k in i + 1..6 {
-                s -= l[k][i] * x[k];
+                s -= l[tri(k, i)] * x[k];
             }
             x[i] = s;
         }
