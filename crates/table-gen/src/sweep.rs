@@ -32,7 +32,8 @@ use graspmap_kinematics::rmrc::clamp_into_limits;
 use graspmap_kinematics::sample::{SplitMix64, random_configuration};
 use graspmap_kinematics::{
     Contact, Data, JointVec, LmOptions, Model, Outcome, Pose, ReachBounds, RmrcOptions, RmrcStart,
-    Stop, check_collisions, check_floor_at_tcp, forward_kinematics, levenberg_marquardt, rmrc_from,
+    Stop, check_collisions, check_floor_at_tcp, forward_kinematics, levenberg_marquardt,
+    manipulability, rmrc_from,
 };
 use graspmap_table::{GraspRow, Node, Sampling, Status, strategy};
 use serde::{Deserialize, Serialize};
@@ -315,8 +316,8 @@ impl<'a> Sweeper<'a> {
 
     /// Rounds a row's floats to the precision the table stores
     /// (`docs/table-format.md`, section 5): `q` to [`Q_BITS`] significant
-    /// bits, clamped into the limits, with `pos_err` and `rot_err` those of
-    /// the rounded `q`; `pos_err`, `rot_err` and `manipulability` to
+    /// bits, clamped into the limits, with `pos_err`, `rot_err` and
+    /// `manipulability` those of the rounded `q`; then all three to
     /// [`DIAGNOSTIC_BITS`]. A reachable row whose rounded `q` or residuals
     /// would leave the tolerance keeps its values unrounded.
     fn round_row(&self, data: &mut Data, target: &Pose, row: &mut GraspRow) {
@@ -329,6 +330,9 @@ impl<'a> Sweeper<'a> {
             clamp_into_limits(self.model, &mut r);
             let (pos_err, rot_err) = forward_kinematics(self.model, data, &r).distance(target);
             if pos_err <= tol_pos && rot_err <= tol_rot {
+                // Near a singularity the manipulability moves by more than the
+                // rounding of q: it is that of the stored q.
+                row.manipulability = Some(manipulability(self.model, data, &r));
                 row.q = Some(r.to_vec());
                 row.pos_err = Some(pos_err);
                 row.rot_err = Some(rot_err);
@@ -605,6 +609,49 @@ pub fn orientation_neighbours(sampling: &Sampling, k: usize) -> Vec<Vec<u32>> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_rounded_row_near_a_singularity_stores_the_manipulability_of_its_q() {
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../robots/ur5");
+        let src = crate::RobotSource::from_dir(&dir).unwrap();
+        let sampling = crate::presets::resolve(&src, "coarse", &Default::default()).unwrap();
+        let sweeper = Sweeper::new(&src.model, &src.home, &sampling, &SolverSettings::default());
+        let mut data = src.model.new_data();
+        // The wrist nearly aligned (q5 ≈ 0, w of order 1e-9) with the other joints far from
+        // zero, so that rounding them moves w by far more than its own 20-bit rounding.
+        let q = [2.9, -2.7, 2.8, -2.9, 3e-7, 2.95];
+        let target = *forward_kinematics(&src.model, &mut data, &q);
+        let w0 = manipulability(&src.model, &mut data, &q);
+        assert!(w0 > 0.0 && w0 < 1e-7, "{w0}");
+        let node = sampling.grid.node(0).unwrap();
+        let pose = sampling.pose_at(&node, 0).unwrap();
+        let mut row = GraspRow {
+            status: Status::Reached,
+            strategy: Some(strategy::STRAIGHT_LINE.to_owned()),
+            q: Some(q.to_vec()),
+            manipulability: Some(w0),
+            pos_err: Some(0.0),
+            rot_err: Some(0.0),
+            ..GraspRow::out_of_reach(&pose)
+        };
+        sweeper.round_row(&mut data, &target, &mut row);
+        let stored_q = row.q.clone().unwrap();
+        assert_ne!(stored_q, q.to_vec(), "q is rounded");
+        let w = manipulability(&src.model, &mut data, &stored_q);
+        let stored = row.manipulability.unwrap();
+        assert!(
+            (w - stored).abs() <= 1e-6 * w,
+            "stored {stored:e}, at the stored q {w:e}"
+        );
+        let (dp, dr) = forward_kinematics(&src.model, &mut data, &stored_q).distance(&target);
+        assert_eq!(
+            (row.pos_err, row.rot_err),
+            (
+                Some(round_mantissa(dp, DIAGNOSTIC_BITS)),
+                Some(round_mantissa(dr, DIAGNOSTIC_BITS))
+            )
+        );
+    }
 
     #[test]
     fn mantissa_rounding_matches_f32_and_its_error_bound() {

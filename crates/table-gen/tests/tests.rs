@@ -100,6 +100,13 @@ fn coarse_table_is_true_both_ways_on_ur5() {
                 "FK misses the target by {dp} m, {dr} rad"
             );
             assert_eq!(check_collisions(model, &data), Contact::Free);
+            // The stored manipulability is that of the stored (rounded) q.
+            let w = graspmap_kinematics::manipulability(model, &mut data, q);
+            let stored = r.manipulability.expect("reachable rows carry it");
+            assert!(
+                (w - stored).abs() <= 1e-6 * w + 1e-12,
+                "manipulability {stored:e} stored, {w:e} at q"
+            );
         }
     }
     assert!(reachable > 0);
