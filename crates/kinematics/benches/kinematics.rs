@@ -87,6 +87,45 @@ fn bench(c: &mut Criterion) {
                 black_box(rmrc(model, &mut data, &home, black_box(&targets[i]), &opts).steps)
             })
         });
+        // Criterion's figure is the mean over the targets it cycles through; the solve time of
+        // the median target is a separate figure: 2,000 more seeded configurations, the
+        // collision-free ones that RMRC from home reaches as targets, each solved 50 times.
+        let mut more = SplitMix64::new(7);
+        let mut timed = Vec::new();
+        for _ in 0..2000 {
+            let q = random_configuration(model, &mut more, 1.0);
+            let t = *forward_kinematics(model, &mut data, &q);
+            if check_collisions(model, &data) == Contact::Free
+                && rmrc(model, &mut data, &home, &t, &opts).converged
+            {
+                timed.push(t);
+            }
+        }
+        let mut per_target: Vec<(f64, u32, bool)> = timed
+            .iter()
+            .map(|t| {
+                let out = rmrc(model, &mut data, &home, t, &opts);
+                let start = std::time::Instant::now();
+                for _ in 0..50 {
+                    black_box(rmrc(model, &mut data, &home, black_box(t), &opts).steps);
+                }
+                let us = start.elapsed().as_secs_f64() * 1e6 / 50.0;
+                (us, out.steps, out.recovered)
+            })
+            .collect();
+        per_target.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let at = |q: f64| per_target[((per_target.len() - 1) as f64 * q).round() as usize];
+        let mut steps: Vec<u32> = per_target.iter().map(|t| t.1).collect();
+        steps.sort_unstable();
+        println!(
+            "rmrc_solve/{name}: {} targets; solve time per target median {:.2} µs, p90 {:.2} µs, max {:.2} µs; iterations median {}; {} used the recovery",
+            per_target.len(),
+            at(0.5).0,
+            at(0.9).0,
+            at(1.0).0,
+            steps[steps.len() / 2],
+            per_target.iter().filter(|t| t.2).count()
+        );
 
         // The peer: the k crate on the same URDF and joint values.
         let urdf = dir.join(&robot.config.urdf);
