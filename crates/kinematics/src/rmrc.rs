@@ -467,6 +467,10 @@ fn straight_line(
     let mut best_err = f64::INFINITY;
     let mut since_best = 0;
     let mut iter = 0u32;
+    // Waypoint k's rotation is exp(k·dw/N)·R_start: one product per
+    // waypoint (each loop turn moves on by one) instead of an exponential.
+    let step_rot = exp_so3(&(dw / waypoints as f64));
+    let mut way_rot = start.rot;
     let stop = loop {
         let k = (iter + 1).min(waypoints);
         let on_path = iter + 1 < waypoints;
@@ -474,7 +478,8 @@ fn straight_line(
             (target.pos, target.rot)
         } else {
             let s = k as f64 / waypoints as f64;
-            (start.pos + dp * s, exp_so3(&(dw * s)) * start.rot)
+            way_rot = step_rot * way_rot;
+            (start.pos + dp * s, way_rot)
         };
         let e = pose_error(&pd, &rd, &data.tcp);
         let (ep, er) = (e.fixed_rows::<3>(0).norm(), e.fixed_rows::<3>(3).norm());
