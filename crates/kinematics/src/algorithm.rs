@@ -28,7 +28,10 @@ pub enum Frame {
 /// (rad or m, in [`Model::joints`] order) and returns the TCP pose in the
 /// base frame.
 ///
-/// Cost: one `sin_cos` and two 3×3 products per revolute joint; no
+/// Cost: one `sin_cos` per revolute joint, then two columns of the
+/// parent's rotation turned for a joint whose axis is ±x, ±y or ±z of its
+/// frame (with an origin rotation in multiples of π/2 as a column shuffle,
+/// otherwise one 3×3 product), or two 3×3 products for a general axis; no
 /// allocation. Panics if `q.len() != model.dof()`.
 ///
 /// ```

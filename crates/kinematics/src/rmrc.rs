@@ -183,7 +183,7 @@ pub struct Outcome {
 ///
 /// `q_start` is clamped into the joint limits first. Cost: about
 /// `max(|Δp|/max_step_pos, |Δθ|/max_step_rot)` iterations plus a few to
-/// converge, each one forward kinematics, a Jacobian and a 6×6 Cholesky
+/// converge, each one forward kinematics, a Jacobian and a 6×6 `L D Lᵀ`
 /// solve; no allocation.
 ///
 /// ```
