@@ -16,12 +16,11 @@
 //! 4. **lm_polish** — Levenberg–Marquardt from the closest miss so far.
 //!
 //! Before the ladder, two checks that hold for every configuration reject
-//! a target without solving: one whose wrist point lies outside the chain's
-//! reach shell ([`ReachBounds`]: the distance between a point on the first
-//! joint's axis and one on the last joint's axis, which the target pose
-//! fixes) is `out_of_reach`; one whose tool body (the last link, placed by
-//! the target TCP pose itself) would lie below the floor is
-//! `floor_collision`.
+//! a target without solving: one outside the chain's reach bounds
+//! ([`ReachBounds`]: where the target puts points of the last two joint
+//! axes, against the ranges the chain can give them) is `out_of_reach`; one
+//! whose tool body (the last link, placed by the target TCP pose itself)
+//! would lie below the floor is `floor_collision`.
 //!
 //! Then up to `neighbour_passes` sweeps over the orientations still
 //! unsolved retry step 2 with every solved neighbour, including those solved
@@ -184,7 +183,7 @@ impl<'a> Sweeper<'a> {
             } else {
                 None
             },
-            rmrc: settings.rmrc(),
+            rmrc,
             lm: settings.lm(),
             settings: settings.clone(),
         }
@@ -233,6 +232,7 @@ impl<'a> Sweeper<'a> {
             {
                 skipped[o] = true;
                 outside[o] = true;
+                // A placeholder: the row becomes `GraspRow::out_of_reach` below.
                 misses.push((floor_miss(&self.home, 0.0, 0.0), 0));
                 continue;
             }
