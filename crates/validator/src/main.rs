@@ -62,6 +62,10 @@ struct Args {
     /// Fail (exit 1) when the estimated false-negative share is above this (0 … 1).
     #[arg(long, value_name = "SHARE")]
     max_false_negative: Option<f64>,
+    /// Fail (exit 1) when the estimated recall (reachable rows found over those plus the
+    /// estimated missed) is below this (0 … 1).
+    #[arg(long, value_name = "SHARE")]
+    min_recall: Option<f64>,
     /// Print the report as JSON (docs/validation.md lists the fields).
     #[arg(long)]
     json: bool,
@@ -133,6 +137,7 @@ fn run(args: &Args) -> anyhow::Result<Outcome> {
         slice_height: args.slice_height,
         min_coverage: args.min_coverage,
         max_false_negative: args.max_false_negative,
+        min_recall: args.min_recall,
         ..Options::default()
     };
     let bar = Bar(Mutex::new(None));

@@ -49,6 +49,9 @@ pub struct Options {
     /// Largest acceptable estimated false-negative share (point estimate), in `[0, 1]`.
     /// Default `None` (no threshold).
     pub max_false_negative: Option<f64>,
+    /// Smallest acceptable estimated recall (point estimate: reachable rows found over those
+    /// plus the estimated missed ones), in `[0, 1]`. Default `None` (no threshold).
+    pub min_recall: Option<f64>,
     /// Examples kept per kind of finding. Default 5.
     pub examples: usize,
     /// Nodes listed as the worst in the report. Default 10.
@@ -71,6 +74,7 @@ impl Default for Options {
             slice_height: None,
             min_coverage: None,
             max_false_negative: None,
+            min_recall: None,
             examples: 5,
             worst_nodes: 10,
         }
@@ -89,6 +93,7 @@ impl Options {
         for (setting, value) in [
             ("min_coverage", self.min_coverage),
             ("max_false_negative", self.max_false_negative),
+            ("min_recall", self.min_recall),
         ] {
             if let Some(v) = value
                 && !(0.0..=1.0).contains(&v)
@@ -110,11 +115,16 @@ impl Options {
         if self.fk_sample == Some(0) {
             return bad("fk_sample", "a sample needs at least one row".into());
         }
-        if self.max_false_negative.is_some() && self.fn_sample == 0 {
-            return bad(
-                "max_false_negative",
-                "needs the false-negative estimate (fn_sample > 0)".into(),
-            );
+        for (setting, value) in [
+            ("max_false_negative", self.max_false_negative),
+            ("min_recall", self.min_recall),
+        ] {
+            if value.is_some() && self.fn_sample == 0 {
+                return bad(
+                    setting,
+                    "needs the false-negative estimate (fn_sample > 0)".into(),
+                );
+            }
         }
         Ok(())
     }

@@ -283,6 +283,9 @@ pub struct Thresholds {
     /// `max_false_negative` against the estimated false-negative share.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub max_false_negative: Option<Threshold>,
+    /// `min_recall` against the estimated recall.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub min_recall: Option<Threshold>,
 }
 
 /// A validation report. See the [module documentation](self).
@@ -635,6 +638,7 @@ impl fmt::Display for Report {
                 &self.thresholds.max_false_negative,
                 "≤",
             ),
+            ("min recall", &self.thresholds.min_recall, "≥"),
         ] {
             if let Some(t) = t {
                 let _ = writeln!(

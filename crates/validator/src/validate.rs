@@ -90,11 +90,16 @@ pub fn validate(dir: &Path, options: &Options, progress: &dyn Progress) -> Resul
         })?),
         None => None,
     };
-    if options.max_false_negative.is_some() && robot.is_none() {
-        return Err(Error::Options {
-            setting: "max_false_negative",
-            reason: "the false-negative estimate needs a robot directory (--robot)".into(),
-        });
+    for (setting, value) in [
+        ("max_false_negative", options.max_false_negative),
+        ("min_recall", options.min_recall),
+    ] {
+        if value.is_some() && robot.is_none() {
+            return Err(Error::Options {
+                setting,
+                reason: "the false-negative estimate needs a robot directory (--robot)".into(),
+            });
+        }
     }
     let robot_info = robot.as_ref().zip(robot_dir.as_ref()).map(|(r, (d, src))| {
         let urdf = sha256_hex(r.urdf_text.as_bytes());
@@ -280,6 +285,14 @@ pub fn validate(dir: &Path, options: &Options, progress: &dyn Progress) -> Resul
                 pass: value.is_some_and(|v| v <= limit),
             }
         }),
+        min_recall: options.min_recall.map(|limit| {
+            let value = false_negatives.recall.as_ref().map(|r| r.recall);
+            Threshold {
+                limit,
+                value,
+                pass: value.is_some_and(|v| v >= limit),
+            }
+        }),
     };
     let verdict = if findings.any(&[IssueKind::Unreadable]) {
         Verdict::Unreadable
@@ -292,6 +305,7 @@ pub fn validate(dir: &Path, options: &Options, progress: &dyn Progress) -> Resul
             .max_false_negative
             .as_ref()
             .is_some_and(|t| !t.pass)
+        || thresholds.min_recall.as_ref().is_some_and(|t| !t.pass)
     {
         Verdict::BelowThreshold
     } else {

@@ -96,6 +96,21 @@ fn thresholds_give_exit_code_1_on_a_valid_table() {
     );
     let (code, _) = validate_json(&dir, &["--fn-sample", "80", "--max-false-negative", "0.9"]);
     assert_eq!(code, 0);
+    // The same on the estimated recall.
+    let (code, json) = validate_json(&dir, &["--fn-sample", "80", "--min-recall", "0.999"]);
+    assert_eq!(code, 1, "{json:#}");
+    let recall = json["false_negatives"]["recall"]["recall"]
+        .as_f64()
+        .unwrap();
+    assert!(recall < 0.999, "{recall}");
+    assert_eq!(json["thresholds"]["min_recall"]["pass"], false);
+    assert_eq!(
+        json["thresholds"]["min_recall"]["value"].as_f64(),
+        Some(recall)
+    );
+    let (code, json) = validate_json(&dir, &["--fn-sample", "80", "--min-recall", "0.5"]);
+    assert_eq!(code, 0, "{json:#}");
+    assert_eq!(json["thresholds"]["min_recall"]["pass"], true);
 }
 
 #[test]
