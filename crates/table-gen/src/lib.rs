@@ -312,6 +312,17 @@ pub fn run(job: &Job, progress: &(dyn Fn(Progress) + Sync)) -> Result<Outcome, G
     let (tx, rx) = std::sync::mpsc::sync_channel::<Wave>(1);
     let (fed, interrupted) = std::thread::scope(|scope| {
         let feeder = scope.spawn(|| feed(writer, rx, &wave_path, &meta, &options, n_joints));
+        // Counts a wave's rows as done and reports the progress.
+        let tally = |rows: &[GraspRow]| {
+            let r = rows.iter().filter(|r| r.reachable()).count() as u64;
+            done.fetch_add(rows.len() as u64, Ordering::Relaxed);
+            reachable.fetch_add(r, Ordering::Relaxed);
+            progress(Progress {
+                done: done.load(Ordering::Relaxed),
+                total,
+                reachable: reachable.load(Ordering::Relaxed),
+            });
+        };
         let interrupted = (|| -> Result<Option<u32>, GenError> {
             for (w, &(a, b)) in waves.iter().enumerate() {
                 let path = wave_path(w);
@@ -322,14 +333,7 @@ pub fn run(job: &Job, progress: &(dyn Fn(Progress) + Sync)) -> Result<Outcome, G
                     if same {
                         let rows = read_wave(&path, n_joints)?;
                         if rows.len() as u64 == expected {
-                            let r = rows.iter().filter(|r| r.reachable()).count() as u64;
-                            done.fetch_add(expected, Ordering::Relaxed);
-                            reachable.fetch_add(r, Ordering::Relaxed);
-                            progress(Progress {
-                                done: done.load(Ordering::Relaxed),
-                                total,
-                                reachable: reachable.load(Ordering::Relaxed),
-                            });
+                            tally(&rows);
                             let wave = Wave {
                                 index: w,
                                 rows,
@@ -359,11 +363,9 @@ pub fn run(job: &Job, progress: &(dyn Fn(Progress) + Sync)) -> Result<Outcome, G
                         .flatten_iter()
                         .collect()
                 });
-                let r = rows.iter().filter(|r| r.reachable()).count() as u64;
                 computed_waves += 1;
                 solved += rows.len() as u64;
-                done.fetch_add(rows.len() as u64, Ordering::Relaxed);
-                reachable.fetch_add(r, Ordering::Relaxed);
+                tally(&rows);
                 let wave = Wave {
                     index: w,
                     rows,
@@ -372,11 +374,6 @@ pub fn run(job: &Job, progress: &(dyn Fn(Progress) + Sync)) -> Result<Outcome, G
                 if tx.send(wave).is_err() {
                     return Ok(None);
                 }
-                progress(Progress {
-                    done: done.load(Ordering::Relaxed),
-                    total,
-                    reachable: reachable.load(Ordering::Relaxed),
-                });
             }
             Ok(None)
         })();
