@@ -36,6 +36,13 @@ pub struct LmOptions {
     /// error by less than 1 % of the best so far (a local minimum away from
     /// the target); 0, the default, runs to `max_iters`.
     pub stall_iters: u32,
+    /// Hold a joint that sits at a limit out of an iteration whose step
+    /// would push it further out, and solve that iteration with the other
+    /// joints (an active set of the bound constraints). Without it the
+    /// clamp cuts the pushing joint's share of the step and the other
+    /// joints, which were solved assuming it moves, miss: LM stalls on the
+    /// limit. Default `true`.
+    pub hold_limits: bool,
 }
 
 impl Default for LmOptions {
@@ -48,7 +55,90 @@ impl Default for LmOptions {
             max_joint_step: 0.5,
             check_collisions: true,
             stall_iters: 0,
+            hold_limits: true,
         }
+    }
+}
+
+/// The damped step `Δq = Jᵀ (J Jᵀ + μ I)⁻¹ e` (n ≥ 6) or
+/// `(Jᵀ J + μ I)⁻¹ Jᵀ e` (n < 6) for the Gram matrix `g` of the columns not
+/// in the bit set `held`, which get no motion; `None` when the damped matrix
+/// is not positive definite.
+#[inline]
+fn damped_step(
+    model: &Model,
+    data: &Data,
+    mut g: nalgebra::Matrix6<f64>,
+    mu: f64,
+    e: &Vector6<f64>,
+    held: u32,
+) -> Option<[f64; MAX_DOF]> {
+    let n = model.dof();
+    for i in 0..n.min(6) {
+        g[(i, i)] += mu;
+    }
+    let ch = Chol6::new(&g)?;
+    let mut dq = [0.0; MAX_DOF];
+    let j = &data.jac;
+    if n >= 6 {
+        let y = ch.solve(e);
+        for k in 0..n {
+            if held & (1 << k) == 0 {
+                dq[k] = j.fixed_view::<6, 1>(0, k).dot(&y);
+            }
+        }
+    } else {
+        let mut jte = Vector6::zeros();
+        for k in 0..n {
+            if held & (1 << k) == 0 {
+                jte[k] = j.fixed_view::<6, 1>(0, k).dot(e);
+            }
+        }
+        let x = ch.solve(&jte);
+        dq[..n].copy_from_slice(&x.as_slice()[..n]);
+    }
+    Some(dq)
+}
+
+/// The bit set of the joints at a limit that `dq` pushes further out.
+#[inline]
+fn pushing_out(model: &Model, q: &[f64], dq: &[f64; MAX_DOF]) -> u32 {
+    let mut held = 0;
+    for (k, jt) in model.joints.iter().enumerate() {
+        if (dq[k] < 0.0 && q[k] <= jt.lower) || (dq[k] > 0.0 && q[k] >= jt.upper) {
+            held |= 1 << k;
+        }
+    }
+    held
+}
+
+/// The Gram matrix of the Jacobian's columns not in the bit set `held`:
+/// `J Jᵀ` over those columns for n ≥ 6, `Jᵀ J` with the held rows and
+/// columns replaced by the identity's for n < 6.
+fn gram_without(model: &Model, data: &Data, held: u32) -> nalgebra::Matrix6<f64> {
+    let n = model.dof();
+    let j = &data.jac;
+    if n >= 6 {
+        let mut g = nalgebra::Matrix6::zeros();
+        for k in 0..n {
+            if held & (1 << k) == 0 {
+                let c = j.fixed_view::<6, 1>(0, k);
+                g += c * c.transpose();
+            }
+        }
+        g
+    } else {
+        let mut g = gram(model, data);
+        for k in 0..n {
+            if held & (1 << k) != 0 {
+                for i in 0..6 {
+                    g[(i, k)] = 0.0;
+                    g[(k, i)] = 0.0;
+                }
+                g[(k, k)] = 1.0;
+            }
+        }
+        g
     }
 }
 
@@ -108,29 +198,21 @@ pub fn levenberg_marquardt(
             }
         }
         iters += 1;
-        let mut g = gram(model, data);
-        let pad = n.min(6);
-        for i in 0..pad {
-            g[(i, i)] += mu;
-        }
-        let Some(ch) = Chol6::new(&g) else {
+        let Some(mut dq) = damped_step(model, data, gram(model, data), mu, &e, 0) else {
             mu *= 4.0;
             continue;
         };
-        let mut dq = [0.0; MAX_DOF];
-        let j = &data.jac;
-        if n >= 6 {
-            let y = ch.solve(&e);
-            for k in 0..n {
-                dq[k] = j.fixed_view::<6, 1>(0, k).dot(&y);
+        if opts.hold_limits {
+            let held = pushing_out(model, &q, &dq);
+            if held != 0 {
+                // Solved again without the held joints' columns.
+                let g = gram_without(model, data, held);
+                let Some(d) = damped_step(model, data, g, mu, &e, held) else {
+                    mu *= 4.0;
+                    continue;
+                };
+                dq = d;
             }
-        } else {
-            let mut jte = Vector6::zeros();
-            for k in 0..n {
-                jte[k] = j.fixed_view::<6, 1>(0, k).dot(&e);
-            }
-            let x = ch.solve(&jte);
-            dq[..n].copy_from_slice(&x.as_slice()[..n]);
         }
         let big = dq[..n].iter().fold(0.0f64, |m, v| m.max(v.abs()));
         let s = if big > opts.max_joint_step {

@@ -281,3 +281,55 @@ fn a_start_with_its_recovery_done_ahead_gives_the_same_outcomes() {
         assert!(recovered > 0, "{name}: no target used the recovery");
     }
 }
+
+/// Targets whose configuration has one joint at a limit, seeds scattered
+/// around it: steps that push that joint out are cut by the clamp, so the
+/// other joints, solved as if it moved, miss; holding it moves them alone.
+#[test]
+fn levenberg_marquardt_holding_a_joint_at_its_limit_converges_where_clamping_stalls() {
+    use graspmap_kinematics::{LmOptions, levenberg_marquardt};
+    let r = robot("panda");
+    let model = &r.arm;
+    let mut data = model.new_data();
+    let mut rng = Rng(47);
+    let (mut tried, mut held, mut clamped) = (0, 0, 0);
+    while tried < 300 {
+        let mut q = rng.config(model);
+        let k = tried % model.dof();
+        let jt = &model.joints()[k];
+        q[k] = if q[k] - jt.lower < jt.upper - q[k] {
+            jt.lower
+        } else {
+            jt.upper
+        };
+        let target = *forward_kinematics(model, &mut data, &q);
+        if check_collisions(model, &data) != Contact::Free {
+            continue;
+        }
+        tried += 1;
+        let mut seed = q.clone();
+        for (v, jt) in seed.iter_mut().zip(model.joints()) {
+            *v = (*v + rng.uniform(-0.5, 0.5)).clamp(jt.lower, jt.upper);
+        }
+        for (hold, count) in [(true, &mut held), (false, &mut clamped)] {
+            let opts = LmOptions {
+                hold_limits: hold,
+                ..LmOptions::default()
+            };
+            let out = levenberg_marquardt(model, &mut data, &seed, &target, &opts);
+            if out.converged {
+                let got = *forward_kinematics(model, &mut data, &out.q);
+                let (dp, dr) = got.distance(&target);
+                assert!(dp <= 1e-4 && dr <= 1e-3 && model.within_limits(&out.q, 0.0));
+                *count += 1;
+            }
+        }
+    }
+    println!(
+        "panda: LM to a target at a joint limit, holding {held}/{tried}, clamping {clamped}/{tried}"
+    );
+    assert!(
+        held as f64 >= 0.9 * tried as f64 && held >= clamped + tried / 10,
+        "holding {held}, clamping {clamped} of {tried}"
+    );
+}

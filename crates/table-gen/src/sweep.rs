@@ -24,8 +24,16 @@
 //!
 //! Then up to `neighbour_passes` sweeps over the orientations still
 //! unsolved retry step 2 with every solved neighbour, including those solved
-//! later in the first pass. Nodes farther from the arm base origin than the
-//! chain's reach bound are rejected without solving (`out_of_reach`).
+//! later in the first pass. Last, **node_seed**: each orientation still
+//! unsolved is polished from up to `node_seeds` solutions of the node spread
+//! over joint space (farthest-point picks), which reach the other branches
+//! of a redundant arm that the nearest orientations' solutions share. Nodes
+//! farther from the arm base origin than the chain's reach bound are
+//! rejected without solving (`out_of_reach`).
+//!
+//! Every polish holds a joint at a limit out of a step that would push it
+//! further out ([`LmOptions::hold_limits`]): on the Panda that turned a
+//! quarter of the `joint_limit` rows into reached ones.
 
 use graspmap_kinematics::rmrc::clamp_into_limits;
 use graspmap_kinematics::sample::{SplitMix64, random_configuration};
@@ -76,6 +84,17 @@ pub struct SolverSettings {
     /// before it existed) runs every polish to `lm_iters`.
     #[serde(default)]
     pub lm_stall: u32,
+    /// Solutions of a node, spread over joint space, tried as seeds for each
+    /// orientation of that node still unsolved after the neighbour passes
+    /// (strategy `node_seed`); 0 (tables written before it existed) turns
+    /// the step off.
+    #[serde(default)]
+    pub node_seeds: u32,
+    /// Levenberg–Marquardt holds a joint at a limit out of a step that would
+    /// push it further out ([`LmOptions::hold_limits`]); `false` in tables
+    /// written before it existed, whose polish clamped the whole step.
+    #[serde(default)]
+    pub lm_hold_limits: bool,
 }
 
 impl Default for SolverSettings {
@@ -96,6 +115,8 @@ impl Default for SolverSettings {
             ladder: true,
             reach_shell: true,
             lm_stall: 8,
+            node_seeds: 6,
+            lm_hold_limits: true,
         }
     }
 }
@@ -122,6 +143,7 @@ impl SolverSettings {
             tol_rot: self.tol_rot,
             max_iters: self.lm_iters,
             stall_iters: self.lm_stall,
+            hold_limits: self.lm_hold_limits,
             ..LmOptions::default()
         }
     }
@@ -272,6 +294,27 @@ impl<'a> Sweeper<'a> {
                 }
                 if !changed {
                     break;
+                }
+            }
+        }
+        if self.settings.ladder && self.settings.node_seeds > 0 {
+            let seeds = spread(self.model, &solved, self.settings.node_seeds as usize);
+            for o in 0..n {
+                if solved[o].is_some() || skipped[o] {
+                    continue;
+                }
+                for &k in &seeds {
+                    let seed = &solved[k].as_ref().expect("a solved orientation").out.q;
+                    let out = levenberg_marquardt(self.model, data, seed, &targets[o], &self.lm);
+                    misses[o].1 += out.steps;
+                    if out.converged {
+                        solved[o] = Some(Solved {
+                            out,
+                            strategy: strategy::NODE_SEED,
+                            steps: misses[o].1,
+                        });
+                        break;
+                    }
                 }
             }
         }
@@ -538,20 +581,7 @@ pub fn extra_homes(model: &Model, home: &[f64], count: usize) -> Vec<JointVec> {
             candidates.push(JointVec::from_slice(&q));
         }
     }
-    let dist = |a: &[f64], b: &[f64]| -> f64 {
-        a.iter()
-            .zip(b)
-            .zip(model.joints())
-            .map(|((x, y), j)| {
-                let mut d = (x - y).abs();
-                if j.kind.is_rotational() {
-                    d %= 2.0 * std::f64::consts::PI;
-                    d = d.min(2.0 * std::f64::consts::PI - d);
-                }
-                d * d
-            })
-            .sum::<f64>()
-    };
+    let dist = |a: &[f64], b: &[f64]| joint_distance2(model, a, b);
     let mut picked: Vec<JointVec> = Vec::new();
     let mut nearest: Vec<f64> = candidates.iter().map(|c| dist(c, home)).collect();
     while picked.len() < count && !candidates.is_empty() {
@@ -567,6 +597,55 @@ pub fn extra_homes(model: &Model, home: &[f64], count: usize) -> Vec<JointVec> {
             nearest[k] = nearest[k].min(dist(cand, &c));
         }
         picked.push(c);
+    }
+    picked
+}
+
+/// The squared joint-space distance of `a` and `b`, rotations wrapped
+/// into [0, π] (rad², or m² for prismatic joints).
+fn joint_distance2(model: &Model, a: &[f64], b: &[f64]) -> f64 {
+    a.iter()
+        .zip(b)
+        .zip(model.joints())
+        .map(|((x, y), j)| {
+            let mut d = (x - y).abs();
+            if j.kind.is_rotational() {
+                d %= 2.0 * std::f64::consts::PI;
+                d = d.min(2.0 * std::f64::consts::PI - d);
+            }
+            d * d
+        })
+        .sum()
+}
+
+/// Up to `count` indices of solved orientations whose solutions spread over
+/// joint space: the lowest solved index, then repeatedly the one farthest
+/// from those picked (ties to the lower index). Deterministic in `solved`.
+fn spread(model: &Model, solved: &[Option<Solved>], count: usize) -> Vec<usize> {
+    let found: Vec<usize> = (0..solved.len()).filter(|&o| solved[o].is_some()).collect();
+    let q = |o: usize| &solved[o].as_ref().expect("solved").out.q;
+    let mut picked = Vec::with_capacity(count);
+    let Some(&first) = found.first() else {
+        return picked;
+    };
+    picked.push(first);
+    let mut nearest: Vec<f64> = found
+        .iter()
+        .map(|&o| joint_distance2(model, q(o), q(first)))
+        .collect();
+    while picked.len() < count {
+        let (i, d) = nearest
+            .iter()
+            .enumerate()
+            .fold((0, 0.0), |b, (i, &d)| if d > b.1 { (i, d) } else { b });
+        if d <= 0.0 {
+            break;
+        }
+        let c = found[i];
+        picked.push(c);
+        for (k, &o) in found.iter().enumerate() {
+            nearest[k] = nearest[k].min(joint_distance2(model, q(o), q(c)));
+        }
     }
     picked
 }
@@ -651,6 +730,43 @@ mod tests {
                 Some(round_mantissa(dr, DIAGNOSTIC_BITS))
             )
         );
+    }
+
+    #[test]
+    fn spread_picks_the_first_solution_then_the_farthest_ones() {
+        let r = graspmap_kinematics::Robot::from_dir(
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../robots/ur5"),
+        )
+        .unwrap();
+        let model = &r.arm;
+        let solution = |x: f64| {
+            Some(Solved {
+                out: Outcome {
+                    q: JointVec::from_slice(&[x, 0.0, 0.0, 0.0, 0.0, 0.0]),
+                    ..floor_miss(&JointVec::from_slice(&[0.0; 6]), 0.0, 0.0)
+                },
+                strategy: strategy::STRAIGHT_LINE,
+                steps: 0,
+            })
+        };
+        // Joint 1 at 0.1, 0.2, 3.0, 1.5 and -3.0. From 0.1 the farthest is
+        // -3.0 (3.1 rad); 3.0 is then 0.28 rad from it (wrapped), so 1.5
+        // (1.4 rad from 0.1) comes next.
+        let solved = vec![
+            None,
+            solution(0.1),
+            solution(0.2),
+            solution(3.0),
+            None,
+            solution(1.5),
+            solution(-3.0),
+        ];
+        assert_eq!(spread(model, &solved, 3), vec![1, 6, 5]);
+        assert_eq!(spread(model, &solved, 1), vec![1]);
+        // Stops when every solution is picked or a duplicate of one.
+        let twins = vec![solution(0.5), solution(0.5), solution(1.0)];
+        assert_eq!(spread(model, &twins, 6), vec![0, 2]);
+        assert!(spread(model, &[None, None], 4).is_empty());
     }
 
     #[test]

@@ -120,15 +120,19 @@ pub mod strategy {
     pub const RECOVERY: &str = "recovery";
     /// Seeded from a neighbouring target's solution.
     pub const NEIGHBOUR_SEED: &str = "neighbour_seed";
+    /// Polished from one of a few solutions of other orientations of the
+    /// same node, spread over joint space.
+    pub const NODE_SEED: &str = "node_seed";
     /// RMRC from one of several alternative start configurations.
     pub const MULTI_HOME: &str = "multi_home";
     /// Damped least squares polishing of a near miss.
     pub const LM_POLISH: &str = "lm_polish";
     /// All documented strategies.
-    pub const KNOWN: [&str; 5] = [
+    pub const KNOWN: [&str; 6] = [
         STRAIGHT_LINE,
         RECOVERY,
         NEIGHBOUR_SEED,
+        NODE_SEED,
         MULTI_HOME,
         LM_POLISH,
     ];
