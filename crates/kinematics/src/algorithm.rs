@@ -279,7 +279,9 @@ const fn tri(i: usize, k: usize) -> usize {
 
 impl Chol6 {
     /// Factors the lower triangle of `a`; `None` unless positive definite.
-    #[inline]
+    /// Always inlined: returned from a call, the 27-value factor was copied
+    /// through `memcpy` (2 % of a sweep's profile).
+    #[inline(always)]
     pub(crate) fn new(a: &Matrix6<f64>) -> Option<Self> {
         let mut l = [0.0; 15];
         // L[i][k] · D[k], kept to save a product per term.

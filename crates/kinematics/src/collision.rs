@@ -83,6 +83,10 @@ pub struct Shape {
     // first test of a pair.
     pub(crate) center: Vector3<f64>,
     pub(crate) bound: f64,
+    // The body pose when the shape's place does not depend on `q` (the base
+    // body's shapes, and those of the first body that lie on its rotation
+    // axis); set by the model.
+    pub(crate) fixed: Option<Pose>,
 }
 
 impl Shape {
@@ -120,6 +124,7 @@ impl Shape {
             },
             center: local.pos,
             bound: half + radius,
+            fixed: (body == 0).then_some(Pose::IDENTITY),
         }
     }
 
@@ -197,6 +202,30 @@ pub fn check_floor_at_tcp(model: &Model, tcp: &Pose) -> Contact {
         let s = &model.shapes[i as usize];
         if s.body == last && s.lowest_z(&body) < limit {
             return Contact::Floor { shape: i };
+        }
+    }
+    Contact::Free
+}
+
+/// Checks the shapes of the last body with the TCP at `tcp` (a pose in the
+/// base frame) against the shapes whose place depends on no joint: those of
+/// the base body, and those of the first body that lie on the first joint's
+/// rotation axis (a sphere or the segment of a capsule or cylinder on the
+/// axis turns into itself). The TCP pose fixes the last body's pose, so a
+/// target that collides here collides for every `q`, as [`check_self`]
+/// would find. A cheap rejection for samplers, like [`check_floor_at_tcp`].
+pub fn check_self_at_tcp(model: &Model, tcp: &Pose) -> Contact {
+    let last = model.dof();
+    let body = tcp.mul(&model.tcp_offset.inverse());
+    for &(i, k) in &model.self_pairs {
+        let (a, b) = (&model.shapes[i as usize], &model.shapes[k as usize]);
+        let (pa, pb) = match (a.body == last, b.body == last, a.fixed, b.fixed) {
+            (true, false, _, Some(pb)) => (body, pb),
+            (false, true, Some(pa), _) => (pa, body),
+            _ => continue,
+        };
+        if shapes_collide(a, &pa, b, &pb, model.margin) {
+            return Contact::SelfCollision { a: i, b: k };
         }
     }
     Contact::Free

@@ -224,9 +224,10 @@ pub fn levenberg_marquardt(
             trial[k] = q[k] + dq[k] * s;
         }
         let clamped = clamp_into_limits(model, &mut trial);
-        // Forward kinematics at the trial overwrites `data`; a rejected trial
-        // only needs the TCP and the Jacobian at `q` back, not the bodies.
-        let (tcp_q, jac_q) = (data.tcp, data.jac);
+        // Forward kinematics at the trial overwrites the bodies, axes and TCP
+        // in `data` but not the Jacobian; a rejected trial only needs the TCP
+        // at `q` back (the bodies are redone at the end if needed).
+        let tcp_q = data.tcp;
         forward_kinematics(model, data, &trial);
         let e_new = error(target, &data.tcp);
         let c_new = cost(&e_new);
@@ -240,7 +241,6 @@ pub fn levenberg_marquardt(
             bodies_at_q = true;
         } else {
             data.tcp = tcp_q;
-            data.jac = jac_q;
             bodies_at_q = false;
             mu *= 4.0;
             if mu > 1e3 {

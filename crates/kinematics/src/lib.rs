@@ -18,7 +18,7 @@ pub use algorithm::{
 };
 pub use collision::{
     BoxObstacle, Contact, Geometry, Shape, check_collisions, check_floor, check_floor_at_tcp,
-    check_obstacles, check_self,
+    check_obstacles, check_self, check_self_at_tcp,
 };
 pub use data::{Data, JointVec};
 pub use ik::{LmOptions, levenberg_marquardt};

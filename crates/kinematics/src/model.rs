@@ -846,6 +846,18 @@ fn build(robot: &urdf_rs::Robot, spec: &ChainSpec) -> Result<Model, UrdfError> {
             self_pairs.push((i as u16, k as u16));
         }
     }
+    // Shapes of the first body on the first joint's rotation axis keep their
+    // place for every q: their body pose at q = 0 stands for all.
+    if let Some(j0) = joints.first()
+        && j0.kind.is_rotational()
+    {
+        let on_axis = |p: &Vector3<f64>| p.cross(&j0.axis).norm() <= 1e-12;
+        for s in shapes.iter_mut().filter(|s| s.body == 1) {
+            if s.box_half.is_none() && on_axis(&s.seg_a) && on_axis(&s.seg_b) {
+                s.fixed = Some(j0.origin);
+            }
+        }
+    }
     let floor_shapes = shapes
         .iter()
         .enumerate()

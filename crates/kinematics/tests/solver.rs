@@ -260,6 +260,56 @@ fn floor_check_at_the_tcp_agrees_with_the_full_check_for_the_last_body() {
     assert!(below > 100 && agree > 100, "{below} below, {agree} not");
 }
 
+/// The self-collision check at the TCP only claims a collision that the
+/// full check sees at every configuration with that TCP pose: at random
+/// configurations (those that fold the tool into the base or the shoulder
+/// column), and at the other solutions Levenberg–Marquardt finds for those
+/// TCP poses from random seeds, none of which may come out collision-free.
+#[test]
+fn self_check_at_the_tcp_claims_only_what_the_full_check_sees() {
+    use graspmap_kinematics::{LmOptions, Pose, Stop, check_self_at_tcp, levenberg_marquardt};
+    for name in ["ur5", "panda"] {
+        let r = robot(name);
+        let model = &r.arm;
+        let mut data = model.new_data();
+        let mut rng = Rng(43);
+        let mut hits = 0;
+        for _ in 0..20_000 {
+            let q = rng.config(model);
+            let tcp = *forward_kinematics(model, &mut data, &q);
+            if check_self_at_tcp(model, &tcp) == Contact::Free {
+                continue;
+            }
+            hits += 1;
+            assert!(
+                matches!(
+                    graspmap_kinematics::check_self(model, &data),
+                    Contact::SelfCollision { .. }
+                ),
+                "{name}: q {q:?}"
+            );
+            if hits <= 40 {
+                for _ in 0..6 {
+                    let seed = rng.config(model);
+                    let out =
+                        levenberg_marquardt(model, &mut data, &seed, &tcp, &LmOptions::default());
+                    assert_ne!(out.stop, Stop::Reached, "{name}: {:?} reaches it", out.q);
+                }
+            }
+        }
+        // A tool body at the base origin always meets the base link.
+        let at_base = Pose::from_quaternion([0.0, 0.0, 0.0, 1.0], [0.0, 0.0, 0.03]);
+        assert!(matches!(
+            check_self_at_tcp(model, &at_base),
+            Contact::SelfCollision { .. }
+        ));
+        let far = Pose::from_quaternion([0.0, 0.0, 0.0, 1.0], [0.6, 0.0, 0.5]);
+        assert_eq!(check_self_at_tcp(model, &far), Contact::Free);
+        println!("{name}: {hits} of 20000 random configurations rejected at the TCP");
+        assert!(hits > 0, "{name}: the check never fired");
+    }
+}
+
 #[test]
 fn a_start_with_its_recovery_done_ahead_gives_the_same_outcomes() {
     for name in ["ur5", "panda"] {

@@ -15,12 +15,15 @@
 //!    configurations), which cover other shoulder, elbow and wrist branches;
 //! 4. **lm_polish** — Levenberg–Marquardt from the closest miss so far.
 //!
-//! Before the ladder, two checks that hold for every configuration reject
+//! Before the ladder, three checks that hold for every configuration reject
 //! a target without solving: one outside the chain's reach bounds
 //! ([`ReachBounds`]: where the target puts points of the last two joint
 //! axes, against the ranges the chain can give them) is `out_of_reach`; one
 //! whose tool body (the last link, placed by the target TCP pose itself)
-//! would lie below the floor is `floor_collision`.
+//! would lie below the floor is `floor_collision`; one whose tool body would
+//! meet a shape that no joint moves (the base link's, or one of the first
+//! link's on the first joint's axis) is `self_collision`
+//! ([`check_self_at_tcp`]).
 //!
 //! Then up to `neighbour_passes` sweeps over the orientations still
 //! unsolved retry step 2 with every solved neighbour, including those solved
@@ -39,8 +42,8 @@ use graspmap_kinematics::rmrc::clamp_into_limits;
 use graspmap_kinematics::sample::{SplitMix64, random_configuration};
 use graspmap_kinematics::{
     Contact, Data, JointVec, LmOptions, Model, Outcome, Pose, ReachBounds, RmrcOptions, RmrcStart,
-    Stop, check_collisions, check_floor_at_tcp, forward_kinematics, levenberg_marquardt,
-    manipulability, rmrc_from,
+    Stop, check_collisions, check_floor_at_tcp, check_self_at_tcp, forward_kinematics,
+    levenberg_marquardt, manipulability, rmrc_from,
 };
 use graspmap_table::{GraspRow, Node, Sampling, Status, strategy};
 use serde::{Deserialize, Serialize};
@@ -262,6 +265,16 @@ impl<'a> Sweeper<'a> {
                 skipped[o] = true;
                 let (pos_err, rot_err) = home_tcp.distance(&targets[o]);
                 misses.push((floor_miss(&self.home, pos_err, rot_err), 0));
+                continue;
+            }
+            if check_self_at_tcp(self.model, &targets[o]) != Contact::Free {
+                skipped[o] = true;
+                let (pos_err, rot_err) = home_tcp.distance(&targets[o]);
+                let miss = Outcome {
+                    stop: Stop::SelfCollision,
+                    ..floor_miss(&self.home, pos_err, rot_err)
+                };
+                misses.push((miss, 0));
                 continue;
             }
             let (s, miss) = self.first_pass(data, &targets[o], o, &solved, &mut tried[o]);
