@@ -186,11 +186,17 @@ pub fn check_floor(model: &Model, data: &Data) -> Contact {
     Contact::Free
 }
 
-/// Checks the shapes of the last body against the floor with the TCP at
-/// `tcp` (a pose in the base frame), without any configuration: the TCP pose
-/// fixes the last body's pose, so a target whose tool body would lie below
-/// the floor is infeasible for every `q`. A cheap rejection for samplers;
-/// the other bodies are not checked.
+/// Checks the shapes of the last two bodies against the floor with the TCP
+/// at `tcp` (a pose in the base frame), without any configuration: the TCP
+/// pose fixes the last body's pose, so a target whose tool body would lie
+/// below the floor is infeasible for every `q`. When the last joint is a
+/// rotation, the body before it turns about that joint's axis, fixed by the
+/// TCP pose too: a shape of that body is below the floor for every angle
+/// when one of the points of its segment (the bounding capsule's, which lies
+/// inside the shape) is, even at its highest on the circle it turns on, lower
+/// than the floor by the radius (spheres and capsules) or at all (other
+/// primitives). A cheap rejection for samplers; the other bodies are not
+/// checked.
 pub fn check_floor_at_tcp(model: &Model, tcp: &Pose) -> Contact {
     let Some(fz) = model.floor_z else {
         return Contact::Free;
@@ -198,13 +204,41 @@ pub fn check_floor_at_tcp(model: &Model, tcp: &Pose) -> Contact {
     let last = model.dof();
     let body = tcp.mul(&model.tcp_offset.inverse());
     let limit = fz + model.margin;
+    let turning = model.joints.last().filter(|j| j.kind.is_rotational());
     for &i in &model.floor_shapes {
         let s = &model.shapes[i as usize];
         if s.body == last && s.lowest_z(&body) < limit {
             return Contact::Floor { shape: i };
         }
+        if let Some(j) = turning
+            && s.body + 1 == last
+        {
+            let radius = match s.geometry {
+                Geometry::Sphere { .. } | Geometry::Capsule { .. } => s.radius,
+                Geometry::Cylinder { .. } | Geometry::Box { .. } => 0.0,
+            };
+            let highest = |p: &Vector3<f64>| highest_z_turning(&body, j.origin, &j.axis, p);
+            if highest(&s.seg_a).min(highest(&s.seg_b)) - radius < limit {
+                return Contact::Floor { shape: i };
+            }
+        }
     }
     Contact::Free
+}
+
+/// The highest `z` over all angles `q` of the point `p` of a joint's parent
+/// body, when the child body is at `child`: the parent is at
+/// `child · (origin.rot · R(axis, q), origin.pos)⁻¹`, so `p` turns on a
+/// circle about the axis.
+fn highest_z_turning(child: &Pose, origin: Pose, axis: &Vector3<f64>, p: &Vector3<f64>) -> f64 {
+    // `p` in the joint frame after the rotation, then the z row of the
+    // child's rotation: z(q) = c + b·(R(a, -q) u).
+    let u = origin.rot.transpose() * (p - origin.pos);
+    let b = child.rot.row(2).transpose();
+    let along = axis * axis.dot(&u);
+    let perp = u - along;
+    let (cos_part, sin_part) = (b.dot(&perp), b.dot(&axis.cross(&u)));
+    child.pos.z + b.dot(&along) + cos_part.hypot(sin_part)
 }
 
 /// Checks the shapes of the last body with the TCP at `tcp` (a pose in the

@@ -233,31 +233,63 @@ fn levenberg_marquardt_from_random_seeds_reaches_what_the_line_misses() {
     );
 }
 
+/// The floor check at the TCP (the last body, and the one before it turning
+/// about the last axis) only claims what the full check sees at every
+/// configuration with that TCP pose: at random configurations, and at the
+/// other solutions Levenberg–Marquardt finds for those TCP poses from random
+/// seeds, none of which may come out collision-free.
 #[test]
-fn floor_check_at_the_tcp_agrees_with_the_full_check_for_the_last_body() {
-    use graspmap_kinematics::check_floor_at_tcp;
-    let r = robot("ur5");
-    let model = &r.arm;
-    let mut data = model.new_data();
-    let mut rng = Rng(41);
-    let (mut below, mut agree) = (0, 0);
-    for _ in 0..2000 {
-        let q = rng.config(model);
-        let tcp = *forward_kinematics(model, &mut data, &q);
-        let at_tcp = check_floor_at_tcp(model, &tcp);
-        if let Contact::Floor { shape } = at_tcp {
+fn floor_check_at_the_tcp_claims_only_what_the_full_check_sees() {
+    use graspmap_kinematics::{LmOptions, Stop, check_floor_at_tcp, levenberg_marquardt};
+    for name in ["ur5", "panda"] {
+        let r = robot(name);
+        let model = &r.arm;
+        let mut data = model.new_data();
+        let mut rng = Rng(41);
+        let (mut below, mut free, mut second) = (0, 0, 0);
+        for _ in 0..4000 {
+            let q = rng.config(model);
+            let tcp = *forward_kinematics(model, &mut data, &q);
+            let Contact::Floor { shape } = check_floor_at_tcp(model, &tcp) else {
+                free += 1;
+                continue;
+            };
             below += 1;
-            // Then the full check at this q sees the floor too (possibly another shape first).
+            // The full check at this q sees the floor too (possibly another shape first).
             assert!(matches!(
                 graspmap_kinematics::check_floor(model, &data),
                 Contact::Floor { .. }
             ));
-            assert_eq!(model.shapes()[shape as usize].body, model.dof());
-        } else {
-            agree += 1;
+            let body = model.shapes()[shape as usize].body;
+            assert!(
+                body + 1 >= model.dof(),
+                "{name}: shape {shape} on body {body}"
+            );
+            if body + 1 == model.dof() {
+                second += 1;
+                if second <= 40 {
+                    for _ in 0..6 {
+                        let seed = rng.config(model);
+                        let out = levenberg_marquardt(
+                            model,
+                            &mut data,
+                            &seed,
+                            &tcp,
+                            &LmOptions::default(),
+                        );
+                        assert_ne!(out.stop, Stop::Reached, "{name}: {:?} reaches it", out.q);
+                    }
+                }
+            }
         }
+        println!(
+            "{name}: {below} below the floor at the TCP ({second} by the body before the last), {free} not"
+        );
+        assert!(
+            below > 100 && free > 100 && second > 0,
+            "{name}: {below} below, {free} not"
+        );
     }
-    assert!(below > 100 && agree > 100, "{below} below, {agree} not");
 }
 
 /// The self-collision check at the TCP only claims a collision that the
