@@ -197,18 +197,28 @@ pub fn check_floor(model: &Model, data: &Data) -> Contact {
 /// than the floor by the radius (spheres and capsules) or at all (other
 /// primitives). A cheap rejection for samplers; the other bodies are not
 /// checked.
-pub fn check_floor_at_tcp(model: &Model, tcp: &Pose) -> Contact {
+///
+/// A solver accepts a TCP within `tol_pos` (m) and `tol_rot` (rad) of a
+/// target, so a contact is claimed only when it holds for every TCP pose
+/// that close: each shape must be below the floor by more than the farthest
+/// its points can move, `tol_pos + tol_rot · d` for a point `d` metres from
+/// the TCP. With zero tolerances the check is for `tcp` exactly.
+pub fn check_floor_at_tcp(model: &Model, tcp: &Pose, tol_pos: f64, tol_rot: f64) -> Contact {
     let Some(fz) = model.floor_z else {
         return Contact::Free;
     };
     let last = model.dof();
-    let body = tcp.mul(&model.tcp_offset.inverse());
+    let to_tcp = model.tcp_offset.inverse();
+    let body = tcp.mul(&to_tcp);
     let limit = fz + model.margin;
     let turning = model.joints.last().filter(|j| j.kind.is_rotational());
     for &i in &model.floor_shapes {
         let s = &model.shapes[i as usize];
-        if s.body == last && s.lowest_z(&body) < limit {
-            return Contact::Floor { shape: i };
+        if s.body == last {
+            let d = to_tcp_distance(&model.tcp_offset, &s.center) + s.bound;
+            if s.lowest_z(&body) + tol_pos + tol_rot * d < limit {
+                return Contact::Floor { shape: i };
+            }
         }
         if let Some(j) = turning
             && s.body + 1 == last
@@ -217,13 +227,26 @@ pub fn check_floor_at_tcp(model: &Model, tcp: &Pose) -> Contact {
                 Geometry::Sphere { .. } | Geometry::Capsule { .. } => s.radius,
                 Geometry::Cylinder { .. } | Geometry::Box { .. } => 0.0,
             };
-            let highest = |p: &Vector3<f64>| highest_z_turning(&body, j.origin, &j.axis, p);
+            // A point of this body is |u| from the last body's origin (u in
+            // the joint frame), which is |tcp_offset.pos| from the TCP.
+            let reach = |p: &Vector3<f64>| {
+                let u = j.origin.rot.transpose() * (p - j.origin.pos);
+                model.tcp_offset.pos.norm() + u.norm()
+            };
+            let highest = |p: &Vector3<f64>| {
+                highest_z_turning(&body, j.origin, &j.axis, p) + tol_pos + tol_rot * reach(p)
+            };
             if highest(&s.seg_a).min(highest(&s.seg_b)) - radius < limit {
                 return Contact::Floor { shape: i };
             }
         }
     }
     Contact::Free
+}
+
+/// The distance (m) of the last body's point `p` (body frame) from the TCP.
+fn to_tcp_distance(tcp_offset: &Pose, p: &Vector3<f64>) -> f64 {
+    (p - tcp_offset.pos).norm()
 }
 
 /// The highest `z` over all angles `q` of the point `p` of a joint's parent
@@ -247,18 +270,23 @@ fn highest_z_turning(child: &Pose, origin: Pose, axis: &Vector3<f64>, p: &Vector
 /// rotation axis (a sphere or the segment of a capsule or cylinder on the
 /// axis turns into itself). The TCP pose fixes the last body's pose, so a
 /// target that collides here collides for every `q`, as [`check_self`]
-/// would find. A cheap rejection for samplers, like [`check_floor_at_tcp`].
-pub fn check_self_at_tcp(model: &Model, tcp: &Pose) -> Contact {
+/// would find. A cheap rejection for samplers, like [`check_floor_at_tcp`],
+/// and like it claiming a contact only when it holds for every TCP pose
+/// within `tol_pos` (m) and `tol_rot` (rad) of `tcp`: the pair must overlap
+/// by more than the tool shape's points can move.
+pub fn check_self_at_tcp(model: &Model, tcp: &Pose, tol_pos: f64, tol_rot: f64) -> Contact {
     let last = model.dof();
     let body = tcp.mul(&model.tcp_offset.inverse());
     for &(i, k) in &model.self_pairs {
         let (a, b) = (&model.shapes[i as usize], &model.shapes[k as usize]);
-        let (pa, pb) = match (a.body == last, b.body == last, a.fixed, b.fixed) {
-            (true, false, _, Some(pb)) => (body, pb),
-            (false, true, Some(pa), _) => (pa, body),
+        let (pa, pb, tool) = match (a.body == last, b.body == last, a.fixed, b.fixed) {
+            (true, false, _, Some(pb)) => (body, pb, a),
+            (false, true, Some(pa), _) => (pa, body, b),
             _ => continue,
         };
-        if shapes_collide(a, &pa, b, &pb, model.margin) {
+        let d = to_tcp_distance(&model.tcp_offset, &tool.center) + tool.bound;
+        let margin = model.margin - tol_pos - tol_rot * d;
+        if shapes_collide(a, &pa, b, &pb, margin) {
             return Contact::SelfCollision { a: i, b: k };
         }
     }
@@ -307,6 +335,10 @@ fn shapes_collide(a: &Shape, pa: &Pose, b: &Shape, pb: &Pose, margin: f64) -> bo
         (None, Some(_)) => (b, a, pb, pa),
         (None, None) => {
             let r = a.radius + b.radius + margin;
+            if r <= 0.0 {
+                // A negative margin deeper than the radii: no claim.
+                return false;
+            }
             let d2 = segment_distance_squared(
                 &pa.transform_point(&a.seg_a),
                 &pa.transform_point(&a.seg_b),
@@ -322,6 +354,9 @@ fn shapes_collide(a: &Shape, pa: &Pose, b: &Shape, pb: &Pose, margin: f64) -> bo
     let p = to_box.transform_point(&other.seg_a);
     let q = to_box.transform_point(&other.seg_b);
     let r = other.radius + margin;
+    if r <= 0.0 {
+        return false;
+    }
     segment_box_distance_squared(&p, &q, &half) < r * r
 }
 

@@ -250,7 +250,7 @@ fn floor_check_at_the_tcp_claims_only_what_the_full_check_sees() {
         for _ in 0..4000 {
             let q = rng.config(model);
             let tcp = *forward_kinematics(model, &mut data, &q);
-            let Contact::Floor { shape } = check_floor_at_tcp(model, &tcp) else {
+            let Contact::Floor { shape } = check_floor_at_tcp(model, &tcp, 1e-4, 1e-3) else {
                 free += 1;
                 continue;
             };
@@ -309,7 +309,7 @@ fn self_check_at_the_tcp_claims_only_what_the_full_check_sees() {
         for _ in 0..20_000 {
             let q = rng.config(model);
             let tcp = *forward_kinematics(model, &mut data, &q);
-            if check_self_at_tcp(model, &tcp) == Contact::Free {
+            if check_self_at_tcp(model, &tcp, 1e-4, 1e-3) == Contact::Free {
                 continue;
             }
             hits += 1;
@@ -332,14 +332,52 @@ fn self_check_at_the_tcp_claims_only_what_the_full_check_sees() {
         // A tool body at the base origin always meets the base link.
         let at_base = Pose::from_quaternion([0.0, 0.0, 0.0, 1.0], [0.0, 0.0, 0.03]);
         assert!(matches!(
-            check_self_at_tcp(model, &at_base),
+            check_self_at_tcp(model, &at_base, 1e-4, 1e-3),
             Contact::SelfCollision { .. }
         ));
         let far = Pose::from_quaternion([0.0, 0.0, 0.0, 1.0], [0.6, 0.0, 0.5]);
-        assert_eq!(check_self_at_tcp(model, &far), Contact::Free);
+        assert_eq!(check_self_at_tcp(model, &far, 1e-4, 1e-3), Contact::Free);
         println!("{name}: {hits} of 20000 random configurations rejected at the TCP");
         assert!(hits > 0, "{name}: the check never fired");
     }
+}
+
+/// A Panda target whose exact pose puts the tool capsule 0.1 mm into the
+/// base capsule, and a configuration within tolerance of it that is free:
+/// the check at the TCP must leave it to the solver.
+#[test]
+fn self_check_at_the_tcp_allows_for_the_solver_tolerance() {
+    use graspmap_kinematics::{Pose, check_self, check_self_at_tcp};
+    let r = robot("panda");
+    let model = &r.arm;
+    let mut data = model.new_data();
+    let q = [
+        -1.0982511877082288,
+        -0.5622413820819929,
+        2.8380794189870358,
+        -2.880443561822176,
+        -2.7079749167896807,
+        2.7201370536349714,
+        -0.7104872541967779,
+    ];
+    let tcp = *forward_kinematics(model, &mut data, &q);
+    assert_eq!(check_self(model, &data), Contact::Free);
+    let target = Pose::from_quaternion(
+        [
+            -0.8528685319524433,
+            0.49240387650610395,
+            -0.08682408883346514,
+            0.15038373318043527,
+        ],
+        [0.0, 0.14095389311788625, 0.051303021498850306],
+    );
+    let (dp, dr) = tcp.distance(&target);
+    assert!(dp <= 1e-4 && dr <= 1e-3, "{dp} m, {dr} rad");
+    assert!(matches!(
+        check_self_at_tcp(model, &target, 0.0, 0.0),
+        Contact::SelfCollision { .. }
+    ));
+    assert_eq!(check_self_at_tcp(model, &target, 1e-4, 1e-3), Contact::Free);
 }
 
 #[test]

@@ -261,13 +261,25 @@ impl<'a> Sweeper<'a> {
                 misses.push((floor_miss(&self.home, 0.0, 0.0), 0));
                 continue;
             }
-            if check_floor_at_tcp(self.model, &targets[o]) != Contact::Free {
+            if check_floor_at_tcp(
+                self.model,
+                &targets[o],
+                self.rmrc.tol_pos,
+                self.rmrc.tol_rot,
+            ) != Contact::Free
+            {
                 skipped[o] = true;
                 let (pos_err, rot_err) = home_tcp.distance(&targets[o]);
                 misses.push((floor_miss(&self.home, pos_err, rot_err), 0));
                 continue;
             }
-            if check_self_at_tcp(self.model, &targets[o]) != Contact::Free {
+            if check_self_at_tcp(
+                self.model,
+                &targets[o],
+                self.rmrc.tol_pos,
+                self.rmrc.tol_rot,
+            ) != Contact::Free
+            {
                 skipped[o] = true;
                 let (pos_err, rot_err) = home_tcp.distance(&targets[o]);
                 let miss = Outcome {
