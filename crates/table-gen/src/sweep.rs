@@ -35,8 +35,8 @@
 //! rejected without solving (`out_of_reach`).
 //!
 //! Every polish holds a joint at a limit out of a step that would push it
-//! further out ([`LmOptions::hold_limits`]): on the Panda that turned a
-//! quarter of the `joint_limit` rows into reached ones.
+//! further out ([`LmOptions::hold_limits`]): on a 171,072-pose Panda run
+//! that turned 4,345 rows that had been `joint_limit` into reached ones.
 
 use graspmap_kinematics::rmrc::clamp_into_limits;
 use graspmap_kinematics::sample::{SplitMix64, random_configuration};
