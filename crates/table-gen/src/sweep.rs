@@ -36,7 +36,8 @@
 //!
 //! Every polish holds a joint at a limit out of a step that would push it
 //! further out ([`LmOptions::hold_limits`]): on a 171,072-pose Panda run
-//! that turned 4,345 rows that had been `joint_limit` into reached ones.
+//! that added 4,345 reachable rows (84,024 → 88,369), 4,224 of them rows
+//! that had been `joint_limit`.
 
 use graspmap_kinematics::rmrc::clamp_into_limits;
 use graspmap_kinematics::sample::{SplitMix64, random_configuration};
