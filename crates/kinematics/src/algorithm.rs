@@ -5,6 +5,7 @@ use nalgebra::{Dyn, Matrix3, Matrix6, MatrixView, U1, U6, Vector3, Vector6};
 use crate::data::Data;
 use crate::model::{FastJoint, Joint, MAX_DOF, Model, OriginRot};
 use crate::spatial::Pose;
+use crate::trig::sin_cos_all;
 
 /// The frame a Jacobian (or a twist) is expressed in.
 ///
@@ -28,7 +29,8 @@ pub enum Frame {
 /// (rad or m, in [`Model::joints`] order) and returns the TCP pose in the
 /// base frame.
 ///
-/// Cost: one `sin_cos` per revolute joint, then two columns of the
+/// Cost: the sines and cosines of all joint values in one vectorised pass
+/// (four lanes at a time, see the `trig` module), then two columns of the
 /// parent's rotation turned for a joint whose axis is ±x, ±y or ±z of its
 /// frame (with an origin rotation in multiples of π/2 as a column shuffle,
 /// otherwise one 3×3 product), or two 3×3 products for a general axis; no
@@ -57,12 +59,17 @@ pub fn forward_kinematics<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> &
     // The running pose stays in a local: reading it back from `data.bodies`
     // right after storing it stalled on store-to-load forwarding.
     let mut p = data.bodies[0];
+    // All sines and cosines in one vectorised pass (prismatic joints' too,
+    // unused): cheaper than a library call per joint.
+    let n = model.joints.len();
+    let (mut sin, mut cos) = ([0.0; MAX_DOF], [0.0; MAX_DOF]);
+    sin_cos_all(&q[..n], &mut sin, &mut cos);
     for (i, j) in model.joints.iter().enumerate() {
         let (next, axis) = match &j.fast {
-            Some(f) => fast_joint(&p, j, f, q[i]),
+            Some(f) => fast_joint(&p, j, f, q[i], sin[i], cos[i]),
             None => {
                 let (rl, tl) = if j.kind.is_rotational() {
-                    let (s, c) = q[i].sin_cos();
+                    let (s, c) = (sin[i], cos[i]);
                     (j.r_a + j.r_b * s + j.r_c * (1.0 - c), j.origin.pos)
                 } else {
                     (j.r_a, j.origin.pos + j.origin_axis * q[i])
@@ -86,7 +93,14 @@ pub fn forward_kinematics<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> &
 /// its frame: `M = P · O` (a column shuffle when `O` is a signed
 /// permutation), then the rotation about `e_k` mixes two columns of `M`.
 #[inline(always)]
-fn fast_joint(p: &Pose, j: &Joint, f: &FastJoint, q: f64) -> (Pose, Vector3<f64>) {
+fn fast_joint(
+    p: &Pose,
+    j: &Joint,
+    f: &FastJoint,
+    q: f64,
+    sin_q: f64,
+    cos_q: f64,
+) -> (Pose, Vector3<f64>) {
     let m: [Vector3<f64>; 3] = match &f.origin {
         OriginRot::Permutation { perm, sign } => {
             // Selected by value, not by a run-time index into `p.rot`, which
@@ -120,7 +134,8 @@ fn fast_joint(p: &Pose, j: &Joint, f: &FastJoint, q: f64) -> (Pose, Vector3<f64>
     let axis = m[k] * f.axis_sign;
     let base = p.rot * j.origin.pos + p.pos;
     let next = if j.kind.is_rotational() {
-        let (s, c) = (f.axis_sign * q).sin_cos();
+        // sin(-q) = -sin q for an axis along a negative coordinate axis.
+        let (s, c) = (f.axis_sign * sin_q, cos_q);
         let [m0, m1, m2] = m;
         let cols = match k {
             0 => [m0, m1 * c + m2 * s, m2 * c - m1 * s],
@@ -352,8 +367,9 @@ impl Chol6 {
 }
 
 /// Manipulability from a Gram matrix: `sqrt(det G)`, 0 when it is not
-/// positive definite.
-#[inline]
+/// positive definite. Always inlined, like [`Chol6::new`], so that the
+/// factor is built where the caller keeps it.
+#[inline(always)]
 pub(crate) fn manipulability_of(g: &Matrix6<f64>) -> (f64, Option<Chol6>) {
     match Chol6::new(g) {
         Some(ch) => (ch.sqrt_det().abs(), Some(ch)),

@@ -11,6 +11,7 @@ pub mod rmrc;
 pub mod robot;
 pub mod sample;
 pub mod spatial;
+mod trig;
 
 pub use algorithm::{
     Frame, JacobianView, forward_kinematics, jacobian, jacobian_in, link_placement, manipulability,

@@ -241,13 +241,14 @@ impl<'a> Sweeper<'a> {
                 Pose::from_quaternion([q.x, q.y, q.z, q.w], pose.position())
             })
             .collect();
-        // Targets whose tool body would be below the floor are infeasible for
-        // every q: no solver runs (status floor_collision, steps 0, the
-        // residuals of the home configuration).
+        // Targets whose last bodies would be below the floor or in a shape no
+        // joint moves are infeasible for every q: no solver runs (status
+        // floor_collision or self_collision, steps 0, the residuals of the
+        // home configuration).
         let home_tcp = *forward_kinematics(self.model, data, &self.home);
         let mut solved: Vec<Option<Solved>> = (0..n).map(|_| None).collect();
         let mut misses: Vec<(Outcome, u32)> = Vec::with_capacity(n);
-        // Rejected before solving: outside the reach shell, or below the floor.
+        // Rejected before solving: outside the reach shell, or colliding.
         let mut skipped = vec![false; n];
         // Per orientation, which of its neighbours' solutions were tried as seeds.
         let mut tried = vec![0u64; n];
@@ -262,29 +263,23 @@ impl<'a> Sweeper<'a> {
                 misses.push((floor_miss(&self.home, 0.0, 0.0), 0));
                 continue;
             }
-            if check_floor_at_tcp(
-                self.model,
-                &targets[o],
-                self.rmrc.tol_pos,
-                self.rmrc.tol_rot,
-            ) != Contact::Free
+            // Colliding for every q with a TCP within tolerance of the target.
+            let (tol_pos, tol_rot) = (self.rmrc.tol_pos, self.rmrc.tol_rot);
+            let stop = if check_floor_at_tcp(self.model, &targets[o], tol_pos, tol_rot)
+                != Contact::Free
             {
-                skipped[o] = true;
-                let (pos_err, rot_err) = home_tcp.distance(&targets[o]);
-                misses.push((floor_miss(&self.home, pos_err, rot_err), 0));
-                continue;
-            }
-            if check_self_at_tcp(
-                self.model,
-                &targets[o],
-                self.rmrc.tol_pos,
-                self.rmrc.tol_rot,
-            ) != Contact::Free
+                Some(Stop::FloorCollision)
+            } else if check_self_at_tcp(self.model, &targets[o], tol_pos, tol_rot) != Contact::Free
             {
+                Some(Stop::SelfCollision)
+            } else {
+                None
+            };
+            if let Some(stop) = stop {
                 skipped[o] = true;
                 let (pos_err, rot_err) = home_tcp.distance(&targets[o]);
                 let miss = Outcome {
-                    stop: Stop::SelfCollision,
+                    stop,
                     ..floor_miss(&self.home, pos_err, rot_err)
                 };
                 misses.push((miss, 0));
