@@ -131,12 +131,19 @@ fn fast_joint(
         }
     };
     let k = f.axis as usize;
-    let axis = m[k] * f.axis_sign;
+    // By value, like the columns above: `m[k]` with a run-time `k` read the
+    // columns back from the stack right after they were stored, and the
+    // wide load stalled on store-to-load forwarding (a third of FK's samples).
+    let [m0, m1, m2] = m;
+    let axis = match k {
+        0 => m0,
+        1 => m1,
+        _ => m2,
+    } * f.axis_sign;
     let base = p.rot * j.origin.pos + p.pos;
     let next = if j.kind.is_rotational() {
         // sin(-q) = -sin q for an axis along a negative coordinate axis.
         let (s, c) = (f.axis_sign * sin_q, cos_q);
-        let [m0, m1, m2] = m;
         let cols = match k {
             0 => [m0, m1 * c + m2 * s, m2 * c - m1 * s],
             1 => [m0 * c - m2 * s, m1, m0 * s + m2 * c],
@@ -298,31 +305,49 @@ impl Chol6 {
     /// through `memcpy` (2 % of a sweep's profile).
     #[inline(always)]
     pub(crate) fn new(a: &Matrix6<f64>) -> Option<Self> {
-        let mut l = [0.0; 15];
+        let mut f = Self {
+            l: [0.0; 15],
+            d: [0.0; 6],
+            inv_d: [0.0; 6],
+        };
         // L[i][k] · D[k], kept to save a product per term.
         let mut ld = [0.0; 15];
-        let mut d = [0.0; 6];
-        let mut inv_d = [0.0; 6];
-        for j in 0..6 {
-            let mut dj = a[(j, j)];
-            for k in 0..j {
-                dj -= ld[tri(j, k)] * l[tri(j, k)];
-            }
-            if dj.is_nan() || dj <= 0.0 {
-                return None;
-            }
-            d[j] = dj;
-            inv_d[j] = 1.0 / dj;
-            for i in j + 1..6 {
-                let mut s = a[(i, j)];
-                for k in 0..j {
-                    s -= ld[tri(i, k)] * l[tri(j, k)];
-                }
-                ld[tri(i, j)] = s;
-                l[tri(i, j)] = s * inv_d[j];
-            }
+        // One call per column with a constant index, so that every loop has
+        // a constant trip count and unrolls, with constant offsets into the
+        // packed triangles and no bounds checks (a loop over the columns kept
+        // them).
+        let ok = f.column(0, a, &mut ld)
+            && f.column(1, a, &mut ld)
+            && f.column(2, a, &mut ld)
+            && f.column(3, a, &mut ld)
+            && f.column(4, a, &mut ld)
+            && f.column(5, a, &mut ld);
+        ok.then_some(f)
+    }
+
+    /// Column `j` of the factorisation; `false` when the pivot is not
+    /// positive.
+    #[inline(always)]
+    fn column(&mut self, j: usize, a: &Matrix6<f64>, ld: &mut [f64; 15]) -> bool {
+        let mut dj = a[(j, j)];
+        for k in 0..j {
+            dj -= ld[tri(j, k)] * self.l[tri(j, k)];
         }
-        Some(Self { l, d, inv_d })
+        if dj.is_nan() || dj <= 0.0 {
+            return false;
+        }
+        let inv = 1.0 / dj;
+        self.d[j] = dj;
+        self.inv_d[j] = inv;
+        for i in j + 1..6 {
+            let mut s = a[(i, j)];
+            for k in 0..j {
+                s -= ld[tri(i, k)] * self.l[tri(j, k)];
+            }
+            ld[tri(i, j)] = s;
+            self.l[tri(i, j)] = s * inv;
+        }
+        true
     }
 
     /// `sqrt(det A)`: the square root of the product of `D`.
