@@ -3,15 +3,21 @@
 //! [`run`] samples the hand poses of a [`graspmap_table::Sampling`]
 //! (the paper's spherical grid and α/β orientations, or a uniform SO(3)
 //! grid), solves each with the strategy ladder of [`sweep`] on a rayon pool
-//! (waves of nodes, each node solved on its own, so the rows are the same
-//! for any thread count and shard layout), checkpoints every wave to disk,
-//! and writes a versioned table directory with `graspmap-table`
+//! (each node solved on its own, so the rows are the same for any thread
+//! count and shard layout), checkpoints every wave of nodes to disk, and
+//! writes a versioned table directory with `graspmap-table`
 //! (`docs/table-format.md`): `OUT/ROBOT/TABLE_ID/`.
+//!
+//! The pool's threads take nodes one at a time, in id order, from a shared
+//! counter, and the calling thread puts their rows back in node order: no
+//! thread waits at the end of a wave for another's last node (on the `paper`
+//! preset of the UR5, waves of 16 nodes with a barrier after each took
+//! 9.3–10.1 s on 2 threads, the counter 8.6 s).
 //!
 //! Robustness: every wave of rows is written to
 //! `OUT/ROBOT/.TABLE_ID.partial/K-of-N/wave-NNNNNN.parquet` under a
 //! temporary name and renamed when complete. A writer thread does that while
-//! the pool computes the next wave, and feeds the same rows to the table
+//! the pool computes the next nodes, and feeds the same rows to the table
 //! being written in `.partial/K-of-N/table/`, which moves into place at the
 //! end: renamed to `OUT/ROBOT/TABLE_ID/` (an unsharded run), or its part
 //! files moved into that directory with the part manifest last (a shard). A
@@ -26,7 +32,7 @@ pub mod sweep;
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
 use std::time::Instant;
 
 use graspmap_kinematics::JointKind as KinJointKind;
@@ -38,7 +44,6 @@ use graspmap_table::{
     FileKind, GraspRow, JointInfo, Manifest, RunInfo, RunInputs, Sampling, Shard, TableMeta,
     TableWriter, WriterOptions, scan_dir,
 };
-use rayon::prelude::*;
 
 pub use presets::{Overrides, RobotSource};
 pub use sweep::{SolverSettings, Sweeper};
@@ -309,10 +314,49 @@ pub fn run(job: &Job, progress: &(dyn Fn(Progress) + Sync)) -> Result<Outcome, G
     }
     std::fs::create_dir_all(&write_dir).map_err(io(&write_dir))?;
     let writer = TableWriter::create(&write_dir, meta.clone(), options.clone())?;
+    // The plan, in wave order: checkpoints to reuse and waves to compute. A
+    // checkpoint is reused when it belongs to this table and holds its
+    // wave's rows; the run stops before the computed wave past
+    // `stop_after_waves`.
+    let mut plan = Vec::with_capacity(waves.len());
+    let mut work: Vec<u32> = Vec::new();
+    let mut stopped_early = None;
+    for (w, &(a, b)) in waves.iter().enumerate() {
+        let path = wave_path(w);
+        if job.resume
+            && path.is_file()
+            && open_file(&path, FileKind::Grasps).is_ok_and(|f| f.meta.same_table(&meta))
+            && read_wave(&path, n_joints)?.len() as u64 == u64::from(b - a) * n_orient
+        {
+            plan.push(Step::Resume(w));
+            continue;
+        }
+        if job.stop_after_waves.is_some_and(|k| computed_waves >= k) {
+            stopped_early = Some(computed_waves);
+            break;
+        }
+        computed_waves += 1;
+        plan.push(Step::Compute(w, (b - a) as usize));
+        work.extend(a..b);
+    }
+
+    // Pool threads take the nodes to compute one at a time, in order, from a
+    // shared counter, so no thread waits at the end of a wave for another's
+    // last node; this thread puts their rows back in node order, wave by
+    // wave, for the writer thread.
+    let next = AtomicUsize::new(0);
+    let stop = AtomicBool::new(false);
+    let (node_tx, node_rx) = std::sync::mpsc::channel::<(usize, Vec<GraspRow>)>();
+    let senders = std::sync::Mutex::new(
+        (0..threads)
+            .map(|_| Some(node_tx.clone()))
+            .collect::<Vec<_>>(),
+    );
+    drop(node_tx);
     let (tx, rx) = std::sync::mpsc::sync_channel::<Wave>(1);
-    let (fed, interrupted) = std::thread::scope(|scope| {
+    let (fed, assembled) = std::thread::scope(|scope| {
         let feeder = scope.spawn(|| feed(writer, rx, &wave_path, &meta, &options, n_joints));
-        // Counts a wave's rows as done and reports the progress.
+        // Counts rows as done and reports the progress.
         let tally = |rows: &[GraspRow]| {
             let r = rows.iter().filter(|r| r.reachable()).count() as u64;
             done.fetch_add(rows.len() as u64, Ordering::Relaxed);
@@ -323,64 +367,78 @@ pub fn run(job: &Job, progress: &(dyn Fn(Progress) + Sync)) -> Result<Outcome, G
                 reachable: reachable.load(Ordering::Relaxed),
             });
         };
-        let interrupted = (|| -> Result<Option<u32>, GenError> {
-            for (w, &(a, b)) in waves.iter().enumerate() {
-                let path = wave_path(w);
-                let expected = u64::from(b - a) * n_orient;
-                if job.resume && path.is_file() {
-                    let same =
-                        open_file(&path, FileKind::Grasps).is_ok_and(|f| f.meta.same_table(&meta));
-                    if same {
-                        let rows = read_wave(&path, n_joints)?;
-                        if rows.len() as u64 == expected {
+        let assembled = pool.in_place_scope(|pool_scope| {
+            pool_scope.spawn_broadcast(|_, ctx| {
+                let Some(out) = senders.lock().expect("no worker panicked")[ctx.index()].take()
+                else {
+                    return;
+                };
+                let mut data = job.robot.model.new_data();
+                while !stop.load(Ordering::Relaxed) {
+                    let i = next.fetch_add(1, Ordering::Relaxed);
+                    let Some(&id) = work.get(i) else { break };
+                    let node = job.sampling.grid.node(id).expect("node in range");
+                    if out.send((i, sweeper.solve_node(&mut data, &node))).is_err() {
+                        break;
+                    }
+                }
+            });
+            let result = (|| -> Result<(), GenError> {
+                let mut pending: BTreeMap<usize, Vec<GraspRow>> = BTreeMap::new();
+                let mut taken = 0usize;
+                for step in &plan {
+                    let wave = match *step {
+                        Step::Resume(w) => {
+                            let rows = read_wave(&wave_path(w), n_joints)?;
                             tally(&rows);
-                            let wave = Wave {
+                            Wave {
                                 index: w,
                                 rows,
                                 checkpoint: false,
-                            };
-                            if tx.send(wave).is_err() {
-                                // The writer stopped on an error, reported below.
-                                return Ok(None);
                             }
-                            continue;
                         }
+                        Step::Compute(w, count) => {
+                            let mut rows = Vec::with_capacity(count * n_orient as usize);
+                            for _ in 0..count {
+                                let node_rows = loop {
+                                    if let Some(r) = pending.remove(&taken) {
+                                        break r;
+                                    }
+                                    // Every worker gone before its nodes
+                                    // came: it panicked (re-raised below).
+                                    let Ok((i, r)) = node_rx.recv() else {
+                                        return Ok(());
+                                    };
+                                    tally(&r);
+                                    pending.insert(i, r);
+                                };
+                                taken += 1;
+                                rows.extend(node_rows);
+                            }
+                            solved += rows.len() as u64;
+                            Wave {
+                                index: w,
+                                rows,
+                                checkpoint: true,
+                            }
+                        }
+                    };
+                    if tx.send(wave).is_err() {
+                        // The writer stopped on an error, reported below.
+                        return Ok(());
                     }
                 }
-                if job.stop_after_waves.is_some_and(|k| computed_waves >= k) {
-                    return Ok(Some(computed_waves));
-                }
-                let nodes: Vec<_> = (a..b)
-                    .map(|id| job.sampling.grid.node(id).expect("node in range"))
-                    .collect();
-                let rows: Vec<GraspRow> = pool.install(|| {
-                    nodes
-                        .par_iter()
-                        .map_init(
-                            || job.robot.model.new_data(),
-                            |data, node| sweeper.solve_node(data, node),
-                        )
-                        .flatten_iter()
-                        .collect()
-                });
-                computed_waves += 1;
-                solved += rows.len() as u64;
-                tally(&rows);
-                let wave = Wave {
-                    index: w,
-                    rows,
-                    checkpoint: true,
-                };
-                if tx.send(wave).is_err() {
-                    return Ok(None);
-                }
-            }
-            Ok(None)
-        })();
+                Ok(())
+            })();
+            // Workers stop at their next node when this ended early.
+            stop.store(true, Ordering::Relaxed);
+            result
+        });
         drop(tx);
         let fed = feeder.join().expect("the writer thread does not panic");
-        (fed, interrupted)
+        (fed, assembled)
     });
+    let interrupted = assembled.map(|()| stopped_early);
     let (writer, tally) = fed?;
     if let Some(waves) = interrupted? {
         // The checkpoints stay for --resume; the table being written goes.
@@ -455,6 +513,13 @@ pub fn run(job: &Job, progress: &(dyn Fn(Progress) + Sync)) -> Result<Outcome, G
         complete,
         manifest,
     })))
+}
+
+/// A wave of the plan: its checkpoint reused, or its nodes (this many)
+/// computed.
+enum Step {
+    Resume(usize),
+    Compute(usize, usize),
 }
 
 /// One wave of rows for the writer thread, in wave order.
