@@ -26,10 +26,11 @@ fn paper_table() -> PathBuf {
         .expect("robot");
     let sampling = graspmap_table_gen::presets::resolve(&source, "paper", &Default::default())
         .expect("preset");
+    let solver = graspmap_table_gen::SolverSettings::for_model(&source.model);
     let job = graspmap_table_gen::Job {
         robot: source,
         sampling,
-        solver: graspmap_table_gen::SolverSettings::default(),
+        solver,
         out,
         threads: 0,
         shard: graspmap_table::Shard::UNSHARDED,

@@ -224,10 +224,11 @@ fn reference_table_matches_the_robot_files() {
         graspmap_table_gen::RobotSource::from_dir(&repo().join("robots/mobile-ur5")).unwrap();
     let sampling =
         graspmap_table_gen::presets::resolve(&source, "coarse", &Default::default()).unwrap();
+    let solver = graspmap_table_gen::SolverSettings::for_model(&source.model);
     let job = graspmap_table_gen::Job {
         robot: source,
         sampling,
-        solver: graspmap_table_gen::SolverSettings::default(),
+        solver,
         out: repo().join("tables/reference"),
         threads: 1,
         shard: graspmap_table::Shard::UNSHARDED,

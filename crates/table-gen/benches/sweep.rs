@@ -45,7 +45,7 @@ fn main() {
     let job = Job {
         robot: robot.clone(),
         sampling: sampling.clone(),
-        solver: SolverSettings::default(),
+        solver: SolverSettings::for_model(&robot.model),
         out: out.path().to_path_buf(),
         threads: 0,
         shard: Shard::new(1, 1).expect("1/1"),
@@ -85,7 +85,12 @@ fn main() {
 
     // The peer, on the targets of a seeded sample of nodes within reach.
     let model = &robot.model;
-    let sweeper = Sweeper::new(model, &robot.home, &sampling, &SolverSettings::default());
+    let sweeper = Sweeper::new(
+        model,
+        &robot.home,
+        &sampling,
+        &SolverSettings::for_model(model),
+    );
     let mut data = model.new_data();
     let mut seed: u64 = 7;
     let mut nodes = Vec::new();

@@ -152,7 +152,7 @@ fn real_main(args: Args) -> Result<(), Failure> {
     let solver = SolverSettings {
         ladder: !args.paper_only,
         reach_shell: !args.no_reach_shell,
-        ..SolverSettings::default()
+        ..SolverSettings::for_model(&robot.model)
     };
     let job = Job {
         robot,

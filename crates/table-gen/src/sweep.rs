@@ -126,6 +126,21 @@ impl Default for SolverSettings {
 }
 
 impl SolverSettings {
+    /// The defaults for `model`: [`Default`], with 12 node seeds instead of 6
+    /// for a redundant arm (more than six joints). Its solutions of one node
+    /// spread along the self-motion of each branch as well as over branches,
+    /// and the `joint_limit` rows it misses are reached from more of them: on
+    /// a 171,072-pose Panda run, 12 seeds found 179 more rows than 6 (the
+    /// validator's recall estimate 0.998 against 0.997), where on the UR5 the
+    /// extra seeds cost 5–8 % of the sweep's time for 20 rows.
+    pub fn for_model(model: &Model) -> Self {
+        let mut s = Self::default();
+        if model.dof() > 6 {
+            s.node_seeds = 12;
+        }
+        s
+    }
+
     /// The RMRC options.
     pub fn rmrc(&self) -> RmrcOptions {
         RmrcOptions {

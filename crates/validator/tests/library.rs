@@ -108,10 +108,12 @@ fn a_table_gen_table_passes() {
     use graspmap_table_gen::{Job, Outcome, RobotSource, SolverSettings, run};
     let fx = fixture();
     let out = tempfile::tempdir().unwrap();
+    let robot = RobotSource::from_dir(&robot_dir()).unwrap();
+    let solver = SolverSettings::for_model(&robot.model);
     let job = Job {
-        robot: RobotSource::from_dir(&robot_dir()).unwrap(),
+        robot,
         sampling: fx.sampling.clone(),
-        solver: SolverSettings::default(),
+        solver,
         out: out.path().to_path_buf(),
         threads: 0,
         shard: graspmap_table::Shard::UNSHARDED,
