@@ -233,6 +233,23 @@ fn levenberg_marquardt_from_random_seeds_reaches_what_the_line_misses() {
     );
 }
 
+/// Levenberg–Marquardt from 6 random seeds onto `tcp`, which a check at the
+/// TCP rejected: none may end collision-free within tolerance.
+fn no_free_solution(
+    name: &str,
+    model: &Model,
+    data: &mut graspmap_kinematics::Data,
+    rng: &mut Rng,
+    tcp: &graspmap_kinematics::Pose,
+) {
+    use graspmap_kinematics::{LmOptions, levenberg_marquardt};
+    for _ in 0..6 {
+        let seed = rng.config(model);
+        let out = levenberg_marquardt(model, data, &seed, tcp, &LmOptions::default());
+        assert_ne!(out.stop, Stop::Reached, "{name}: {:?} reaches it", out.q);
+    }
+}
+
 /// The floor check at the TCP (the last body, and the one before it turning
 /// about the last axis) only claims what the full check sees at every
 /// configuration with that TCP pose: at random configurations, and at the
@@ -240,7 +257,7 @@ fn levenberg_marquardt_from_random_seeds_reaches_what_the_line_misses() {
 /// seeds, none of which may come out collision-free.
 #[test]
 fn floor_check_at_the_tcp_claims_only_what_the_full_check_sees() {
-    use graspmap_kinematics::{LmOptions, Stop, check_floor_at_tcp, levenberg_marquardt};
+    use graspmap_kinematics::check_floor_at_tcp;
     for name in ["ur5", "panda"] {
         let r = robot(name);
         let model = &r.arm;
@@ -268,17 +285,7 @@ fn floor_check_at_the_tcp_claims_only_what_the_full_check_sees() {
             if body + 1 == model.dof() {
                 second += 1;
                 if second <= 40 {
-                    for _ in 0..6 {
-                        let seed = rng.config(model);
-                        let out = levenberg_marquardt(
-                            model,
-                            &mut data,
-                            &seed,
-                            &tcp,
-                            &LmOptions::default(),
-                        );
-                        assert_ne!(out.stop, Stop::Reached, "{name}: {:?} reaches it", out.q);
-                    }
+                    no_free_solution(name, model, &mut data, &mut rng, &tcp);
                 }
             }
         }
@@ -299,7 +306,7 @@ fn floor_check_at_the_tcp_claims_only_what_the_full_check_sees() {
 /// TCP poses from random seeds, none of which may come out collision-free.
 #[test]
 fn self_check_at_the_tcp_claims_only_what_the_full_check_sees() {
-    use graspmap_kinematics::{LmOptions, Pose, Stop, check_self_at_tcp, levenberg_marquardt};
+    use graspmap_kinematics::{Pose, check_self_at_tcp};
     for name in ["ur5", "panda"] {
         let r = robot(name);
         let model = &r.arm;
@@ -321,12 +328,7 @@ fn self_check_at_the_tcp_claims_only_what_the_full_check_sees() {
                 "{name}: q {q:?}"
             );
             if hits <= 40 {
-                for _ in 0..6 {
-                    let seed = rng.config(model);
-                    let out =
-                        levenberg_marquardt(model, &mut data, &seed, &tcp, &LmOptions::default());
-                    assert_ne!(out.stop, Stop::Reached, "{name}: {:?} reaches it", out.q);
-                }
+                no_free_solution(name, model, &mut data, &mut rng, &tcp);
             }
         }
         // A tool body at the base origin always meets the base link.
