@@ -346,6 +346,11 @@ pub fn run(job: &Job, progress: &(dyn Fn(Progress) + Sync)) -> Result<Outcome, G
     // wave, for the writer thread.
     let next = AtomicUsize::new(0);
     let stop = AtomicBool::new(false);
+    // Nodes handed to the writer so far: a worker waits before a node more
+    // than `ahead` past it, so that rows held out of order stay a few waves
+    // whatever the writer's pace (memory does not grow with the table).
+    let consumed = AtomicUsize::new(0);
+    let ahead = (wave_nodes as usize * 4).max(64);
     let (node_tx, node_rx) = std::sync::mpsc::channel::<(usize, Vec<GraspRow>)>();
     let senders = std::sync::Mutex::new(
         (0..threads)
@@ -377,6 +382,12 @@ pub fn run(job: &Job, progress: &(dyn Fn(Progress) + Sync)) -> Result<Outcome, G
                 while !stop.load(Ordering::Relaxed) {
                     let i = next.fetch_add(1, Ordering::Relaxed);
                     let Some(&id) = work.get(i) else { break };
+                    while i >= consumed.load(Ordering::Acquire) + ahead {
+                        if stop.load(Ordering::Relaxed) {
+                            return;
+                        }
+                        std::thread::sleep(std::time::Duration::from_millis(1));
+                    }
                     let node = job.sampling.grid.node(id).expect("node in range");
                     if out.send((i, sweeper.solve_node(&mut data, &node))).is_err() {
                         break;
@@ -413,6 +424,7 @@ pub fn run(job: &Job, progress: &(dyn Fn(Progress) + Sync)) -> Result<Outcome, G
                                     pending.insert(i, r);
                                 };
                                 taken += 1;
+                                consumed.store(taken, Ordering::Release);
                                 rows.extend(node_rows);
                             }
                             solved += rows.len() as u64;
