@@ -131,8 +131,9 @@ impl SolverSettings {
     /// spread along the self-motion of each branch as well as over branches,
     /// and the `joint_limit` rows it misses are reached from more of them: on
     /// a 171,072-pose Panda run, 12 seeds found 179 more rows than 6 (the
-    /// validator's recall estimate 0.998 against 0.997), where on the UR5 the
-    /// extra seeds cost 5–8 % of the sweep's time for 20 rows.
+    /// validator's recall estimate 0.998 against 0.997), where on the UR5's
+    /// `paper` preset they made the sweep 6–8 % slower for 237 more rows of
+    /// 802,896.
     pub fn for_model(model: &Model) -> Self {
         let mut s = Self::default();
         if model.dof() > 6 {
