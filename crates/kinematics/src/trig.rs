@@ -10,7 +10,8 @@
 //! quadrant's signs. Lanes outside [`REDUCED_RANGE`] or not finite take
 //! `f64::sin_cos`. Within the range the results differ from `f64::sin_cos`
 //! by at most half an ulp of 1 (1.1e-16) on 200,000 seeded values in
-//! [−20, 20] and at the quadrant boundaries (the test allows 2 ulp).
+//! [−20, 20], 20,000 spread over ±1e5 and the quadrant boundaries (the test
+//! allows 2 ulp).
 //!
 //! Measured on the 2-core development machine, one forward kinematics call
 //! took 102–106 ns instead of 121–132 ns with a library call per joint on
@@ -138,6 +139,8 @@ mod tests {
             xs.extend([b, b.next_up(), b.next_down(), b + 1e-9, b - 1e-9]);
         }
         xs.extend([0.0, -0.0, 5e-324, 2.0 * std::f64::consts::PI, 9.9e4]);
+        // And across the whole reduced range (continuous joints).
+        xs.extend((0..20_000).map(|i| (i as f64 - 10_000.0) * 9.999_37 + 0.123));
         let mut worst: f64 = 0.0;
         // Groups of 7 and 12 values: a partial last group of lanes, and all.
         for size in [7, MAX_DOF] {
