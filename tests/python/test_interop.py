@@ -95,3 +95,50 @@ def test_duckdb_reads_a_sharded_directory_as_one_table(table, sharded):
     # Polars reads the same glob as one frame, in part order.
     lazy = pl.scan_parquet(str(sharded / "grasps-*.parquet")).collect()
     assert lazy.equals(pl.read_parquet(single / "grasps.parquet"))
+
+
+def _rewrite(src, dst, compression):
+    """Copies a table, rewriting every Parquet file with pyarrow the way docs/analysis.md shows:
+    the file's graspmap.* key-value pairs go along, the codec changes."""
+    import shutil
+
+    shutil.copytree(src, dst)
+    for f in dst.glob("*.parquet"):
+        kv = pq.read_metadata(f).metadata
+        assert b"graspmap.table_id" in kv
+        t = pq.read_table(f)
+        t = t.replace_schema_metadata({k: v for k, v in kv.items() if not k.startswith(b"ARROW:")})
+        pq.write_table(t, f, compression=compression)
+    return dst
+
+
+def _validate(d):
+    import os
+    import pathlib
+    import subprocess
+
+    repo = pathlib.Path(__file__).resolve().parents[2]
+    exe = os.environ.get("TABLE_VALIDATE", str(repo / "target" / "debug" / "table-validate"))
+    return subprocess.run(
+        [exe, str(d), "--robot", "robots/ur5", "--fn-sample", "0"],
+        cwd=repo, capture_output=True, text=True,
+    )
+
+
+def test_tables_rewritten_by_pyarrow_with_common_codecs_stay_valid(table, tmp_path):
+    d, _ = table
+    for codec in ("snappy", "gzip", "lz4", "zstd", "none"):
+        copy = _rewrite(d, tmp_path / codec, codec)
+        meta = pq.read_metadata(copy / "grasps.parquet")
+        used = meta.row_group(0).column(0).compression.lower()
+        assert used == {"none": "uncompressed"}.get(codec, codec), used
+        out = _validate(copy)
+        assert out.returncode == 0, (codec, out.stdout, out.stderr)
+
+
+def test_a_codec_outside_the_format_is_refused_by_name(table, tmp_path):
+    d, _ = table
+    copy = _rewrite(d, tmp_path / "brotli", "brotli")
+    out = _validate(copy)
+    assert out.returncode == 2, (out.stdout, out.stderr)
+    assert "BROTLI" in out.stderr and "grasps.parquet" in out.stderr, out.stderr

@@ -14,13 +14,12 @@
 
 use std::path::{Path, PathBuf};
 
-use arrow_array::{Array, BooleanArray, FixedSizeListArray, Float64Array, UInt32Array};
+use graspmap_table::read::GraspColumns;
+use graspmap_table::schema::col;
 use graspmap_table::{
     FileKind, NodeGrid, OrientationScheme, Quat, TableMeta, TableReader, orient::super_fibonacci,
 };
 use nalgebra::{Isometry3, Matrix3, Rotation3, Vector3};
-use parquet::arrow::ProjectionMask;
-use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
 
 use crate::error::IndexError;
 use crate::geometry::rotation_distance;
@@ -231,74 +230,55 @@ impl TableIndex {
         let mut node_bits = vec![0u64; n_nodes * words];
         let mut q = vec![f32::NAN; n_nodes * n_orient as usize * dof];
         let mut reachable_rows = 0u64;
-        for path in reader.listing().parquet_files(FileKind::Grasps) {
-            let file = std::fs::File::open(&path).map_err(|e| decode_err(&path, e.to_string()))?;
-            let builder = ParquetRecordBatchReaderBuilder::try_new(file)
-                .map_err(|e| decode_err(&path, e.to_string()))?;
-            let mask = ProjectionMask::columns(
-                builder.parquet_schema(),
-                ["node_id", "orient_id", "reachable", "q"],
+        let columns = [col::NODE_ID, col::ORIENT_ID, col::REACHABLE, col::Q];
+        let batches = reader
+            .projected(FileKind::Grasps, &columns)
+            .map_err(IndexError::Read)?;
+        // Rows before the current batch, for messages: row numbers count from the table's start.
+        let mut first_row = 0usize;
+        for batch in batches {
+            let batch = batch.map_err(IndexError::Read)?;
+            let c = GraspColumns::new(&batch, dof);
+            let undecodable = |e: graspmap_table::read::DecodeError| IndexError::Decode {
+                path: dir.to_path_buf(),
+                message: e.to_string(),
+            };
+            let (node_id, orient_id) = (
+                c.node_id().map_err(undecodable)?,
+                c.orient_id().map_err(undecodable)?,
             );
-            let batches = builder
-                .with_projection(mask)
-                .with_batch_size(65_536)
-                .build()
-                .map_err(|e| decode_err(&path, e.to_string()))?;
-            for batch in batches {
-                let batch = batch.map_err(|e| decode_err(&path, e.to_string()))?;
-                let column = |name: &str| {
-                    batch
-                        .column_by_name(name)
-                        .ok_or_else(|| decode_err(&path, format!("column `{name}` missing")))
+            let (reachable, q_rows) = (
+                c.reachable().map_err(undecodable)?,
+                c.q().map_err(undecodable)?,
+            );
+            for i in 0..c.len() {
+                if !reachable.value(i) {
+                    continue;
+                }
+                let (n, o) = (node_id[i] as usize, orient_id[i]);
+                if n >= n_nodes || o >= n_orient {
+                    return Err(decode_err(
+                        dir,
+                        format!(
+                            "grasps row {}: node_id {n} or orient_id {o} out of the grid",
+                            first_row + i
+                        ),
+                    ));
+                }
+                let Some(joints) = q_rows.get(i) else {
+                    return Err(decode_err(
+                        dir,
+                        format!("grasps row {}: reachable without q", first_row + i),
+                    ));
                 };
-                let node_id = column("node_id")?
-                    .as_any()
-                    .downcast_ref::<UInt32Array>()
-                    .ok_or_else(|| decode_err(&path, "column `node_id` is not uint32"))?;
-                let orient_id = column("orient_id")?
-                    .as_any()
-                    .downcast_ref::<UInt32Array>()
-                    .ok_or_else(|| decode_err(&path, "column `orient_id` is not uint32"))?;
-                let reachable = column("reachable")?
-                    .as_any()
-                    .downcast_ref::<BooleanArray>()
-                    .ok_or_else(|| decode_err(&path, "column `reachable` is not boolean"))?;
-                let q_list = column("q")?
-                    .as_any()
-                    .downcast_ref::<FixedSizeListArray>()
-                    .ok_or_else(|| decode_err(&path, "column `q` is not a fixed-size list"))?;
-                if q_list.value_length() as usize != dof {
-                    return Err(decode_err(&path, "column `q` has the wrong length"));
+                node_bits[n * words + (o as usize >> 6)] |= 1u64 << (o & 63);
+                let dst = (n * n_orient as usize + o as usize) * dof;
+                for (slot, &v) in q[dst..dst + dof].iter_mut().zip(joints) {
+                    *slot = v as f32;
                 }
-                let q_values = q_list
-                    .values()
-                    .as_any()
-                    .downcast_ref::<Float64Array>()
-                    .ok_or_else(|| decode_err(&path, "column `q` does not hold float64"))?;
-                let q_values = q_values.values();
-                for i in 0..batch.num_rows() {
-                    if !reachable.value(i) || reachable.is_null(i) {
-                        continue;
-                    }
-                    let (n, o) = (node_id.value(i) as usize, orient_id.value(i));
-                    if n >= n_nodes || o >= n_orient {
-                        return Err(decode_err(
-                            &path,
-                            format!("row {i}: node_id {n} or orient_id {o} out of the grid"),
-                        ));
-                    }
-                    if q_list.is_null(i) {
-                        return Err(decode_err(&path, format!("row {i}: reachable without q")));
-                    }
-                    node_bits[n * words + (o as usize >> 6)] |= 1u64 << (o & 63);
-                    let dst = (n * n_orient as usize + o as usize) * dof;
-                    let src = i * dof;
-                    for k in 0..dof {
-                        q[dst + k] = q_values[src + k] as f32;
-                    }
-                    reachable_rows += 1;
-                }
+                reachable_rows += 1;
             }
+            first_row += c.len();
         }
         let n_rings = (n_r * n_tilt) as usize;
         let mut ring_bits = vec![0u64; n_rings * words];

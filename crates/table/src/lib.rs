@@ -24,7 +24,7 @@ pub use manifest::{
 };
 pub use meta::{MetaError, RunInputs, TableMeta};
 pub use orient::{OrientationScheme, target_rotation};
-pub use read::{ReadError, TableReader};
+pub use read::{GraspColumns, JointColumn, ReadError, TableReader};
 pub use rotation::Quat;
 pub use rows::{BetaRangeRow, GraspRow, NodeRow, Status, strategy};
 pub use sampling::{Pose, Sampling, SamplingError};

@@ -8,6 +8,13 @@
 //! of one file kind across all parts in order, and [`TableReader::grasps`],
 //! [`TableReader::nodes`] and [`TableReader::beta_ranges`] decode them into row structs.
 //! [`open_file`] does the same checks for a single file.
+//!
+//! A reader that needs only some columns asks for a *projection*: [`TableReader::projected`]
+//! streams batches that hold just the named columns (names from [`col`]), after the same checks
+//! of every file as a full read, and [`GraspColumns`] gives typed access to a `grasps` batch,
+//! projected or not. Every codec of spec §5 is decoded (Zstd, Snappy, gzip, LZ4, none), so a table
+//! rewritten by pyarrow or pandas stays readable; any other codec is refused with
+//! [`ReadError::Codec`] before a row is read.
 
 use std::collections::{HashMap, VecDeque};
 use std::fs::File;
@@ -16,8 +23,11 @@ use std::path::{Path, PathBuf};
 use arrow_array::{
     Array, BooleanArray, FixedSizeListArray, Float64Array, RecordBatch, StringArray, UInt32Array,
 };
+use parquet::arrow::ProjectionMask;
 use parquet::arrow::arrow_reader::{ParquetRecordBatchReader, ParquetRecordBatchReaderBuilder};
+use parquet::basic::Compression;
 use parquet::errors::ParquetError;
+use parquet::file::metadata::ParquetMetaData;
 
 use crate::layout::{LayoutError, Listing, Shard, scan_dir};
 use crate::manifest::{Manifest, ManifestError, merge_manifests};
@@ -56,6 +66,24 @@ impl std::fmt::Debug for OpenFile {
 /// [`ReadError::Io`], [`ReadError::Parquet`], [`ReadError::UnsupportedVersion`],
 /// [`ReadError::Meta`] or [`ReadError::Schema`], each with the path.
 pub fn open_file(path: &Path, kind: FileKind) -> Result<OpenFile, ReadError> {
+    open_file_projected(path, kind, None)
+}
+
+/// [`open_file`] reading only `columns` (names of [`col`]; every one must be a column of `kind`,
+/// spec §7), or every column for `None`. The whole file is checked all the same.
+///
+/// # Errors
+///
+/// The errors of [`open_file`], and [`ReadError::UnknownColumn`] for a name that is not a column
+/// of `kind`.
+pub fn open_file_projected(
+    path: &Path,
+    kind: FileKind,
+    columns: Option<&[&str]>,
+) -> Result<OpenFile, ReadError> {
+    if let Some(columns) = columns {
+        check_projection(kind, columns)?;
+    }
     let file = File::open(path).map_err(|source| ReadError::Io {
         path: path.to_path_buf(),
         source,
@@ -95,6 +123,14 @@ pub fn open_file(path: &Path, kind: FileKind) -> Result<OpenFile, ReadError> {
             source,
         },
     )?;
+    check_codecs(path, builder.metadata())?;
+    let builder = match columns {
+        Some(columns) => {
+            let mask = ProjectionMask::columns(builder.parquet_schema(), columns.iter().copied());
+            builder.with_projection(mask)
+        }
+        None => builder,
+    };
     let batches = builder
         .with_batch_size(READ_BATCH_ROWS)
         .build()
@@ -107,6 +143,50 @@ pub fn open_file(path: &Path, kind: FileKind) -> Result<OpenFile, ReadError> {
         meta,
         batches,
     })
+}
+
+/// Refuses a projection naming a column that `kind` does not have (spec §7).
+fn check_projection(kind: FileKind, columns: &[&str]) -> Result<(), ReadError> {
+    match columns
+        .iter()
+        .find(|name| !kind.columns().iter().any(|c| c.name == **name))
+    {
+        Some(name) => Err(ReadError::UnknownColumn {
+            kind,
+            column: (*name).to_owned(),
+        }),
+        None => Ok(()),
+    }
+}
+
+/// Whether this reader decodes `codec` (spec §5).
+fn codec_supported(codec: Compression) -> bool {
+    matches!(
+        codec,
+        Compression::UNCOMPRESSED
+            | Compression::SNAPPY
+            | Compression::GZIP(_)
+            | Compression::LZ4
+            | Compression::LZ4_RAW
+            | Compression::ZSTD(_)
+    )
+}
+
+/// Refuses a file with a column chunk in a codec outside spec §5, naming the column and codec.
+fn check_codecs(path: &Path, metadata: &ParquetMetaData) -> Result<(), ReadError> {
+    for group in metadata.row_groups() {
+        for chunk in group.columns() {
+            let codec = chunk.compression();
+            if !codec_supported(codec) {
+                return Err(ReadError::Codec {
+                    path: path.to_path_buf(),
+                    column: chunk.column_path().string(),
+                    codec: format!("{codec:?}"),
+                });
+            }
+        }
+    }
+    Ok(())
 }
 
 /// A checked table directory (spec §10). See the module documentation.
@@ -203,9 +283,47 @@ impl TableReader {
     pub fn batches(&self, kind: FileKind) -> Batches {
         Batches {
             kind,
+            columns: None,
             files: self.listing.parquet_files(kind).into(),
             current: None,
         }
+    }
+
+    /// Like [`TableReader::batches`], but each batch holds only `columns` (names from [`col`], in
+    /// the file's column order whatever their order here): the columns a reader needs, without
+    /// decoding the others. Each file is checked in full when reached, as by a full read.
+    ///
+    /// ```
+    /// # let dir = std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/golden-v1.0"));
+    /// use graspmap_table::{FileKind, TableReader, read::GraspColumns, schema::col};
+    /// let reader = TableReader::open(dir)?;
+    /// let mut reachable = 0;
+    /// for batch in reader.projected(FileKind::Grasps, &[col::REACHABLE, col::Q])? {
+    ///     let batch = batch?;
+    ///     assert_eq!(batch.num_columns(), 2);
+    ///     let columns = GraspColumns::new(&batch, reader.meta().n_joints());
+    ///     let (flags, q) = (columns.reachable()?, columns.q()?);
+    ///     for i in 0..batch.num_rows() {
+    ///         assert_eq!(flags.value(i), q.get(i).is_some());
+    ///         reachable += usize::from(flags.value(i));
+    ///     }
+    /// }
+    /// assert_eq!(reachable as u64, reader.manifest()?.counts.reachable);
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
+    ///
+    /// # Errors
+    ///
+    /// [`ReadError::UnknownColumn`] when a name is not a column of `kind`; the batches then fail
+    /// as [`TableReader::batches`] does.
+    pub fn projected(&self, kind: FileKind, columns: &[&str]) -> Result<Batches, ReadError> {
+        check_projection(kind, columns)?;
+        Ok(Batches {
+            kind,
+            columns: Some(columns.iter().map(|c| (*c).to_owned()).collect()),
+            files: self.listing.parquet_files(kind).into(),
+            current: None,
+        })
     }
 
     /// Every `grasps` row, in `(node_id, orient_id)` order, decoded and checked against the null
@@ -251,6 +369,7 @@ impl TableReader {
 /// Iterator over the record batches of one file kind across the parts of a table.
 pub struct Batches {
     kind: FileKind,
+    columns: Option<Vec<String>>,
     files: VecDeque<PathBuf>,
     current: Option<(PathBuf, ParquetRecordBatchReader)>,
 }
@@ -289,7 +408,11 @@ impl Iterator for Batches {
                 }
             }
             let path = self.files.pop_front()?;
-            match open_file(&path, self.kind) {
+            let columns: Option<Vec<&str>> = self
+                .columns
+                .as_ref()
+                .map(|c| c.iter().map(String::as_str).collect());
+            match open_file_projected(&path, self.kind, columns.as_deref()) {
                 Ok(file) => self.current = Some((path, file.batches)),
                 Err(e) => {
                     self.files.clear();
@@ -413,6 +536,108 @@ fn required<A: Array>(array: &A, name: &str, i: usize) -> Result<(), DecodeError
 
 fn opt_f64(a: &Float64Array, i: usize) -> Option<f64> {
     (!a.is_null(i)).then(|| a.value(i))
+}
+
+/// Typed access to the columns of a `grasps` record batch (spec §7.1), full or projected
+/// ([`TableReader::projected`]): each accessor finds its column by name and type, and fails with a
+/// [`DecodeError`] naming the column when the batch lacks it.
+#[derive(Clone, Copy, Debug)]
+pub struct GraspColumns<'a> {
+    batch: &'a RecordBatch,
+    n_joints: usize,
+}
+
+impl<'a> GraspColumns<'a> {
+    /// Typed access to `batch`, a batch of a table with `n_joints` joints.
+    pub fn new(batch: &'a RecordBatch, n_joints: usize) -> GraspColumns<'a> {
+        GraspColumns { batch, n_joints }
+    }
+
+    /// Rows in the batch.
+    pub fn len(&self) -> usize {
+        self.batch.num_rows()
+    }
+
+    /// Whether the batch has no rows.
+    pub fn is_empty(&self) -> bool {
+        self.batch.num_rows() == 0
+    }
+
+    /// `node_id` (required, so no nulls).
+    pub fn node_id(&self) -> Result<&'a [u32], DecodeError> {
+        Ok(column::<UInt32Array>(self.batch, col::NODE_ID)?.values())
+    }
+
+    /// `orient_id` (required, so no nulls).
+    pub fn orient_id(&self) -> Result<&'a [u32], DecodeError> {
+        Ok(column::<UInt32Array>(self.batch, col::ORIENT_ID)?.values())
+    }
+
+    /// `reachable` (required, so no nulls).
+    pub fn reachable(&self) -> Result<&'a BooleanArray, DecodeError> {
+        column::<BooleanArray>(self.batch, col::REACHABLE)
+    }
+
+    /// `q`: the joint values of each row (rad or m, chain order), null for unreachable rows.
+    pub fn q(&self) -> Result<JointColumn<'a>, DecodeError> {
+        let list = column::<FixedSizeListArray>(self.batch, col::Q)?;
+        let err = |reason: String| DecodeError {
+            column: col::Q.into(),
+            row: 0,
+            reason,
+        };
+        if list.value_length() as usize != self.n_joints {
+            return Err(err(format!(
+                "lists have {} values, the table has {} joints",
+                list.value_length(),
+                self.n_joints
+            )));
+        }
+        let values = list
+            .values()
+            .as_any()
+            .downcast_ref::<Float64Array>()
+            .ok_or_else(|| err("list values are not Float64".into()))?;
+        if values.null_count() > 0 {
+            // Nulls inside the lists of null rows are allowed; inside a present list they are not.
+            for i in (0..list.len()).filter(|&i| !list.is_null(i)) {
+                let start = list.value_offset_at(i);
+                if let Some(k) = (0..self.n_joints).find(|&k| values.is_null(start + k)) {
+                    return Err(DecodeError {
+                        column: col::Q.into(),
+                        row: i,
+                        reason: format!("element {k} is null"),
+                    });
+                }
+            }
+        }
+        Ok(JointColumn {
+            list,
+            values: values.values(),
+            n_joints: self.n_joints,
+        })
+    }
+}
+
+/// The `q` column of a `grasps` batch ([`GraspColumns::q`]).
+#[derive(Clone, Copy, Debug)]
+pub struct JointColumn<'a> {
+    list: &'a FixedSizeListArray,
+    values: &'a [f64],
+    n_joints: usize,
+}
+
+impl<'a> JointColumn<'a> {
+    /// Row `i`'s joint values, `None` when the row's `q` is null. Panics when `i` is out of the
+    /// batch.
+    #[inline]
+    pub fn get(&self, i: usize) -> Option<&'a [f64]> {
+        if self.list.is_null(i) {
+            return None;
+        }
+        let start = self.list.value_offset_at(i);
+        Some(&self.values[start..start + self.n_joints])
+    }
 }
 
 /// Decodes a record batch of the `grasps` schema (spec §7.1) into rows, for a table with
@@ -736,6 +961,24 @@ pub enum ReadError {
         path: PathBuf,
         /// The column, row and reason.
         source: DecodeError,
+    },
+    /// A column chunk is compressed with a codec outside spec §5.
+    #[error("{}: column `{column}` is compressed with {codec}, which this reader does not decode (spec §5: uncompressed, Snappy, gzip, LZ4, Zstd); rewrite the file with one of those", path.display())]
+    Codec {
+        /// The file.
+        path: PathBuf,
+        /// The column's path in the Parquet schema.
+        column: String,
+        /// The codec.
+        codec: String,
+    },
+    /// A projection names a column that the file kind does not have (spec §7).
+    #[error("`{column}` is not a column of {kind:?} files (spec §7)")]
+    UnknownColumn {
+        /// The file kind.
+        kind: FileKind,
+        /// The name asked for.
+        column: String,
     },
     /// A decoded row breaks a rule of spec §7.1.
     #[error("{}: {source}", path.display())]
