@@ -10,8 +10,9 @@ use std::path::PathBuf;
 use criterion::{Criterion, criterion_group, criterion_main};
 use graspmap_kinematics::sample::{SplitMix64, random_configuration};
 use graspmap_kinematics::{
-    Contact, RmrcOptions, Robot, check_collisions, forward_kinematics, jacobian, rmrc,
+    Contact, RmrcOptions, check_collisions, forward_kinematics, jacobian, rmrc,
 };
+use graspmap_robot::Robot;
 
 fn robot_dirs() -> Vec<PathBuf> {
     match std::env::var("GRASPMAP_BENCH_ROBOTS") {

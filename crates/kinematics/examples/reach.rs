@@ -13,9 +13,8 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 use graspmap_kinematics::sample::{SplitMix64, random_configuration};
-use graspmap_kinematics::{
-    Contact, RmrcOptions, Robot, check_collisions, forward_kinematics, rmrc,
-};
+use graspmap_kinematics::{Contact, RmrcOptions, check_collisions, forward_kinematics, rmrc};
+use graspmap_robot::Robot;
 
 fn main() -> ExitCode {
     let mut args = std::env::args().skip(1);

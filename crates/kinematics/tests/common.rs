@@ -1,7 +1,8 @@
 //! Shared fixtures: robots from `robots/`, a seeded generator, DH products.
 
 use graspmap_kinematics::sample::{SplitMix64, random_configuration};
-use graspmap_kinematics::{ChainSpec, Model, Pose, Robot};
+use graspmap_kinematics::{ChainSpec, Model, Pose};
+use graspmap_robot::Robot;
 use nalgebra::{Matrix3, Vector3};
 
 pub fn robots_dir() -> std::path::PathBuf {

@@ -43,36 +43,19 @@ pub enum SceneError {
 /// A robot description the query cannot use.
 #[derive(Debug, thiserror::Error)]
 pub enum RobotError {
-    /// A file could not be read.
-    #[error("{}: cannot read: {source}", path.display())]
-    Io {
-        /// The file.
-        path: PathBuf,
-        /// The cause.
-        source: std::io::Error,
-    },
-    /// TOML syntax or a wrong type.
-    #[error("{}: {message}", path.display())]
-    Parse {
-        /// The file.
-        path: PathBuf,
-        /// The parser's message.
-        message: String,
-    },
-    /// A missing or invalid field.
+    /// The robot directory cannot be read, or `robot.toml` or the URDF fails its checks.
+    #[error(transparent)]
+    Description(#[from] graspmap_robot::RobotError),
+    /// A section the query needs is missing.
     #[error("{}: {field}: {problem}", path.display())]
     Invalid {
         /// The file.
         path: PathBuf,
-        /// The field, e.g. `mobile.footprint`.
+        /// The field, e.g. `mobile`.
         field: String,
         /// What is wrong with it.
         problem: String,
     },
-    /// The arm model could not be loaded (the `kinematics` feature).
-    #[cfg(feature = "kinematics")]
-    #[error(transparent)]
-    Kinematics(#[from] graspmap_kinematics::RobotError),
 }
 
 /// A table the query cannot index.

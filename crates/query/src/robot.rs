@@ -1,11 +1,10 @@
 //! The mobile robot as the query sees it: the arm mount on the base, the base footprint and the
-//! gripper's collision boxes, read from a robot directory's `robot.toml` (`docs/robot-format.md`,
-//! sections `[mobile]` and `[gripper]`).
+//! gripper's collision boxes, taken from a robot directory's `robot.toml` as `graspmap-robot` reads
+//! and checks it (`docs/robot-format.md`, sections `[mobile]` and `[gripper]`).
 
 use std::path::{Path, PathBuf};
 
 use nalgebra::{Isometry3, Matrix3, Vector2, Vector3};
-use serde::Deserialize;
 
 use crate::error::RobotError;
 use crate::geometry::{Obb, rpy_rotation, xyz_rpy};
@@ -37,162 +36,57 @@ pub struct MobileRobot {
     pub gripper: Vec<GripperBox>,
     /// The arm model and robot files (the `kinematics` feature).
     #[cfg(feature = "kinematics")]
-    pub kinematics: graspmap_kinematics::Robot,
-}
-
-#[derive(Deserialize)]
-struct RobotFile {
-    name: String,
-    mobile: Option<MobileFile>,
-    #[serde(default)]
-    gripper: Option<GripperFile>,
-}
-
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct MobileFile {
-    #[allow(dead_code)]
-    root_link: String,
-    #[allow(dead_code)]
-    base_link: String,
-    footprint: Vec<[f64; 2]>,
-    mount: MountFile,
-}
-
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct MountFile {
-    #[serde(default)]
-    xyz: [f64; 3],
-    #[serde(default)]
-    rpy: [f64; 3],
-}
-
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct GripperFile {
-    boxes: Vec<GripperBoxFile>,
-}
-
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct GripperBoxFile {
-    name: String,
-    center: [f64; 3],
-    size: [f64; 3],
-    #[serde(default)]
-    rpy: [f64; 3],
+    pub kinematics: graspmap_robot::Robot,
 }
 
 impl MobileRobot {
-    /// Reads `dir/robot.toml` (and, with the `kinematics` feature, the arm model from its URDF).
+    /// Reads the robot directory `dir` through [`graspmap_robot::RobotDescription`] (which checks
+    /// `robot.toml` whole, the footprint's convexity and the mount among it) and, with the
+    /// `kinematics` feature, loads the arm model from its URDF ([`graspmap_robot::Robot`]).
     ///
     /// # Errors
     ///
-    /// [`RobotError`] naming the file and field: no `[mobile]` section, a footprint that is not a
-    /// convex polygon of at least three vertices, a mount that tilts the arm base, a gripper box
-    /// with a non-positive size.
+    /// [`RobotError::Description`] for a directory that does not load, naming the file and the
+    /// field; [`RobotError::Invalid`] when `robot.toml` has no `[mobile]` section.
     pub fn from_dir(dir: impl AsRef<Path>) -> Result<MobileRobot, RobotError> {
-        let dir = dir.as_ref();
-        let path = dir.join("robot.toml");
-        let text = std::fs::read_to_string(&path).map_err(|source| RobotError::Io {
-            path: path.clone(),
-            source,
+        let description = graspmap_robot::RobotDescription::from_dir(dir.as_ref())?;
+        let config = &description.config;
+        let mobile = config.mobile.as_ref().ok_or_else(|| RobotError::Invalid {
+            path: description.toml_path.clone(),
+            field: "mobile".to_string(),
+            problem: "missing: base-pose selection needs a mobile robot (footprint and mount)"
+                .to_string(),
         })?;
-        let file: RobotFile = toml::from_str(&text).map_err(|e| RobotError::Parse {
-            path: path.clone(),
-            message: e.to_string(),
-        })?;
-        let invalid = |field: &str, problem: &str| RobotError::Invalid {
-            path: path.clone(),
-            field: field.to_string(),
-            problem: problem.to_string(),
-        };
-        let mobile = file.mobile.ok_or_else(|| {
-            invalid(
-                "mobile",
-                "missing: base-pose selection needs a mobile robot (footprint and mount)",
-            )
-        })?;
-        let mut footprint: Vec<Vector2<f64>> = mobile
+        let footprint = mobile
             .footprint
             .iter()
             .map(|p| Vector2::new(p[0], p[1]))
             .collect();
-        if footprint.len() < 3
-            || footprint
-                .iter()
-                .any(|p| !(p.x.is_finite() && p.y.is_finite()))
-        {
-            return Err(invalid(
-                "mobile.footprint",
-                "needs at least three finite [x, y] vertices",
-            ));
-        }
-        let n = footprint.len();
-        let area: f64 = (0..n)
-            .map(|i| footprint[i].perp(&footprint[(i + 1) % n]))
-            .sum::<f64>()
-            * 0.5;
-        if area.abs() < 1e-9 {
-            return Err(invalid("mobile.footprint", "has zero area"));
-        }
-        if area < 0.0 {
-            footprint.reverse();
-        }
-        for i in 0..n {
-            let (a, b, c) = (footprint[i], footprint[(i + 1) % n], footprint[(i + 2) % n]);
-            if (b - a).perp(&(c - b)) < -1e-12 {
-                return Err(invalid("mobile.footprint", "is not convex"));
-            }
-        }
         let m = &mobile.mount;
-        if m.xyz.iter().chain(&m.rpy).any(|v| !v.is_finite()) {
-            return Err(invalid("mobile.mount", "must be finite numbers"));
-        }
-        let tilt = rpy_rotation(m.rpy) * Vector3::z();
-        if (tilt - Vector3::z()).norm() > 1e-9 {
-            return Err(invalid(
-                "mobile.mount.rpy",
-                "tilts the arm base: the tables assume its z axis is vertical (roll = pitch = 0)",
-            ));
-        }
-        if m.xyz[2] <= 0.0 {
-            return Err(invalid(
-                "mobile.mount.xyz",
-                "the arm base must be above the floor (z > 0)",
-            ));
-        }
-        let mut gripper = Vec::new();
-        for (i, b) in file.gripper.iter().flat_map(|g| &g.boxes).enumerate() {
-            let field = format!("gripper.boxes[{i}]");
-            if b.center.iter().chain(&b.rpy).any(|v| !v.is_finite()) {
-                return Err(invalid(&field, "must be finite numbers"));
-            }
-            if !b.size.iter().all(|&s| s.is_finite() && s > 0.0) {
-                return Err(invalid(&format!("{field}.size"), "must be positive"));
-            }
-            gripper.push(GripperBox {
+        let gripper = config
+            .gripper
+            .iter()
+            .flat_map(|g| &g.boxes)
+            .map(|b| GripperBox {
                 name: b.name.clone(),
                 obb: Obb {
                     centre: Vector3::from(b.center),
                     rot: rpy_rotation(b.rpy).into_inner(),
                     half: Vector3::from(b.size) * 0.5,
                 },
-            });
-        }
-        #[cfg(feature = "kinematics")]
-        let kinematics = graspmap_kinematics::Robot::from_dir(dir)?;
-        Ok(MobileRobot {
-            name: file.name,
-            dir: dir.to_path_buf(),
+            })
+            .collect();
+        let robot = MobileRobot {
+            name: config.name.clone(),
+            dir: description.dir.clone(),
             footprint,
             mount: xyz_rpy(m.xyz, m.rpy),
             base_height: m.xyz[2],
             gripper,
             #[cfg(feature = "kinematics")]
-            kinematics,
-        })
+            kinematics: graspmap_robot::Robot::from_description(description)?,
+        };
+        Ok(robot)
     }
 
     /// The arm base height above the floor (m).

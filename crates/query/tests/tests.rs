@@ -11,11 +11,12 @@
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
-use graspmap_kinematics::{Robot, forward_kinematics};
+use graspmap_kinematics::forward_kinematics;
 use graspmap_query::{
     MobileRobot, Mode, ObstacleShape, Placement, Plan, Planner, QueryOptions, Reason, Scene,
     Symmetry, TableIndex,
 };
+use graspmap_robot::Robot;
 use graspmap_table::{GraspRow, TableReader};
 use nalgebra::{Isometry3, Rotation3, Vector2, Vector3};
 

@@ -113,11 +113,9 @@ fn main() {
     let ours_s = t.elapsed().as_secs_f64();
     let ours_ok = ours.iter().filter(|r| r.reachable()).count();
 
-    let urdf = robot_dir.join("robot.toml");
-    let cfg: toml::Table = toml::from_str(&std::fs::read_to_string(&urdf).unwrap()).unwrap();
-    let chain = k::Chain::<f64>::from_urdf_file(robot_dir.join(cfg["urdf"].as_str().unwrap()))
-        .expect("k loads");
-    let tip = cfg["tip_link"].as_str().unwrap();
+    let description = graspmap_robot::RobotDescription::from_dir(&robot_dir).expect("robot.toml");
+    let chain = k::Chain::<f64>::from_urdf_file(description.urdf_path()).expect("k loads");
+    let tip = description.config.tip_link.as_str();
     let end = chain
         .iter()
         .find(|n| n.link().as_ref().is_some_and(|l| l.name == tip))

@@ -57,7 +57,7 @@ pub const GENERATOR_VERSION: &str = concat!("graspmap-table-gen ", env!("CARGO_P
 pub enum GenError {
     /// A robot directory that cannot be used.
     #[error(transparent)]
-    Robot(graspmap_kinematics::RobotError),
+    Robot(graspmap_robot::RobotError),
     /// A URDF given with `--urdf` that cannot be used.
     #[error("{path}: {source}")]
     Urdf {
@@ -73,16 +73,6 @@ pub enum GenError {
         path: PathBuf,
         /// The error.
         source: std::io::Error,
-    },
-    /// A `[presets.<name>]` table of robot.toml is not a valid sampling.
-    #[error("{origin}/robot.toml: preset `{preset}`: {message}")]
-    Preset {
-        /// The robot.
-        origin: String,
-        /// The preset.
-        preset: String,
-        /// The parser's message.
-        message: String,
     },
     /// No preset of that name.
     #[error("unknown preset `{preset}` (known: {})", known.join(", "))]

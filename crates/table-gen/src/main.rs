@@ -203,10 +203,7 @@ fn real_main(args: Args) -> Result<(), Failure> {
         }
     };
     let outcome = run(&job, &report).map_err(|e| match e {
-        GenError::Robot(_)
-        | GenError::Urdf { .. }
-        | GenError::Preset { .. }
-        | GenError::UnknownPreset { .. } => input(e),
+        GenError::Robot(_) | GenError::Urdf { .. } | GenError::UnknownPreset { .. } => input(e),
         other => Failure::Run(other.into()),
     })?;
     bar.finish_and_clear();

@@ -4,7 +4,10 @@
 use std::path::Path;
 
 use graspmap_kinematics::sample::{SplitMix64, random_configuration};
-use graspmap_kinematics::{ChainSpec, Contact, Model, Robot, check_collisions, forward_kinematics};
+use std::collections::BTreeMap;
+
+use graspmap_kinematics::{ChainSpec, Contact, Model, check_collisions, forward_kinematics};
+use graspmap_robot::Robot;
 use graspmap_table::{NodeGrid, OrientationScheme, Sampling};
 
 use crate::GenError;
@@ -25,8 +28,8 @@ pub struct RobotSource {
     pub model: Model,
     /// The home configuration.
     pub home: Vec<f64>,
-    /// `[presets.*]` from `robot.toml`.
-    pub presets: toml::Table,
+    /// `[presets.*]` from `robot.toml`, each already checked.
+    pub presets: BTreeMap<String, Sampling>,
     /// For `--urdf` runs: the contacts at home that were allowed.
     pub allowed_at_home: Vec<(String, String)>,
 }
@@ -97,7 +100,7 @@ impl RobotSource {
             toml_text,
             model,
             home,
-            presets: toml::Table::new(),
+            presets: BTreeMap::new(),
             allowed_at_home: allowed,
         })
     }
@@ -195,14 +198,7 @@ pub fn resolve(
     overrides: &Overrides,
 ) -> Result<Sampling, GenError> {
     let mut sampling = match robot.presets.get(preset) {
-        Some(value) => value
-            .clone()
-            .try_into::<Sampling>()
-            .map_err(|e| GenError::Preset {
-                origin: robot.origin.clone(),
-                preset: preset.to_owned(),
-                message: e.to_string().trim_end().to_owned(),
-            })?,
+        Some(sampling) => sampling.clone(),
         None => builtin(preset, estimate_reach(&robot.model)).ok_or_else(|| {
             GenError::UnknownPreset {
                 preset: preset.to_owned(),

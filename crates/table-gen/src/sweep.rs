@@ -771,7 +771,7 @@ mod tests {
 
     #[test]
     fn spread_picks_the_first_solution_then_the_farthest_ones() {
-        let r = graspmap_kinematics::Robot::from_dir(
+        let r = graspmap_robot::Robot::from_dir(
             std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../robots/ur5"),
         )
         .unwrap();

@@ -4,8 +4,9 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use graspmap_kinematics::{
-    Contact, LmOptions, Pose, Robot, check_collisions, forward_kinematics, levenberg_marquardt,
+    Contact, LmOptions, Pose, check_collisions, forward_kinematics, levenberg_marquardt,
 };
+use graspmap_robot::Robot;
 use graspmap_table::{FileKind, GraspRow, Status, TableReader, scan_dir};
 
 fn repo() -> PathBuf {

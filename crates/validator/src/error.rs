@@ -8,7 +8,7 @@
 
 use std::path::PathBuf;
 
-use graspmap_kinematics::RobotError;
+use graspmap_robot::RobotError;
 use graspmap_table::ReadError;
 
 /// Why a validation run could not be carried out.

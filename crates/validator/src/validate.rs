@@ -7,8 +7,9 @@ use std::time::Instant;
 
 use arrow_array::{Array, RecordBatch, UInt32Array};
 use graspmap_kinematics::{
-    Contact, Data, Model, Pose, Robot, check_floor, check_self, forward_kinematics, manipulability,
+    Contact, Data, Model, Pose, check_floor, check_self, forward_kinematics, manipulability,
 };
+use graspmap_robot::Robot;
 use graspmap_table::beta::node_beta_ranges;
 use graspmap_table::layout::PartFile;
 use graspmap_table::read::{decode_beta_ranges, decode_grasps, decode_nodes};

@@ -7,9 +7,10 @@ use std::process::{Command, Output};
 use std::sync::OnceLock;
 
 use graspmap_kinematics::{
-    JointKind as UrdfJointKind, LmOptions, Pose, RmrcOptions, Robot, Stop, levenberg_marquardt,
+    JointKind as UrdfJointKind, LmOptions, Pose, RmrcOptions, Stop, levenberg_marquardt,
     manipulability, rmrc,
 };
+use graspmap_robot::Robot;
 use graspmap_table::read::open_file;
 use graspmap_table::write::{FileWriter, grasps_batch};
 use graspmap_table::{

@@ -1,0 +1,266 @@
+//! `robot.toml`, parsed and checked whole (`docs/robot-format.md`).
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use graspmap_table::Sampling;
+use serde::Deserialize;
+
+use crate::error::RobotError;
+use crate::polygon::convex_ccw;
+
+/// `xyz` (m) and `rpy` (rad) as in URDF.
+#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct XyzRpy {
+    /// Translation (m).
+    #[serde(default)]
+    pub xyz: [f64; 3],
+    /// Roll, pitch, yaw (rad): `R = Rz(yaw) Ry(pitch) Rx(roll)`.
+    #[serde(default)]
+    pub rpy: [f64; 3],
+}
+
+impl XyzRpy {
+    /// The transform.
+    #[cfg(feature = "kinematics")]
+    pub fn pose(&self) -> graspmap_kinematics::Pose {
+        graspmap_kinematics::Pose::from_xyz_rpy(self.xyz, self.rpy)
+    }
+
+    /// The rotated z axis, `R · e_z`: `[0, 0, 1]` when the transform does not tilt.
+    pub fn z_axis(&self) -> [f64; 3] {
+        let [roll, pitch, yaw] = self.rpy;
+        let (sr, cr) = roll.sin_cos();
+        let (sp, cp) = pitch.sin_cos();
+        let (sy, cy) = yaw.sin_cos();
+        [cy * sp * cr + sy * sr, sy * sp * cr - cy * sr, cp * cr]
+    }
+}
+
+/// The `[collision]` table.
+#[derive(Clone, Debug, Default, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct CollisionConfig {
+    /// Link pairs never checked against each other; `"floor"` names the floor.
+    #[serde(default)]
+    pub allowed: Vec<[String; 2]>,
+    /// Clearance below which shapes count as colliding (m), ≥ 0. Default 0.
+    #[serde(default)]
+    pub margin: f64,
+}
+
+/// The `[mobile]` table of a mobile manipulator.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct MobileConfig {
+    /// The URDF link at floor level that the base joints hang from (the world or odometry frame,
+    /// z up, z = 0 on the floor).
+    pub root_link: String,
+    /// The URDF link of the mobile base body (after the x, y, yaw joints).
+    pub base_link: String,
+    /// The base footprint, a convex polygon in the base link's x-y plane (m); counter-clockwise
+    /// once loaded, whichever direction the file gives.
+    pub footprint: Vec<[f64; 2]>,
+    /// The arm base frame in the mobile base frame: a turn about z only (the tables assume the
+    /// arm base z axis is vertical), above the floor. Must agree with the URDF.
+    pub mount: XyzRpy,
+}
+
+/// One collision box of the gripper.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct GripperBox {
+    /// Name, used in reasons.
+    pub name: String,
+    /// Centre in the TCP frame (m).
+    pub center: [f64; 3],
+    /// Full size along the box's own axes (m), positive.
+    pub size: [f64; 3],
+    /// Orientation in the TCP frame (rad, URDF convention). Default none.
+    #[serde(default)]
+    pub rpy: [f64; 3],
+}
+
+/// The `[gripper]` table: the gripper's collision boxes in the TCP frame, checked against the
+/// scene by the query crate at every grasp (the tables do not use them).
+#[derive(Clone, Debug, Default, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct GripperConfig {
+    /// The boxes.
+    pub boxes: Vec<GripperBox>,
+}
+
+/// The contents of `robot.toml`, checked (see [`RobotDescription::from_dir`]).
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct RobotConfig {
+    /// Robot name, used in table paths.
+    pub name: String,
+    /// The URDF file, relative to the robot directory.
+    pub urdf: PathBuf,
+    /// The arm's base link: its frame is the arm base frame of the tables.
+    pub base_link: String,
+    /// The arm's tip link (the flange).
+    pub tip_link: String,
+    /// The tool centre point in the tip link frame. Default identity.
+    #[serde(default)]
+    pub tcp: XyzRpy,
+    /// The home configuration of the arm joints (rad or m, chain order).
+    pub home: Vec<f64>,
+    /// Distance from the arm base frame origin down to the floor (m): the floor is the plane
+    /// `z = -floor_below_base` of the arm base frame.
+    pub floor_below_base: f64,
+    /// Collision settings.
+    #[serde(default)]
+    pub collision: CollisionConfig,
+    /// Present for mobile manipulators.
+    #[serde(default)]
+    pub mobile: Option<MobileConfig>,
+    /// The gripper's collision boxes.
+    #[serde(default)]
+    pub gripper: Option<GripperConfig>,
+    /// Sampling presets for table generation, by name (`docs/table-format.md` §2.4), each checked
+    /// by [`Sampling::validate`].
+    #[serde(default)]
+    pub presets: BTreeMap<String, Sampling>,
+}
+
+/// A robot directory's `robot.toml`, read and checked, with the text it was read from.
+#[derive(Clone, Debug)]
+pub struct RobotDescription {
+    /// The robot directory.
+    pub dir: PathBuf,
+    /// `dir/robot.toml`.
+    pub toml_path: PathBuf,
+    /// The bytes of `robot.toml` (hashed into table ids).
+    pub toml_text: String,
+    /// The checked contents.
+    pub config: RobotConfig,
+}
+
+impl RobotDescription {
+    /// Reads `dir/robot.toml` and checks every field, presets included (a typo in a preset that
+    /// a run does not use is reported all the same). Reads no other file.
+    ///
+    /// # Errors
+    ///
+    /// [`RobotError::Io`] when the file cannot be read, [`RobotError::Toml`] for syntax, a
+    /// missing, unknown or mistyped field (with its line), [`RobotError::Field`] for a value out
+    /// of its range, naming the dotted field.
+    pub fn from_dir(dir: impl AsRef<Path>) -> Result<RobotDescription, RobotError> {
+        let dir = dir.as_ref().to_path_buf();
+        let toml_path = dir.join("robot.toml");
+        let toml_text = std::fs::read_to_string(&toml_path).map_err(|source| RobotError::Io {
+            path: toml_path.clone(),
+            source,
+        })?;
+        let config = RobotConfig::parse(&toml_text, &toml_path)?;
+        Ok(RobotDescription {
+            dir,
+            toml_path,
+            toml_text,
+            config,
+        })
+    }
+
+    /// The URDF file: `urdf` resolved against the robot directory.
+    pub fn urdf_path(&self) -> PathBuf {
+        self.dir.join(&self.config.urdf)
+    }
+}
+
+impl RobotConfig {
+    /// Parses and checks `robot.toml` text; `path` names the file in errors.
+    ///
+    /// # Errors
+    ///
+    /// As [`RobotDescription::from_dir`].
+    pub fn parse(text: &str, path: &Path) -> Result<RobotConfig, RobotError> {
+        let mut config: RobotConfig = toml::from_str(text).map_err(|e| RobotError::Toml {
+            path: path.to_owned(),
+            message: e.to_string().trim_end().to_owned(),
+        })?;
+        config.check(path)?;
+        Ok(config)
+    }
+
+    /// Checks the ranges of every field; normalises the footprint to counter-clockwise.
+    fn check(&mut self, path: &Path) -> Result<(), RobotError> {
+        let field = |field: &str, message: String| RobotError::Field {
+            path: path.to_owned(),
+            field: field.to_owned(),
+            message,
+        };
+        let finite = |name: &str, v: &[f64]| -> Result<(), RobotError> {
+            match v.iter().find(|x| !x.is_finite()) {
+                Some(x) => Err(field(name, format!("{x} is not a finite number"))),
+                None => Ok(()),
+            }
+        };
+        for (name, value) in [
+            ("name", &self.name),
+            ("base_link", &self.base_link),
+            ("tip_link", &self.tip_link),
+        ] {
+            if value.trim().is_empty() {
+                return Err(field(name, "must not be empty".into()));
+            }
+        }
+        finite("tcp.xyz", &self.tcp.xyz)?;
+        finite("tcp.rpy", &self.tcp.rpy)?;
+        finite("home", &self.home)?;
+        if self.home.is_empty() {
+            return Err(field("home", "must list the arm's joint values".into()));
+        }
+        finite("floor_below_base", &[self.floor_below_base])?;
+        let margin = self.collision.margin;
+        if !(margin.is_finite() && margin >= 0.0) {
+            return Err(field("collision.margin", format!("{margin} must be ≥ 0")));
+        }
+        for (i, [a, b]) in self.collision.allowed.iter().enumerate() {
+            if a == b {
+                return Err(field(
+                    &format!("collision.allowed[{i}]"),
+                    format!("pairs `{a}` with itself"),
+                ));
+            }
+        }
+        if let Some(m) = &mut self.mobile {
+            m.footprint = convex_ccw(&m.footprint).map_err(|msg| field("mobile.footprint", msg))?;
+            finite("mobile.mount.xyz", &m.mount.xyz)?;
+            finite("mobile.mount.rpy", &m.mount.rpy)?;
+            let z = m.mount.z_axis();
+            if (z[2] - 1.0).abs() > 1e-9 {
+                return Err(field(
+                    "mobile.mount.rpy",
+                    "tilts the arm base: the tables assume its z axis is vertical (roll = pitch = 0)"
+                        .into(),
+                ));
+            }
+            if m.mount.xyz[2] <= 0.0 {
+                return Err(field(
+                    "mobile.mount.xyz",
+                    "the arm base must be above the floor (z > 0)".into(),
+                ));
+            }
+        }
+        for (i, b) in self.gripper.iter().flat_map(|g| &g.boxes).enumerate() {
+            let name = format!("gripper.boxes[{i}]");
+            finite(&format!("{name}.center"), &b.center)?;
+            finite(&format!("{name}.rpy"), &b.rpy)?;
+            if !b.size.iter().all(|&s| s.is_finite() && s > 0.0) {
+                return Err(field(
+                    &format!("{name}.size"),
+                    format!("{:?} must be positive", b.size),
+                ));
+            }
+        }
+        for (name, sampling) in &self.presets {
+            sampling
+                .validate()
+                .map_err(|e| field(&format!("presets.{name}.{}", e.field()), e.to_string()))?;
+        }
+        Ok(())
+    }
+}

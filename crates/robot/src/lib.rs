@@ -1,0 +1,16 @@
+#![doc = include_str!("../README.md")]
+#![warn(missing_docs)]
+
+mod config;
+mod error;
+mod polygon;
+#[cfg(feature = "kinematics")]
+mod robot;
+
+pub use config::{
+    CollisionConfig, GripperBox, GripperConfig, MobileConfig, RobotConfig, RobotDescription, XyzRpy,
+};
+pub use error::RobotError;
+pub use polygon::convex_ccw;
+#[cfg(feature = "kinematics")]
+pub use robot::{MobileBase, Robot};

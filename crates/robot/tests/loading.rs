@@ -1,0 +1,270 @@
+//! Every bad robot.toml gives its own error, naming the file and the field; the shipped robots
+//! load.
+
+use std::path::{Path, PathBuf};
+
+use graspmap_robot::{Robot, RobotDescription, RobotError};
+
+fn robots_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../robots")
+}
+
+/// A robot directory with `robot.toml` text and the mobile UR5's URDF.
+fn robot_dir(toml: &str) -> tempfile::TempDir {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::copy(
+        robots_dir().join("mobile-ur5/mobile-ur5.urdf"),
+        dir.path().join("robot.urdf"),
+    )
+    .unwrap();
+    std::fs::write(dir.path().join("robot.toml"), toml).unwrap();
+    dir
+}
+
+const GOOD: &str = r#"
+name = "t"
+urdf = "robot.urdf"
+base_link = "base_link"
+tip_link = "flange"
+home = [0.0, -1.57, 1.57, -1.57, -1.57, 0.0]
+floor_below_base = 0.45
+[mobile]
+root_link = "world"
+base_link = "mobile_base"
+footprint = [[0.3, 0.25], [-0.3, 0.25], [-0.3, -0.25], [0.3, -0.25]]
+mount = { xyz = [0.15, 0.0, 0.45] }
+[gripper]
+boxes = [{ name = "body", center = [0.0, 0.0, -0.05], size = [0.07, 0.13, 0.09] }]
+[presets.coarse.grid]
+r_min = 0.2
+r_max = 0.95
+r_step = 0.25
+pan_step_deg = 60.0
+tilt_min_deg = -60.0
+tilt_max_deg = 90.0
+tilt_step_deg = 30.0
+[presets.fine.grid]
+r_min = 0.2
+r_max = 0.95
+r_step = 0.05
+pan_step_deg = 20.0
+tilt_min_deg = -60.0
+tilt_max_deg = 90.0
+tilt_step_deg = 7.5
+"#;
+
+#[test]
+fn every_shipped_robot_loads() {
+    for entry in std::fs::read_dir(robots_dir()).unwrap() {
+        let dir = entry.unwrap().path();
+        if !dir.join("robot.toml").is_file() {
+            continue;
+        }
+        let robot = Robot::from_dir(&dir).unwrap_or_else(|e| panic!("{}: {e}", dir.display()));
+        assert_eq!(robot.home().len(), robot.arm.dof(), "{}", dir.display());
+        assert!(!robot.config.presets.is_empty(), "{}", dir.display());
+    }
+}
+
+#[test]
+fn a_good_robot_toml_loads_with_its_models() {
+    let dir = robot_dir(GOOD);
+    let r = Robot::from_dir(dir.path()).unwrap();
+    assert_eq!(r.arm.dof(), 6);
+    let mobile = r.mobile.as_ref().unwrap();
+    assert_eq!(mobile.model.dof(), 9);
+    let area2 = |p: &[[f64; 2]]| -> f64 {
+        (0..p.len())
+            .map(|i| {
+                let (a, b) = (p[i], p[(i + 1) % p.len()]);
+                a[0] * b[1] - b[0] * a[1]
+            })
+            .sum()
+    };
+    assert!(area2(&mobile.footprint) > 0.0);
+    // Given clockwise, the footprint is kept counter-clockwise.
+    let cw = robot_dir(&GOOD.replace(
+        "[[0.3, 0.25], [-0.3, 0.25], [-0.3, -0.25], [0.3, -0.25]]",
+        "[[0.3, -0.25], [-0.3, -0.25], [-0.3, 0.25], [0.3, 0.25]]",
+    ));
+    let d = RobotDescription::from_dir(cw.path()).unwrap();
+    let footprint = &d.config.mobile.as_ref().unwrap().footprint;
+    assert!(area2(footprint) > 0.0);
+    assert_eq!(footprint[0], [0.3, 0.25]);
+    assert_eq!(r.config.gripper.as_ref().unwrap().boxes[0].name, "body");
+    assert_eq!(
+        r.config.presets["coarse"].node_count(),
+        4 * 6 * 6,
+        "presets are parsed into sampling settings"
+    );
+}
+
+#[test]
+fn the_description_needs_no_urdf() {
+    let dir = robot_dir(GOOD);
+    std::fs::remove_file(dir.path().join("robot.urdf")).unwrap();
+    let d = RobotDescription::from_dir(dir.path()).unwrap();
+    assert_eq!(d.config.name, "t");
+    assert_eq!(d.toml_text, GOOD);
+    // The models do.
+    let err = Robot::from_description(d).unwrap_err();
+    assert!(matches!(err, RobotError::Io { .. }), "{err:?}");
+}
+
+#[test]
+fn each_bad_robot_toml_has_its_own_error() {
+    let cases: Vec<(&str, String, &str)> = vec![
+        (
+            "unknown field",
+            GOOD.replace("name = \"t\"", "name = \"t\"\ncolour = \"red\""),
+            "colour",
+        ),
+        (
+            "missing field",
+            GOOD.replace("home = [0.0, -1.57, 1.57, -1.57, -1.57, 0.0]\n", ""),
+            "home",
+        ),
+        (
+            "home length",
+            GOOD.replace(
+                "home = [0.0, -1.57, 1.57, -1.57, -1.57, 0.0]",
+                "home = [0.0]",
+            ),
+            "home",
+        ),
+        (
+            "home limits",
+            GOOD.replace("home = [0.0,", "home = [9.0,"),
+            "shoulder_pan_joint",
+        ),
+        (
+            "home not finite",
+            GOOD.replace("home = [0.0,", "home = [nan,"),
+            "home",
+        ),
+        (
+            "bad link",
+            GOOD.replace("tip_link = \"flange\"", "tip_link = \"hand\""),
+            "hand",
+        ),
+        (
+            "mount",
+            GOOD.replace("xyz = [0.15, 0.0, 0.45]", "xyz = [0.2, 0.0, 0.45]"),
+            "mobile.mount",
+        ),
+        (
+            "mount tilt",
+            GOOD.replace(
+                "mount = { xyz = [0.15, 0.0, 0.45] }",
+                "mount = { xyz = [0.15, 0.0, 0.45], rpy = [0.1, 0.0, 0.0] }",
+            ),
+            "mobile.mount.rpy",
+        ),
+        (
+            "floor",
+            GOOD.replace("floor_below_base = 0.45", "floor_below_base = 0.3"),
+            "floor_below_base",
+        ),
+        (
+            "footprint",
+            GOOD.replace(
+                "[[0.3, 0.25], [-0.3, 0.25], [-0.3, -0.25], [0.3, -0.25]]",
+                "[[0.3, 0.25], [-0.3, -0.25], [-0.3, 0.25], [0.3, -0.25]]",
+            ),
+            "mobile.footprint",
+        ),
+        (
+            "wrong type",
+            GOOD.replace("floor_below_base = 0.45", "floor_below_base = \"low\""),
+            "floor_below_base",
+        ),
+        (
+            "missing urdf",
+            GOOD.replace("urdf = \"robot.urdf\"", "urdf = \"gone.urdf\""),
+            "gone.urdf",
+        ),
+        (
+            "margin",
+            GOOD.replace("[mobile]", "[collision]\nmargin = -1.0\n[mobile]"),
+            "collision.margin",
+        ),
+        (
+            "allowed link",
+            GOOD.replace(
+                "[mobile]",
+                "[collision]\nallowed = [[\"ghost\", \"floor\"]]\n[mobile]",
+            ),
+            "ghost",
+        ),
+        (
+            "base joints",
+            GOOD.replace("root_link = \"world\"", "root_link = \"base_y_link\""),
+            "mobile.root_link",
+        ),
+        (
+            "gripper size",
+            GOOD.replace("size = [0.07, 0.13, 0.09]", "size = [0.07, 0.0, 0.09]"),
+            "gripper.boxes[0].size",
+        ),
+        (
+            "gripper unknown field",
+            GOOD.replace(
+                "size = [0.07, 0.13, 0.09]",
+                "size = [0.07, 0.1, 0.09], colour = 1",
+            ),
+            "colour",
+        ),
+        // A preset the run may never use is checked all the same.
+        (
+            "preset range",
+            GOOD.replace("r_step = 0.05", "r_step = -0.05"),
+            "presets.fine.grid.r_step",
+        ),
+        (
+            "preset typo",
+            GOOD.replace("tilt_step_deg = 7.5", "tilt_stpe_deg = 7.5"),
+            "tilt_stpe_deg",
+        ),
+    ];
+    for (what, text, needle) in cases {
+        let dir = robot_dir(&text);
+        let err = Robot::from_dir(dir.path()).expect_err(what);
+        let msg = err.to_string();
+        assert!(
+            msg.contains(needle),
+            "{what}: `{msg}` does not name `{needle}`"
+        );
+        assert!(
+            msg.contains("robot.toml") || msg.contains(".urdf"),
+            "{what}: `{msg}` names no file"
+        );
+        let kind_ok = match what {
+            "unknown field"
+            | "missing field"
+            | "wrong type"
+            | "gripper unknown field"
+            | "preset typo" => matches!(err, RobotError::Toml { .. }),
+            "missing urdf" => matches!(err, RobotError::Io { .. }),
+            "bad link" | "allowed link" => matches!(err, RobotError::Urdf { .. }),
+            _ => matches!(err, RobotError::Field { .. }),
+        };
+        assert!(kind_ok, "{what}: {err:?}");
+        // What the description alone can see, it reports without the URDF.
+        let needs_urdf = matches!(
+            what,
+            "home length"
+                | "home limits"
+                | "bad link"
+                | "mount"
+                | "floor"
+                | "missing urdf"
+                | "allowed link"
+                | "base joints"
+        );
+        assert_eq!(
+            RobotDescription::from_dir(dir.path()).is_err(),
+            !needs_urdf,
+            "{what}"
+        );
+    }
+}

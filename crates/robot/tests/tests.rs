@@ -1,0 +1,3 @@
+//! Integration tests of graspmap-robot: robot directories read through the public API.
+
+mod loading;
