@@ -26,14 +26,24 @@
 //! against each other; more pairs can be allowed in the
 //! [`ChainSpec`](crate::ChainSpec).
 
+use std::sync::Arc;
+
 use nalgebra::Vector3;
 
 use crate::data::Data;
+use crate::gjk::{Bounds, Query, gjk};
+use crate::hull::ConvexHull;
 use crate::model::Model;
 use crate::spatial::Pose;
 
-/// A collision primitive in its own frame.
-#[derive(Clone, Copy, Debug, PartialEq)]
+/// Hull checks count shapes closer than this as touching (m): it covers the
+/// rounding of hull construction and of GJK, so a check never calls a
+/// contact free by a rounding error.
+pub const HULL_SLACK: f64 = 1e-9;
+
+/// A collision primitive in its own frame, or a convex hull.
+#[derive(Clone, Debug, PartialEq)]
+#[non_exhaustive]
 pub enum Geometry {
     /// A sphere about the origin (radius in m).
     Sphere {
@@ -60,10 +70,14 @@ pub enum Geometry {
         /// Half extents (m).
         half: Vector3<f64>,
     },
+    /// The convex hull of a collision mesh, or of one piece of its convex
+    /// decomposition. Its vertices are in the **body** frame (the shape's
+    /// `local` pose is the identity), so a check transforms nothing twice.
+    ConvexHull(Arc<ConvexHull>),
 }
 
 /// A collision shape attached to a body of the chain.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Debug)]
 pub struct Shape {
     /// Index of the link it belongs to in [`Model::links`].
     pub link: usize,
@@ -90,13 +104,42 @@ pub struct Shape {
 }
 
 impl Shape {
+    /// A shape on no body of a model (link 0, body 0), for
+    /// [`shape_distance`] and tests. `local` is the shape's frame in its
+    /// body frame (for a hull: the hull's vertices are mapped by it).
+    pub fn new_detached(geometry: Geometry, local: Pose) -> Shape {
+        match geometry {
+            Geometry::ConvexHull(h) if local != Pose::IDENTITY => {
+                let moved = h.map_rebuild(|v| local.transform_point(v));
+                Shape::new(0, 0, Pose::IDENTITY, Geometry::ConvexHull(Arc::new(moved)))
+            }
+            g => Shape::new(0, 0, local, g),
+        }
+    }
+
     pub(crate) fn new(link: usize, body: usize, local: Pose, geometry: Geometry) -> Self {
         // The bounding capsule's axis in the shape frame: (axis unit, half
         // segment length, radius).
-        let (axis, half, radius) = match geometry {
-            Geometry::Sphere { radius } => (Vector3::z(), 0.0, radius),
-            Geometry::Capsule { radius, length } => (Vector3::z(), 0.5 * length, radius),
-            Geometry::Cylinder { radius, length } => (Vector3::z(), 0.5 * length, radius),
+        let (axis, half, radius) = match &geometry {
+            Geometry::ConvexHull(h) => {
+                let c = h.center();
+                return Self {
+                    link,
+                    body,
+                    local,
+                    seg_a: local.transform_point(&c),
+                    seg_b: local.transform_point(&c),
+                    radius: h.radius(),
+                    box_half: None,
+                    center: local.transform_point(&c),
+                    bound: h.radius(),
+                    fixed: (body == 0).then_some(Pose::IDENTITY),
+                    geometry,
+                };
+            }
+            Geometry::Sphere { radius } => (Vector3::z(), 0.0, *radius),
+            Geometry::Capsule { radius, length } => (Vector3::z(), 0.5 * length, *radius),
+            Geometry::Cylinder { radius, length } => (Vector3::z(), 0.5 * length, *radius),
             Geometry::Box { half } => {
                 let k = half.imax();
                 let mut axis = Vector3::zeros();
@@ -110,6 +153,10 @@ impl Shape {
             }
         };
         let d = local.rot * axis * half;
+        let box_half = match &geometry {
+            Geometry::Box { half } => Some(*half),
+            _ => None,
+        };
         Self {
             link,
             body,
@@ -118,24 +165,41 @@ impl Shape {
             seg_a: local.pos - d,
             seg_b: local.pos + d,
             radius,
-            box_half: match geometry {
-                Geometry::Box { half } => Some(half),
-                _ => None,
-            },
+            box_half,
             center: local.pos,
             bound: half + radius,
             fixed: (body == 0).then_some(Pose::IDENTITY),
         }
     }
 
+    /// The hull, when the shape is one.
+    pub fn hull(&self) -> Option<&ConvexHull> {
+        match &self.geometry {
+            Geometry::ConvexHull(h) => Some(h),
+            _ => None,
+        }
+    }
+
+    /// The shape's bounding sphere in the body frame: centre (m) and radius
+    /// (m). The broad phase of every pair check.
+    pub fn bounding_sphere(&self) -> (Vector3<f64>, f64) {
+        (self.center, self.bound)
+    }
+
     /// The lowest `z` of the shape (m) when its body is at `body` (a frame
-    /// in the base frame). Exact for every primitive.
+    /// in the base frame). Exact for every primitive; for a hull, its lowest
+    /// vertex.
     pub fn lowest_z(&self, body: &Pose) -> f64 {
         // Only the z row of the shape's placement matters.
         let row = body.rot.row(2);
         let cz = row.dot(&self.local.pos.transpose()) + body.pos.z;
         let rz = row * self.local.rot; // z components of the shape's axes
-        match self.geometry {
+        match &self.geometry {
+            Geometry::ConvexHull(h) => {
+                let down = -body.rot.row(2).transpose();
+                let v = h.support(&down);
+                row.dot(&v.transpose()) + body.pos.z
+            }
             Geometry::Sphere { radius } => cz - radius,
             Geometry::Capsule { radius, length } => cz - 0.5 * length * rz[2].abs() - radius,
             Geometry::Cylinder { radius, length } => {
@@ -170,16 +234,29 @@ pub enum Contact {
 
 /// Checks the shapes against the floor, from the body frames of the last
 /// forward kinematics call. Returns the first shape below
-/// `floor_z + margin`, if any.
+/// `floor_z + margin`, if any. A hull is below when its lowest vertex is
+/// (after a bounding-sphere test that clears most hulls without looking at
+/// a vertex).
 #[inline]
 pub fn check_floor(model: &Model, data: &Data) -> Contact {
     let Some(fz) = model.floor_z else {
         return Contact::Free;
     };
     let limit = fz + model.margin;
-    for &i in &model.floor_shapes {
+    let (prims, hulls) = model.floor_shapes.split_at(model.floor_prims);
+    for &i in prims {
         let s = &model.shapes[i as usize];
         if s.lowest_z(&data.bodies[s.body]) < limit {
+            return Contact::Floor { shape: i };
+        }
+    }
+    for &i in hulls {
+        let s = &model.shapes[i as usize];
+        let body = &data.bodies[s.body];
+        if body.transform_point(&s.center).z - s.bound >= limit {
+            continue;
+        }
+        if s.lowest_z(body) < limit {
             return Contact::Floor { shape: i };
         }
     }
@@ -223,9 +300,31 @@ pub fn check_floor_at_tcp(model: &Model, tcp: &Pose, tol_pos: f64, tol_rot: f64)
         if let Some(j) = turning
             && s.body + 1 == last
         {
+            if let Some(h) = s.hull() {
+                // Hull vertices are points of the shape: one below the floor
+                // at its highest on its circle is below at every angle.
+                // Skipped when the bounding sphere clears the floor at its
+                // lowest on the circle.
+                let reach = |p: &Vector3<f64>| {
+                    let u = j.origin.rot.transpose() * (p - j.origin.pos);
+                    model.tcp_offset.pos.norm() + u.norm()
+                };
+                let lowest_center = lowest_z_turning(&body, j.origin, &j.axis, &s.center);
+                if lowest_center - s.bound < limit {
+                    for v in h.vertices() {
+                        let top = highest_z_turning(&body, j.origin, &j.axis, v)
+                            + tol_pos
+                            + tol_rot * reach(v);
+                        if top < limit {
+                            return Contact::Floor { shape: i };
+                        }
+                    }
+                }
+                continue;
+            }
             let radius = match s.geometry {
                 Geometry::Sphere { .. } | Geometry::Capsule { .. } => s.radius,
-                Geometry::Cylinder { .. } | Geometry::Box { .. } => 0.0,
+                _ => 0.0,
             };
             // A point of this body is |u| from the last body's origin (u in
             // the joint frame), which is |tcp_offset.pos| from the TCP.
@@ -264,6 +363,17 @@ fn highest_z_turning(child: &Pose, origin: Pose, axis: &Vector3<f64>, p: &Vector
     child.pos.z + b.dot(&along) + cos_part.hypot(sin_part)
 }
 
+/// The lowest `z` over all angles of the point `p` of a joint's parent body
+/// (see [`highest_z_turning`]).
+fn lowest_z_turning(child: &Pose, origin: Pose, axis: &Vector3<f64>, p: &Vector3<f64>) -> f64 {
+    let u = origin.rot.transpose() * (p - origin.pos);
+    let b = child.rot.row(2).transpose();
+    let along = axis * axis.dot(&u);
+    let perp = u - along;
+    let (cos_part, sin_part) = (b.dot(&perp), b.dot(&axis.cross(&u)));
+    child.pos.z + b.dot(&along) - cos_part.hypot(sin_part)
+}
+
 /// Checks the shapes of the last body with the TCP at `tcp` (a pose in the
 /// base frame) against the shapes whose place depends on no joint: those of
 /// the base body, and those of the first body that lie on the first joint's
@@ -273,7 +383,12 @@ fn highest_z_turning(child: &Pose, origin: Pose, axis: &Vector3<f64>, p: &Vector
 /// would find. A cheap rejection for samplers, like [`check_floor_at_tcp`],
 /// and like it claiming a contact only when it holds for every TCP pose
 /// within `tol_pos` (m) and `tol_rot` (rad) of `tcp`: the pair must overlap
-/// by more than the tool shape's points can move.
+/// by more than the tool shape's points can move. A pair with a hull
+/// claims a contact when GJK's upper bound of the distance is below the
+/// margin less that motion, or, when the motion is larger than the margin,
+/// when one of the two shapes shrunk by the difference (a hull scaled about
+/// its centre so that it stays inside its own erosion, a primitive with its
+/// radius or half extents reduced) still overlaps the other.
 pub fn check_self_at_tcp(model: &Model, tcp: &Pose, tol_pos: f64, tol_rot: f64) -> Contact {
     let last = model.dof();
     let body = tcp.mul(&model.tcp_offset.inverse());
@@ -285,8 +400,13 @@ pub fn check_self_at_tcp(model: &Model, tcp: &Pose, tol_pos: f64, tol_rot: f64) 
             _ => continue,
         };
         let d = to_tcp_distance(&model.tcp_offset, &tool.center) + tool.bound;
-        let margin = model.margin - tol_pos - tol_rot * d;
-        if shapes_collide(a, &pa, b, &pb, margin) {
+        let moved = tol_pos + tol_rot * d;
+        let hit = if a.hull().is_some() || b.hull().is_some() {
+            hulls_surely_within(a, &pa, b, &pb, model.margin, moved)
+        } else {
+            shapes_collide(a, &pa, b, &pb, model.margin - moved)
+        };
+        if hit {
             return Contact::SelfCollision { a: i, b: k };
         }
     }
@@ -295,11 +415,26 @@ pub fn check_self_at_tcp(model: &Model, tcp: &Pose, tol_pos: f64, tol_rot: f64) 
 
 /// Checks every non-adjacent, non-allowed shape pair (conservatively, see
 /// the module doc) from the body frames of the last forward kinematics call.
+/// Primitive pairs come first, then pairs with a hull (GJK after the
+/// bounding spheres).
 #[inline]
 pub fn check_self(model: &Model, data: &Data) -> Contact {
-    for &(i, k) in &model.self_pairs {
+    let (prims, hulls) = model.self_pairs.split_at(model.self_prims);
+    for &(i, k) in prims {
         let (a, b) = (&model.shapes[i as usize], &model.shapes[k as usize]);
         if shapes_collide(
+            a,
+            &data.bodies[a.body],
+            b,
+            &data.bodies[b.body],
+            model.margin,
+        ) {
+            return Contact::SelfCollision { a: i, b: k };
+        }
+    }
+    for &(i, k) in hulls {
+        let (a, b) = (&model.shapes[i as usize], &model.shapes[k as usize]);
+        if hull_pair_within(
             a,
             &data.bodies[a.body],
             b,
@@ -358,6 +493,300 @@ fn shapes_collide(a: &Shape, pa: &Pose, b: &Shape, pb: &Pose, margin: f64) -> bo
         return false;
     }
     segment_box_distance_squared(&p, &q, &half) < r * r
+}
+
+/// The convex core of a shape in its body frame, for GJK: the shape is the
+/// core grown by a radius (spheres and capsules: their segment; other
+/// shapes: themselves, radius 0).
+#[derive(Clone, Copy)]
+enum Core<'a> {
+    /// `c + s · (v - c)` for the hull's vertices `v`.
+    Hull {
+        hull: &'a ConvexHull,
+        c: Vector3<f64>,
+        s: f64,
+    },
+    Segment {
+        a: Vector3<f64>,
+        b: Vector3<f64>,
+    },
+    Box {
+        local: Pose,
+        half: Vector3<f64>,
+    },
+    Cylinder {
+        local: Pose,
+        radius: f64,
+        half_len: f64,
+    },
+}
+
+impl Core<'_> {
+    #[inline]
+    fn support(&self, d: &Vector3<f64>) -> Vector3<f64> {
+        match self {
+            Core::Hull { hull, c, s } => {
+                let v = hull.support(d);
+                if *s == 1.0 { v } else { c + (v - c) * *s }
+            }
+            Core::Segment { a, b } => {
+                if a.dot(d) >= b.dot(d) {
+                    *a
+                } else {
+                    *b
+                }
+            }
+            Core::Box { local, half } => {
+                let l = local.rot.transpose() * d;
+                let p = Vector3::new(
+                    half.x.copysign(l.x),
+                    half.y.copysign(l.y),
+                    half.z.copysign(l.z),
+                );
+                local.transform_point(&p)
+            }
+            Core::Cylinder {
+                local,
+                radius,
+                half_len,
+            } => {
+                let l = local.rot.transpose() * d;
+                let r = (l.x * l.x + l.y * l.y).sqrt();
+                let (x, y) = if r > 1e-300 {
+                    (radius * l.x / r, radius * l.y / r)
+                } else {
+                    (0.0, 0.0)
+                };
+                local.transform_point(&Vector3::new(x, y, half_len.copysign(l.z)))
+            }
+        }
+    }
+
+    fn center(&self) -> Vector3<f64> {
+        match self {
+            Core::Hull { hull, c, s } => c + (hull.center() - c) * *s,
+            Core::Segment { a, b } => (a + b) * 0.5,
+            Core::Box { local, .. } | Core::Cylinder { local, .. } => local.pos,
+        }
+    }
+
+    /// This core with the shape (core grown by `radius`) eroded by `e > 0`:
+    /// a core and radius inside the erosion, if the shape is thick enough.
+    fn eroded(self, radius: f64, e: f64) -> Option<(Self, f64)> {
+        if radius > e {
+            return Some((self, radius - e));
+        }
+        if radius > 0.0 {
+            return None;
+        }
+        match self {
+            Core::Hull { hull, .. } => {
+                let (c, depth) = hull.inner();
+                (depth > e).then_some((
+                    Core::Hull {
+                        hull,
+                        c,
+                        s: 1.0 - e / depth,
+                    },
+                    0.0,
+                ))
+            }
+            Core::Segment { .. } => None,
+            Core::Box { local, half } => (half.min() > e).then(|| {
+                (
+                    Core::Box {
+                        local,
+                        half: half.add_scalar(-e),
+                    },
+                    0.0,
+                )
+            }),
+            Core::Cylinder {
+                local,
+                radius,
+                half_len,
+            } => (radius > e && half_len > e).then_some((
+                Core::Cylinder {
+                    local,
+                    radius: radius - e,
+                    half_len: half_len - e,
+                },
+                0.0,
+            )),
+        }
+    }
+}
+
+/// The core and radius of a shape.
+fn core_of(s: &Shape) -> (Core<'_>, f64) {
+    match &s.geometry {
+        Geometry::ConvexHull(h) => (
+            Core::Hull {
+                hull: h,
+                c: h.center(),
+                s: 1.0,
+            },
+            0.0,
+        ),
+        Geometry::Sphere { radius } | Geometry::Capsule { radius, .. } => (
+            Core::Segment {
+                a: s.seg_a,
+                b: s.seg_b,
+            },
+            *radius,
+        ),
+        Geometry::Box { half } => (
+            Core::Box {
+                local: s.local,
+                half: *half,
+            },
+            0.0,
+        ),
+        Geometry::Cylinder { radius, length } => (
+            Core::Cylinder {
+                local: s.local,
+                radius: *radius,
+                half_len: 0.5 * length,
+            },
+            0.0,
+        ),
+    }
+}
+
+/// GJK bounds of the distance between two cores, `a`'s body at `pa` and
+/// `b`'s at `pb` (in A's body frame).
+#[inline]
+fn core_bounds(a: &Core<'_>, pa: &Pose, b: &Core<'_>, pb: &Pose, query: Query) -> Bounds {
+    let rel = pa.inverse().mul(pb);
+    let rt = rel.rot.transpose();
+    gjk(
+        |d: &Vector3<f64>| a.support(d),
+        |d: &Vector3<f64>| rel.rot * b.support(&(rt * d)) + rel.pos,
+        a.center() - rel.transform_point(&b.center()),
+        query,
+    )
+}
+
+/// Whether the bounding spheres of two shapes come within `margin`.
+#[inline]
+fn spheres_within(a: &Shape, pa: &Pose, b: &Shape, pb: &Pose, margin: f64) -> bool {
+    let reach = a.bound + b.bound + margin;
+    reach > 0.0
+        && (pa.transform_point(&a.center) - pb.transform_point(&b.center)).norm_squared()
+            < reach * reach
+}
+
+/// A pair with a hull at a configuration: conservative, a contact unless
+/// GJK's lower bound clears `margin` (at least [`HULL_SLACK`]).
+fn hull_pair_within(a: &Shape, pa: &Pose, b: &Shape, pb: &Pose, margin: f64) -> bool {
+    let m = margin.max(0.0) + HULL_SLACK;
+    if !spheres_within(a, pa, b, pb, m) {
+        return false;
+    }
+    let (ca, ra) = core_of(a);
+    let (cb, rb) = core_of(b);
+    let t = ra + rb + m;
+    core_bounds(&ca, pa, &cb, pb, Query::Below(t)).lower < t
+}
+
+/// A pair with a hull whose contact must hold however the shapes move by up
+/// to `moved` (m) relative to each other (see [`check_self_at_tcp`]).
+fn hulls_surely_within(a: &Shape, pa: &Pose, b: &Shape, pb: &Pose, margin: f64, moved: f64) -> bool {
+    let m = margin - moved;
+    if !spheres_within(a, pa, b, pb, m) {
+        return false;
+    }
+    let (ca, ra) = core_of(a);
+    let (cb, rb) = core_of(b);
+    if m > 0.0 {
+        let t = ra + rb + m;
+        return core_bounds(&ca, pa, &cb, pb, Query::Below(t)).upper < t;
+    }
+    let e = -m;
+    let shrunk = match ca.eroded(ra, e) {
+        Some((ca2, ra2)) => Some((ca2, ra2, cb, rb)),
+        None => cb.eroded(rb, e).map(|(cb2, rb2)| (ca, ra, cb2, rb2)),
+    };
+    let Some((ca, ra, cb, rb)) = shrunk else {
+        return false;
+    };
+    // Overlap of the shrunk pair: distance below the radii, or zero.
+    let t = (ra + rb).max(f64::MIN_POSITIVE);
+    core_bounds(&ca, pa, &cb, pb, Query::Below(t)).upper < t
+}
+
+/// A hull against a box obstacle (`to_box`: the hull's body frame in the
+/// box frame), conservative like [`hull_pair_within`].
+fn hull_box_within(h: &ConvexHull, to_box: &Pose, half: &Vector3<f64>, margin: f64) -> bool {
+    let m = margin.max(0.0) + HULL_SLACK;
+    let c = to_box.transform_point(&h.center());
+    let r = h.radius() + m;
+    if point_box_distance_squared(&c, half) >= r * r {
+        return false;
+    }
+    let boxed = Core::Box {
+        local: Pose::IDENTITY,
+        half: *half,
+    };
+    let hull = Core::Hull {
+        hull: h,
+        c: h.center(),
+        s: 1.0,
+    };
+    core_bounds(&boxed, &Pose::IDENTITY, &hull, to_box, Query::Below(m)).lower < m
+}
+
+/// The distance (m) from shape `s`, its body at `ps` in some frame, to a
+/// convex set given by its support function in that frame (`center` a point
+/// of it).
+pub(crate) fn shape_support_distance(
+    s: &Shape,
+    ps: &Pose,
+    support: &dyn Fn(&Vector3<f64>) -> Vector3<f64>,
+    center: Vector3<f64>,
+) -> f64 {
+    let (c, r) = core_of(s);
+    let rt = ps.rot.transpose();
+    let b = gjk(
+        |d: &Vector3<f64>| ps.rot * c.support(&(rt * d)) + ps.pos,
+        support,
+        ps.transform_point(&c.center()) - center,
+        Query::Distance,
+    );
+    (b.upper - r).max(0.0)
+}
+
+/// Two primitives, as [`check_self`] tests them.
+pub(crate) fn primitives_collide(a: &Shape, pa: &Pose, b: &Shape, pb: &Pose, margin: f64) -> bool {
+    if a.hull().is_some() || b.hull().is_some() {
+        hull_pair_within(a, pa, b, pb, margin)
+    } else {
+        shapes_collide(a, pa, b, pb, margin)
+    }
+}
+
+/// The distance between two shapes (m), their bodies at `pa` and `pb` (in
+/// one frame): 0 when they touch or overlap. GJK on their convex cores
+/// (spheres and capsules are segments less their radius; cylinders, boxes
+/// and hulls by their support functions), converged to about `1e-10` of
+/// the distance. For tests and tools; the checks themselves stop as soon as
+/// the answer is known.
+///
+/// ```
+/// use graspmap_kinematics::{collision::shape_distance, Geometry, Pose, Shape};
+/// let ball = Shape::new_detached(Geometry::Sphere { radius: 0.1 }, Pose::IDENTITY);
+/// let slab = Shape::new_detached(
+///     Geometry::Box { half: nalgebra::Vector3::new(1.0, 1.0, 0.05) },
+///     Pose::from_xyz_rpy([0.0, 0.0, -0.5], [0.0, 0.0, 0.0]),
+/// );
+/// let d = shape_distance(&ball, &Pose::IDENTITY, &slab, &Pose::IDENTITY);
+/// assert!((d - 0.35).abs() < 1e-9);
+/// ```
+pub fn shape_distance(a: &Shape, pa: &Pose, b: &Shape, pb: &Pose) -> f64 {
+    let (ca, ra) = core_of(a);
+    let (cb, rb) = core_of(b);
+    let bounds = core_bounds(&ca, pa, &cb, pb, Query::Distance);
+    (bounds.upper - ra - rb).max(0.0)
 }
 
 /// Squared distance from point `p` to the box `[-half, half]` (box frame).
@@ -434,7 +863,8 @@ pub struct BoxObstacle {
 ///
 /// Each shape is tested through its bounding capsule against the exact box
 /// (`segment_box_distance_squared`): exact for spheres and capsules,
-/// conservative for cylinders and box-shaped links (see the module doc).
+/// conservative for cylinders and box-shaped links (see the module doc). A
+/// hull is tested by GJK against the box, after their bounding spheres.
 pub fn check_obstacles(
     model: &Model,
     data: &Data,
@@ -448,6 +878,12 @@ pub fn check_obstacles(
                 continue;
             }
             let to_box = inv.mul(&data.bodies[s.body]);
+            if let Some(h) = s.hull() {
+                if hull_box_within(h, &to_box, &ob.half, margin) {
+                    return Some((i, k));
+                }
+                continue;
+            }
             let p = to_box.transform_point(&s.seg_a);
             let q = to_box.transform_point(&s.seg_b);
             let r = s.radius + margin;

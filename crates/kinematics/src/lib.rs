@@ -4,14 +4,23 @@
 mod algorithm;
 pub mod collision;
 mod data;
+pub mod decompose;
+pub mod exact;
+mod gjk;
+pub mod hull;
 pub mod ik;
+pub mod mesh;
 mod model;
+pub mod pairs;
 mod reach;
+pub mod resolve;
 pub mod rmrc;
 pub mod robot;
 pub mod sample;
 pub mod spatial;
+pub mod srdf;
 mod trig;
+mod xml;
 
 pub use algorithm::{
     Frame, JacobianView, forward_kinematics, jacobian, jacobian_in, link_placement, manipulability,
@@ -19,11 +28,21 @@ pub use algorithm::{
 };
 pub use collision::{
     BoxObstacle, Contact, Geometry, Shape, check_collisions, check_floor, check_floor_at_tcp,
-    check_obstacles, check_self, check_self_at_tcp,
+    check_obstacles, check_self, check_self_at_tcp, shape_distance,
 };
 pub use data::{Data, JointVec};
+pub use decompose::{DecomposeOptions, decompose};
+pub use exact::{check_floor_exact, check_self_exact};
+pub use hull::ConvexHull;
 pub use ik::{LmOptions, levenberg_marquardt};
-pub use model::{ChainSpec, Joint, JointKind, Link, MAX_DOF, Model, UrdfError, Warning};
+pub use mesh::{MeshError, MeshFormat, TriMesh};
+pub use model::{
+    ChainSpec, CollisionMesh, Decompose, Joint, JointKind, Link, MAX_DOF, MeshOptions, Model,
+    UrdfError, Warning,
+};
+pub use pairs::always_in_contact;
+pub use resolve::{PackageResolver, ResolveError};
+pub use srdf::{DisabledPair, Srdf, SrdfError, write_srdf};
 pub use reach::{ReachBounds, WristCircle};
 pub use rmrc::{Outcome, RmrcOptions, RmrcStart, Stop, maximize_manipulability, rmrc, rmrc_from};
 pub use robot::{MobileBase, Robot, RobotConfig, RobotError};

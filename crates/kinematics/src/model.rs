@@ -1,13 +1,20 @@
 //! The immutable kinematic model of a serial chain and its URDF loader.
 
-use std::collections::{HashMap, HashSet};
+use std::collections::{BTreeMap, HashMap, HashSet};
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 use nalgebra::{Matrix3, Vector3};
 
 use crate::collision::{Geometry, Shape};
 use crate::data::Data;
-use crate::spatial::{Pose, skew};
+use crate::decompose::{DecomposeOptions, decompose};
+use crate::exact::MeshBvh;
+use crate::hull::ConvexHull;
+use crate::mesh::{MeshError, TriMesh};
+use crate::resolve::{PackageResolver, ResolveError};
+use crate::spatial::{Pose, axis_angle_matrix, skew};
+use crate::srdf::Srdf;
 
 /// The largest number of moving joints a [`Model`] may have.
 ///
@@ -129,14 +136,18 @@ pub struct Link {
 #[derive(Clone, Debug, PartialEq)]
 #[non_exhaustive]
 pub enum Warning {
-    /// A link whose collision geometry is only meshes: it gets no shape and
-    /// is not collision-checked.
-    MeshOnlyLink {
-        /// The link's name.
-        link: String,
+    /// A moving joint off the chain (a gripper finger, a camera mount): the
+    /// links below it are attached rigidly to the chain body it hangs from,
+    /// with the joint held at `value` (rad or m; see
+    /// [`ChainSpec::fixed_joints`]).
+    FixedBranch {
+        /// The joint leading off the chain.
+        joint: String,
+        /// The value it is held at.
+        value: f64,
     },
-    /// Links hanging off the chain through moving joints that are not part
-    /// of it (for example gripper fingers): ignored entirely.
+    /// A floating or planar joint off the chain: the links below it are
+    /// ignored (they are not part of the arm's mechanism).
     IgnoredBranch {
         /// The joint leading off the chain.
         joint: String,
@@ -146,13 +157,13 @@ pub enum Warning {
 impl std::fmt::Display for Warning {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
-            Warning::MeshOnlyLink { link } => write!(
+            Warning::FixedBranch { joint, value } => write!(
                 f,
-                "link `{link}` has only mesh collision geometry: it gets no collision shape"
+                "joint `{joint}` leads off the chain: the links below it are attached rigidly, the joint held at {value}"
             ),
             Warning::IgnoredBranch { joint } => write!(
                 f,
-                "joint `{joint}` leads off the chain: the links below it are ignored"
+                "joint `{joint}` (floating or planar) leads off the chain: the links below it are ignored"
             ),
         }
     }
@@ -271,6 +282,49 @@ pub enum UrdfError {
         "allowed collision pair names link `{0}`, which is not on the chain (use `floor` for the floor)"
     )]
     UnknownAllowedLink(String),
+    /// A collision mesh file that cannot be found.
+    #[error("link `{link}` collision {index}: mesh {source}")]
+    MeshNotFound {
+        /// The link.
+        link: String,
+        /// Index of the `<collision>` element in the link.
+        index: usize,
+        /// The path as written, where it was looked for.
+        source: ResolveError,
+    },
+    /// A collision mesh file that cannot be read or parsed.
+    #[error("link `{link}` collision {index} (`{uri}`): {source}")]
+    MeshFile {
+        /// The link.
+        link: String,
+        /// Index of the `<collision>` element in the link.
+        index: usize,
+        /// The path as written in the URDF.
+        uri: String,
+        /// What is wrong with the file (it names the resolved path).
+        source: MeshError,
+    },
+    /// An SRDF `<disable_collisions>` names a link the URDF does not have.
+    #[error("SRDF `{path}` line {line}: link `{link}` is not in the URDF")]
+    UnknownSrdfLink {
+        /// The SRDF file.
+        path: PathBuf,
+        /// The line of the element.
+        line: usize,
+        /// The unknown link.
+        link: String,
+    },
+    /// A fixed joint value names no joint off the chain, or is out of limits.
+    #[error("fixed joint `{joint}`: {what}")]
+    FixedJoint {
+        /// The joint.
+        joint: String,
+        /// What is wrong.
+        what: String,
+    },
+    /// The decomposition names a link the URDF does not have.
+    #[error("convex decomposition names link `{0}`, which is not in the URDF")]
+    UnknownDecomposeLink(String),
 }
 
 fn context_suffix(c: &str) -> String {
@@ -279,6 +333,45 @@ fn context_suffix(c: &str) -> String {
     } else {
         format!(" ({c})")
     }
+}
+
+/// Which collision meshes are split into convex pieces rather than
+/// bounded by one hull (see the `decompose` module).
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub enum Decompose {
+    /// One hull per mesh (the default).
+    #[default]
+    None,
+    /// Every mesh.
+    All,
+    /// The meshes of these links.
+    Links(Vec<String>),
+}
+
+impl Decompose {
+    fn applies_to(&self, link: &str) -> bool {
+        match self {
+            Decompose::None => false,
+            Decompose::All => true,
+            Decompose::Links(l) => l.iter().any(|n| n == link),
+        }
+    }
+}
+
+/// How `<collision>` meshes are found and turned into convex shapes.
+#[derive(Clone, Debug, Default)]
+pub struct MeshOptions {
+    /// Where `package://` paths are looked up. Default: nowhere (use
+    /// [`PackageResolver::from_env`] for the ROS environment).
+    pub resolver: PackageResolver,
+    /// The directory relative mesh paths are resolved against. Set by
+    /// [`Model::from_urdf_file`] to the URDF's directory when `None`;
+    /// [`Model::from_urdf_str`] fails on a relative path without it.
+    pub base_dir: Option<PathBuf>,
+    /// Which meshes are decomposed. Default: none.
+    pub decompose: Decompose,
+    /// Settings of the decomposition.
+    pub decomposition: DecomposeOptions,
 }
 
 /// What to build from a URDF: the chain's ends, the tool offset, the floor
@@ -300,10 +393,22 @@ pub struct ChainSpec {
     /// Clearance below which two shapes, or a shape and the floor, count as
     /// colliding (m). Zero means touching is allowed.
     pub margin: f64,
+    /// A MoveIt SRDF whose `<disable_collisions>` pairs are never checked.
+    /// Its links must be links of the URDF; those outside the model are
+    /// ignored.
+    pub srdf: Option<Srdf>,
+    /// Values (rad or m) of moving joints off the chain, by joint name; the
+    /// links below them are attached rigidly at these values. A joint not
+    /// listed is held at 0 clamped into its limits (a mimic joint whose
+    /// joint is held follows it).
+    pub fixed_joints: BTreeMap<String, f64>,
+    /// Collision meshes: paths and convex decomposition.
+    pub meshes: MeshOptions,
 }
 
 impl ChainSpec {
-    /// A spec with identity TCP, no floor, no allowed pairs and zero margin.
+    /// A spec with identity TCP, no floor, no allowed pairs, zero margin, no
+    /// SRDF, no fixed joint values and default mesh options.
     pub fn new(base_link: impl Into<String>, tip_link: impl Into<String>) -> Self {
         Self {
             base_link: base_link.into(),
@@ -312,8 +417,36 @@ impl ChainSpec {
             floor_z: None,
             allowed_pairs: Vec::new(),
             margin: 0.0,
+            srdf: None,
+            fixed_joints: BTreeMap::new(),
+            meshes: MeshOptions::default(),
         }
     }
+}
+
+/// A collision mesh of the model: where it came from and what it became.
+#[derive(Clone, Debug)]
+pub struct CollisionMesh {
+    /// The link.
+    pub link: String,
+    /// Index of the `<collision>` element in the link.
+    pub index: usize,
+    /// The path as written in the URDF.
+    pub uri: String,
+    /// The file it resolved to (hash it to detect a changed mesh).
+    pub path: PathBuf,
+    /// The URDF `scale`.
+    pub scale: [f64; 3],
+    /// The body the link moves with.
+    pub body: usize,
+    /// The mesh in the body frame (m), scaled and placed.
+    pub mesh: Arc<TriMesh>,
+    /// Indices into [`Model::shapes`] of its convex pieces (one hull unless
+    /// decomposed).
+    pub shapes: Vec<usize>,
+    /// Vertices of each piece's hull, in the order of `shapes`.
+    pub hull_vertices: Vec<usize>,
+    pub(crate) bvh: Arc<MeshBvh>,
 }
 
 /// The immutable model of a serial chain: joints, limits, fixed transforms
@@ -331,8 +464,13 @@ pub struct Model {
     pub(crate) tcp_offset: Pose,
     pub(crate) tcp: Pose,
     pub(crate) shapes: Vec<Shape>,
+    /// Primitive pairs first, then pairs with a hull.
     pub(crate) self_pairs: Vec<(u16, u16)>,
+    pub(crate) self_prims: usize,
+    /// Primitives first, then hulls.
     pub(crate) floor_shapes: Vec<u16>,
+    pub(crate) floor_prims: usize,
+    pub(crate) meshes: Vec<CollisionMesh>,
     pub(crate) floor_z: Option<f64>,
     pub(crate) margin: f64,
     pub(crate) warnings: Vec<Warning>,
@@ -340,22 +478,38 @@ pub struct Model {
 }
 
 impl Model {
-    /// Loads the chain `spec.base_link → spec.tip_link` from a URDF file.
+    /// Loads the chain `spec.base_link → spec.tip_link` from a URDF file;
+    /// relative mesh paths are resolved against the file's directory unless
+    /// [`MeshOptions::base_dir`] says otherwise.
     pub fn from_urdf_file(path: impl AsRef<Path>, spec: &ChainSpec) -> Result<Model, UrdfError> {
         let path = path.as_ref();
         let text = std::fs::read_to_string(path).map_err(|source| UrdfError::Io {
             path: path.to_owned(),
             source,
         })?;
-        Self::from_urdf_str(&text, spec)
+        let robot =
+            urdf_rs::read_from_string(&text).map_err(|e| UrdfError::Parse(e.to_string()))?;
+        let dir = path.parent().map(|p| {
+            if p.as_os_str().is_empty() {
+                Path::new(".")
+            } else {
+                p
+            }
+        });
+        let base = spec.meshes.base_dir.as_deref().or(dir);
+        build(&robot, spec, base)
     }
 
     /// Loads the chain `spec.base_link → spec.tip_link` from URDF text.
     ///
     /// Fixed joints are folded into constant transforms; links attached to
-    /// the chain through fixed joints (in either direction) move with the
-    /// body they hang from and contribute their collision shapes. Visuals,
-    /// inertials and mesh files are ignored.
+    /// the chain through fixed joints (in either direction), or through
+    /// moving joints off the chain held at fixed values
+    /// ([`ChainSpec::fixed_joints`]), move with the body they hang from and
+    /// contribute their collision shapes. Collision meshes are loaded and
+    /// bounded by their convex hulls (or decomposed, [`MeshOptions`]);
+    /// relative mesh paths need [`MeshOptions::base_dir`]. Visuals and
+    /// inertials are ignored.
     ///
     /// ```
     /// use graspmap_kinematics::{ChainSpec, Model};
@@ -369,7 +523,7 @@ impl Model {
     /// ```
     pub fn from_urdf_str(urdf: &str, spec: &ChainSpec) -> Result<Model, UrdfError> {
         let robot = urdf_rs::read_from_string(urdf).map_err(|e| UrdfError::Parse(e.to_string()))?;
-        build(&robot, spec)
+        build(&robot, spec, spec.meshes.base_dir.as_deref())
     }
 
     /// A fresh per-thread workspace for this model.
@@ -418,9 +572,19 @@ impl Model {
     }
 
     /// The shape pairs checked for self-collision (indices into
-    /// [`Model::shapes`]).
+    /// [`Model::shapes`]): pairs of primitives first, then pairs with a hull.
     pub fn self_collision_pairs(&self) -> &[(u16, u16)] {
         &self.self_pairs
+    }
+
+    /// The shapes checked against the floor (indices into [`Model::shapes`]).
+    pub fn floor_checked_shapes(&self) -> &[u16] {
+        &self.floor_shapes
+    }
+
+    /// Every collision mesh loaded, in link order.
+    pub fn collision_meshes(&self) -> &[CollisionMesh] {
+        &self.meshes
     }
 
     /// The floor height in the base frame (m), if the floor is checked.
@@ -481,9 +645,22 @@ impl Model {
             .copied()
             .filter(|&i| !allowed(link_of(i), "floor"))
             .collect();
-        m.self_pairs = self_pairs;
-        m.floor_shapes = floor_shapes;
+        m.set_pairs(self_pairs, floor_shapes);
         m
+    }
+
+    /// Stores the pairs and floor shapes, primitives first.
+    pub(crate) fn set_pairs(&mut self, mut pairs: Vec<(u16, u16)>, mut floor: Vec<u16>) {
+        let is_hull = |i: u16| self.shapes[i as usize].hull().is_some();
+        pairs.sort_by_key(|&(i, k)| is_hull(i) || is_hull(k));
+        floor.sort_by_key(|&i| is_hull(i));
+        self.self_prims = pairs
+            .iter()
+            .filter(|&&(i, k)| !is_hull(i) && !is_hull(k))
+            .count();
+        self.floor_prims = floor.iter().filter(|&&i| !is_hull(i)).count();
+        self.self_pairs = pairs;
+        self.floor_shapes = floor;
     }
 
     /// An upper bound on the distance from the base frame origin to the TCP
@@ -581,7 +758,7 @@ fn graph(robot: &urdf_rs::Robot) -> Result<Graph<'_>, UrdfError> {
     })
 }
 
-fn build(robot: &urdf_rs::Robot, spec: &ChainSpec) -> Result<Model, UrdfError> {
+fn build(robot: &urdf_rs::Robot, spec: &ChainSpec, base_dir: Option<&Path>) -> Result<Model, UrdfError> {
     let g = graph(robot)?;
     for (name, role) in [(&spec.base_link, "base link"), (&spec.tip_link, "tip link")] {
         if !g.links.contains_key(name.as_str()) {
@@ -711,7 +888,9 @@ fn build(robot: &urdf_rs::Robot, spec: &ChainSpec) -> Result<Model, UrdfError> {
     let tip_link = links.len() - 1;
     let tip_offset = acc;
 
-    // Links attached to chain links through fixed joints, in either direction.
+    // Links attached to chain links through fixed joints (in either
+    // direction) or through moving joints off the chain, held fixed.
+    let branch_values = branch_values(robot, &on_chain, &spec.fixed_joints)?;
     let mut stack: Vec<usize> = (0..links.len()).collect();
     while let Some(li) = stack.pop() {
         let name = links[li].name.clone();
@@ -721,20 +900,31 @@ fn build(robot: &urdf_rs::Robot, spec: &ChainSpec) -> Result<Model, UrdfError> {
                 if on_chain.contains(j.child.link.as_str()) {
                     continue;
                 }
-                if j.joint_type == urdf_rs::JointType::Fixed {
-                    let o = check_pose(&format!("joint `{}`", j.name), &j.origin)?;
-                    on_chain.insert(j.child.link.as_str());
-                    links.push(Link {
-                        name: j.child.link.clone(),
-                        body,
-                        offset: offset.mul(&o),
-                    });
-                    stack.push(links.len() - 1);
-                } else {
-                    warnings.push(Warning::IgnoredBranch {
-                        joint: j.name.clone(),
-                    });
-                }
+                let motion = match j.joint_type {
+                    urdf_rs::JointType::Fixed => Pose::IDENTITY,
+                    urdf_rs::JointType::Floating | urdf_rs::JointType::Planar => {
+                        warnings.push(Warning::IgnoredBranch {
+                            joint: j.name.clone(),
+                        });
+                        continue;
+                    }
+                    _ => {
+                        let value = branch_values[j.name.as_str()];
+                        warnings.push(Warning::FixedBranch {
+                            joint: j.name.clone(),
+                            value,
+                        });
+                        branch_motion(j, value)?
+                    }
+                };
+                let o = check_pose(&format!("joint `{}`", j.name), &j.origin)?;
+                on_chain.insert(j.child.link.as_str());
+                links.push(Link {
+                    name: j.child.link.clone(),
+                    body,
+                    offset: offset.mul(&o).mul(&motion),
+                });
+                stack.push(links.len() - 1);
             }
         }
         // Upwards through a fixed parent joint (only the base body can have
@@ -755,10 +945,19 @@ fn build(robot: &urdf_rs::Robot, spec: &ChainSpec) -> Result<Model, UrdfError> {
     }
 
     // Collision shapes.
+    if let Decompose::Links(names) = &spec.meshes.decompose {
+        for n in names {
+            if !g.links.contains_key(n.as_str()) {
+                return Err(UrdfError::UnknownDecomposeLink(n.clone()));
+            }
+        }
+    }
     let mut shapes = Vec::new();
+    let mut meshes: Vec<CollisionMesh> = Vec::new();
+    // Each file (and scale) is read once, whatever number of elements name it.
+    let mut files: HashMap<(PathBuf, [u64; 3]), Arc<TriMesh>> = HashMap::new();
     for (li, link) in links.iter().enumerate() {
         let ul = g.links[link.name.as_str()];
-        let mut meshes = 0;
         for (ci, c) in ul.collision.iter().enumerate() {
             let element = format!("link `{}` collision {ci}", link.name);
             let local = link.offset.mul(&check_pose(&element, &c.origin)?);
@@ -794,18 +993,84 @@ fn build(robot: &urdf_rs::Robot, spec: &ChainSpec) -> Result<Model, UrdfError> {
                         0.5 * positive("size z", size.0[2])?,
                     ),
                 },
-                urdf_rs::Geometry::Mesh { .. } => {
-                    meshes += 1;
+                urdf_rs::Geometry::Mesh { filename, scale } => {
+                    let scale = scale.map(|s| s.0).unwrap_or([1.0; 3]);
+                    for v in scale {
+                        check_finite(&element, "mesh scale", v)?;
+                        if v == 0.0 {
+                            return Err(bad("mesh scale has a zero component".into()));
+                        }
+                    }
+                    let path = spec
+                        .meshes
+                        .resolver
+                        .resolve(filename, base_dir)
+                        .map_err(|source| UrdfError::MeshNotFound {
+                            link: link.name.clone(),
+                            index: ci,
+                            source,
+                        })?;
+                    let key = (path.clone(), scale.map(f64::to_bits));
+                    let raw = match files.get(&key) {
+                        Some(m) => m.clone(),
+                        None => {
+                            let m = TriMesh::from_file(&path).map_err(|source| {
+                                UrdfError::MeshFile {
+                                    link: link.name.clone(),
+                                    index: ci,
+                                    uri: filename.clone(),
+                                    source,
+                                }
+                            })?;
+                            let m = Arc::new(m.scaled(scale));
+                            files.insert(key, m.clone());
+                            m
+                        }
+                    };
+                    let placed = Arc::new((*raw).clone().transformed(&local));
+                    let hulls = if spec.meshes.decompose.applies_to(&link.name) {
+                        decompose(&placed, &spec.meshes.decomposition)
+                    } else {
+                        vec![ConvexHull::new(&placed.vertices)]
+                    };
+                    let first = shapes.len();
+                    let hull_vertices = hulls.iter().map(|h| h.vertices().len()).collect();
+                    for h in hulls {
+                        shapes.push(Shape::new(
+                            li,
+                            link.body,
+                            Pose::IDENTITY,
+                            Geometry::ConvexHull(Arc::new(h)),
+                        ));
+                    }
+                    meshes.push(CollisionMesh {
+                        link: link.name.clone(),
+                        index: ci,
+                        uri: filename.clone(),
+                        path,
+                        scale,
+                        body: link.body,
+                        bvh: Arc::new(MeshBvh::new(&placed)),
+                        mesh: placed,
+                        shapes: (first..shapes.len()).collect(),
+                        hull_vertices,
+                    });
                     continue;
                 }
             };
             shapes.push(Shape::new(li, link.body, local, geometry));
         }
-        if meshes > 0 && meshes == ul.collision.len() {
-            warnings.push(Warning::MeshOnlyLink {
-                link: link.name.clone(),
-            });
-        }
+    }
+    if shapes.len() > u16::MAX as usize {
+        return Err(UrdfError::BadShape {
+            link: links[shapes[u16::MAX as usize].link].name.clone(),
+            index: 0,
+            what: format!(
+                "the model has {} collision shapes, at most {} are supported",
+                shapes.len(),
+                u16::MAX
+            ),
+        });
     }
 
     // Pairs to check.
@@ -832,6 +1097,24 @@ fn build(robot: &urdf_rs::Robot, spec: &ChainSpec) -> Result<Model, UrdfError> {
             (None, None) => {}
         }
     }
+    if let Some(srdf) = &spec.srdf {
+        for p in &srdf.pairs {
+            for name in [&p.link1, &p.link2] {
+                if !g.links.contains_key(name.as_str()) {
+                    return Err(UrdfError::UnknownSrdfLink {
+                        path: srdf.path.clone(),
+                        line: p.line,
+                        link: name.clone(),
+                    });
+                }
+            }
+            // Links of the URDF outside the model have no shapes to skip.
+            let find = |n: &str| links.iter().position(|l| l.name == n);
+            if let (Some(x), Some(y)) = (find(&p.link1), find(&p.link2)) {
+                allowed_self.insert((x.min(y), x.max(y)));
+            }
+        }
+    }
     let mut self_pairs = Vec::new();
     for i in 0..shapes.len() {
         for k in i + 1..shapes.len() {
@@ -853,12 +1136,16 @@ fn build(robot: &urdf_rs::Robot, spec: &ChainSpec) -> Result<Model, UrdfError> {
     {
         let on_axis = |p: &Vector3<f64>| p.cross(&j0.axis).norm() <= 1e-12;
         for s in shapes.iter_mut().filter(|s| s.body == 1) {
-            if s.box_half.is_none() && on_axis(&s.seg_a) && on_axis(&s.seg_b) {
+            if s.box_half.is_none()
+                && s.hull().is_none()
+                && on_axis(&s.seg_a)
+                && on_axis(&s.seg_b)
+            {
                 s.fixed = Some(j0.origin);
             }
         }
     }
-    let floor_shapes = shapes
+    let floor_shapes: Vec<u16> = shapes
         .iter()
         .enumerate()
         .filter(|(_, s)| s.body != 0 && !floor_allowed.contains(&s.link))
@@ -867,7 +1154,7 @@ fn build(robot: &urdf_rs::Robot, spec: &ChainSpec) -> Result<Model, UrdfError> {
     let tcp_offset = tip_offset.mul(&spec.tcp);
     reach += tip_offset.pos.norm() + spec.tcp.pos.norm();
 
-    Ok(Model {
+    let mut model = Model {
         name: robot.name.clone(),
         joints,
         links,
@@ -876,11 +1163,111 @@ fn build(robot: &urdf_rs::Robot, spec: &ChainSpec) -> Result<Model, UrdfError> {
         tcp_offset,
         tcp: spec.tcp,
         shapes,
-        self_pairs,
-        floor_shapes,
+        self_pairs: Vec::new(),
+        self_prims: 0,
+        floor_shapes: Vec::new(),
+        floor_prims: 0,
+        meshes,
         floor_z: spec.floor_z,
         margin: spec.margin,
         warnings,
         reach,
+    };
+    model.set_pairs(self_pairs, floor_shapes);
+    Ok(model)
+}
+
+/// The value each moving joint off the chain is held at: the caller's, a
+/// mimic joint's from the joint it follows when that one is held too, or
+/// 0 clamped into the limits.
+fn branch_values<'a>(
+    robot: &'a urdf_rs::Robot,
+    on_chain: &HashSet<&str>,
+    given: &BTreeMap<String, f64>,
+) -> Result<HashMap<&'a str, f64>, UrdfError> {
+    let moving = |j: &urdf_rs::Joint| {
+        matches!(
+            j.joint_type,
+            urdf_rs::JointType::Revolute
+                | urdf_rs::JointType::Continuous
+                | urdf_rs::JointType::Prismatic
+        )
+    };
+    // Joints off the chain: child not on it (a chain joint's child is).
+    let off: Vec<&urdf_rs::Joint> = robot
+        .joints
+        .iter()
+        .filter(|j| moving(j) && !on_chain.contains(j.child.link.as_str()))
+        .collect();
+    let limits = |j: &urdf_rs::Joint| {
+        if j.joint_type == urdf_rs::JointType::Continuous {
+            (f64::NEG_INFINITY, f64::INFINITY)
+        } else {
+            (j.limit.lower.min(j.limit.upper), j.limit.upper.max(j.limit.lower))
+        }
+    };
+    for (name, &v) in given {
+        let j = off.iter().find(|j| &j.name == name).ok_or_else(|| UrdfError::FixedJoint {
+            joint: name.clone(),
+            what: if robot.joints.iter().any(|j| &j.name == name) {
+                "is not a moving joint off the chain".into()
+            } else {
+                "is not a joint of the URDF".into()
+            },
+        })?;
+        let (lo, hi) = limits(j);
+        if !(v.is_finite() && v >= lo && v <= hi) {
+            return Err(UrdfError::FixedJoint {
+                joint: name.clone(),
+                what: format!("{v} is outside its limits [{lo}, {hi}]"),
+            });
+        }
+    }
+    let mut out: HashMap<&str, f64> = HashMap::new();
+    for j in &off {
+        if let Some(&v) = given.get(&j.name) {
+            out.insert(j.name.as_str(), v);
+        }
+    }
+    // Mimic joints follow a held joint (chains of mimics resolve in a few
+    // passes); the rest take 0 clamped into their limits.
+    for _ in 0..off.len() {
+        for j in &off {
+            if out.contains_key(j.name.as_str()) {
+                continue;
+            }
+            if let Some(m) = &j.mimic
+                && let Some(&v) = out.get(m.joint.as_str())
+            {
+                let (lo, hi) = limits(j);
+                let value = (m.multiplier.unwrap_or(1.0) * v + m.offset.unwrap_or(0.0)).clamp(lo, hi);
+                out.insert(j.name.as_str(), value);
+            }
+        }
+    }
+    for j in &off {
+        let (lo, hi) = limits(j);
+        out.entry(j.name.as_str()).or_insert(0.0f64.clamp(lo, hi));
+    }
+    Ok(out)
+}
+
+/// The motion of a moving joint held at `value`.
+fn branch_motion(j: &urdf_rs::Joint, value: f64) -> Result<Pose, UrdfError> {
+    let element = format!("joint `{}`", j.name);
+    let ax = j.axis.xyz.0;
+    for v in ax {
+        check_finite(&element, "axis xyz", v)?;
+    }
+    let axis = Vector3::new(ax[0], ax[1], ax[2]);
+    let norm = axis.norm();
+    if norm < 1e-12 {
+        return Err(UrdfError::ZeroAxis(j.name.clone()));
+    }
+    let axis = axis / norm;
+    Ok(if j.joint_type == urdf_rs::JointType::Prismatic {
+        Pose::from_translation(axis * value)
+    } else {
+        Pose::new(axis_angle_matrix(&axis, value), Vector3::zeros())
     })
 }

@@ -7,13 +7,16 @@
 //! the arm [`Model`] and, for mobile robots, the whole-body model with the
 //! base's x, y and yaw joints in front of the arm.
 
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use serde::Deserialize;
 
 use crate::algorithm::{forward_kinematics, link_placement};
-use crate::model::{ChainSpec, JointKind, Model, UrdfError};
+use crate::model::{ChainSpec, Decompose, JointKind, MeshOptions, Model, UrdfError};
+use crate::resolve::PackageResolver;
 use crate::spatial::Pose;
+use crate::srdf::{Srdf, SrdfError};
 
 /// A `robot.toml` or robot directory that cannot be used. Every variant
 /// names the file and the field.
@@ -54,6 +57,9 @@ pub enum RobotError {
         /// What is wrong with it.
         source: UrdfError,
     },
+    /// The SRDF named by `srdf` cannot be read (the error names the file).
+    #[error(transparent)]
+    Srdf(#[from] SrdfError),
 }
 
 /// `xyz` (m) and `rpy` (rad) as in URDF.
@@ -85,6 +91,37 @@ pub struct CollisionConfig {
     /// Clearance below which shapes count as colliding (m). Default 0.
     #[serde(default)]
     pub margin: f64,
+    /// Convex decomposition of collision meshes: `true` for every mesh, or
+    /// a list of link names. Default `false` (one hull per mesh).
+    #[serde(default)]
+    pub decompose: DecomposeSetting,
+}
+
+/// `[collision] decompose = true | false | ["link", ...]`.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(untagged)]
+pub enum DecomposeSetting {
+    /// Every mesh, or none.
+    All(bool),
+    /// The meshes of these links.
+    Links(Vec<String>),
+}
+
+impl Default for DecomposeSetting {
+    fn default() -> Self {
+        DecomposeSetting::All(false)
+    }
+}
+
+impl DecomposeSetting {
+    /// The loader's setting.
+    pub fn to_decompose(&self) -> Decompose {
+        match self {
+            DecomposeSetting::All(false) => Decompose::None,
+            DecomposeSetting::All(true) => Decompose::All,
+            DecomposeSetting::Links(l) => Decompose::Links(l.clone()),
+        }
+    }
 }
 
 /// The `[mobile]` table of a mobile manipulator.
@@ -126,6 +163,18 @@ pub struct RobotConfig {
     /// Collision settings.
     #[serde(default)]
     pub collision: CollisionConfig,
+    /// A MoveIt SRDF, relative to the robot directory: its
+    /// `<disable_collisions>` pairs are never checked.
+    #[serde(default)]
+    pub srdf: Option<PathBuf>,
+    /// Directories (relative to the robot directory) where `package://`
+    /// mesh paths are looked up first (see [`PackageResolver`]).
+    #[serde(default)]
+    pub package_paths: Vec<PathBuf>,
+    /// Values (rad or m) of moving joints off the chain, by joint name (see
+    /// [`ChainSpec::fixed_joints`]).
+    #[serde(default)]
+    pub fixed_joints: BTreeMap<String, f64>,
     /// Present for mobile manipulators.
     #[serde(default)]
     pub mobile: Option<MobileConfig>,
@@ -164,6 +213,8 @@ pub struct Robot {
     pub toml_text: String,
     /// The bytes of the URDF (for hashing).
     pub urdf_text: String,
+    /// The SRDF named by `srdf`, if any (its `path` is the file read).
+    pub srdf: Option<Srdf>,
     /// The arm: base link to tip link with the TCP, floor and allowed pairs.
     pub arm: Model,
     /// The mobile base, when `[mobile]` is present.
@@ -171,18 +222,31 @@ pub struct Robot {
 }
 
 impl Robot {
-    /// Reads `dir/robot.toml` and the URDF it names.
+    /// Reads `dir/robot.toml` and the URDF it names. `package://` mesh paths
+    /// are looked up in the `package_paths` of `robot.toml`, then in this
+    /// process's `ROS_PACKAGE_PATH` and `AMENT_PREFIX_PATH`.
     pub fn from_dir(dir: impl AsRef<Path>) -> Result<Robot, RobotError> {
+        Self::from_dir_with(dir, &PackageResolver::from_env())
+    }
+
+    /// [`Robot::from_dir`] with `resolver`'s search paths after those of
+    /// `robot.toml` (instead of the process environment's).
+    pub fn from_dir_with(dir: impl AsRef<Path>, resolver: &PackageResolver) -> Result<Robot, RobotError> {
         let dir = dir.as_ref().to_path_buf();
         let toml_path = dir.join("robot.toml");
         let toml_text = std::fs::read_to_string(&toml_path).map_err(|source| RobotError::Io {
             path: toml_path.clone(),
             source,
         })?;
-        Self::from_parts(&dir, &toml_path, toml_text)
+        Self::from_parts(&dir, &toml_path, toml_text, resolver)
     }
 
-    fn from_parts(dir: &Path, toml_path: &Path, toml_text: String) -> Result<Robot, RobotError> {
+    fn from_parts(
+        dir: &Path,
+        toml_path: &Path,
+        toml_text: String,
+        resolver: &PackageResolver,
+    ) -> Result<Robot, RobotError> {
         let config: RobotConfig = toml::from_str(&toml_text).map_err(|e| RobotError::Toml {
             path: toml_path.to_owned(),
             message: e.to_string().trim_end().to_owned(),
@@ -224,13 +288,41 @@ impl Robot {
             .iter()
             .map(|[a, b]| (a.clone(), b.clone()))
             .collect();
-        let spec = ChainSpec {
-            base_link: config.base_link.clone(),
-            tip_link: config.tip_link.clone(),
-            tcp: config.tcp.pose(),
-            floor_z: Some(-config.floor_below_base),
-            allowed_pairs: allowed.clone(),
-            margin: config.collision.margin,
+        for (name, v) in &config.fixed_joints {
+            if !v.is_finite() {
+                return Err(field(
+                    &format!("fixed_joints.{name}"),
+                    format!("{v} is not a finite number"),
+                ));
+            }
+        }
+        if let DecomposeSetting::Links(l) = &config.collision.decompose
+            && l.is_empty()
+        {
+            return Err(field(
+                "collision.decompose",
+                "an empty list: name links, or use true or false".into(),
+            ));
+        }
+        let srdf = match &config.srdf {
+            Some(p) => Some(Srdf::from_file(dir.join(p))?),
+            None => None,
+        };
+        let resolver = resolver
+            .clone()
+            .with_package_paths(config.package_paths.iter().map(|p| dir.join(p)));
+        let mut spec = ChainSpec::new(config.base_link.clone(), config.tip_link.clone());
+        spec.tcp = config.tcp.pose();
+        spec.floor_z = Some(-config.floor_below_base);
+        spec.allowed_pairs = allowed.clone();
+        spec.margin = config.collision.margin;
+        spec.srdf = srdf.clone();
+        spec.fixed_joints = config.fixed_joints.clone();
+        spec.meshes = MeshOptions {
+            resolver,
+            base_dir: urdf_path.parent().map(Path::to_owned),
+            decompose: config.collision.decompose.to_decompose(),
+            ..MeshOptions::default()
         };
         let arm = Model::from_urdf_str(&urdf_text, &spec).map_err(urdf_err)?;
         if config.home.len() != arm.dof() {
@@ -256,15 +348,14 @@ impl Robot {
         }
         let mobile = match &config.mobile {
             None => None,
-            Some(m) => Some(mobile_base(
-                m, &config, &urdf_text, allowed, &field, &urdf_err,
-            )?),
+            Some(m) => Some(mobile_base(m, &config, &urdf_text, &spec, &field, &urdf_err)?),
         };
         Ok(Robot {
             dir: dir.to_owned(),
             config,
             toml_text,
             urdf_text,
+            srdf,
             arm,
             mobile,
         })
@@ -280,7 +371,7 @@ fn mobile_base(
     m: &MobileConfig,
     config: &RobotConfig,
     urdf_text: &str,
-    mut allowed: Vec<(String, String)>,
+    arm_spec: &ChainSpec,
     field: &dyn Fn(&str, String) -> RobotError,
     urdf_err: &dyn Fn(UrdfError) -> RobotError,
 ) -> Result<MobileBase, RobotError> {
@@ -293,15 +384,11 @@ fn mobile_base(
             return Err(field(name, "values must be finite numbers".into()));
         }
     }
-    allowed.push((m.base_link.clone(), "floor".into()));
-    let spec = ChainSpec {
-        base_link: m.root_link.clone(),
-        tip_link: config.tip_link.clone(),
-        tcp: config.tcp.pose(),
-        floor_z: Some(0.0),
-        allowed_pairs: allowed,
-        margin: config.collision.margin,
-    };
+    let mut spec = arm_spec.clone();
+    spec.base_link = m.root_link.clone();
+    spec.floor_z = Some(0.0);
+    spec.allowed_pairs
+        .push((m.base_link.clone(), "floor".into()));
     let model = Model::from_urdf_str(urdf_text, &spec).map_err(urdf_err)?;
     // The base must be x, y (prismatic) and yaw (revolute about z).
     let arm_dof = config.home.len();

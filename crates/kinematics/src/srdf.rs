@@ -1,0 +1,162 @@
+//! MoveIt SRDF: the link pairs never checked for collision.
+//!
+//! [`Srdf::from_file`] reads the `<disable_collisions link1= link2=
+//! reason=/>` elements of an SRDF (groups, group states, virtual joints and
+//! the rest are ignored); give the result to
+//! [`ChainSpec::srdf`](crate::ChainSpec::srdf) and every pair is skipped, as
+//! MoveIt does. The loader checks that both links exist in the URDF (links
+//! outside the chain are fine). [`write_srdf`] produces an SRDF holding
+//! given pairs, for a user to review and commit.
+
+use std::path::{Path, PathBuf};
+
+use crate::xml;
+
+/// One `<disable_collisions>` element.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct DisabledPair {
+    /// `link1`.
+    pub link1: String,
+    /// `link2`.
+    pub link2: String,
+    /// `reason` (MoveIt writes `Adjacent`, `Never`, `Default`, `Always`,
+    /// `User`); empty when absent.
+    pub reason: String,
+    /// The line of the element in its file (0 for pairs made in code).
+    pub line: usize,
+}
+
+/// The collision rules of an SRDF.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Srdf {
+    /// The file it was read from (named in errors).
+    pub path: PathBuf,
+    /// The `<robot name>`.
+    pub robot: String,
+    /// Its `<disable_collisions>` pairs, in file order.
+    pub pairs: Vec<DisabledPair>,
+}
+
+/// An SRDF that cannot be read.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum SrdfError {
+    /// The file could not be read.
+    #[error("cannot read SRDF `{path}`: {source}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The I/O error.
+        source: std::io::Error,
+    },
+    /// Not well-formed XML, not a `<robot>`, or a `<disable_collisions>`
+    /// without both links.
+    #[error("SRDF `{path}` line {line}: {message}")]
+    Parse {
+        /// The file.
+        path: PathBuf,
+        /// The line.
+        line: usize,
+        /// What is wrong.
+        message: String,
+    },
+}
+
+impl Srdf {
+    /// Reads an SRDF file.
+    pub fn from_file(path: impl AsRef<Path>) -> Result<Srdf, SrdfError> {
+        let path = path.as_ref();
+        let text = std::fs::read_to_string(path).map_err(|source| SrdfError::Io {
+            path: path.to_owned(),
+            source,
+        })?;
+        Self::parse(&text, path)
+    }
+
+    /// Parses SRDF text; `path` names it in errors.
+    ///
+    /// ```
+    /// use graspmap_kinematics::Srdf;
+    /// let s = Srdf::parse(r#"<robot name="r">
+    ///   <disable_collisions link1="a" link2="b" reason="Adjacent"/>
+    /// </robot>"#, "r.srdf".as_ref()).unwrap();
+    /// assert_eq!((s.pairs[0].link1.as_str(), s.pairs[0].link2.as_str()), ("a", "b"));
+    /// ```
+    pub fn parse(text: &str, path: &Path) -> Result<Srdf, SrdfError> {
+        let err = |line: usize, message: String| SrdfError::Parse {
+            path: path.to_owned(),
+            line,
+            message,
+        };
+        let root = xml::parse(text).map_err(|e| err(e.line, e.message))?;
+        if root.name != "robot" {
+            return Err(err(
+                root.line,
+                format!("root element is `{}`, expected `robot`", root.name),
+            ));
+        }
+        let mut pairs = Vec::new();
+        for e in root.children_named("disable_collisions") {
+            let link = |k: &str| -> Result<String, SrdfError> {
+                match e.attr(k).map(str::trim) {
+                    Some(v) if !v.is_empty() => Ok(v.to_owned()),
+                    _ => Err(err(e.line, format!("<disable_collisions> without `{k}`"))),
+                }
+            };
+            pairs.push(DisabledPair {
+                link1: link("link1")?,
+                link2: link("link2")?,
+                reason: e.attr("reason").unwrap_or("").to_owned(),
+                line: e.line,
+            });
+        }
+        Ok(Srdf {
+            path: path.to_owned(),
+            robot: root.attr("name").unwrap_or("").to_owned(),
+            pairs,
+        })
+    }
+
+    /// The pairs as `(link1, link2)` names.
+    pub fn link_pairs(&self) -> Vec<(String, String)> {
+        self.pairs
+            .iter()
+            .map(|p| (p.link1.clone(), p.link2.clone()))
+            .collect()
+    }
+}
+
+fn escape(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
+}
+
+/// An SRDF for robot `robot` that disables `pairs` (`(link1, link2,
+/// reason)`), with a comment at the top saying where it came from.
+///
+/// ```
+/// use graspmap_kinematics::{Srdf, write_srdf};
+/// let text = write_srdf("r", &[("a".into(), "b".into(), "Always".into())], "made by a test");
+/// let back = Srdf::parse(&text, "r.srdf".as_ref()).unwrap();
+/// assert_eq!(back.pairs[0].reason, "Always");
+/// assert_eq!(back.robot, "r");
+/// ```
+pub fn write_srdf(robot: &str, pairs: &[(String, String, String)], comment: &str) -> String {
+    let mut out = String::from("<?xml version=\"1.0\"?>\n");
+    if !comment.is_empty() {
+        out.push_str(&format!("<!-- {} -->\n", comment.replace("--", "- -")));
+    }
+    out.push_str(&format!("<robot name=\"{}\">\n", escape(robot)));
+    for (a, b, reason) in pairs {
+        out.push_str(&format!(
+            "  <disable_collisions link1=\"{}\" link2=\"{}\" reason=\"{}\"/>\n",
+            escape(a),
+            escape(b),
+            escape(reason)
+        ));
+    }
+    out.push_str("</robot>\n");
+    out
+}
