@@ -86,22 +86,28 @@ fn each_bad_urdf_has_its_own_error() {
 }
 
 #[test]
-fn mesh_only_links_and_side_branches_warn() {
-    let text = chain3(&format!(
+fn side_branches_are_held_fixed_and_unfound_meshes_are_errors() {
+    let finger = format!(
+        r#"<link name="finger"><collision><geometry><sphere radius="0.01"/></geometry></collision></link>
+        <joint name="jf" type="prismatic"><parent link="c"/><child link="finger"/><axis xyz="1 0 0"/>{LIMIT}</joint>"#
+    );
+    let m = load(&chain3(&finger)).unwrap();
+    assert!(m.warnings().contains(&Warning::FixedBranch {
+        joint: "jf".into(),
+        value: 0.0
+    }));
+    assert_eq!(m.shapes().len(), 1, "the finger keeps its sphere");
+    // A mesh that is nowhere: an error naming the link and the path.
+    let text = chain3(
         r#"<link name="m"><collision><geometry><mesh filename="package://x/m.stl"/></geometry></collision></link>
-        <joint name="jm" type="fixed"><parent link="c"/><child link="m"/></joint>
-        <link name="finger"/><joint name="jf" type="prismatic"><parent link="c"/><child link="finger"/><axis xyz="1 0 0"/>{LIMIT}</joint>"#
-    ));
-    let m = load(&text).unwrap();
-    assert!(
-        m.warnings()
-            .contains(&Warning::MeshOnlyLink { link: "m".into() })
+        <joint name="jm" type="fixed"><parent link="c"/><child link="m"/></joint>"#,
     );
+    let err = load(&text).unwrap_err();
     assert!(
-        m.warnings()
-            .contains(&Warning::IgnoredBranch { joint: "jf".into() })
+        matches!(&err, UrdfError::MeshNotFound { link, .. } if link == "m"),
+        "{err:?}"
     );
-    assert!(m.shapes().is_empty());
+    assert!(err.to_string().contains("package://x/m.stl"), "{err}");
 }
 
 /// Writes a robot directory with `robot.toml` text and the UR5 URDF.
