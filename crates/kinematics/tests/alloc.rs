@@ -1,5 +1,6 @@
 //! The hot path allocates nothing: a counting global allocator watches FK,
-//! the Jacobian, manipulability with its gradient, and full RMRC solves.
+//! the Jacobian, manipulability with its gradient, and full RMRC solves
+//! (with the floor and self-collision checks of capsules and of hulls).
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
@@ -37,7 +38,7 @@ fn allocations_in(f: impl FnOnce()) -> usize {
 
 #[test]
 fn hot_path_allocates_nothing() {
-    for name in ["ur5", "panda"] {
+    for name in ["ur5", "panda", "ur5-ros"] {
         let r = robot(name);
         let model = &r.arm;
         let mut data = model.new_data();

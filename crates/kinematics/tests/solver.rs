@@ -258,7 +258,7 @@ fn no_free_solution(
 #[test]
 fn floor_check_at_the_tcp_claims_only_what_the_full_check_sees() {
     use graspmap_kinematics::check_floor_at_tcp;
-    for name in ["ur5", "panda"] {
+    for name in ["ur5", "panda", "ur5-ros"] {
         let r = robot(name);
         let model = &r.arm;
         let mut data = model.new_data();
@@ -307,7 +307,7 @@ fn floor_check_at_the_tcp_claims_only_what_the_full_check_sees() {
 #[test]
 fn self_check_at_the_tcp_claims_only_what_the_full_check_sees() {
     use graspmap_kinematics::{Pose, check_self_at_tcp};
-    for name in ["ur5", "panda"] {
+    for name in ["ur5", "panda", "ur5-ros"] {
         let r = robot(name);
         let model = &r.arm;
         let mut data = model.new_data();

@@ -6,6 +6,7 @@ mod common;
 mod fk;
 mod jacobian;
 mod loading;
+mod meshes;
 mod reach;
 mod solver;
 
