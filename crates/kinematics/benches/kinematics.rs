@@ -1,8 +1,12 @@
-//! FK, Jacobian, one RMRC step and full RMRC solves for UR5 and Panda, with
-//! the `k` crate's FK and Jacobian on the same URDF as a peer.
+//! FK, Jacobian, one RMRC step, full RMRC solves and the collision check of
+//! one configuration for the UR5 (capsules), the Panda and the vendor UR5
+//! (`robots/ur5-ros`, convex hulls of its meshes), with the `k` crate's FK
+//! and Jacobian on the same URDF as a peer. At the end it prints the CPU and
+//! the ratios of the vendor UR5's figures to the capsule UR5's, measured in
+//! the same run.
 //!
-//! `cargo bench -p graspmap-kinematics --bench kinematics`; point at another
-//! robot directory with `GRASPMAP_BENCH_ROBOTS=dir1,dir2`.
+//! `cargo bench -p graspmap-kinematics --bench kinematics`; point at other
+//! robot directories with `GRASPMAP_BENCH_ROBOTS=dir1,dir2`.
 
 use std::hint::black_box;
 use std::path::PathBuf;
@@ -10,13 +14,13 @@ use std::path::PathBuf;
 use criterion::{Criterion, criterion_group, criterion_main};
 use graspmap_kinematics::sample::{SplitMix64, random_configuration};
 use graspmap_kinematics::{
-    Contact, RmrcOptions, Robot, check_collisions, forward_kinematics, jacobian, rmrc,
+    Contact, Data, RmrcOptions, Robot, check_collisions, forward_kinematics, jacobian, rmrc,
 };
 
 fn robot_dirs() -> Vec<PathBuf> {
     match std::env::var("GRASPMAP_BENCH_ROBOTS") {
         Ok(list) => list.split(',').map(PathBuf::from).collect(),
-        Err(_) => ["ur5", "panda"]
+        Err(_) => ["ur5", "panda", "ur5-ros"]
             .iter()
             .map(|n| {
                 PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -27,7 +31,37 @@ fn robot_dirs() -> Vec<PathBuf> {
     }
 }
 
+fn cpu() -> String {
+    std::fs::read_to_string("/proc/cpuinfo")
+        .ok()
+        .and_then(|t| {
+            t.lines()
+                .find(|l| l.starts_with("model name"))
+                .map(|l| l.split(':').nth(1).unwrap_or("").trim().to_owned())
+        })
+        .unwrap_or_else(|| "unknown CPU".into())
+}
+
+/// The mean time (ns) of `f` over `n` calls, best of 5 rounds.
+fn time_ns(n: usize, mut f: impl FnMut(usize)) -> f64 {
+    (0..5)
+        .map(|_| {
+            let start = std::time::Instant::now();
+            for i in 0..n {
+                f(i);
+            }
+            start.elapsed().as_secs_f64() * 1e9 / n as f64
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// Figures of one robot for the summary: (name, check of a random
+/// configuration, check of a free configuration, median solve) in ns.
+type Summary = (String, f64, f64, f64);
+
 fn bench(c: &mut Criterion) {
+    println!("CPU: {}", cpu());
+    let mut summary: Vec<Summary> = Vec::new();
     for dir in robot_dirs() {
         let robot = Robot::from_dir(&dir).expect("robot directory");
         let name = robot.config.name.clone();
@@ -38,7 +72,42 @@ fn bench(c: &mut Criterion) {
             .map(|_| random_configuration(model, &mut rng, 1.0))
             .collect();
 
+        // The collision check of one configuration (floor, then self), the
+        // body frames computed ahead: over the seeded configurations, and
+        // over the collision-free ones (every pair checked).
+        let frames: Vec<Data> = qs
+            .iter()
+            .map(|q| {
+                forward_kinematics(model, &mut data, q);
+                data.clone()
+            })
+            .collect();
+        let free: Vec<Data> = frames
+            .iter()
+            .filter(|d| check_collisions(model, d) == Contact::Free)
+            .cloned()
+            .collect();
+        assert!(!free.is_empty());
         let mut i = 0;
+        c.bench_function(&format!("collision/{name}"), |b| {
+            b.iter(|| {
+                i = (i + 1) & 255;
+                black_box(check_collisions(model, black_box(&frames[i])))
+            })
+        });
+        c.bench_function(&format!("collision_free/{name}"), |b| {
+            b.iter(|| {
+                i = (i + 1) % free.len();
+                black_box(check_collisions(model, black_box(&free[i])))
+            })
+        });
+        let check_ns = time_ns(20_000, |k| {
+            black_box(check_collisions(model, black_box(&frames[k & 255])));
+        });
+        let free_ns = time_ns(20_000, |k| {
+            black_box(check_collisions(model, black_box(&free[k % free.len()])));
+        });
+
         c.bench_function(&format!("fk/{name}"), |b| {
             b.iter(|| {
                 i = (i + 1) & 255;
@@ -117,6 +186,7 @@ fn bench(c: &mut Criterion) {
         let at = |q: f64| per_target[((per_target.len() - 1) as f64 * q).round() as usize];
         let mut steps: Vec<u32> = per_target.iter().map(|t| t.1).collect();
         steps.sort_unstable();
+        summary.push((name.clone(), check_ns, free_ns, at(0.5).0 * 1e3));
         println!(
             "rmrc_solve/{name}: {} targets; solve time per target median {:.2} µs, p90 {:.2} µs, max {:.2} µs; iterations median {}; {} used the recovery",
             per_target.len(),
@@ -168,6 +238,21 @@ fn bench(c: &mut Criterion) {
                 black_box(k::jacobian(&serial)[(0, 0)])
             })
         });
+    }
+    println!("CPU: {}", cpu());
+    println!("| robot | collision check, random q | collision check, free q | RMRC solve, median target |");
+    println!("|---|---|---|---|");
+    for (name, check, free, solve) in &summary {
+        println!("| {name} | {check:.0} ns | {free:.0} ns | {:.2} µs |", solve / 1e3);
+    }
+    let find = |n: &str| summary.iter().find(|s| s.0 == n);
+    if let (Some(caps), Some(mesh)) = (find("ur5"), find("ur5-ros")) {
+        println!(
+            "ur5-ros / ur5: collision check {:.2}x (random q), {:.2}x (free q); RMRC solve {:.2}x",
+            mesh.1 / caps.1,
+            mesh.2 / caps.2,
+            mesh.3 / caps.3
+        );
     }
 }
 

@@ -87,7 +87,8 @@ pub struct Shape {
     pub local: Pose,
     /// The primitive.
     pub geometry: Geometry,
-    // Bounding capsule in the body frame: segment a..b, radius.
+    // Bounding capsule in the body frame: segment a..b, radius (for a hull,
+    // its capsule: the broad phase after the sphere).
     pub(crate) seg_a: Vector3<f64>,
     pub(crate) seg_b: Vector3<f64>,
     pub(crate) radius: f64,
@@ -123,13 +124,14 @@ impl Shape {
         let (axis, half, radius) = match &geometry {
             Geometry::ConvexHull(h) => {
                 let c = h.center();
+                let (ca, cb, cr) = h.capsule();
                 return Self {
                     link,
                     body,
                     local,
-                    seg_a: local.transform_point(&c),
-                    seg_b: local.transform_point(&c),
-                    radius: h.radius(),
+                    seg_a: local.transform_point(&ca),
+                    seg_b: local.transform_point(&cb),
+                    radius: cr,
                     box_half: None,
                     center: local.transform_point(&c),
                     bound: h.radius(),
@@ -235,8 +237,8 @@ pub enum Contact {
 /// Checks the shapes against the floor, from the body frames of the last
 /// forward kinematics call. Returns the first shape below
 /// `floor_z + margin`, if any. A hull is below when its lowest vertex is
-/// (after a bounding-sphere test that clears most hulls without looking at
-/// a vertex).
+/// (after a test of its bounding capsule that clears most hulls without
+/// looking at a vertex).
 #[inline]
 pub fn check_floor(model: &Model, data: &Data) -> Contact {
     let Some(fz) = model.floor_z else {
@@ -253,7 +255,9 @@ pub fn check_floor(model: &Model, data: &Data) -> Contact {
     for &i in hulls {
         let s = &model.shapes[i as usize];
         let body = &data.bodies[s.body];
-        if body.transform_point(&s.center).z - s.bound >= limit {
+        let za = body.transform_point(&s.seg_a).z;
+        let zb = body.transform_point(&s.seg_b).z;
+        if za.min(zb) - s.radius >= limit {
             continue;
         }
         if s.lowest_z(body) < limit {
@@ -676,11 +680,24 @@ fn spheres_within(a: &Shape, pa: &Pose, b: &Shape, pb: &Pose, margin: f64) -> bo
             < reach * reach
 }
 
+/// Whether the bounding capsules of two shapes come within `margin`.
+#[inline]
+fn capsules_within(a: &Shape, pa: &Pose, b: &Shape, pb: &Pose, margin: f64) -> bool {
+    let r = a.radius + b.radius + margin;
+    r > 0.0
+        && segment_distance_squared(
+            &pa.transform_point(&a.seg_a),
+            &pa.transform_point(&a.seg_b),
+            &pb.transform_point(&b.seg_a),
+            &pb.transform_point(&b.seg_b),
+        ) < r * r
+}
+
 /// A pair with a hull at a configuration: conservative, a contact unless
 /// GJK's lower bound clears `margin` (at least [`HULL_SLACK`]).
 fn hull_pair_within(a: &Shape, pa: &Pose, b: &Shape, pb: &Pose, margin: f64) -> bool {
     let m = margin.max(0.0) + HULL_SLACK;
-    if !spheres_within(a, pa, b, pb, m) {
+    if !spheres_within(a, pa, b, pb, m) || !capsules_within(a, pa, b, pb, m) {
         return false;
     }
     let (ca, ra) = core_of(a);
@@ -693,7 +710,7 @@ fn hull_pair_within(a: &Shape, pa: &Pose, b: &Shape, pb: &Pose, margin: f64) -> 
 /// to `moved` (m) relative to each other (see [`check_self_at_tcp`]).
 fn hulls_surely_within(a: &Shape, pa: &Pose, b: &Shape, pb: &Pose, margin: f64, moved: f64) -> bool {
     let m = margin - moved;
-    if !spheres_within(a, pa, b, pb, m) {
+    if !spheres_within(a, pa, b, pb, m) || !capsules_within(a, pa, b, pb, m) {
         return false;
     }
     let (ca, ra) = core_of(a);
@@ -756,8 +773,21 @@ pub(crate) fn shape_support_distance(
     (b.upper - r).max(0.0)
 }
 
-/// Two primitives, as [`check_self`] tests them.
-pub(crate) fn primitives_collide(a: &Shape, pa: &Pose, b: &Shape, pb: &Pose, margin: f64) -> bool {
+/// Whether two shapes, their bodies at `pa` and `pb` (in one frame), are in
+/// contact as [`check_self`] tests a pair: closer than `margin` (m), by the
+/// specialised primitive tests for two primitives and by GJK after the
+/// bounding spheres for a pair with a hull (where shapes closer than
+/// [`HULL_SLACK`] count as touching). Conservative: never free where the
+/// shapes are within the margin.
+///
+/// ```
+/// use graspmap_kinematics::{collision::shapes_within, Geometry, Pose, Shape};
+/// let a = Shape::new_detached(Geometry::Sphere { radius: 0.1 }, Pose::IDENTITY);
+/// let b = Shape::new_detached(Geometry::Sphere { radius: 0.1 }, Pose::from_xyz_rpy([0.25, 0.0, 0.0], [0.0; 3]));
+/// assert!(!shapes_within(&a, &Pose::IDENTITY, &b, &Pose::IDENTITY, 0.0));
+/// assert!(shapes_within(&a, &Pose::IDENTITY, &b, &Pose::IDENTITY, 0.06));
+/// ```
+pub fn shapes_within(a: &Shape, pa: &Pose, b: &Shape, pb: &Pose, margin: f64) -> bool {
     if a.hull().is_some() || b.hull().is_some() {
         hull_pair_within(a, pa, b, pb, margin)
     } else {
@@ -879,6 +909,13 @@ pub fn check_obstacles(
             }
             let to_box = inv.mul(&data.bodies[s.body]);
             if let Some(h) = s.hull() {
+                // The bounding capsule first.
+                let p = to_box.transform_point(&s.seg_a);
+                let q = to_box.transform_point(&s.seg_b);
+                let r = s.radius + margin.max(0.0) + HULL_SLACK;
+                if segment_box_distance_squared(&p, &q, &ob.half) >= r * r {
+                    continue;
+                }
                 if hull_box_within(h, &to_box, &ob.half, margin) {
                     return Some((i, k));
                 }

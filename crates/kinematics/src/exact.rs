@@ -446,7 +446,7 @@ pub fn check_self_exact(model: &Model, data: &Data) -> Contact {
                 }
                 primitive_mesh_within(a, pa, &model.meshes[y], pb, model.margin)
             }
-            (None, None) => crate::collision::primitives_collide(a, pa, b, pb, model.margin),
+            (None, None) => crate::collision::shapes_within(a, pa, b, pb, model.margin),
         };
         if hit {
             return Contact::SelfCollision { a: i, b: k };

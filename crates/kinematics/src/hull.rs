@@ -39,6 +39,8 @@ pub struct ConvexHull {
     radius: f64,
     /// A point deep inside and its depth (see [`ConvexHull::inner`]).
     inner: (Vector3<f64>, f64),
+    /// A capsule containing the hull: segment ends and radius.
+    capsule: (Vector3<f64>, Vector3<f64>, f64),
 }
 
 /// Below this many vertices the support scans them all.
@@ -116,7 +118,9 @@ impl ConvexHull {
             center,
             radius,
             inner: (center, f64::NEG_INFINITY),
+            capsule: (center, center, radius),
         };
+        hull.capsule = bounding_capsule(&hull.vertices, center, radius);
         let mean = hull.vertices.iter().sum::<Vector3<f64>>() / n as f64;
         hull.inner = [center, mean]
             .iter()
@@ -160,6 +164,13 @@ impl ConvexHull {
     /// Radius of that sphere (m).
     pub fn radius(&self) -> f64 {
         self.radius
+    }
+
+    /// A capsule that contains the hull: the ends of its segment (along the
+    /// principal axis of the vertices) and its radius (m). The broad phase
+    /// of the checks, tighter than the sphere for a long link.
+    pub fn capsule(&self) -> (Vector3<f64>, Vector3<f64>, f64) {
+        self.capsule
     }
 
     /// A point inside the hull and its depth (m, the distance to the
@@ -241,6 +252,56 @@ impl ConvexHull {
         let pts: Vec<Vector3<f64>> = self.vertices.iter().map(f).collect();
         ConvexHull::new(&pts)
     }
+}
+
+/// A capsule around `vs` along their principal axis; the bounding sphere
+/// (`center`, `radius`) when the capsule would be no thinner.
+fn bounding_capsule(
+    vs: &[Vector3<f64>],
+    center: Vector3<f64>,
+    radius: f64,
+) -> (Vector3<f64>, Vector3<f64>, f64) {
+    let sphere = (center, center, radius);
+    if vs.len() < 2 {
+        return sphere;
+    }
+    let mean = vs.iter().sum::<Vector3<f64>>() / vs.len() as f64;
+    let mut cov = nalgebra::Matrix3::zeros();
+    for v in vs {
+        let r = v - mean;
+        cov += r * r.transpose();
+    }
+    let eig = nalgebra::SymmetricEigen::new(cov);
+    let axis: Vector3<f64> = eig.eigenvectors.column(eig.eigenvalues.imax()).into_owned();
+    if !axis.iter().all(|x| x.is_finite()) || axis.norm() < 0.5 {
+        return sphere;
+    }
+    let axis = axis.normalize();
+    // Radius: the farthest vertex from the axis line (a hair more, for the
+    // rounding of the square roots below).
+    let rho = |v: &Vector3<f64>| {
+        let r = v - mean;
+        (r - axis * r.dot(&axis)).norm()
+    };
+    let r = vs.iter().map(rho).fold(0.0, f64::max) * (1.0 + 1e-12) + 1e-12;
+    // Segment ends: the tightest that still hold every vertex.
+    let (mut t0, mut t1) = (f64::INFINITY, f64::NEG_INFINITY);
+    for v in vs {
+        let t = (v - mean).dot(&axis);
+        let s = (r * r - rho(v).powi(2)).max(0.0).sqrt();
+        t0 = t0.min(t + s);
+        t1 = t1.max(t - s);
+    }
+    let (t0, t1) = if t0 > t1 {
+        let m = 0.5 * (t0 + t1);
+        (m, m)
+    } else {
+        (t0, t1)
+    };
+    if r >= radius {
+        return sphere;
+    }
+    (mean + axis * t0, mean + axis * t1, r)
 }
 
 #[inline]
@@ -629,6 +690,28 @@ mod tests {
                 let d = Vector3::new(r.uniform(-1.0, 1.0), r.uniform(-1.0, 1.0), r.uniform(-1.0, 1.0));
                 let best = pts.iter().map(|p| p.dot(&d)).fold(f64::NEG_INFINITY, f64::max);
                 assert!((h.support(&d).dot(&d) - best).abs() < 1e-12);
+            }
+        }
+    }
+
+    #[test]
+    fn the_bounding_capsule_holds_every_vertex() {
+        for seed in 0..10 {
+            let mut pts = cloud(seed, 300);
+            for p in &mut pts {
+                p.x *= 3.0; // long along x
+            }
+            let h = ConvexHull::new(&pts);
+            let (a, b, r) = h.capsule();
+            assert!(r < h.radius() * 0.5, "a long cloud gets a thin capsule");
+            for v in h.vertices() {
+                let ab = b - a;
+                let t = if ab.norm_squared() > 0.0 {
+                    ((v - a).dot(&ab) / ab.norm_squared()).clamp(0.0, 1.0)
+                } else {
+                    0.0
+                };
+                assert!((v - (a + ab * t)).norm() <= r + 1e-12);
             }
         }
     }

@@ -13,7 +13,7 @@
 use std::collections::BTreeSet;
 
 use crate::algorithm::forward_kinematics;
-use crate::collision::primitives_collide;
+use crate::collision::shapes_within;
 use crate::model::Model;
 use crate::sample::{SplitMix64, random_configuration};
 
@@ -58,7 +58,7 @@ pub fn always_in_contact(model: &Model, samples: usize, seed: u64) -> Vec<(Strin
                 continue;
             }
             let (a, b) = (&model.shapes[i as usize], &model.shapes[k as usize]);
-            if primitives_collide(a, &data.bodies[a.body], b, &data.bodies[b.body], model.margin) {
+            if shapes_within(a, &data.bodies[a.body], b, &data.bodies[b.body], model.margin) {
                 touching.insert(kk);
             }
         }
