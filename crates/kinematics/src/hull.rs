@@ -30,9 +30,13 @@ pub struct ConvexHull {
     /// `adj[adj_start[i]..adj_start[i + 1]]`.
     adj_start: Vec<u32>,
     adj: Vec<u32>,
-    /// Support vertex of each octant diagonal, the start of a climb
-    /// (index: bit 0 x > 0, bit 1 y > 0, bit 2 z > 0).
-    start: [u32; 8],
+    /// The neighbours' positions in the order of `adj`, so that a climb step
+    /// reads one run of memory.
+    adj_pos: Vec<Vector3<f64>>,
+    /// Support vertex of each of the 27 directions `(sx, sy, sz)` with
+    /// `s ∈ {-1, 0, 1}`, the start of a climb (index `9 (sx+1) + 3 (sy+1) +
+    /// (sz+1)`; the zero direction unused).
+    start: [u32; 27],
     /// Whether the support climbs the adjacency (false: it scans).
     climb: bool,
     center: Vector3<f64>,
@@ -101,6 +105,7 @@ impl ConvexHull {
             adj_start[i + 1] += adj_start[i];
         }
         let adj: Vec<u32> = pairs.iter().map(|&(_, b)| b).collect();
+        let adj_pos: Vec<Vector3<f64>> = adj.iter().map(|&b| vertices[b as usize]).collect();
         let (vlo, vhi) = bounds(&vertices);
         let center = (vlo + vhi) * 0.5;
         let radius = vertices
@@ -113,7 +118,8 @@ impl ConvexHull {
             planes,
             adj_start,
             adj,
-            start: [0; 8],
+            adj_pos,
+            start: [0; 27],
             climb: climb && n >= SCAN_BELOW,
             center,
             radius,
@@ -129,9 +135,9 @@ impl ConvexHull {
             .expect("two candidates");
         for (o, s) in hull.start.iter_mut().enumerate() {
             let d = Vector3::new(
-                if o & 1 != 0 { 1.0 } else { -1.0 },
-                if o & 2 != 0 { 1.0 } else { -1.0 },
-                if o & 4 != 0 { 1.0 } else { -1.0 },
+                (o / 9) as f64 - 1.0,
+                (o / 3 % 3) as f64 - 1.0,
+                (o % 3) as f64 - 1.0,
             );
             *s = scan(&hull.vertices, &d) as u32;
         }
@@ -191,8 +197,19 @@ impl ConvexHull {
         if !self.climb {
             return scan(&self.vertices, d);
         }
-        let o = (d.x > 0.0) as usize | ((d.y > 0.0) as usize) << 1 | ((d.z > 0.0) as usize) << 2;
-        let mut cur = self.start[o] as usize;
+        // The start: the nearest of the 26 directions, each component
+        // rounded to -1, 0 or 1 against 0.4 of the largest.
+        let m = d.x.abs().max(d.y.abs()).max(d.z.abs()) * 0.4;
+        let class = |x: f64| -> usize {
+            if x > m {
+                2
+            } else if x < -m {
+                0
+            } else {
+                1
+            }
+        };
+        let mut cur = self.start[9 * class(d.x) + 3 * class(d.y) + class(d.z)] as usize;
         let mut best = self.vertices[cur].dot(d);
         loop {
             let mut next = cur;
@@ -200,11 +217,11 @@ impl ConvexHull {
                 self.adj_start[cur] as usize,
                 self.adj_start[cur + 1] as usize,
             );
-            for &k in &self.adj[s..e] {
-                let v = self.vertices[k as usize].dot(d);
+            for (k, p) in self.adj_pos[s..e].iter().enumerate() {
+                let v = p.dot(d);
                 if v > best {
                     best = v;
-                    next = k as usize;
+                    next = self.adj[s + k] as usize;
                 }
             }
             if next == cur {

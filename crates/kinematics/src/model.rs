@@ -1145,10 +1145,21 @@ fn build(robot: &urdf_rs::Robot, spec: &ChainSpec, base_dir: Option<&Path>) -> R
             }
         }
     }
+    // A shape of the first body turning about a vertical axis keeps its
+    // height at every q: one that clears the floor at q = 0 always does.
+    let never_low = |s: &Shape| -> bool {
+        let (Some(j0), Some(fz)) = (joints.first(), spec.floor_z) else {
+            return false;
+        };
+        s.body == 1
+            && j0.kind.is_rotational()
+            && (j0.origin.rot * j0.axis).xy().norm() <= 1e-12
+            && s.lowest_z(&j0.origin) >= fz + spec.margin
+    };
     let floor_shapes: Vec<u16> = shapes
         .iter()
         .enumerate()
-        .filter(|(_, s)| s.body != 0 && !floor_allowed.contains(&s.link))
+        .filter(|(_, s)| s.body != 0 && !floor_allowed.contains(&s.link) && !never_low(s))
         .map(|(i, _)| i as u16)
         .collect();
     let tcp_offset = tip_offset.mul(&spec.tcp);
