@@ -68,8 +68,7 @@ fn bench(c: &mut Criterion) {
         b.iter(|| {
             i = (i + 1) % meshes.len();
             black_box(
-                ConvexPolyhedron::from_convex_hull(black_box(&meshes[i]))
-                    .map(|p| p.points().len()),
+                ConvexPolyhedron::from_convex_hull(black_box(&meshes[i])).map(|p| p.points().len()),
             )
         })
     });
@@ -83,7 +82,12 @@ fn bench(c: &mut Criterion) {
         forward_kinematics(model, &mut data, &q);
         for &(a, b) in model.self_collision_pairs() {
             let (sa, sb) = (&model.shapes()[a as usize], &model.shapes()[b as usize]);
-            cases.push((a as usize, *data.body(sa.body), b as usize, *data.body(sb.body)));
+            cases.push((
+                a as usize,
+                *data.body(sa.body),
+                b as usize,
+                *data.body(sb.body),
+            ));
         }
     }
     // Shape index -> mesh index (one hull per mesh here).
@@ -111,7 +115,10 @@ fn bench(c: &mut Criterion) {
             agree += 1;
         } else {
             // Only within the touching slack.
-            assert!(d_ours < 1e-6, "contact {ours} against parry's {theirs} at {d_ours} m");
+            assert!(
+                d_ours < 1e-6,
+                "contact {ours} against parry's {theirs} at {d_ours} m"
+            );
             close += 1;
         }
     }

@@ -240,10 +240,15 @@ fn bench(c: &mut Criterion) {
         });
     }
     println!("CPU: {}", cpu());
-    println!("| robot | collision check, random q | collision check, free q | RMRC solve, median target |");
+    println!(
+        "| robot | collision check, random q | collision check, free q | RMRC solve, median target |"
+    );
     println!("|---|---|---|---|");
     for (name, check, free, solve) in &summary {
-        println!("| {name} | {check:.0} ns | {free:.0} ns | {:.2} µs |", solve / 1e3);
+        println!(
+            "| {name} | {check:.0} ns | {free:.0} ns | {:.2} µs |",
+            solve / 1e3
+        );
     }
     let find = |n: &str| summary.iter().find(|s| s.0 == n);
     if let (Some(caps), Some(mesh)) = (find("ur5"), find("ur5-ros")) {

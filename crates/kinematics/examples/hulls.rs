@@ -11,8 +11,8 @@
 use std::path::PathBuf;
 use std::time::Instant;
 
-use graspmap_kinematics::sample::{SplitMix64, random_configuration};
 use graspmap_kinematics::exact::meshes_within;
+use graspmap_kinematics::sample::{SplitMix64, random_configuration};
 use graspmap_kinematics::{
     Contact, Robot, check_floor, check_floor_exact, check_self, check_self_exact,
     forward_kinematics, shape_distance,
@@ -20,9 +20,10 @@ use graspmap_kinematics::{
 
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    let dir = args.first().map(PathBuf::from).unwrap_or_else(|| {
-        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../robots/ur5-ros")
-    });
+    let dir = args
+        .first()
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../robots/ur5-ros"));
     let samples: usize = args.get(1).map_or(20_000, |s| s.parse().expect("samples"));
     let seed: u64 = args.get(2).map_or(1, |s| s.parse().expect("seed"));
     let cpu = std::fs::read_to_string("/proc/cpuinfo")
@@ -36,7 +37,11 @@ fn main() {
     println!("CPU: {cpu}");
     let start = Instant::now();
     let robot = Robot::from_dir(&dir).unwrap_or_else(|e| panic!("{}: {e}", dir.display()));
-    println!("{}: loaded in {:.1} ms", dir.display(), start.elapsed().as_secs_f64() * 1e3);
+    println!(
+        "{}: loaded in {:.1} ms",
+        dir.display(),
+        start.elapsed().as_secs_f64() * 1e3
+    );
     let model = &robot.arm;
     for w in model.warnings() {
         println!("warning: {w}");
@@ -102,7 +107,12 @@ fn main() {
                 })
             });
             let mesh = meshes_within(a, pa, b, pb, model.margin());
-            assert!(hull || !mesh, "{} - {}: mesh contact without hull contact", a.link, b.link);
+            assert!(
+                hull || !mesh,
+                "{} - {}: mesh contact without hull contact",
+                a.link,
+                b.link
+            );
             per_pair[n].0 += hull as usize;
             per_pair[n].1 += mesh as usize;
         }

@@ -1,4 +1,11 @@
-//! Collision checks along a path: the floor plane and self-collision.
+//! Collision checks along a path: the floor plane and self-collision, for
+//! URDF primitives and for the convex hulls of collision meshes.
+//!
+//! Entry points: [`check_floor`], [`check_self`] and [`check_collisions`]
+//! at a configuration; [`check_floor_at_tcp`] and [`check_self_at_tcp`] for
+//! a TCP pose before any solve; [`check_obstacles`] against boxes of the
+//! scene; [`shapes_within`] and [`shape_distance`] for one pair. The exact
+//! checks of the meshes themselves are in [`exact`](crate::exact).
 //!
 //! # Design: specialised primitives, not a general library
 //! The sweep checks every waypoint of every RMRC path, millions of times per
@@ -21,10 +28,46 @@
 //!   by a little. Model links with capsules (the URDF `<capsule>` element,
 //!   read by urdf-rs) where that matters; the shipped robots do.
 //!
-//! Mesh geometry is not supported (the loader warns and the link gets no
-//! shape). Links on the same body or on adjacent bodies are never checked
-//! against each other; more pairs can be allowed in the
-//! [`ChainSpec`](crate::ChainSpec).
+//! # Meshes: convex hulls
+//! A `<collision>` mesh becomes the convex hull of its vertices
+//! ([`Geometry::ConvexHull`], built once at load time and shared behind an
+//! `Arc`, so cloning a [`Model`] copies no vertex). A hull contains its
+//! mesh, so a configuration free for the hulls is free for the meshes: the
+//! checks stay conservative. A concave link (a gripper with open fingers)
+//! can be split into convex pieces first ([`decompose`](crate::decompose)).
+//!
+//! * **floor**: the hull's lowest vertex, after a test of its bounding
+//!   capsule (most hulls clear the floor there without looking at a vertex);
+//! * **pairs with a hull**: the bounding spheres, then the bounding capsules
+//!   (a hull's capsule lies along the principal axis of its vertices), then
+//!   GJK (the private `gjk` module) on the shapes' convex cores: a hull, a box or a
+//!   cylinder through its support function, a sphere or capsule as its
+//!   segment less its radius, so those are exact. GJK stops as soon as its
+//!   lower bound clears the margin (free) or its upper bound is inside it
+//!   (contact); a pair closer than [`HULL_SLACK`] counts as touching.
+//!   Primitive pairs are checked first, through the code above, unchanged;
+//! * **support of a hull**: a climb over the hull's vertex adjacency from
+//!   the precomputed support of the nearest of 26 directions, a few dozen
+//!   dot products for a hull of a few hundred vertices. It depends on the
+//!   direction alone: no warm start carries over from one check to the
+//!   next, so a check gives the same answer whatever thread or order ran it,
+//!   and a check allocates nothing.
+//!
+//! Why not parry3d-f64: 0.25 is its last release on nalgebra (0.26 moved to
+//! glam) and fits the workspace's nalgebra 0.34, so it was measured
+//! (`benches/convex.rs`, feature `parry-peer`) on the vendor UR5's hulls:
+//! the same hull vertices for every mesh and the same answers on 896 pair
+//! queries, but its contact test (`intersection_test`, a vertex scan for the
+//! support) took 1.49 µs a pair where [`shapes_within`] takes 0.21 µs, and
+//! its distance 3.9 µs against [`shape_distance`]'s 1.75 µs; its hull build
+//! is faster (0.36 against 0.49 ms a mesh), which happens once per model.
+//! The figures are in `docs/benchmarks.md`.
+//!
+//! # Pairs
+//! Links on the same body or on adjacent bodies are never checked against
+//! each other; more pairs can be allowed in the
+//! [`ChainSpec`](crate::ChainSpec), by name or through an SRDF
+//! ([`Srdf`](crate::Srdf)).
 
 use std::sync::Arc;
 
@@ -451,7 +494,7 @@ pub fn check_self(model: &Model, data: &Data) -> Contact {
     Contact::Free
 }
 
-/// Whether two shapes, their bodies at `pa` and `pb`, come within `margin`.
+/// Whether two primitives, their bodies at `pa` and `pb`, come within `margin`.
 fn shapes_collide(a: &Shape, pa: &Pose, b: &Shape, pb: &Pose, margin: f64) -> bool {
     // Bounding spheres apart: most pairs of a chain, most of the time.
     let reach = a.bound + b.bound + margin;
@@ -708,7 +751,14 @@ fn hull_pair_within(a: &Shape, pa: &Pose, b: &Shape, pb: &Pose, margin: f64) -> 
 
 /// A pair with a hull whose contact must hold however the shapes move by up
 /// to `moved` (m) relative to each other (see [`check_self_at_tcp`]).
-fn hulls_surely_within(a: &Shape, pa: &Pose, b: &Shape, pb: &Pose, margin: f64, moved: f64) -> bool {
+fn hulls_surely_within(
+    a: &Shape,
+    pa: &Pose,
+    b: &Shape,
+    pb: &Pose,
+    margin: f64,
+    moved: f64,
+) -> bool {
     let m = margin - moved;
     if !spheres_within(a, pa, b, pb, m) || !capsules_within(a, pa, b, pb, m) {
         return false;

@@ -157,7 +157,9 @@ fn find_best(p: &mut Piece, opts: &DecomposeOptions) {
         let (lo, hi) = pts
             .iter()
             .map(|x| n.dot(x))
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+                (a.min(v), b.max(v))
+            });
         for j in 0..opts.planes_per_axis {
             let d = lo + (hi - lo) * (j + 1) as f64 / (opts.planes_per_axis + 1) as f64;
             let (a, b) = split(&p.polys, &n, d);
@@ -284,12 +286,18 @@ mod tests {
             p.y > 0.0
                 && p.y < 0.2
                 && ((p.z > 0.0 && p.z < 0.2 && p.x > 0.0 && p.x < 1.0)
-                    || (p.z >= 0.2 && p.z < 1.0 && (p.x > 0.0 && p.x < 0.2 || p.x > 0.8 && p.x < 1.0)))
+                    || (p.z >= 0.2
+                        && p.z < 1.0
+                        && (p.x > 0.0 && p.x < 0.2 || p.x > 0.8 && p.x < 1.0)))
         };
         let mut r = SplitMix64::new(4);
         let mut n = 0;
         for _ in 0..20_000 {
-            let p = V::new(r.uniform(0.0, 1.0), r.uniform(0.0, 0.2), r.uniform(0.0, 1.0));
+            let p = V::new(
+                r.uniform(0.0, 1.0),
+                r.uniform(0.0, 0.2),
+                r.uniform(0.0, 1.0),
+            );
             if inside_u(&p) {
                 n += 1;
                 assert!(

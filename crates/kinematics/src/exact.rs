@@ -152,7 +152,13 @@ fn moved_box(t: &Pose, lo: &V, hi: &V) -> (V, V) {
 /// Whether two meshes, their bodies at `pa` and `pb`, come closer than
 /// `margin` (m) or meet: a triangle pair within the margin (or crossing), or
 /// one mesh inside the other.
-pub fn meshes_within(a: &CollisionMesh, pa: &Pose, b: &CollisionMesh, pb: &Pose, margin: f64) -> bool {
+pub fn meshes_within(
+    a: &CollisionMesh,
+    pa: &Pose,
+    b: &CollisionMesh,
+    pb: &Pose,
+    margin: f64,
+) -> bool {
     let rel = pa.inverse().mul(pb); // b's body frame in a's
     let m = margin.max(0.0);
     let (ma, mb) = (&*a.mesh, &*b.mesh);
@@ -406,7 +412,9 @@ fn primitive_mesh_within(s: &Shape, ps: &Pose, m: &CollisionMesh, pm: &Pose, mar
     }
     let v = rel.inverse().transform_point(&m.mesh.vertices[0]);
     let probe = Shape::new_detached(
-        crate::collision::Geometry::Sphere { radius: f64::MIN_POSITIVE },
+        crate::collision::Geometry::Sphere {
+            radius: f64::MIN_POSITIVE,
+        },
         Pose::from_translation(v),
     );
     crate::collision::shape_distance(s, &Pose::IDENTITY, &probe, &Pose::IDENTITY) == 0.0
@@ -466,7 +474,11 @@ pub fn check_floor_exact(model: &Model, data: &Data) -> Contact {
     for &i in &model.floor_shapes {
         let s = &model.shapes[i as usize];
         let body = &data.bodies[s.body];
-        let low = match model.meshes.iter().find(|m| m.shapes.contains(&(i as usize))) {
+        let low = match model
+            .meshes
+            .iter()
+            .find(|m| m.shapes.contains(&(i as usize)))
+        {
             Some(m) => {
                 let row = body.rot.row(2);
                 m.mesh
@@ -490,7 +502,9 @@ pub fn check_floor_exact(model: &Model, data: &Data) -> Contact {
 fn support_distance(a: &[V], b: &[V]) -> f64 {
     use crate::gjk::{Query, gjk};
     let s = |pts: &[V], d: &V| -> V {
-        *pts.iter().max_by(|x, y| x.dot(d).total_cmp(&y.dot(d))).unwrap()
+        *pts.iter()
+            .max_by(|x, y| x.dot(d).total_cmp(&y.dot(d)))
+            .unwrap()
     };
     gjk(|d| s(a, d), |d| s(b, d), a[0] - b[0], Query::Distance).upper
 }
@@ -508,7 +522,11 @@ mod tests {
         for _ in 0..2000 {
             let mut tri = |off: f64| -> [V; 3] {
                 [0, 1, 2].map(|_| {
-                    V::new(r.uniform(-0.5, 0.5) + off, r.uniform(-0.5, 0.5), r.uniform(-0.5, 0.5))
+                    V::new(
+                        r.uniform(-0.5, 0.5) + off,
+                        r.uniform(-0.5, 0.5),
+                        r.uniform(-0.5, 0.5),
+                    )
                 })
             };
             let (x, y) = (tri(0.0), tri(0.6));
@@ -528,16 +546,33 @@ mod tests {
     fn ray_parity_finds_the_inside_of_a_cube() {
         let mut b = crate::mesh::Builder::default();
         let c: Vec<u32> = (0..8)
-            .map(|i| b.vertex(V::new((i & 1) as f64, (i >> 1 & 1) as f64, (i >> 2 & 1) as f64)))
+            .map(|i| {
+                b.vertex(V::new(
+                    (i & 1) as f64,
+                    (i >> 1 & 1) as f64,
+                    (i >> 2 & 1) as f64,
+                ))
+            })
             .collect();
-        for [p, q, r, s] in [[0, 1, 3, 2], [4, 6, 7, 5], [0, 4, 5, 1], [2, 3, 7, 6], [0, 2, 6, 4], [1, 5, 7, 3]] {
+        for [p, q, r, s] in [
+            [0, 1, 3, 2],
+            [4, 6, 7, 5],
+            [0, 4, 5, 1],
+            [2, 3, 7, 6],
+            [0, 2, 6, 4],
+            [1, 5, 7, 3],
+        ] {
             b.polygon(&[c[p], c[q], c[r], c[s]]);
         }
         let mesh = b.finish();
         let bvh = MeshBvh::new(&mesh);
         let mut r = SplitMix64::new(1);
         for _ in 0..500 {
-            let p = V::new(r.uniform(-0.5, 1.5), r.uniform(-0.5, 1.5), r.uniform(-0.5, 1.5));
+            let p = V::new(
+                r.uniform(-0.5, 1.5),
+                r.uniform(-0.5, 1.5),
+                r.uniform(-0.5, 1.5),
+            );
             let inside = (0..3).all(|k| p[k] > 0.0 && p[k] < 1.0);
             assert_eq!(inside_mesh(&mesh, &bvh, &p), inside, "{p:?}");
         }

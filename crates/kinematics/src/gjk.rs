@@ -43,7 +43,11 @@ where
     A: Fn(&V) -> V,
     B: Fn(&V) -> V,
 {
-    let mut v = if v0.norm_squared() > 1e-30 { v0 } else { V::x() };
+    let mut v = if v0.norm_squared() > 1e-30 {
+        v0
+    } else {
+        V::x()
+    };
     let mut s = [V::zeros(); 4];
     let mut n = 0usize;
     let mut lower = 0.0f64;
@@ -203,7 +207,8 @@ fn tetrahedron(s: &mut [V; 4]) -> (V, usize) {
         let n = (p[k] - p[i]).cross(&(p[m] - p[i]));
         let side_origin = -n.dot(&p[i]);
         let side_other = n.dot(&(p[o] - p[i]));
-        let outside = degenerate || side_origin * side_other < 0.0 || side_origin == 0.0 && side_other == 0.0;
+        let outside =
+            degenerate || side_origin * side_other < 0.0 || side_origin == 0.0 && side_other == 0.0;
         if outside {
             inside = false;
             let mut t = [p[i], p[k], p[m], V::zeros()];
@@ -243,10 +248,26 @@ mod tests {
         let mut r = SplitMix64::new(5);
         for _ in 0..300 {
             // Two axis-aligned boxes: the distance is the norm of the gaps.
-            let ca = V::new(r.uniform(-1.0, 1.0), r.uniform(-1.0, 1.0), r.uniform(-1.0, 1.0));
-            let cb = V::new(r.uniform(-1.0, 1.0), r.uniform(-1.0, 1.0), r.uniform(-1.0, 1.0));
-            let ha = V::new(r.uniform(0.05, 0.4), r.uniform(0.05, 0.4), r.uniform(0.05, 0.4));
-            let hb = V::new(r.uniform(0.05, 0.4), r.uniform(0.05, 0.4), r.uniform(0.05, 0.4));
+            let ca = V::new(
+                r.uniform(-1.0, 1.0),
+                r.uniform(-1.0, 1.0),
+                r.uniform(-1.0, 1.0),
+            );
+            let cb = V::new(
+                r.uniform(-1.0, 1.0),
+                r.uniform(-1.0, 1.0),
+                r.uniform(-1.0, 1.0),
+            );
+            let ha = V::new(
+                r.uniform(0.05, 0.4),
+                r.uniform(0.05, 0.4),
+                r.uniform(0.05, 0.4),
+            );
+            let hb = V::new(
+                r.uniform(0.05, 0.4),
+                r.uniform(0.05, 0.4),
+                r.uniform(0.05, 0.4),
+            );
             let corners = |c: V, h: V| -> Vec<V> {
                 (0..8)
                     .map(|i| {
@@ -289,12 +310,28 @@ mod tests {
         // directions.
         let mut r = SplitMix64::new(11);
         for _ in 0..100 {
-            let off = V::new(r.uniform(0.0, 2.0), r.uniform(-1.0, 1.0), r.uniform(-1.0, 1.0));
+            let off = V::new(
+                r.uniform(0.0, 2.0),
+                r.uniform(-1.0, 1.0),
+                r.uniform(-1.0, 1.0),
+            );
             let pa: Vec<V> = (0..20)
-                .map(|_| V::new(r.uniform(-0.3, 0.3), r.uniform(-0.3, 0.3), r.uniform(-0.3, 0.3)))
+                .map(|_| {
+                    V::new(
+                        r.uniform(-0.3, 0.3),
+                        r.uniform(-0.3, 0.3),
+                        r.uniform(-0.3, 0.3),
+                    )
+                })
                 .collect();
             let pb: Vec<V> = (0..20)
-                .map(|_| off + V::new(r.uniform(-0.3, 0.3), r.uniform(-0.3, 0.3), r.uniform(-0.3, 0.3)))
+                .map(|_| {
+                    off + V::new(
+                        r.uniform(-0.3, 0.3),
+                        r.uniform(-0.3, 0.3),
+                        r.uniform(-0.3, 0.3),
+                    )
+                })
                 .collect();
             let b = gjk(support_of(&pa), support_of(&pb), -off, Query::Distance);
             let pp = pa
@@ -309,7 +346,10 @@ mod tests {
                 let rr = (1.0 - z * z).sqrt();
                 let phi = i as f64 * 2.399_963_229_728_653;
                 let d = V::new(rr * phi.cos(), rr * phi.sin(), z);
-                let amax = pa.iter().map(|p| p.dot(&d)).fold(f64::NEG_INFINITY, f64::max);
+                let amax = pa
+                    .iter()
+                    .map(|p| p.dot(&d))
+                    .fold(f64::NEG_INFINITY, f64::max);
                 let bmin = pb.iter().map(|p| p.dot(&d)).fold(f64::INFINITY, f64::min);
                 sep = sep.max(bmin - amax);
             }

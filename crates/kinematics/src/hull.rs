@@ -359,7 +359,11 @@ fn flat_extremes(points: &[Vector3<f64>]) -> Vec<Vector3<f64>> {
     // Two far points, then the point furthest from their line.
     let a = points[scan(points, &(hi - lo))];
     let b = points[scan(points, &(lo - hi))];
-    let (a, b) = if (b - a).norm() > 0.0 { (a, b) } else { (lo, hi) };
+    let (a, b) = if (b - a).norm() > 0.0 {
+        (a, b)
+    } else {
+        (lo, hi)
+    };
     let ab = (b - a).normalize();
     let far = points
         .iter()
@@ -395,7 +399,9 @@ fn flat_extremes(points: &[Vector3<f64>]) -> Vec<Vector3<f64>> {
         let start = chain.len();
         for k in 0..q.len() {
             let p = if pass == 0 { q[k] } else { q[q.len() - 1 - k] };
-            while chain.len() >= start + 2 && cross(&chain[chain.len() - 2], &chain[chain.len() - 1], &p) <= 0.0 {
+            while chain.len() >= start + 2
+                && cross(&chain[chain.len() - 2], &chain[chain.len() - 1], &p) <= 0.0
+            {
                 chain.pop();
             }
             chain.push(p);
@@ -540,7 +546,8 @@ fn quickhull(points: &[Vector3<f64>]) -> Option<Hull3> {
             .outside
             .iter()
             .max_by(|&&x, &&y| {
-                (f.n.dot(&points[x as usize]) - f.d).total_cmp(&(f.n.dot(&points[y as usize]) - f.d))
+                (f.n.dot(&points[x as usize]) - f.d)
+                    .total_cmp(&(f.n.dot(&points[y as usize]) - f.d))
             })
             .expect("non-empty");
         let e = points[eye as usize];
@@ -682,7 +689,13 @@ mod tests {
     fn cloud(seed: u64, n: usize) -> Vec<Vector3<f64>> {
         let mut r = SplitMix64::new(seed);
         (0..n)
-            .map(|_| Vector3::new(r.uniform(-1.0, 1.0), r.uniform(-0.5, 0.5), r.uniform(-0.2, 0.3)))
+            .map(|_| {
+                Vector3::new(
+                    r.uniform(-1.0, 1.0),
+                    r.uniform(-0.5, 0.5),
+                    r.uniform(-0.2, 0.3),
+                )
+            })
             .collect()
     }
 
@@ -704,8 +717,15 @@ mod tests {
             assert_eq!(h.vertices().len() + h.faces().len(), e + 2);
             let mut r = SplitMix64::new(seed + 100);
             for _ in 0..200 {
-                let d = Vector3::new(r.uniform(-1.0, 1.0), r.uniform(-1.0, 1.0), r.uniform(-1.0, 1.0));
-                let best = pts.iter().map(|p| p.dot(&d)).fold(f64::NEG_INFINITY, f64::max);
+                let d = Vector3::new(
+                    r.uniform(-1.0, 1.0),
+                    r.uniform(-1.0, 1.0),
+                    r.uniform(-1.0, 1.0),
+                );
+                let best = pts
+                    .iter()
+                    .map(|p| p.dot(&d))
+                    .fold(f64::NEG_INFINITY, f64::max);
                 assert!((h.support(&d).dot(&d) - best).abs() < 1e-12);
             }
         }
@@ -763,7 +783,10 @@ mod tests {
         ];
         let h = ConvexHull::new(&square);
         assert!(!h.is_solid());
-        assert_eq!(h.support(&Vector3::new(1.0, 1.0, 0.3)), Vector3::new(1.0, 1.0, 0.0));
+        assert_eq!(
+            h.support(&Vector3::new(1.0, 1.0, 0.3)),
+            Vector3::new(1.0, 1.0, 0.0)
+        );
         let one = ConvexHull::new(&[Vector3::new(1.0, 2.0, 3.0)]);
         assert_eq!(one.support(&Vector3::x()), Vector3::new(1.0, 2.0, 3.0));
         // A big flat disc of points: every boundary point stays reachable.

@@ -41,9 +41,9 @@ pub use model::{
     UrdfError, Warning,
 };
 pub use pairs::always_in_contact;
-pub use resolve::{PackageResolver, ResolveError};
-pub use srdf::{DisabledPair, Srdf, SrdfError, write_srdf};
 pub use reach::{ReachBounds, WristCircle};
+pub use resolve::{PackageResolver, ResolveError};
 pub use rmrc::{Outcome, RmrcOptions, RmrcStart, Stop, maximize_manipulability, rmrc, rmrc_from};
 pub use robot::{MobileBase, Robot, RobotConfig, RobotError};
 pub use spatial::Pose;
+pub use srdf::{DisabledPair, Srdf, SrdfError, write_srdf};

@@ -290,7 +290,7 @@ pub enum UrdfError {
         /// Index of the `<collision>` element in the link.
         index: usize,
         /// The path as written, where it was looked for.
-        source: ResolveError,
+        source: Box<ResolveError>,
     },
     /// A collision mesh file that cannot be read or parsed.
     #[error("link `{link}` collision {index} (`{uri}`): {source}")]
@@ -302,7 +302,7 @@ pub enum UrdfError {
         /// The path as written in the URDF.
         uri: String,
         /// What is wrong with the file (it names the resolved path).
-        source: MeshError,
+        source: Box<MeshError>,
     },
     /// An SRDF `<disable_collisions>` names a link the URDF does not have.
     #[error("SRDF `{path}` line {line}: link `{link}` is not in the URDF")]
@@ -758,7 +758,11 @@ fn graph(robot: &urdf_rs::Robot) -> Result<Graph<'_>, UrdfError> {
     })
 }
 
-fn build(robot: &urdf_rs::Robot, spec: &ChainSpec, base_dir: Option<&Path>) -> Result<Model, UrdfError> {
+fn build(
+    robot: &urdf_rs::Robot,
+    spec: &ChainSpec,
+    base_dir: Option<&Path>,
+) -> Result<Model, UrdfError> {
     let g = graph(robot)?;
     for (name, role) in [(&spec.base_link, "base link"), (&spec.tip_link, "tip link")] {
         if !g.links.contains_key(name.as_str()) {
@@ -1001,15 +1005,15 @@ fn build(robot: &urdf_rs::Robot, spec: &ChainSpec, base_dir: Option<&Path>) -> R
                             return Err(bad("mesh scale has a zero component".into()));
                         }
                     }
-                    let path = spec
-                        .meshes
-                        .resolver
-                        .resolve(filename, base_dir)
-                        .map_err(|source| UrdfError::MeshNotFound {
-                            link: link.name.clone(),
-                            index: ci,
-                            source,
-                        })?;
+                    let path =
+                        spec.meshes
+                            .resolver
+                            .resolve(filename, base_dir)
+                            .map_err(|source| UrdfError::MeshNotFound {
+                                link: link.name.clone(),
+                                index: ci,
+                                source: Box::new(source),
+                            })?;
                     let key = (path.clone(), scale.map(f64::to_bits));
                     let raw = match files.get(&key) {
                         Some(m) => m.clone(),
@@ -1019,7 +1023,7 @@ fn build(robot: &urdf_rs::Robot, spec: &ChainSpec, base_dir: Option<&Path>) -> R
                                     link: link.name.clone(),
                                     index: ci,
                                     uri: filename.clone(),
-                                    source,
+                                    source: Box::new(source),
                                 }
                             })?;
                             let m = Arc::new(m.scaled(scale));
@@ -1136,10 +1140,7 @@ fn build(robot: &urdf_rs::Robot, spec: &ChainSpec, base_dir: Option<&Path>) -> R
     {
         let on_axis = |p: &Vector3<f64>| p.cross(&j0.axis).norm() <= 1e-12;
         for s in shapes.iter_mut().filter(|s| s.body == 1) {
-            if s.box_half.is_none()
-                && s.hull().is_none()
-                && on_axis(&s.seg_a)
-                && on_axis(&s.seg_b)
+            if s.box_half.is_none() && s.hull().is_none() && on_axis(&s.seg_a) && on_axis(&s.seg_b)
             {
                 s.fixed = Some(j0.origin);
             }
@@ -1214,18 +1215,24 @@ fn branch_values<'a>(
         if j.joint_type == urdf_rs::JointType::Continuous {
             (f64::NEG_INFINITY, f64::INFINITY)
         } else {
-            (j.limit.lower.min(j.limit.upper), j.limit.upper.max(j.limit.lower))
+            (
+                j.limit.lower.min(j.limit.upper),
+                j.limit.upper.max(j.limit.lower),
+            )
         }
     };
     for (name, &v) in given {
-        let j = off.iter().find(|j| &j.name == name).ok_or_else(|| UrdfError::FixedJoint {
-            joint: name.clone(),
-            what: if robot.joints.iter().any(|j| &j.name == name) {
-                "is not a moving joint off the chain".into()
-            } else {
-                "is not a joint of the URDF".into()
-            },
-        })?;
+        let j = off
+            .iter()
+            .find(|j| &j.name == name)
+            .ok_or_else(|| UrdfError::FixedJoint {
+                joint: name.clone(),
+                what: if robot.joints.iter().any(|j| &j.name == name) {
+                    "is not a moving joint off the chain".into()
+                } else {
+                    "is not a joint of the URDF".into()
+                },
+            })?;
         let (lo, hi) = limits(j);
         if !(v.is_finite() && v >= lo && v <= hi) {
             return Err(UrdfError::FixedJoint {
@@ -1251,7 +1258,8 @@ fn branch_values<'a>(
                 && let Some(&v) = out.get(m.joint.as_str())
             {
                 let (lo, hi) = limits(j);
-                let value = (m.multiplier.unwrap_or(1.0) * v + m.offset.unwrap_or(0.0)).clamp(lo, hi);
+                let value =
+                    (m.multiplier.unwrap_or(1.0) * v + m.offset.unwrap_or(0.0)).clamp(lo, hi);
                 out.insert(j.name.as_str(), value);
             }
         }

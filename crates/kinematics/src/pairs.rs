@@ -58,7 +58,13 @@ pub fn always_in_contact(model: &Model, samples: usize, seed: u64) -> Vec<(Strin
                 continue;
             }
             let (a, b) = (&model.shapes[i as usize], &model.shapes[k as usize]);
-            if shapes_within(a, &data.bodies[a.body], b, &data.bodies[b.body], model.margin) {
+            if shapes_within(
+                a,
+                &data.bodies[a.body],
+                b,
+                &data.bodies[b.body],
+                model.margin,
+            ) {
                 touching.insert(kk);
             }
         }

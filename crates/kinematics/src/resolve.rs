@@ -96,7 +96,10 @@ impl PackageResolver {
     /// A resolver from the values of `ROS_PACKAGE_PATH` and
     /// `AMENT_PREFIX_PATH` (each a list split like `PATH`), for tests and
     /// callers that hold an environment of their own.
-    pub fn from_env_values(ros_package_path: Option<&OsStr>, ament_prefix_path: Option<&OsStr>) -> Self {
+    pub fn from_env_values(
+        ros_package_path: Option<&OsStr>,
+        ament_prefix_path: Option<&OsStr>,
+    ) -> Self {
         let split = |v: Option<&OsStr>| -> Vec<PathBuf> {
             v.map(|v| {
                 std::env::split_paths(v)
@@ -167,7 +170,10 @@ impl PackageResolver {
             if path.is_file() {
                 return Ok(path);
             }
-            looked.push(format!("{} (package `{name}` found, no such file)", path.display()));
+            looked.push(format!(
+                "{} (package `{name}` found, no such file)",
+                path.display()
+            ));
             return Err(not_found(looked));
         }
         if let Some(rest) = uri.strip_prefix("file://") {
@@ -307,9 +313,7 @@ fn search(dir: &Path, name: &str, depth: usize) -> Option<PathBuf> {
         })
         .collect();
     subdirs.sort();
-    subdirs
-        .iter()
-        .find_map(|d| search(d, name, depth - 1))
+    subdirs.iter().find_map(|d| search(d, name, depth - 1))
 }
 
 #[cfg(test)]

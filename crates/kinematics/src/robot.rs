@@ -231,7 +231,10 @@ impl Robot {
 
     /// [`Robot::from_dir`] with `resolver`'s search paths after those of
     /// `robot.toml` (instead of the process environment's).
-    pub fn from_dir_with(dir: impl AsRef<Path>, resolver: &PackageResolver) -> Result<Robot, RobotError> {
+    pub fn from_dir_with(
+        dir: impl AsRef<Path>,
+        resolver: &PackageResolver,
+    ) -> Result<Robot, RobotError> {
         let dir = dir.as_ref().to_path_buf();
         let toml_path = dir.join("robot.toml");
         let toml_text = std::fs::read_to_string(&toml_path).map_err(|source| RobotError::Io {
@@ -348,7 +351,9 @@ impl Robot {
         }
         let mobile = match &config.mobile {
             None => None,
-            Some(m) => Some(mobile_base(m, &config, &urdf_text, &spec, &field, &urdf_err)?),
+            Some(m) => Some(mobile_base(
+                m, &config, &urdf_text, &spec, &field, &urdf_err,
+            )?),
         };
         Ok(Robot {
             dir: dir.to_owned(),

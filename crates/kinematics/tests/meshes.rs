@@ -17,7 +17,9 @@ use nalgebra::Vector3;
 use crate::common::*;
 
 fn data(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data").join(name)
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/data")
+        .join(name)
 }
 
 fn bounds_of(m: &TriMesh) -> ([f64; 3], [f64; 3]) {
@@ -38,7 +40,10 @@ fn stl_ascii_binary_and_obj_give_the_same_box() {
         assert_eq!(m.vertices.len(), 8, "{what}: corners merged");
         assert_eq!(m.triangles.len(), 12, "{what}");
         let (lo, hi) = bounds_of(m);
-        assert!(close(lo, [0.0; 3]) && close(hi, [0.2, 0.1, 0.05]), "{what}: {lo:?} {hi:?}");
+        assert!(
+            close(lo, [0.0; 3]) && close(hi, [0.2, 0.1, 0.05]),
+            "{what}: {lo:?} {hi:?}"
+        );
         // Closed and consistently oriented: the signed volume is the box's.
         let vol: f64 = (0..m.triangles.len())
             .map(|t| {
@@ -46,7 +51,10 @@ fn stl_ascii_binary_and_obj_give_the_same_box() {
                 a.dot(&b.cross(&c)) / 6.0
             })
             .sum();
-        assert!((vol - 0.2 * 0.1 * 0.05).abs() < 1e-9, "{what}: volume {vol}");
+        assert!(
+            (vol - 0.2 * 0.1 * 0.05).abs() < 1e-9,
+            "{what}: volume {vol}"
+        );
     }
 }
 
@@ -55,18 +63,27 @@ fn collada_units_up_axes_and_node_transforms() {
     // Millimetres, Z_UP; translate 100 mm after a 90° turn about z.
     let m = TriMesh::from_file(data("box_mm_zup.dae")).unwrap();
     let (lo, hi) = bounds_of(&m);
-    assert!(close(lo, [0.0, 0.0, 0.0]) && close(hi, [0.1, 0.2, 0.05]), "{lo:?} {hi:?}");
+    assert!(
+        close(lo, [0.0, 0.0, 0.0]) && close(hi, [0.1, 0.2, 0.05]),
+        "{lo:?} {hi:?}"
+    );
     assert_eq!(m.triangles.len(), 12, "polylist quads fan-triangulated");
     // Y_UP: the file's y becomes z, its z becomes -y; the <matrix> moves
     // the box 0.5 along the file's y.
     let m = TriMesh::from_file(data("box_yup.dae")).unwrap();
     let (lo, hi) = bounds_of(&m);
-    assert!(close(lo, [0.0, -0.05, 0.5]) && close(hi, [0.2, 0.0, 0.6]), "{lo:?} {hi:?}");
+    assert!(
+        close(lo, [0.0, -0.05, 0.5]) && close(hi, [0.2, 0.0, 0.6]),
+        "{lo:?} {hi:?}"
+    );
     // <polygons> (one in a <ph>), two instances of a library node, one
     // scaled and moved.
     let m = TriMesh::from_file(data("boxes_polygons.dae")).unwrap();
     let (lo, hi) = bounds_of(&m);
-    assert!(close(lo, [0.0; 3]) && close(hi, [1.4, 0.1, 0.05]), "{lo:?} {hi:?}");
+    assert!(
+        close(lo, [0.0; 3]) && close(hi, [1.4, 0.1, 0.05]),
+        "{lo:?} {hi:?}"
+    );
     assert_eq!((m.vertices.len(), m.triangles.len()), (16, 24));
 }
 
@@ -109,7 +126,11 @@ fn mesh_arm(uri: &str, extra: &str) -> String {
     )
 }
 
-fn load_with(urdf: &str, resolver: PackageResolver, base: Option<&Path>) -> Result<Model, UrdfError> {
+fn load_with(
+    urdf: &str,
+    resolver: PackageResolver,
+    base: Option<&Path>,
+) -> Result<Model, UrdfError> {
     let mut spec = ChainSpec::new("a", "c");
     spec.meshes.resolver = resolver;
     spec.meshes.base_dir = base.map(Path::to_owned);
@@ -122,7 +143,10 @@ fn loaded_box(m: &Model, expect: &Path) {
     assert_eq!(meshes.len(), 1);
     let cm = &meshes[0];
     assert_eq!(cm.link, "c");
-    assert_eq!(std::fs::canonicalize(&cm.path).unwrap(), std::fs::canonicalize(expect).unwrap());
+    assert_eq!(
+        std::fs::canonicalize(&cm.path).unwrap(),
+        std::fs::canonicalize(expect).unwrap()
+    );
     assert_eq!(cm.hull_vertices, vec![8]);
     let h = m.shapes()[cm.shapes[0]].hull().expect("a hull");
     assert!((h.volume() - 0.001).abs() < 1e-9);
@@ -143,22 +167,47 @@ fn every_path_convention_resolves() {
     }
     // ROS 1: a package found by its package.xml name in a directory named otherwise.
     let r = PackageResolver::from_env_values(Some(data("ros1_ws/src").as_os_str()), None);
-    let m = load_with(&mesh_arm("package://fixture_ros1/meshes/box.stl", ""), r, None).unwrap();
+    let m = load_with(
+        &mesh_arm("package://fixture_ros1/meshes/box.stl", ""),
+        r,
+        None,
+    )
+    .unwrap();
     loaded_box(&m, &data("ros1_ws/src/group/renamed_dir/meshes/box.stl"));
     // ROS 1, a list: the first entry has nothing, the second the package.
     let list = std::env::join_paths([data("packages"), data("ros1_ws")]).unwrap();
     let r = PackageResolver::from_env_values(Some(&list), None);
-    load_with(&mesh_arm("package://fixture_ros1/meshes/box.stl", ""), r, None).unwrap();
+    load_with(
+        &mesh_arm("package://fixture_ros1/meshes/box.stl", ""),
+        r,
+        None,
+    )
+    .unwrap();
     // ROS 2: PREFIX/share/NAME.
     let list = std::env::join_paths([data("nowhere"), data("ament_prefix")]).unwrap();
     let r = PackageResolver::from_env_values(None, Some(&list));
-    let m = load_with(&mesh_arm("package://fixture_ros2/meshes/box.stl", ""), r, None).unwrap();
+    let m = load_with(
+        &mesh_arm("package://fixture_ros2/meshes/box.stl", ""),
+        r,
+        None,
+    )
+    .unwrap();
     loaded_box(&m, &data("ament_prefix/share/fixture_ros2/meshes/box.stl"));
     // file:// and an absolute plain path.
     let abs = std::fs::canonicalize(data("box_ascii.stl")).unwrap();
-    let m = load_with(&mesh_arm(&format!("file://{}", abs.display()), ""), none.clone(), None).unwrap();
+    let m = load_with(
+        &mesh_arm(&format!("file://{}", abs.display()), ""),
+        none.clone(),
+        None,
+    )
+    .unwrap();
     loaded_box(&m, &abs);
-    let m = load_with(&mesh_arm(&abs.display().to_string(), ""), none.clone(), None).unwrap();
+    let m = load_with(
+        &mesh_arm(&abs.display().to_string(), ""),
+        none.clone(),
+        None,
+    )
+    .unwrap();
     loaded_box(&m, &abs);
     // Relative to the URDF file's directory...
     let urdf_path = data("relative_arm.urdf");
@@ -167,11 +216,17 @@ fn every_path_convention_resolves() {
     std::fs::remove_file(&urdf_path).unwrap();
     loaded_box(&m.unwrap(), &data("box.obj"));
     // ...or to an explicit base directory; without one it is an error.
-    let m = load_with(&mesh_arm("box_binary.stl", ""), none.clone(), Some(&data(""))).unwrap();
+    let m = load_with(
+        &mesh_arm("box_binary.stl", ""),
+        none.clone(),
+        Some(&data("")),
+    )
+    .unwrap();
     loaded_box(&m, &data("box_binary.stl"));
     let err = load_with(&mesh_arm("box_binary.stl", ""), none.clone(), None).unwrap_err();
     assert!(
-        matches!(&err, UrdfError::MeshNotFound { source: ResolveError::NoBaseDir { .. }, .. }),
+        matches!(&err, UrdfError::MeshNotFound { source, .. }
+            if matches!(**source, ResolveError::NoBaseDir { .. })),
         "{err:?}"
     );
 }
@@ -192,23 +247,44 @@ fn a_missing_mesh_names_the_link_the_path_and_every_place_looked() {
     }
     // The package found, the file not.
     let r = PackageResolver::new().with_package_paths([data("packages")]);
-    let err = load_with(&mesh_arm("package://fixture_meshes/meshes/gone.stl", ""), r, None).unwrap_err();
+    let err = load_with(
+        &mesh_arm("package://fixture_meshes/meshes/gone.stl", ""),
+        r,
+        None,
+    )
+    .unwrap_err();
     assert!(err.to_string().contains("gone.stl"), "{err}");
     // A corrupt file: the link, the path as written, the parser's message.
-    let err = load_with(&mesh_arm("truncated.stl", ""), PackageResolver::new(), Some(&data(""))).unwrap_err();
-    assert!(matches!(&err, UrdfError::MeshFile { link, uri, .. } if link == "c" && uri == "truncated.stl"), "{err:?}");
+    let err = load_with(
+        &mesh_arm("truncated.stl", ""),
+        PackageResolver::new(),
+        Some(&data("")),
+    )
+    .unwrap_err();
+    assert!(
+        matches!(&err, UrdfError::MeshFile { link, uri, .. } if link == "c" && uri == "truncated.stl"),
+        "{err:?}"
+    );
 }
 
 #[test]
 fn mesh_scale_applies_per_axis() {
-    let m = load_with(&mesh_arm("box_binary.stl", r#"scale="2 1 -1""#), PackageResolver::new(), Some(&data(""))).unwrap();
+    let m = load_with(
+        &mesh_arm("box_binary.stl", r#"scale="2 1 -1""#),
+        PackageResolver::new(),
+        Some(&data("")),
+    )
+    .unwrap();
     let h = m.shapes()[0].hull().unwrap();
     // The box 0.2 x 0.1 x 0.05 scaled to 0.4 x 0.1 x 0.05 (mirrored in z),
     // placed 0.5 m up the link.
     let top = h.support(&Vector3::z());
     let low = h.support(&-Vector3::z());
     let far = h.support(&Vector3::x());
-    assert!((top.z - 0.5).abs() < 1e-6 && (low.z - 0.45).abs() < 1e-6, "{top:?} {low:?}");
+    assert!(
+        (top.z - 0.5).abs() < 1e-6 && (low.z - 0.45).abs() < 1e-6,
+        "{top:?} {low:?}"
+    );
     assert!((far.x - 0.4).abs() < 1e-6);
     assert!((h.volume() - 0.4 * 0.1 * 0.05).abs() < 1e-9);
 }
@@ -228,15 +304,34 @@ fn gjk_distances_match_closed_forms_and_brute_force() {
                 ))
             })
             .collect();
-        Shape::new_detached(Geometry::ConvexHull(Arc::new(ConvexHull::new(&pts))), Pose::IDENTITY)
+        Shape::new_detached(
+            Geometry::ConvexHull(Arc::new(ConvexHull::new(&pts))),
+            Pose::IDENTITY,
+        )
     };
     for _ in 0..300 {
-        let half = Vector3::new(rng.uniform(0.05, 0.3), rng.uniform(0.05, 0.3), rng.uniform(0.05, 0.3));
-        let pose = Pose::from_xyz_rpy(
-            [rng.uniform(-0.2, 0.2), rng.uniform(-0.2, 0.2), rng.uniform(-0.2, 0.2)],
-            [rng.uniform(-3.0, 3.0), rng.uniform(-1.5, 1.5), rng.uniform(-3.0, 3.0)],
+        let half = Vector3::new(
+            rng.uniform(0.05, 0.3),
+            rng.uniform(0.05, 0.3),
+            rng.uniform(0.05, 0.3),
         );
-        let c = Vector3::new(rng.uniform(-1.0, 1.0), rng.uniform(-1.0, 1.0), rng.uniform(-1.0, 1.0));
+        let pose = Pose::from_xyz_rpy(
+            [
+                rng.uniform(-0.2, 0.2),
+                rng.uniform(-0.2, 0.2),
+                rng.uniform(-0.2, 0.2),
+            ],
+            [
+                rng.uniform(-3.0, 3.0),
+                rng.uniform(-1.5, 1.5),
+                rng.uniform(-3.0, 3.0),
+            ],
+        );
+        let c = Vector3::new(
+            rng.uniform(-1.0, 1.0),
+            rng.uniform(-1.0, 1.0),
+            rng.uniform(-1.0, 1.0),
+        );
         let r = rng.uniform(0.01, 0.2);
         // Closed form: distance from the centre to the box in its frame, less r.
         let local = pose.inverse().transform_point(&c);
@@ -257,12 +352,24 @@ fn gjk_distances_match_closed_forms_and_brute_force() {
         let off = Vector3::new(rng.uniform(0.3, 1.5), rng.uniform(-0.5, 0.5), 0.0);
         let cloud = |rng: &mut Rng, at: Vector3<f64>| -> Vec<Vector3<f64>> {
             (0..30)
-                .map(|_| at + Vector3::new(rng.uniform(-0.2, 0.2), rng.uniform(-0.2, 0.2), rng.uniform(-0.2, 0.2)))
+                .map(|_| {
+                    at + Vector3::new(
+                        rng.uniform(-0.2, 0.2),
+                        rng.uniform(-0.2, 0.2),
+                        rng.uniform(-0.2, 0.2),
+                    )
+                })
                 .collect()
         };
         let (pa, pb) = (cloud(&mut rng, Vector3::zeros()), cloud(&mut rng, off));
-        let sa = Shape::new_detached(Geometry::ConvexHull(Arc::new(ConvexHull::new(&pa))), Pose::IDENTITY);
-        let sb = Shape::new_detached(Geometry::ConvexHull(Arc::new(ConvexHull::new(&pb))), Pose::IDENTITY);
+        let sa = Shape::new_detached(
+            Geometry::ConvexHull(Arc::new(ConvexHull::new(&pa))),
+            Pose::IDENTITY,
+        );
+        let sb = Shape::new_detached(
+            Geometry::ConvexHull(Arc::new(ConvexHull::new(&pb))),
+            Pose::IDENTITY,
+        );
         let d = shape_distance(&sa, &Pose::IDENTITY, &sb, &Pose::IDENTITY);
         let nearest = pa
             .iter()
@@ -275,13 +382,19 @@ fn gjk_distances_match_closed_forms_and_brute_force() {
             let s = (1.0 - z * z).sqrt();
             let phi = i as f64 * 2.399_963_229_728_653;
             let dir = Vector3::new(s * phi.cos(), s * phi.sin(), z);
-            let amax = pa.iter().map(|p| p.dot(&dir)).fold(f64::NEG_INFINITY, f64::max);
+            let amax = pa
+                .iter()
+                .map(|p| p.dot(&dir))
+                .fold(f64::NEG_INFINITY, f64::max);
             let bmin = pb.iter().map(|p| p.dot(&dir)).fold(f64::INFINITY, f64::min);
             gap = gap.max(bmin - amax);
         }
         // 2,000 directions are 0.08 rad apart: the sampled gap falls short
         // of the distance by at most a few centimetres here.
-        assert!(d >= gap - 1e-12 && d - gap < 0.03, "{d} vs separating gap {gap}");
+        assert!(
+            d >= gap - 1e-12 && d - gap < 0.03,
+            "{d} vs separating gap {gap}"
+        );
     }
 }
 
@@ -316,14 +429,23 @@ fn vendor_hull_free_means_mesh_free() {
         forward_kinematics(model, &mut data, &q);
         let hull = check_self(model, &data) != Contact::Free;
         let mesh = check_self_exact(model, &data) != Contact::Free;
-        assert!(hull || !mesh, "the meshes collide at {q:?}, the hulls do not");
+        assert!(
+            hull || !mesh,
+            "the meshes collide at {q:?}, the hulls do not"
+        );
         let hull_f = check_floor(model, &data) != Contact::Free;
         let mesh_f = check_floor_exact(model, &data) != Contact::Free;
-        assert_eq!(hull_f, mesh_f, "a hull's lowest vertex is its mesh's, at {q:?}");
+        assert_eq!(
+            hull_f, mesh_f,
+            "a hull's lowest vertex is its mesh's, at {q:?}"
+        );
         hull_hits += hull as usize;
         mesh_hits += mesh as usize;
     }
-    assert!(mesh_hits > 20 && hull_hits >= mesh_hits, "{hull_hits} / {mesh_hits}");
+    assert!(
+        mesh_hits > 20 && hull_hits >= mesh_hits,
+        "{hull_hits} / {mesh_hits}"
+    );
     // At home the vendor arm is free, hulls and meshes.
     forward_kinematics(model, &mut data, r.home());
     assert_eq!(check_self(model, &data), Contact::Free);
@@ -360,23 +482,34 @@ fn srdf_pairs_are_skipped_and_unknown_links_are_errors() {
         .iter()
         .map(|&(i, k)| (name(i), name(k)))
         .collect();
-    assert!(!checked.contains(&("wrist_1_link", "wrist_3_link")), "a `Never` pair of the SRDF");
+    assert!(
+        !checked.contains(&("wrist_1_link", "wrist_3_link")),
+        "a `Never` pair of the SRDF"
+    );
     assert!(checked.contains(&("forearm_link", "wrist_2_link")));
     // Without the SRDF, wrist 1 and wrist 3 are checked.
     let mut spec = ChainSpec::new("base_link", "tool0");
-    spec.meshes.resolver = PackageResolver::new().with_package_paths([robots_dir().join("ur5-ros")]);
+    spec.meshes.resolver =
+        PackageResolver::new().with_package_paths([robots_dir().join("ur5-ros")]);
     let urdf = robots_dir().join("ur5-ros/ur5.urdf");
     let bare = Model::from_urdf_file(&urdf, &spec).unwrap();
-    assert_eq!(bare.self_collision_pairs().len(), model.self_collision_pairs().len() + 1);
+    assert_eq!(
+        bare.self_collision_pairs().len(),
+        model.self_collision_pairs().len() + 1
+    );
     // A link the URDF lacks: an error naming the file, the line and the link.
     let text = std::fs::read_to_string(robots_dir().join("ur5-ros/ur5.srdf"))
         .unwrap()
-        .replace(r#"link1="wrist_1_link" link2="wrist_3_link""#, r#"link1="wrist_1_link" link2="wrist_9_link""#);
+        .replace(
+            r#"link1="wrist_1_link" link2="wrist_3_link""#,
+            r#"link1="wrist_1_link" link2="wrist_9_link""#,
+        );
     spec.srdf = Some(Srdf::parse(&text, Path::new("edited.srdf")).unwrap());
     let err = Model::from_urdf_file(&urdf, &spec).unwrap_err();
     let msg = err.to_string();
     assert!(
-        matches!(&err, UrdfError::UnknownSrdfLink { link, .. } if link == "wrist_9_link") && msg.contains("edited.srdf"),
+        matches!(&err, UrdfError::UnknownSrdfLink { link, .. } if link == "wrist_9_link")
+            && msg.contains("edited.srdf"),
         "{msg}"
     );
     // A link of the URDF outside the chain is fine.
@@ -384,7 +517,13 @@ fn srdf_pairs_are_skipped_and_unknown_links_are_errors() {
     spec.srdf = Some(Srdf::parse(&text, Path::new("edited.srdf")).unwrap());
     Model::from_urdf_file(&urdf, &spec).unwrap();
     // Not an SRDF at all.
-    assert!(Srdf::parse("<robot><disable_collisions link1=\"a\"/></robot>", Path::new("x.srdf")).is_err());
+    assert!(
+        Srdf::parse(
+            "<robot><disable_collisions link1=\"a\"/></robot>",
+            Path::new("x.srdf")
+        )
+        .is_err()
+    );
 }
 
 /// A gripper hanging off the tip: a palm on a fixed joint, a finger on a
@@ -420,8 +559,13 @@ fn links_off_the_chain_are_held_at_fixed_joint_values() {
     let m = Model::from_urdf_str(&text, &ChainSpec::new("a", "c")).unwrap();
     assert!((center(&m, "f1") - Vector3::new(0.01, 0.0, 0.65)).norm() < 1e-12);
     assert!((center(&m, "f2") - Vector3::new(-0.01, 0.0, 0.65)).norm() < 1e-12);
-    assert!(m.warnings().contains(&Warning::FixedBranch { joint: "finger1".into(), value: 0.01 }));
-    assert!(m.warnings().contains(&Warning::IgnoredBranch { joint: "loose".into() }));
+    assert!(m.warnings().contains(&Warning::FixedBranch {
+        joint: "finger1".into(),
+        value: 0.01
+    }));
+    assert!(m.warnings().contains(&Warning::IgnoredBranch {
+        joint: "loose".into()
+    }));
     assert!(m.link_index("object").is_none());
     // Given values.
     let mut spec = ChainSpec::new("a", "c");
@@ -434,7 +578,10 @@ fn links_off_the_chain_are_held_at_fixed_joint_values() {
         let mut spec = ChainSpec::new("a", "c");
         spec.fixed_joints.insert(joint.into(), v);
         let err = Model::from_urdf_str(&text, &spec).unwrap_err();
-        assert!(matches!(&err, UrdfError::FixedJoint { joint: j, .. } if j == joint), "{err:?}");
+        assert!(
+            matches!(&err, UrdfError::FixedJoint { joint: j, .. } if j == joint),
+            "{err:?}"
+        );
     }
 }
 
@@ -479,14 +626,22 @@ fn obstacles_meet_hulls_where_the_meshes_are() {
     let top = model
         .collision_meshes()
         .iter()
-        .flat_map(|m| m.mesh.vertices.iter().map(|v| data.body(m.body).transform_point(v).z))
+        .flat_map(|m| {
+            m.mesh
+                .vertices
+                .iter()
+                .map(|v| data.body(m.body).transform_point(v).z)
+        })
         .fold(f64::NEG_INFINITY, f64::max);
     let slab = |z: f64| BoxObstacle {
         pose: Pose::from_translation(Vector3::new(0.0, 0.0, z + 0.01)),
         half: Vector3::new(2.0, 2.0, 0.01),
         min_body: 0,
     };
-    assert_eq!(check_obstacles(model, &data, &[slab(top + 0.002)], 0.0), None);
+    assert_eq!(
+        check_obstacles(model, &data, &[slab(top + 0.002)], 0.0),
+        None
+    );
     assert!(check_obstacles(model, &data, &[slab(top - 0.002)], 0.0).is_some());
     assert!(check_obstacles(model, &data, &[slab(top + 0.002)], 0.005).is_some());
 }
@@ -504,7 +659,11 @@ fn decomposition_is_opt_in_per_link_and_contains_the_mesh() {
             assert!(pieces > 1, "the upper arm is split");
             // Every vertex of the mesh is in some piece.
             for v in &cm.mesh.vertices {
-                assert!(cm.shapes.iter().any(|&s| m.shapes()[s].hull().unwrap().depth(v) >= -1e-9));
+                assert!(
+                    cm.shapes
+                        .iter()
+                        .any(|&s| m.shapes()[s].hull().unwrap().depth(v) >= -1e-9)
+                );
             }
         } else {
             assert_eq!(pieces, 1, "{}", cm.link);
@@ -525,7 +684,10 @@ fn exact_mesh_check_sees_contact_containment_and_margins() {
     let (a, b) = (&meshes[1], &meshes[4]); // shoulder and wrist 1
     let far = Pose::from_translation(Vector3::new(2.0, 0.0, 0.0));
     assert!(!meshes_within(a, &Pose::IDENTITY, b, &far, 0.0));
-    assert!(meshes_within(a, &Pose::IDENTITY, a, &Pose::IDENTITY, 0.0), "a mesh meets itself");
+    assert!(
+        meshes_within(a, &Pose::IDENTITY, a, &Pose::IDENTITY, 0.0),
+        "a mesh meets itself"
+    );
     // Shifted until the bounding boxes are 1 cm apart along x: within a
     // 2 cm margin, not within 0.
     let (_, ahi) = a.mesh.bounds();
@@ -553,7 +715,11 @@ fn exact_mesh_check_sees_contact_containment_and_margins() {
         let mut d = m.new_data();
         forward_kinematics(&m, &mut d, &[0.0, 0.0, 0.0]);
         let (x, y) = (&m.collision_meshes()[0], &m.collision_meshes()[1]);
-        assert_eq!(meshes_within(x, d.body(0), y, d.body(3), 0.0), inside, "{at}");
+        assert_eq!(
+            meshes_within(x, d.body(0), y, d.body(3), 0.0),
+            inside,
+            "{at}"
+        );
         assert_eq!(check_self_exact(&m, &d) != Contact::Free, inside, "{at}");
         assert_eq!(check_self(&m, &d) != Contact::Free, inside, "{at}: hulls");
     }

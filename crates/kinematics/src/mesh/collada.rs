@@ -57,7 +57,10 @@ pub(crate) fn parse(text: &str) -> Result<TriMesh, ParseFailure> {
         .collect();
     let lookup = |url: &str, line: usize| -> Result<&Element, ParseFailure> {
         let id = url.strip_prefix('#').ok_or_else(|| {
-            ParseFailure::at(line, format!("`{url}`: only local references (#id) are read"))
+            ParseFailure::at(
+                line,
+                format!("`{url}`: only local references (#id) are read"),
+            )
         })?;
         ids.get(id)
             .copied()
@@ -207,7 +210,11 @@ fn points(source: &Element) -> Result<Vec<Vector3<f64>>, ParseFailure> {
                     })
                 })
             };
-            (get("count", values.len() / 3)?, get("stride", 3)?, get("offset", 0)?)
+            (
+                get("count", values.len() / 3)?,
+                get("stride", 3)?,
+                get("offset", 0)?,
+            )
         }
         None => (values.len() / 3, 3, 0),
     };
@@ -269,9 +276,12 @@ fn geometry(g: &Element, t: &Matrix4<f64>, out: &mut Builder) -> Result<(), Pars
         let mut stride = 1;
         let mut pos: Option<(usize, Vec<Vector3<f64>>)> = None;
         for i in &inputs {
-            let off: usize = i.attr("offset").unwrap_or("0").trim().parse().map_err(|_| {
-                ParseFailure::at(i.line, "input offset is not a number")
-            })?;
+            let off: usize = i
+                .attr("offset")
+                .unwrap_or("0")
+                .trim()
+                .parse()
+                .map_err(|_| ParseFailure::at(i.line, "input offset is not a number"))?;
             stride = stride.max(off + 1);
             match i.attr("semantic") {
                 Some("VERTEX") => {
@@ -279,7 +289,10 @@ fn geometry(g: &Element, t: &Matrix4<f64>, out: &mut Builder) -> Result<(), Pars
                     let v = vertices
                         .filter(|v| v.attr("id") == Some(url.trim_start_matches('#')))
                         .ok_or_else(|| {
-                            ParseFailure::at(i.line, format!("`{url}` names no <vertices> of the mesh"))
+                            ParseFailure::at(
+                                i.line,
+                                format!("`{url}` names no <vertices> of the mesh"),
+                            )
                         })?;
                     pos = Some((off, positions_of_vertices(v)?));
                 }

@@ -44,7 +44,9 @@ pub(crate) fn parse(text: &str) -> Result<TriMesh, ParseFailure> {
                     if k == 0 || idx < 0 || idx >= n {
                         return Err(ParseFailure::at(
                             ln,
-                            format!("face vertex index {k} is out of range (1 to {n}, or -1 to -{n})"),
+                            format!(
+                                "face vertex index {k} is out of range (1 to {n}, or -1 to -{n})"
+                            ),
                         ));
                     }
                     face.push(ids[idx as usize]);

@@ -38,7 +38,8 @@ pub(crate) fn parse(bytes: &[u8]) -> Result<TriMesh, ParseFailure> {
 
 fn binary(bytes: &[u8], n: usize) -> TriMesh {
     let mut b = Builder::default();
-    let f = |o: usize| f32::from_le_bytes([bytes[o], bytes[o + 1], bytes[o + 2], bytes[o + 3]]) as f64;
+    let f =
+        |o: usize| f32::from_le_bytes([bytes[o], bytes[o + 1], bytes[o + 2], bytes[o + 3]]) as f64;
     for t in 0..n {
         let base = 84 + 50 * t + 12; // skip the normal
         let mut ids = [0u32; 3];
