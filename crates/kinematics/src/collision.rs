@@ -34,7 +34,7 @@
 //! `Arc`, so cloning a [`Model`] copies no vertex). A hull contains its
 //! mesh, so a configuration free for the hulls is free for the meshes: the
 //! checks stay conservative. A concave link (a gripper with open fingers)
-//! can be split into convex pieces first ([`decompose`](crate::decompose)).
+//! can be split into convex pieces first ([`decompose`](mod@crate::decompose)).
 //!
 //! * **floor**: the hull's lowest vertex, after a test of its bounding
 //!   capsule (most hulls clear the floor there without looking at a vertex);
