@@ -48,6 +48,26 @@ pub struct CollisionConfig {
     /// Clearance below which shapes count as colliding (m), ≥ 0. Default 0.
     #[serde(default)]
     pub margin: f64,
+    /// Convex decomposition of collision meshes: `true` for every mesh, or a list of link names.
+    /// Default `false` (one convex hull per mesh).
+    #[serde(default)]
+    pub decompose: DecomposeSetting,
+}
+
+/// `[collision] decompose = true | false | ["link", ...]`.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(untagged)]
+pub enum DecomposeSetting {
+    /// Every mesh, or none.
+    All(bool),
+    /// The meshes of these links.
+    Links(Vec<String>),
+}
+
+impl Default for DecomposeSetting {
+    fn default() -> Self {
+        DecomposeSetting::All(false)
+    }
 }
 
 /// The `[mobile]` table of a mobile manipulator.
@@ -114,6 +134,18 @@ pub struct RobotConfig {
     /// Collision settings.
     #[serde(default)]
     pub collision: CollisionConfig,
+    /// A MoveIt SRDF, relative to the robot directory: its `<disable_collisions>` pairs are never
+    /// checked.
+    #[serde(default)]
+    pub srdf: Option<PathBuf>,
+    /// Directories, relative to the robot directory, where `package://NAME/...` mesh paths are
+    /// looked up first (before `ROS_PACKAGE_PATH` and `AMENT_PREFIX_PATH`).
+    #[serde(default)]
+    pub package_paths: Vec<PathBuf>,
+    /// Values (rad or m) at which moving joints off the chain (gripper fingers, a camera mount)
+    /// hold their links, by joint name; default each joint's zero clamped into its limits.
+    #[serde(default)]
+    pub fixed_joints: BTreeMap<String, f64>,
     /// Present for mobile manipulators.
     #[serde(default)]
     pub mobile: Option<MobileConfig>,
@@ -217,6 +249,17 @@ impl RobotConfig {
         let margin = self.collision.margin;
         if !(margin.is_finite() && margin >= 0.0) {
             return Err(field("collision.margin", format!("{margin} must be ≥ 0")));
+        }
+        for (name, v) in &self.fixed_joints {
+            finite(&format!("fixed_joints.{name}"), &[*v])?;
+        }
+        if let DecomposeSetting::Links(links) = &self.collision.decompose
+            && links.is_empty()
+        {
+            return Err(field(
+                "collision.decompose",
+                "an empty list: name links, or use true or false".into(),
+            ));
         }
         for (i, [a, b]) in self.collision.allowed.iter().enumerate() {
             if a == b {

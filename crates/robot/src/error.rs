@@ -33,6 +33,10 @@ pub enum RobotError {
         /// What is wrong.
         message: String,
     },
+    /// The SRDF named by `srdf` cannot be read (the error names the file).
+    #[cfg(feature = "kinematics")]
+    #[error(transparent)]
+    Srdf(#[from] graspmap_kinematics::SrdfError),
     /// The URDF named by the file cannot be turned into the chain.
     #[cfg(feature = "kinematics")]
     #[error("{}: {source}", path.display())]

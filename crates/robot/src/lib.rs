@@ -8,7 +8,8 @@ mod polygon;
 mod robot;
 
 pub use config::{
-    CollisionConfig, GripperBox, GripperConfig, MobileConfig, RobotConfig, RobotDescription, XyzRpy,
+    CollisionConfig, DecomposeSetting, GripperBox, GripperConfig, MobileConfig, RobotConfig,
+    RobotDescription, XyzRpy,
 };
 pub use error::RobotError;
 pub use polygon::convex_ccw;

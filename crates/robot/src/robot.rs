@@ -3,10 +3,11 @@
 use std::path::{Path, PathBuf};
 
 use graspmap_kinematics::{
-    ChainSpec, JointKind, Model, Pose, UrdfError, forward_kinematics, link_placement,
+    ChainSpec, Decompose, JointKind, MeshOptions, Model, PackageResolver, Pose, Srdf, UrdfError,
+    forward_kinematics, link_placement,
 };
 
-use crate::config::{MobileConfig, RobotConfig, RobotDescription};
+use crate::config::{DecomposeSetting, MobileConfig, RobotConfig, RobotDescription};
 use crate::error::RobotError;
 
 /// The mobile base of a mobile manipulator.
@@ -32,6 +33,8 @@ pub struct Robot {
     pub toml_text: String,
     /// The bytes of the URDF (for hashing).
     pub urdf_text: String,
+    /// The SRDF named by `srdf`, if any (its `path` is the file read).
+    pub srdf: Option<Srdf>,
     /// The arm: base link to tip link with the TCP, the floor and the allowed pairs.
     pub arm: Model,
     /// The mobile base, when `[mobile]` is present.
@@ -40,13 +43,28 @@ pub struct Robot {
 
 impl Robot {
     /// Reads `dir/robot.toml` ([`RobotDescription::from_dir`]) and the URDF it names
-    /// ([`Robot::from_description`]).
+    /// ([`Robot::from_description`]). `package://` mesh paths are looked up in the
+    /// `package_paths` of `robot.toml`, then in this process's `ROS_PACKAGE_PATH` and
+    /// `AMENT_PREFIX_PATH`.
     ///
     /// # Errors
     ///
     /// The errors of both.
     pub fn from_dir(dir: impl AsRef<Path>) -> Result<Robot, RobotError> {
         Robot::from_description(RobotDescription::from_dir(dir)?)
+    }
+
+    /// [`Robot::from_dir`] with `resolver`'s search paths after those of `robot.toml`, instead of
+    /// the process environment's.
+    ///
+    /// # Errors
+    ///
+    /// As [`Robot::from_dir`].
+    pub fn from_dir_with(
+        dir: impl AsRef<Path>,
+        resolver: &PackageResolver,
+    ) -> Result<Robot, RobotError> {
+        Robot::from_description_with(RobotDescription::from_dir(dir)?, resolver)
     }
 
     /// Loads the URDF of a checked description and builds the models: the arm (the floor at
@@ -58,8 +76,21 @@ impl Robot {
     /// # Errors
     ///
     /// [`RobotError::Io`] when the URDF cannot be read, [`RobotError::Urdf`] when it does not give
-    /// the chain, [`RobotError::Field`] naming the `robot.toml` field that disagrees with it.
+    /// the chain or a mesh is missing or unreadable, [`RobotError::Srdf`] for an unreadable SRDF,
+    /// [`RobotError::Field`] naming the `robot.toml` field that disagrees with the URDF.
     pub fn from_description(description: RobotDescription) -> Result<Robot, RobotError> {
+        Robot::from_description_with(description, &PackageResolver::from_env())
+    }
+
+    /// [`Robot::from_description`] with `resolver`'s search paths after those of `robot.toml`.
+    ///
+    /// # Errors
+    ///
+    /// As [`Robot::from_description`].
+    pub fn from_description_with(
+        description: RobotDescription,
+        resolver: &PackageResolver,
+    ) -> Result<Robot, RobotError> {
         let RobotDescription {
             dir,
             toml_path,
@@ -86,13 +117,29 @@ impl Robot {
             .iter()
             .map(|[a, b]| (a.clone(), b.clone()))
             .collect();
-        let spec = ChainSpec {
-            base_link: config.base_link.clone(),
-            tip_link: config.tip_link.clone(),
-            tcp: config.tcp.pose(),
-            floor_z: Some(-config.floor_below_base),
-            allowed_pairs: allowed.clone(),
-            margin: config.collision.margin,
+        let srdf = match &config.srdf {
+            Some(p) => Some(Srdf::from_file(dir.join(p))?),
+            None => None,
+        };
+        let resolver = resolver
+            .clone()
+            .with_package_paths(config.package_paths.iter().map(|p| dir.join(p)));
+        let mut spec = ChainSpec::new(config.base_link.clone(), config.tip_link.clone());
+        spec.tcp = config.tcp.pose();
+        spec.floor_z = Some(-config.floor_below_base);
+        spec.allowed_pairs = allowed;
+        spec.margin = config.collision.margin;
+        spec.srdf = srdf.clone();
+        spec.fixed_joints = config.fixed_joints.clone();
+        spec.meshes = MeshOptions {
+            resolver,
+            base_dir: urdf_path.parent().map(Path::to_owned),
+            decompose: match &config.collision.decompose {
+                DecomposeSetting::All(false) => Decompose::None,
+                DecomposeSetting::All(true) => Decompose::All,
+                DecomposeSetting::Links(links) => Decompose::Links(links.clone()),
+            },
+            ..MeshOptions::default()
         };
         let arm = Model::from_urdf_str(&urdf_text, &spec).map_err(urdf_err)?;
         if config.home.len() != arm.dof() {
@@ -119,7 +166,7 @@ impl Robot {
         let mobile = match &config.mobile {
             None => None,
             Some(m) => Some(mobile_base(
-                m, &config, &urdf_text, allowed, &field, &urdf_err,
+                m, &config, &urdf_text, &spec, &field, &urdf_err,
             )?),
         };
         Ok(Robot {
@@ -127,6 +174,7 @@ impl Robot {
             config,
             toml_text,
             urdf_text,
+            srdf,
             arm,
             mobile,
         })
@@ -142,19 +190,16 @@ fn mobile_base(
     m: &MobileConfig,
     config: &RobotConfig,
     urdf_text: &str,
-    mut allowed: Vec<(String, String)>,
+    arm_spec: &ChainSpec,
     field: &dyn Fn(&str, String) -> RobotError,
     urdf_err: &dyn Fn(UrdfError) -> RobotError,
 ) -> Result<MobileBase, RobotError> {
-    allowed.push((m.base_link.clone(), "floor".into()));
-    let spec = ChainSpec {
-        base_link: m.root_link.clone(),
-        tip_link: config.tip_link.clone(),
-        tcp: config.tcp.pose(),
-        floor_z: Some(0.0),
-        allowed_pairs: allowed,
-        margin: config.collision.margin,
-    };
+    // The arm's spec from the root link, with the floor at z = 0 and the base allowed on it.
+    let mut spec = arm_spec.clone();
+    spec.base_link = m.root_link.clone();
+    spec.floor_z = Some(0.0);
+    spec.allowed_pairs
+        .push((m.base_link.clone(), "floor".into()));
     let model = Model::from_urdf_str(urdf_text, &spec).map_err(urdf_err)?;
     // The base must be x, y (prismatic) and yaw (revolute about z).
     let arm_dof = config.home.len();
