@@ -1,6 +1,143 @@
-//! Typed errors. Each names the file and the field or element at fault.
+//! The crate's one public error, [`Error`]: opaque, with a [`kind`](Error::kind) to branch on and
+//! accessors for the file and the field at fault.
+//!
+//! Planners import this crate, so its error is part of their build: the detail behind an
+//! [`Error`] (the table reader's and the kinematics crate's errors, which carry Parquet's and
+//! URDF parsing's) stays private and is reachable only as a [`std::error::Error::source`], never
+//! as a type in a public signature. An upgrade of those crates then changes no planner's code.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
+
+/// What kind of input an [`Error`] is about. New kinds may be added in a minor release.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[non_exhaustive]
+pub enum ErrorKind {
+    /// A scene that cannot be read or used: a missing file, TOML syntax, an unknown or missing
+    /// field, a value out of range.
+    Scene,
+    /// A robot description the query cannot use: `robot.toml` or the URDF it names.
+    Robot,
+    /// A table directory that fails the table reader's checks (layout, version, schema, shards),
+    /// a table file that cannot be decoded, or a table the index cannot hold.
+    Table,
+    /// A table that does not belong to the robot: made for another robot, with other joints, or
+    /// from other robot files (a stale table).
+    TableMismatch,
+    /// A [`QueryOptions`](crate::QueryOptions) value out of its range.
+    InvalidOption,
+}
+
+/// An error of the query crate: bad input (a scene, a robot, a table) or an invalid option.
+///
+/// Its `Display` names the file and the field and says what is wrong; [`Error::kind`],
+/// [`Error::path`] and [`Error::field`] give the same for a program, and the cause (an I/O error,
+/// the table reader's or the URDF parser's) is its [`source`](std::error::Error::source).
+///
+/// ```
+/// use graspmap_query::{ErrorKind, Scene};
+/// let err = Scene::from_toml_str("[start]\nx = 0.0\n").unwrap_err();
+/// assert_eq!(err.kind(), ErrorKind::Scene);
+/// assert!(err.to_string().contains("y"), "{err}");
+/// ```
+#[derive(Debug)]
+pub struct Error {
+    repr: Repr,
+}
+
+#[derive(Debug)]
+enum Repr {
+    Scene(SceneError),
+    Robot(RobotError),
+    Index(IndexError),
+    Plan(PlanError),
+}
+
+impl Error {
+    /// What kind of input is at fault.
+    pub fn kind(&self) -> ErrorKind {
+        match &self.repr {
+            Repr::Scene(_) => ErrorKind::Scene,
+            Repr::Robot(_) => ErrorKind::Robot,
+            Repr::Index(_) => ErrorKind::Table,
+            Repr::Plan(
+                PlanError::WrongRobot { .. } | PlanError::WrongDof { .. } | PlanError::Stale { .. },
+            ) => ErrorKind::TableMismatch,
+            Repr::Plan(PlanError::Option { .. }) => ErrorKind::InvalidOption,
+        }
+    }
+
+    /// The file or directory at fault, when the error is about one (a scene read from a string
+    /// has none).
+    pub fn path(&self) -> Option<&Path> {
+        match &self.repr {
+            Repr::Scene(SceneError::Io { path, .. }) => Some(path),
+            Repr::Scene(SceneError::Parse { path, .. } | SceneError::Invalid { path, .. }) => {
+                path.as_deref()
+            }
+            Repr::Robot(
+                RobotError::Io { path, .. }
+                | RobotError::Parse { path, .. }
+                | RobotError::Invalid { path, .. },
+            ) => Some(path),
+            #[cfg(feature = "kinematics")]
+            Repr::Robot(RobotError::Kinematics(_)) => None,
+            Repr::Index(IndexError::Read { path, .. })
+            | Repr::Index(IndexError::Decode { path, .. })
+            | Repr::Index(IndexError::Unsupported { path, .. }) => Some(path),
+            Repr::Plan(
+                PlanError::WrongRobot { table, .. }
+                | PlanError::WrongDof { table, .. }
+                | PlanError::Stale { table, .. },
+            ) => Some(table),
+            Repr::Plan(PlanError::Option { .. }) => None,
+        }
+    }
+
+    /// The field at fault, when one is known: a dotted path into the scene or `robot.toml`
+    /// (`obstacles[2].size`, `mobile.footprint`), or the option's name.
+    pub fn field(&self) -> Option<&str> {
+        match &self.repr {
+            Repr::Scene(SceneError::Invalid { field, .. })
+            | Repr::Robot(RobotError::Invalid { field, .. }) => Some(field),
+            Repr::Plan(PlanError::Option { option, .. }) => Some(option),
+            _ => None,
+        }
+    }
+}
+
+impl std::fmt::Display for Error {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match &self.repr {
+            Repr::Scene(e) => e.fmt(f),
+            Repr::Robot(e) => e.fmt(f),
+            Repr::Index(e) => e.fmt(f),
+            Repr::Plan(e) => e.fmt(f),
+        }
+    }
+}
+
+impl std::error::Error for Error {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        match &self.repr {
+            Repr::Scene(e) => e.source(),
+            Repr::Robot(e) => e.source(),
+            Repr::Index(e) => e.source(),
+            Repr::Plan(e) => e.source(),
+        }
+    }
+}
+
+macro_rules! from_detail {
+    ($($detail:ident => $repr:ident),*) => {$(
+        impl From<$detail> for Error {
+            fn from(e: $detail) -> Error {
+                Error { repr: Repr::$repr(e) }
+            }
+        }
+    )*};
+}
+
+from_detail!(SceneError => Scene, RobotError => Robot, IndexError => Index, PlanError => Plan);
 
 fn shown(path: &Option<PathBuf>) -> String {
     match path {
@@ -11,9 +148,9 @@ fn shown(path: &Option<PathBuf>) -> String {
 
 /// A scene that cannot be used.
 #[derive(Debug, thiserror::Error)]
-pub enum SceneError {
+pub(crate) enum SceneError {
     /// The file could not be read.
-    #[error("{}: cannot read the scene: {source}", path.display())]
+    #[error("{}: cannot read the scene", path.display())]
     Io {
         /// The file.
         path: PathBuf,
@@ -42,9 +179,9 @@ pub enum SceneError {
 
 /// A robot description the query cannot use.
 #[derive(Debug, thiserror::Error)]
-pub enum RobotError {
+pub(crate) enum RobotError {
     /// A file could not be read.
-    #[error("{}: cannot read: {source}", path.display())]
+    #[error("{}: cannot read", path.display())]
     Io {
         /// The file.
         path: PathBuf,
@@ -77,10 +214,16 @@ pub enum RobotError {
 
 /// A table the query cannot index.
 #[derive(Debug, thiserror::Error)]
-pub enum IndexError {
-    /// The table directory failed the reader's checks.
-    #[error(transparent)]
-    Read(#[from] graspmap_table::ReadError),
+pub(crate) enum IndexError {
+    /// The table directory failed the reader's checks. The reader's message names the file, and
+    /// holds its cause, so it is shown rather than chained.
+    #[error("{reader}")]
+    Read {
+        /// The table directory.
+        path: PathBuf,
+        /// The reader's error.
+        reader: graspmap_table::ReadError,
+    },
     /// A Parquet file could not be decoded.
     #[error("{}: {message}", path.display())]
     Decode {
@@ -95,6 +238,56 @@ pub enum IndexError {
         /// The table directory.
         path: PathBuf,
         /// What does not fit.
+        problem: String,
+    },
+}
+
+/// The table and the robot do not belong together, or an option is invalid.
+#[derive(Debug, thiserror::Error)]
+pub(crate) enum PlanError {
+    /// The table was made for another robot.
+    #[error("table {} was generated for robot {table_robot:?}, not {robot:?}", table.display())]
+    WrongRobot {
+        /// The table directory.
+        table: PathBuf,
+        /// `graspmap.robot` of the table.
+        table_robot: String,
+        /// The robot's name.
+        robot: String,
+    },
+    /// The table's joints do not match the arm model.
+    #[cfg_attr(not(feature = "kinematics"), allow(dead_code))]
+    #[error("table {} has {table_dof} joints, the arm model {model_dof}", table.display())]
+    WrongDof {
+        /// The table directory.
+        table: PathBuf,
+        /// Joints in the table.
+        table_dof: usize,
+        /// Joints of the model.
+        model_dof: usize,
+    },
+    /// The table was built from other robot files than the robot directory's.
+    #[cfg_attr(not(feature = "kinematics"), allow(dead_code))]
+    #[error(
+        "table {} is stale: it was built from a {file} with sha256 {table_sha256}, the robot directory's has {robot_sha256}: rebuild the table",
+        table.display()
+    )]
+    Stale {
+        /// The table directory.
+        table: PathBuf,
+        /// `URDF` or `robot.toml`.
+        file: &'static str,
+        /// The digest the table's metadata holds.
+        table_sha256: String,
+        /// The digest of the robot directory's file.
+        robot_sha256: String,
+    },
+    /// An option out of range.
+    #[error("option {option}: {problem}")]
+    Option {
+        /// The option.
+        option: &'static str,
+        /// What is wrong.
         problem: String,
     },
 }

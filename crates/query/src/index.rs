@@ -22,7 +22,7 @@ use nalgebra::{Isometry3, Matrix3, Rotation3, Vector3};
 use parquet::arrow::ProjectionMask;
 use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
 
-use crate::error::IndexError;
+use crate::error::{Error, IndexError};
 use crate::geometry::rotation_distance;
 
 /// Whether the table may be turned about the arm base z axis (see the module doc).
@@ -192,11 +192,18 @@ impl TableIndex {
     ///
     /// # Errors
     ///
-    /// [`IndexError::Read`] when the directory fails the table reader's checks (layout, version,
-    /// schema, shards); [`IndexError::Decode`] for a row whose ids are out of range.
-    pub fn load(dir: impl AsRef<Path>, symmetry: Symmetry) -> Result<TableIndex, IndexError> {
-        let dir = dir.as_ref();
-        let reader = TableReader::open(dir)?;
+    /// An [`Error`] of kind [`ErrorKind::Table`](crate::ErrorKind::Table) when the directory
+    /// fails the table reader's checks (layout, version, schema, shards), a file cannot be
+    /// decoded or a row's ids are out of range.
+    pub fn load(dir: impl AsRef<Path>, symmetry: Symmetry) -> Result<TableIndex, Error> {
+        Self::read(dir.as_ref(), symmetry).map_err(Error::from)
+    }
+
+    fn read(dir: &Path, symmetry: Symmetry) -> Result<TableIndex, IndexError> {
+        let reader = TableReader::open(dir).map_err(|reader| IndexError::Read {
+            path: dir.to_path_buf(),
+            reader,
+        })?;
         let meta = reader.meta().clone();
         let grid = meta.sampling.grid.clone();
         let scheme = meta.sampling.orientations.clone();

@@ -6,14 +6,25 @@ pub mod geometry;
 pub mod index;
 pub mod path;
 pub mod plan;
+pub mod planner;
 pub mod robot;
 pub mod scene;
 pub mod search;
 
-pub use error::{IndexError, RobotError, SceneError};
+mod candidates;
+mod checks;
+mod drive;
+mod modes;
+mod rank;
+mod tally;
+mod task;
+#[cfg(all(test, feature = "kinematics"))]
+mod testing;
+
+pub use error::{Error, ErrorKind};
 pub use geometry::BasePose;
 pub use index::{Lookup, LookupTolerance, Symmetry, TableIndex};
 pub use plan::{Alternative, Mode, Phase, Placement, Plan, Reason, Score, Stats};
+pub use planner::{Planner, QueryOptions, Weights};
 pub use robot::MobileRobot;
 pub use scene::{Grasp, GraspSet, Object, Obstacle, ObstacleShape, Scene};
-pub use search::{PlanError, Planner, QueryOptions, Weights};

@@ -11,7 +11,6 @@
 //! computed the first time a search touches it, so a query pays for the cells near its paths
 //! only.
 
-use std::cell::RefCell;
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
 
@@ -33,7 +32,8 @@ pub struct DriveGrid {
     ny: usize,
     inflate: f64,
     obstacles: Vec<ObstacleShape>,
-    state: RefCell<Vec<u8>>,
+    /// Per cell: not yet classified, free or blocked (classified on first use).
+    state: Vec<u8>,
 }
 
 #[derive(Copy, Clone, PartialEq)]
@@ -72,7 +72,7 @@ impl DriveGrid {
             ny,
             inflate,
             obstacles,
-            state: RefCell::new(vec![UNKNOWN; nx * ny]),
+            state: vec![UNKNOWN; nx * ny],
         }
     }
 
@@ -96,9 +96,9 @@ impl DriveGrid {
         (i < self.nx && j < self.ny).then_some(j * self.nx + i)
     }
 
-    /// Whether cell `c` is free (computed on first use).
-    pub fn is_free(&self, c: usize) -> bool {
-        let mut state = self.state.borrow_mut();
+    /// Whether cell `c` is free (computed on first use, then kept).
+    pub fn is_free(&mut self, c: usize) -> bool {
+        let state = &mut self.state;
         if state[c] == UNKNOWN {
             let (i, j) = (c % self.nx, c / self.nx);
             let centre = self.origin
@@ -118,15 +118,16 @@ impl DriveGrid {
     /// Length (m) of the shortest 8-connected path over free cells from cell `from` to cell `to`
     /// (diagonal steps `√2 · resolution`, and only when both side cells are free, so paths do not
     /// cut corners); infinite when there is none.
-    pub fn path_length(&self, from: usize, to: usize) -> f64 {
+    pub fn path_length(&mut self, from: usize, to: usize) -> f64 {
         if !self.is_free(from) || !self.is_free(to) {
             return f64::INFINITY;
         }
         let (h, d) = (self.resolution, self.resolution * std::f64::consts::SQRT_2);
-        let (ti, tj) = ((to % self.nx) as f64, (to / self.nx) as f64);
+        let nx = self.nx;
+        let (ti, tj) = ((to % nx) as f64, (to / nx) as f64);
         let heuristic = |c: usize| {
-            let dx = ((c % self.nx) as f64 - ti).abs();
-            let dy = ((c / self.nx) as f64 - tj).abs();
+            let dx = ((c % nx) as f64 - ti).abs();
+            let dy = ((c / nx) as f64 - tj).abs();
             h * dx.max(dy) + (d - h) * dx.min(dy)
         };
         let mut g = vec![f64::INFINITY; self.nx * self.ny];
@@ -184,7 +185,7 @@ impl DriveGrid {
     /// holds every half cell and within `max_length` (m). Returns the cell and the straight length
     /// (m).
     pub fn connect(
-        &self,
+        &mut self,
         pose: &BasePose,
         max_length: f64,
         footprint_free: impl Fn(&BasePose) -> bool,
@@ -235,7 +236,7 @@ mod unit {
     #[test]
     fn a_star_goes_around_a_wall() {
         // A wall at x in [0.9, 1.1], y < 1.5, in a 3 m x 3 m grid with 0.1 m cells.
-        let grid = DriveGrid::new(
+        let mut grid = DriveGrid::new(
             Vector2::new(0.0, 0.0),
             Vector2::new(3.0, 3.0),
             0.1,
@@ -254,7 +255,7 @@ mod unit {
         // Symmetric, and zero to itself.
         assert!((grid.path_length(b, a) - d).abs() < 1e-9);
         assert_eq!(grid.path_length(a, a), 0.0);
-        let blocked = DriveGrid::new(
+        let mut blocked = DriveGrid::new(
             Vector2::new(0.0, 0.0),
             Vector2::new(3.0, 3.0),
             0.1,

@@ -46,10 +46,19 @@ impl Phase {
             Phase::Place => "place",
         }
     }
+
+    /// 0 for the pick, 1 for the place: the index of per-phase arrays.
+    pub(crate) fn index(self) -> usize {
+        match self {
+            Phase::Pick => 0,
+            Phase::Place => 1,
+        }
+    }
 }
 
-/// Why no (or no single) base pose was found.
+/// Why no (or no single) base pose was found. New reasons may be added in a minor release.
 #[derive(Clone, Debug, PartialEq)]
+#[non_exhaustive]
 pub enum Reason {
     /// No table node with a feasible orientation lies at the hand's height.
     OutOfReachAtHeight {

@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use nalgebra::{Isometry3, Matrix3, Vector2, Vector3};
 use serde::Deserialize;
 
-use crate::error::RobotError;
+use crate::error::{Error, RobotError};
 use crate::geometry::{Obb, rpy_rotation, xyz_rpy};
 
 /// A collision box of the gripper, in the TCP frame.
@@ -89,11 +89,14 @@ impl MobileRobot {
     ///
     /// # Errors
     ///
-    /// [`RobotError`] naming the file and field: no `[mobile]` section, a footprint that is not a
-    /// convex polygon of at least three vertices, a mount that tilts the arm base, a gripper box
-    /// with a non-positive size.
-    pub fn from_dir(dir: impl AsRef<Path>) -> Result<MobileRobot, RobotError> {
-        let dir = dir.as_ref();
+    /// An [`Error`] of kind [`ErrorKind::Robot`](crate::ErrorKind::Robot) naming the file and
+    /// field: no `[mobile]` section, a footprint that is not a convex polygon of at least three
+    /// vertices, a mount that tilts the arm base, a gripper box with a non-positive size.
+    pub fn from_dir(dir: impl AsRef<Path>) -> Result<MobileRobot, Error> {
+        Ok(Self::read(dir.as_ref())?)
+    }
+
+    fn read(dir: &Path) -> Result<MobileRobot, RobotError> {
         let path = dir.join("robot.toml");
         let text = std::fs::read_to_string(&path).map_err(|source| RobotError::Io {
             path: path.clone(),

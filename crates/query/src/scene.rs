@@ -9,7 +9,7 @@ use std::path::{Path, PathBuf};
 use nalgebra::{Isometry3, Unit, UnitQuaternion, Vector2, Vector3};
 use serde::Deserialize;
 
-use crate::error::SceneError;
+use crate::error::{Error, SceneError};
 use crate::geometry::{BasePose, Obb, xyz_rpy};
 
 /// A scene to plan in.
@@ -322,16 +322,16 @@ impl Scene {
     ///
     /// # Errors
     ///
-    /// [`SceneError::Io`] when the file cannot be read, [`SceneError::Parse`] for TOML syntax, a
-    /// missing or unknown field or a wrong type, [`SceneError::Invalid`] for a value out of its
-    /// range; each names the file and the field.
-    pub fn from_file(path: impl AsRef<Path>) -> Result<Scene, SceneError> {
+    /// An [`Error`] of kind [`ErrorKind::Scene`](crate::ErrorKind::Scene) when the file cannot be
+    /// read, for TOML syntax, a missing or unknown field or a wrong type, and for a value out of
+    /// its range; each names the file and the field.
+    pub fn from_file(path: impl AsRef<Path>) -> Result<Scene, Error> {
         let path = path.as_ref();
         let text = std::fs::read_to_string(path).map_err(|source| SceneError::Io {
             path: path.to_path_buf(),
             source,
         })?;
-        Scene::parse(&text, Some(path.to_path_buf()))
+        Ok(Scene::parse(&text, Some(path.to_path_buf()))?)
     }
 
     /// Parses and checks a scene from TOML text (see [`Scene::from_file`]).
@@ -356,8 +356,8 @@ impl Scene {
     /// # Errors
     ///
     /// As [`Scene::from_file`], without a path.
-    pub fn from_toml_str(text: &str) -> Result<Scene, SceneError> {
-        Scene::parse(text, None)
+    pub fn from_toml_str(text: &str) -> Result<Scene, Error> {
+        Ok(Scene::parse(text, None)?)
     }
 
     fn parse(text: &str, path: Option<PathBuf>) -> Result<Scene, SceneError> {

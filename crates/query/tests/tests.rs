@@ -598,5 +598,113 @@ mod cli {
         ]);
         assert_eq!(o.status.code(), Some(2));
         assert!(String::from_utf8_lossy(&o.stderr).contains("no/such/dir"));
+        // A bad argument.
+        let o = base_pose(&["--table", t, "--top", "many"]);
+        assert_eq!(o.status.code(), Some(2));
+    }
+
+    fn two_tables_args(table: &Path) -> Vec<String> {
+        [
+            "--table",
+            table.to_str().unwrap(),
+            "--robot",
+            "robots/mobile-ur5",
+            "--scene",
+            "docs/examples/two-tables.toml",
+            "--json",
+        ]
+        .map(String::from)
+        .to_vec()
+    }
+
+    #[test]
+    fn help_documents_the_exit_codes() {
+        let o = base_pose(&["--help"]);
+        assert_eq!(o.status.code(), Some(0));
+        let help = String::from_utf8_lossy(&o.stdout);
+        for line in [
+            "0  a plan was found",
+            "1  the run was valid",
+            "2  bad input",
+            "3  a failure while running",
+        ] {
+            assert!(help.contains(line), "--help lacks {line:?}:\n{help}");
+        }
+    }
+
+    #[test]
+    fn a_full_disk_is_reported_with_exit_code_3() {
+        let Ok(full) = std::fs::OpenOptions::new().write(true).open("/dev/full") else {
+            eprintln!("no /dev/full here: skipped");
+            return;
+        };
+        let o = Command::new(env!("CARGO_BIN_EXE_base-pose"))
+            .current_dir(repo())
+            .args(two_tables_args(&reference_table()))
+            .stdout(full)
+            .output()
+            .unwrap();
+        assert_eq!(o.status.code(), Some(3));
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(
+            err.starts_with("base-pose: error: cannot write the plan to stdout: "),
+            "{err}"
+        );
+    }
+
+    #[test]
+    fn a_closed_pipe_ends_quietly_with_the_runs_code() {
+        use std::process::Stdio;
+        // A plan and no plan: the reader closes the pipe before the first byte either way.
+        for (scene, code) in [
+            ("docs/examples/two-tables.toml", 0),
+            ("docs/examples/high-shelf.toml", 1),
+        ] {
+            let table = reference_table();
+            let mut args = two_tables_args(&table);
+            args[5] = scene.to_string();
+            let mut child = Command::new(env!("CARGO_BIN_EXE_base-pose"))
+                .current_dir(repo())
+                .args(&args)
+                .stdout(Stdio::piped())
+                .stderr(Stdio::piped())
+                .spawn()
+                .unwrap();
+            drop(child.stdout.take());
+            let o = child.wait_with_output().unwrap();
+            assert_eq!(o.status.code(), Some(code), "{scene}");
+            assert!(
+                o.stderr.is_empty(),
+                "{}",
+                String::from_utf8_lossy(&o.stderr)
+            );
+        }
+    }
+
+    #[test]
+    fn a_stale_table_is_bad_input() {
+        // The reference table with its robot.toml edited: the digests no longer match.
+        let dir = tempfile::tempdir().unwrap();
+        let robot = dir.path().join("robot");
+        std::fs::create_dir(&robot).unwrap();
+        for entry in std::fs::read_dir(repo().join("robots/mobile-ur5")).unwrap() {
+            let p = entry.unwrap().path();
+            if p.is_file() {
+                std::fs::copy(&p, robot.join(p.file_name().unwrap())).unwrap();
+            }
+        }
+        let toml = robot.join("robot.toml");
+        let text = std::fs::read_to_string(&toml).unwrap();
+        std::fs::write(&toml, format!("{text}\n# edited\n")).unwrap();
+        let mut args = two_tables_args(&reference_table());
+        args[3] = robot.to_str().unwrap().to_string();
+        let o = Command::new(env!("CARGO_BIN_EXE_base-pose"))
+            .current_dir(repo())
+            .args(&args)
+            .output()
+            .unwrap();
+        assert_eq!(o.status.code(), Some(2));
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(err.contains("stale") && err.contains("robot.toml"), "{err}");
     }
 }

@@ -1,7 +1,16 @@
 //! `base-pose`: select base poses for a pick, place or pick-and-place scene from a grasp table.
 //!
-//! Exit codes: 0 a plan was found, 1 nothing is feasible (the reason is printed), 2 bad input
-//! (a missing file, a bad scene or robot field, a table that does not fit the robot).
+//! Exit codes (the same meanings for every binary of the workspace):
+//!
+//! | code | meaning |
+//! |---|---|
+//! | 0 | a plan was found |
+//! | 1 | a valid run whose answer is negative: nothing is feasible (the reason is printed) |
+//! | 2 | bad input: arguments, robot, scene, or a table that is unreadable, invalid or stale |
+//! | 3 | a failure while running: the plan could not be written (a full disk, an I/O error) |
+//!
+//! A closed pipe on stdout ends the run quietly with the code it would have had. Errors are
+//! printed as `base-pose: error: ...` with their causes, naming the file and the field.
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -10,13 +19,22 @@ use std::process::ExitCode;
 use anyhow::{Context, Result, bail};
 use clap::Parser;
 use graspmap_query::{
-    MobileRobot, Mode, Placement, Planner, QueryOptions, Scene, Symmetry, TableIndex, Weights,
+    MobileRobot, Mode, Placement, Plan, Planner, QueryOptions, Scene, Symmetry, TableIndex, Weights,
 };
+
+const EXIT_CODES: &str = "\
+Exit codes:
+  0  a plan was found
+  1  the run was valid but no plan exists (the reason is printed)
+  2  bad input: arguments, robot, scene, or a table that is unreadable, invalid or stale
+     (made for another robot or from other robot files)
+  3  a failure while running: the plan could not be written (a full disk, an I/O error)
+A closed pipe on stdout ends the run quietly with the code it would have had.";
 
 /// Select where a mobile manipulator's base should stand to pick and place an object, from a
 /// grasp look-up table made by `table-gen`.
 #[derive(Parser, Debug)]
-#[command(name = "base-pose", version)]
+#[command(name = "base-pose", version, after_help = EXIT_CODES)]
 struct Args {
     /// The table directory (`<out>/<robot>/<table-id>`), or a directory holding exactly one.
     #[arg(long)]
@@ -47,19 +65,25 @@ struct Args {
     footprint_margin: f64,
 }
 
+/// Why a run failed: its input (exit code 2) or while running (3).
+enum Failure {
+    Input(anyhow::Error),
+    Running(anyhow::Error),
+}
+
 fn main() -> ExitCode {
+    // clap exits with 2 on a bad argument and 0 for --help and --version.
     let args = Args::parse();
     match run(&args) {
-        Ok(found) => {
-            if found {
-                ExitCode::SUCCESS
-            } else {
-                ExitCode::from(1)
-            }
-        }
-        Err(e) => {
+        Ok(true) => ExitCode::SUCCESS,
+        Ok(false) => ExitCode::from(1),
+        Err(Failure::Input(e)) => {
             eprintln!("base-pose: error: {e:#}");
             ExitCode::from(2)
+        }
+        Err(Failure::Running(e)) => {
+            eprintln!("base-pose: error: {e:#}");
+            ExitCode::from(3)
         }
     }
 }
@@ -89,7 +113,8 @@ fn table_dir(dir: &Path) -> Result<PathBuf> {
     }
 }
 
-fn run(args: &Args) -> Result<bool> {
+/// Loads the inputs and plans: the plan, or an input error.
+fn plan(args: &Args) -> Result<Plan> {
     let scene = Scene::from_file(&args.scene)?;
     let robot = MobileRobot::from_dir(&args.robot)?;
     let dir = table_dir(&args.table)?;
@@ -105,20 +130,34 @@ fn run(args: &Args) -> Result<bool> {
         ..QueryOptions::default()
     };
     let planner = Planner::new(&index, &robot, opts)?;
-    let plan = planner.plan(&scene);
-    let mut out = std::io::stdout().lock();
-    if args.json {
-        let text = serde_json::to_string_pretty(&plan.to_json())?;
-        if writeln!(out, "{text}").is_err() {
-            return Ok(plan.mode != Mode::None);
-        }
-    } else {
-        let _ = write_text(&mut out, &plan);
-    }
-    Ok(plan.mode != Mode::None)
+    Ok(planner.plan(&scene))
 }
 
-fn write_text(out: &mut impl Write, plan: &graspmap_query::Plan) -> std::io::Result<()> {
+/// Plans and writes the plan; whether one was found.
+fn run(args: &Args) -> Result<bool, Failure> {
+    let plan = plan(args).map_err(Failure::Input)?;
+    let found = plan.mode != Mode::None;
+    let mut out = std::io::stdout().lock();
+    let written = if args.json {
+        let text = serde_json::to_string_pretty(&plan.to_json())
+            .context("formatting the plan as JSON")
+            .map_err(Failure::Running)?;
+        writeln!(out, "{text}")
+    } else {
+        write_text(&mut out, &plan)
+    }
+    .and_then(|()| out.flush());
+    match written {
+        Ok(()) => Ok(found),
+        // The reader has gone (`base-pose ... | head`): nothing is lost that it wanted.
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(found),
+        Err(e) => Err(Failure::Running(
+            anyhow::Error::new(e).context("cannot write the plan to stdout"),
+        )),
+    }
+}
+
+fn write_text(out: &mut impl Write, plan: &Plan) -> std::io::Result<()> {
     writeln!(
         out,
         "mode: {}  ({:.2} ms)",

@@ -1,0 +1,485 @@
+//! Stage 2 of a query: candidate base poses for one grasp and phase, and their exact scores.
+//!
+//! [`gather`] puts the hand on the table's rings of nodes near its height at the approach
+//! directions of the table's α samples (see the [planner](crate::planner) module doc), into a
+//! [`CandidatePool`] for the [ranker](crate::rank). With a rotationally symmetric table in the
+//! paper scheme (the *fast path*) the hand lands exactly on a ring and an α sample, so one bit
+//! test and a precomputed β run answer each candidate; a ring then waits as one [`RingGroup`]
+//! under a lower bound of its candidates' keys until the ranking reaches it ([`expand_ring`]).
+//! Otherwise every generated base pose is looked up at once. [`score_exactly`] gives the exact
+//! [`Candidate`]: the full look-up of each phase, as a returned pose is re-verified.
+
+use nalgebra::{Isometry3, Vector2};
+
+use crate::geometry::{BasePose, wrap_angle};
+use crate::index::{Lookup, Ring};
+use crate::plan::Phase;
+use crate::planner::{Planner, Weights};
+use crate::rank::Expand;
+use crate::tally::Tally;
+use crate::task::Task;
+
+/// A candidate with its exact score: the base pose, the grasp, the full look-up of each phase
+/// scored (index 0 pick, 1 place) and `w_d · distance − w_β · mean β width`.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Candidate {
+    /// Index into the task's grasps.
+    pub grasp: usize,
+    pub base: BasePose,
+    pub lookups: [Option<Lookup>; 2],
+    /// The mean β width (rad) over the phases scored.
+    pub beta_width: f64,
+    pub score: f64,
+}
+
+/// How a candidate's ranking key is made: `w_d · distance(from, base) − w_β · (beta_scale · β +
+/// beta_offset)`, the distance term left out without `from`.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct RankKey {
+    pub from: Option<BasePose>,
+    pub beta_scale: f64,
+    pub beta_offset: f64,
+}
+
+impl RankKey {
+    /// The exact single-phase score from `start`.
+    pub fn from_start(start: BasePose) -> RankKey {
+        RankKey {
+            from: Some(start),
+            beta_scale: 1.0,
+            beta_offset: 0.0,
+        }
+    }
+
+    /// `−w_β · β`: keys completed later (the two-pose search's places, by the pick they pair
+    /// with).
+    pub fn beta_only() -> RankKey {
+        RankKey {
+            from: None,
+            beta_scale: 1.0,
+            beta_offset: 0.0,
+        }
+    }
+
+    /// The key of `base` with β width `beta` (rad).
+    #[inline]
+    pub fn of(&self, w: &Weights, base: &BasePose, beta: f64) -> f64 {
+        let d = self.from.map_or(0.0, |f| w.distance * f.distance(base));
+        d - w.beta * (self.beta_scale * beta + self.beta_offset)
+    }
+}
+
+/// A table-feasible candidate before its exact score: its ranking key (a lower bound of the
+/// score), the base pose and the grasp.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Unscored {
+    pub key: f64,
+    pub base: BasePose,
+    pub grasp: usize,
+}
+
+/// One approach direction φ of a fan: its unit vector, the base yaw that makes the arm face the
+/// hand along it, and the mount offset turned by that yaw.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Approach {
+    cos: f64,
+    sin: f64,
+    yaw: f64,
+    mount: Vector2<f64>,
+}
+
+/// The approach directions `φ_i = γ − α_i` of one grasp and phase (fast path), shared by the
+/// rings at its hand height.
+#[derive(Debug)]
+pub(crate) struct ApproachFan {
+    i_beta: u32,
+    /// The hand position in the world floor plane (m).
+    hand_xy: Vector2<f64>,
+    approaches: Vec<Approach>,
+}
+
+/// The candidates of one ring of a fan, not yet expanded, keyed by a lower bound of their keys.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct RingGroup {
+    pub bound: f64,
+    /// Index into [`CandidatePool::fans`].
+    pub fan: usize,
+    pub ring: Ring,
+    pub phase: Phase,
+    pub grasp: usize,
+    pub key: RankKey,
+}
+
+/// What [`gather`] collects for the ranker.
+#[derive(Debug, Default)]
+pub(crate) struct CandidatePool {
+    pub fans: Vec<ApproachFan>,
+    pub groups: Vec<RingGroup>,
+    pub unscored: Vec<Unscored>,
+}
+
+/// Table-feasible base poses of `phase` for grasp `grasp`, keyed by `key`, into `out` (see the
+/// module doc). With `key.from` set, the fast path keeps each ring as a [`RingGroup`] whose bound
+/// is exact for the base centres (they lie on a circle about the hand) and bounds the β term by
+/// the ring's widest run at that β; without it the rings are expanded at once.
+pub(crate) fn gather(
+    planner: &Planner<'_>,
+    task: &Task<'_>,
+    phase: Phase,
+    grasp: usize,
+    key: RankKey,
+    tally: &mut Tally,
+    out: &mut CandidatePool,
+) {
+    let index = planner.index;
+    let hand = *task.hand(phase, grasp);
+    let z = planner.hand_height(&hand);
+    let r = hand.rotation.to_rotation_matrix().into_inner();
+    let Some(sampler) = index.ring_sampler(&r) else {
+        let mut bases = Vec::new();
+        tally.rings(phase, generate(planner, &hand, &mut bases));
+        for base in &bases {
+            tally.generated(1);
+            let look = planner.lookup(base, &hand);
+            if look.feasible {
+                tally.feasible(phase);
+                let beta = look.beta_width(index.beta_step());
+                out.unscored.push(Unscored {
+                    key: key.of(&planner.opts.weights, base, beta),
+                    base: *base,
+                    grasp,
+                });
+            }
+        }
+        return;
+    };
+    let mut rings = index.rings_near(z, planner.height_tol).peekable();
+    tally.rings(phase, rings.peek().is_some());
+    if sampler.rotation_error > planner.tol.rotation {
+        return;
+    }
+    let da = index
+        .alpha_step()
+        .expect("the fast path is the paper scheme");
+    let robot = planner.robot;
+    let mount = robot.mount.translation.vector.xy();
+    let mount_yaw = robot.mount_yaw();
+    let (sm, cm) = mount_yaw.sin_cos();
+    // The mount offset in the frame of the approach direction: the base centre is
+    // g − Rz(φ) · (ρ e_x + offset).
+    let offset = Vector2::new(cm * mount.x + sm * mount.y, -sm * mount.x + cm * mount.y);
+    // Per approach direction φ_i = γ − α_i, once for all rings: its unit vector, the base yaw
+    // (φ minus the mount's yaw: the arm faces the hand) and the mount offset turned by it.
+    let approaches: Vec<Approach> = (0..index.alpha_count())
+        .map(|i| {
+            let phi = sampler.gamma - f64::from(i) * da;
+            let (sp, cp) = phi.sin_cos();
+            let (sy, cy) = (sp * cm - cp * sm, cp * cm + sp * sm);
+            Approach {
+                cos: cp,
+                sin: sp,
+                yaw: wrap_angle(phi - mount_yaw),
+                mount: Vector2::new(cy * mount.x - sy * mount.y, sy * mount.x + cy * mount.y),
+            }
+        })
+        .collect();
+    let fan = ApproachFan {
+        i_beta: sampler.i_beta,
+        hand_xy: hand.translation.vector.xy(),
+        approaches,
+    };
+    let g = fan.hand_xy;
+    let fan_index = out.fans.len();
+    let mut grouped = false;
+    for ring in rings {
+        let Some(pos_err) = index.on_ring(ring, z) else {
+            continue;
+        };
+        let beta_max = index.ring_beta_max(ring, sampler.i_beta);
+        if pos_err > planner.tol.position || beta_max == 0.0 {
+            tally.generated(fan.approaches.len());
+            continue;
+        }
+        match key.from {
+            Some(from) => {
+                let radius = (Vector2::new(ring.rho, 0.0) + offset).norm();
+                let d = ((from.x - g.x).powi(2) + (from.y - g.y).powi(2)).sqrt();
+                let w = &planner.opts.weights;
+                out.groups.push(RingGroup {
+                    bound: w.distance * (d - radius).abs()
+                        - w.beta * (key.beta_scale * beta_max + key.beta_offset),
+                    fan: fan_index,
+                    ring: *ring,
+                    phase,
+                    grasp,
+                    key,
+                });
+                grouped = true;
+            }
+            None => expand_ring(
+                planner,
+                &fan,
+                ring,
+                phase,
+                grasp,
+                key,
+                tally,
+                &mut out.unscored,
+            ),
+        }
+    }
+    if grouped {
+        out.fans.push(fan);
+    }
+}
+
+/// The candidates of one ring of a fan (fast path), into `out`.
+pub(crate) fn expand_ring(
+    planner: &Planner<'_>,
+    fan: &ApproachFan,
+    ring: &Ring,
+    phase: Phase,
+    grasp: usize,
+    key: RankKey,
+    tally: &mut Tally,
+    out: &mut Vec<Unscored>,
+) {
+    let w = &planner.opts.weights;
+    let g = fan.hand_xy;
+    for (i_a, dir) in fan.approaches.iter().enumerate() {
+        tally.generated(1);
+        let Some(beta) = planner.index.ring_sample(ring, i_a as u32, fan.i_beta) else {
+            continue;
+        };
+        tally.feasible(phase);
+        // The arm base stands at g − ρ (cos φ, sin φ).
+        let base = BasePose::new(
+            g.x - ring.rho * dir.cos - dir.mount.x,
+            g.y - ring.rho * dir.sin - dir.mount.y,
+            dir.yaw,
+        );
+        out.push(Unscored {
+            key: key.of(w, &base, beta),
+            base,
+            grasp,
+        });
+    }
+}
+
+/// The candidates of a group, expanded (see [`expand_ring`]).
+pub(crate) fn expand_group(
+    planner: &Planner<'_>,
+    fans: &[ApproachFan],
+    group: &RingGroup,
+    tally: &mut Tally,
+) -> Vec<Unscored> {
+    let mut out = Vec::new();
+    expand_ring(
+        planner,
+        &fans[group.fan],
+        &group.ring,
+        group.phase,
+        group.grasp,
+        group.key,
+        tally,
+        &mut out,
+    );
+    out
+}
+
+/// The candidate stage as the ranker sees it: it expands ring groups from their fans and scores
+/// candidates exactly for `phases`, distance from `from`, counting in `tally`.
+pub(crate) struct Scorer<'x, 'p, 's> {
+    pub planner: &'x Planner<'p>,
+    pub task: &'x Task<'s>,
+    pub fans: &'x [ApproachFan],
+    pub phases: &'x [Phase],
+    pub from: BasePose,
+    pub tally: &'x mut Tally,
+}
+
+impl Expand<RingGroup> for Scorer<'_, '_, '_> {
+    fn expand(&mut self, group: &RingGroup) -> Vec<Unscored> {
+        expand_group(self.planner, self.fans, group, self.tally)
+    }
+
+    fn score(&mut self, item: &Unscored) -> Option<Candidate> {
+        score_exactly(self.planner, self.task, item, self.phases, &self.from)
+    }
+}
+
+/// Base poses that put the hand `hand` (world) on the rings near its height, at the approach
+/// directions of the table's α samples, or in the uniform scheme at fixed steps (the general
+/// path). Returns whether any ring lies near that height.
+pub(crate) fn generate(
+    planner: &Planner<'_>,
+    hand: &Isometry3<f64>,
+    out: &mut Vec<BasePose>,
+) -> bool {
+    let index = planner.index;
+    let robot = planner.robot;
+    out.clear();
+    let z = planner.hand_height(hand);
+    let r = hand.rotation.to_rotation_matrix().into_inner();
+    let gamma = if r[(0, 0)].hypot(r[(1, 0)]) > 1e-6 {
+        r[(1, 0)].atan2(r[(0, 0)])
+    } else {
+        r[(1, 1)].atan2(r[(0, 1)]) - std::f64::consts::FRAC_PI_2
+    };
+    let phis: Vec<f64> = match index.alpha_step() {
+        Some(da) => {
+            let n = (std::f64::consts::TAU / da - 1e-9).ceil() as usize;
+            (0..n).map(|i| gamma - i as f64 * da).collect()
+        }
+        None => {
+            let step = planner.opts.uniform_yaw_step;
+            let n = (std::f64::consts::TAU / step - 1e-9).ceil() as usize;
+            (0..n).map(|i| i as f64 * step).collect()
+        }
+    };
+    let pans: Vec<f64> = match index.symmetry() {
+        crate::Symmetry::FirstJointAboutZ { .. } => vec![0.0],
+        crate::Symmetry::None => index.pans().collect(),
+    };
+    let mount_xy = Vector2::new(robot.mount.translation.x, robot.mount.translation.y);
+    let mount_yaw = robot.mount_yaw();
+    let g = Vector2::new(hand.translation.x, hand.translation.y);
+    let mut any = false;
+    for ring in index.rings_near(z, planner.height_tol) {
+        any = true;
+        for &phi in &phis {
+            let a = g - Vector2::new(phi.cos(), phi.sin()) * ring.rho;
+            for &theta in &pans {
+                let yaw = wrap_angle(phi - theta - mount_yaw);
+                let (s, c) = yaw.sin_cos();
+                let m = Vector2::new(
+                    c * mount_xy.x - s * mount_xy.y,
+                    s * mount_xy.x + c * mount_xy.y,
+                );
+                out.push(BasePose::new(a.x - m.x, a.y - m.y, yaw));
+            }
+        }
+    }
+    any
+}
+
+/// Whether any ring with a feasible orientation lies at the height of `hand` (world).
+pub(crate) fn rings_at(planner: &Planner<'_>, hand: &Isometry3<f64>) -> bool {
+    let z = planner.hand_height(hand);
+    planner
+        .index
+        .rings_near(z, planner.height_tol)
+        .next()
+        .is_some()
+}
+
+/// The exact candidate of `item` for `phases`: their full look-ups (all feasible) and the score
+/// `w_d · distance − w_β · mean β width`, distance from `from`; `None` when a look-up is
+/// infeasible.
+pub(crate) fn score_exactly(
+    planner: &Planner<'_>,
+    task: &Task<'_>,
+    item: &Unscored,
+    phases: &[Phase],
+    from: &BasePose,
+) -> Option<Candidate> {
+    let mut lookups = [None, None];
+    let mut beta = 0.0;
+    for &phase in phases {
+        let look = planner.lookup(&item.base, task.hand(phase, item.grasp));
+        if !look.feasible {
+            return None;
+        }
+        beta += look.beta_width(planner.index.beta_step());
+        lookups[phase.index()] = Some(look);
+    }
+    beta /= phases.len() as f64;
+    Some(Candidate {
+        grasp: item.grasp,
+        base: item.base,
+        lookups,
+        beta_width: beta,
+        score: planner.score(from, &item.base, beta),
+    })
+}
+
+#[cfg(all(test, feature = "kinematics"))]
+mod unit {
+    use super::*;
+    use crate::QueryOptions;
+    use crate::scene::Scene;
+    use crate::testing::{BLOCK_ON_TABLE, fixture};
+
+    #[test]
+    fn fast_path_candidates_put_the_hand_on_their_ring_at_a_table_sample() {
+        let f = fixture();
+        let planner = f.planner(QueryOptions::default());
+        let scene = Scene::from_toml_str(BLOCK_ON_TABLE).unwrap();
+        let task = Task::new(&planner, &scene);
+        let mut tally = Tally::new(task.grasps.len());
+        let mut pool = CandidatePool::default();
+        for grasp in 0..task.grasps.len() {
+            gather(
+                &planner,
+                &task,
+                Phase::Pick,
+                grasp,
+                RankKey::beta_only(),
+                &mut tally,
+                &mut pool,
+            );
+        }
+        assert!(
+            pool.groups.is_empty(),
+            "without a start the rings are expanded at once"
+        );
+        assert!(!pool.unscored.is_empty());
+        assert_eq!(tally.stats.feasible, pool.unscored.len());
+        for item in &pool.unscored {
+            // An independent look-up of the candidate's own hand pose finds it feasible, and the
+            // hand lies at the nearest ring's radius from the arm base axis.
+            let hand = task.hand(Phase::Pick, item.grasp);
+            let look = planner.lookup(&item.base, hand);
+            assert!(look.feasible, "{item:?}");
+            let in_arm = planner.arm_base_in_world(&item.base).inverse() * hand;
+            let rho = in_arm.translation.vector.xy().norm();
+            let on_a_ring = planner
+                .index
+                .rings_near(in_arm.translation.z, planner.height_tol)
+                .any(|r| (r.rho - rho).abs() < 1e-9);
+            assert!(on_a_ring, "ρ {rho} is no ring's radius");
+        }
+    }
+
+    #[test]
+    fn general_path_finds_the_fast_paths_candidates() {
+        // `generate` (every ring and approach direction, looked up in full) holds every
+        // candidate of the fast path.
+        let f = fixture();
+        let planner = f.planner(QueryOptions::default());
+        let scene = Scene::from_toml_str(BLOCK_ON_TABLE).unwrap();
+        let task = Task::new(&planner, &scene);
+        let mut tally = Tally::new(task.grasps.len());
+        let mut bases = Vec::new();
+        for grasp in [0, 7, 20] {
+            let mut pool = CandidatePool::default();
+            gather(
+                &planner,
+                &task,
+                Phase::Pick,
+                grasp,
+                RankKey::beta_only(),
+                &mut tally,
+                &mut pool,
+            );
+            let hand = task.hand(Phase::Pick, grasp);
+            assert!(generate(&planner, hand, &mut bases));
+            for item in &pool.unscored {
+                let near = bases.iter().any(|b| {
+                    b.distance(&item.base) < 1e-9 && wrap_angle(b.yaw - item.base.yaw).abs() < 1e-9
+                });
+                assert!(near, "grasp {grasp}: {item:?} not generated");
+            }
+        }
+    }
+}

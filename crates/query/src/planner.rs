@@ -1,0 +1,278 @@
+//! The public entry point of the base-pose search (the paper's section 4, made exact):
+//! [`Planner`], its [`QueryOptions`] and ranking [`Weights`].
+//!
+//! [`Planner::plan`] runs one query as a pipeline of stages, each in its own module and each
+//! handing its result to the next:
+//!
+//! 1. **The task** (`task`): the concrete grasps, the hand pose in the world of each grasp at
+//!    the pick and at the place, and the gripper checked there against the obstacles (its pose
+//!    does not depend on the base).
+//! 2. **Candidates** (`candidates`): for each grasp, base poses that put the hand on the table's
+//!    rings of nodes near its height. A ring of horizontal radius ρ gives arm base positions on the
+//!    circle of radius ρ about the hand, one per *approach direction* φ (the world direction from
+//!    the arm base to the hand). In the paper scheme a hand orientation whose x axis is
+//!    horizontal, `R = Rz(γ) · Rx(β)`, has `α = γ − φ` in the node frame, so the approach
+//!    directions `φ = γ − α_i` hit the table's α samples exactly; the uniform scheme samples φ in
+//!    fixed steps. The arm base yaw makes the arm face the hand (the node's pan is 0) when the
+//!    table is rotationally symmetric, and runs over the node pans otherwise. Every candidate is
+//!    looked up in the table from its own hand pose in the arm base frame
+//!    ([`TableIndex::lookup`]), which is also how a returned pose can be re-verified.
+//! 3. **Ranking** (`rank`): candidates come out best first by
+//!    `w_d · distance from the start − w_β · β width`, lazily: with a rotationally symmetric
+//!    table in the paper scheme a candidate is answered by one bit test, the candidates of one
+//!    ring and grasp wait as a group under a lower bound of their scores until that bound comes
+//!    up, and a candidate's full look-up (for a common pose, the other phase's too) runs only when
+//!    its bound does. The order is the exact score order.
+//! 4. **Checks** (`checks`, `drive`): best first, each candidate's footprint against the
+//!    obstacles, its drivability from the start on the occupancy grid, and, with refinement, RMRC
+//!    from the table's `q` to the exact hand pose and the arm at that solution against the
+//!    obstacles. The RMRC solutions (by target in the arm base frame) and the occupancy grid are
+//!    memos owned by their stage for the length of one query.
+//! 5. **Modes** (`modes`): pick only; one common pose for pick and place with the same grasp; or
+//!    two poses with drives start → pick → place. Each returns a [`Plan`].
+
+use std::time::Instant;
+
+use nalgebra::Isometry3;
+
+use crate::error::{Error, PlanError};
+use crate::geometry::BasePose;
+use crate::index::{Lookup, LookupTolerance, TableIndex};
+use crate::modes;
+use crate::plan::Plan;
+use crate::robot::MobileRobot;
+use crate::scene::Scene;
+use crate::task::Task;
+
+/// Weights of the ranking: `score = distance · d − beta · w_β` (lower is better).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Weights {
+    /// Weight of the drive distance (per m). Default 1.
+    pub distance: f64,
+    /// Weight of the width of the feasible β range around the grasp (per rad). Default 0.1: a
+    /// full 180° range is worth 0.31 m of driving.
+    pub beta: f64,
+}
+
+impl Default for Weights {
+    fn default() -> Self {
+        Weights {
+            distance: 1.0,
+            beta: 0.1,
+        }
+    }
+}
+
+/// Options of a query. `Default` gives the documented defaults.
+#[derive(Clone, Debug, PartialEq)]
+pub struct QueryOptions {
+    /// Ranking weights.
+    pub weights: Weights,
+    /// Clearance (m) kept between the footprint and every obstacle. Default 0.05.
+    pub footprint_margin: f64,
+    /// How deep (m) the gripper may touch the surface the object rests on, and how far (m) an
+    /// obstacle's top may be from the object's bottom to count as that support. Default 0.01.
+    pub support_tolerance: f64,
+    /// Look-up tolerances; `None`: the table's [`TableIndex::default_tolerance`].
+    pub tolerance: Option<LookupTolerance>,
+    /// Height window (m) for the rings that generate candidates; `None`: half the radius step
+    /// plus half the tilt arc at the largest radius.
+    pub height_tolerance: Option<f64>,
+    /// Answers to return: the best and `top_k − 1` alternatives. Default 1.
+    pub top_k: usize,
+    /// Refine each returned pose by RMRC from the table's `q` and check the arm against the
+    /// obstacles (needs the `kinematics` feature). Default true with the feature.
+    pub refine: bool,
+    /// Cell size (m) of the occupancy grid. Default 0.05.
+    pub grid_resolution: f64,
+    /// Approach-direction step (rad) in the uniform scheme. Default 10°.
+    pub uniform_yaw_step: f64,
+    /// Valid pick poses to pair with place poses in the two-pose search. Default 6.
+    pub beam: usize,
+    /// Refinements (targets solved by RMRC, see [`Stats::refinements`](crate::Stats)) to run at
+    /// most per phase before giving up. Default 400.
+    pub max_checks: usize,
+    /// Distinct table seeds (inverse-kinematics branches) tried per candidate. Default 4.
+    pub seeds_per_candidate: usize,
+}
+
+impl Default for QueryOptions {
+    fn default() -> Self {
+        QueryOptions {
+            weights: Weights::default(),
+            footprint_margin: 0.05,
+            support_tolerance: 0.01,
+            tolerance: None,
+            height_tolerance: None,
+            top_k: 1,
+            refine: cfg!(feature = "kinematics"),
+            grid_resolution: 0.05,
+            uniform_yaw_step: 10f64.to_radians(),
+            beam: 6,
+            max_checks: 400,
+            seeds_per_candidate: 4,
+        }
+    }
+}
+
+/// Selects base poses against one table for one robot. Cheap to create; immutable; one planner
+/// serves any number of scenes (each [`Planner::plan`] call owns its own search state).
+#[derive(Clone, Debug)]
+pub struct Planner<'a> {
+    pub(crate) index: &'a TableIndex,
+    pub(crate) robot: &'a MobileRobot,
+    pub(crate) opts: QueryOptions,
+    pub(crate) tol: LookupTolerance,
+    /// Height window (m) of the rings that generate candidates.
+    pub(crate) height_tol: f64,
+}
+
+impl<'a> Planner<'a> {
+    /// A planner for `robot` on `index`.
+    ///
+    /// # Errors
+    ///
+    /// [`ErrorKind::TableMismatch`](crate::ErrorKind::TableMismatch) when the table names another
+    /// robot or (with the `kinematics` feature) its joints do not match the arm model or it was
+    /// built from another URDF or `robot.toml` than the robot directory's (a stale table);
+    /// [`ErrorKind::InvalidOption`](crate::ErrorKind::InvalidOption) for a negative margin, a zero
+    /// `top_k`, a non-positive grid resolution or yaw step, or refinement asked for without the
+    /// `kinematics` feature.
+    pub fn new(
+        index: &'a TableIndex,
+        robot: &'a MobileRobot,
+        opts: QueryOptions,
+    ) -> Result<Planner<'a>, Error> {
+        let table = index.dir().to_path_buf();
+        if index.meta().robot != robot.name {
+            return Err(PlanError::WrongRobot {
+                table,
+                table_robot: index.meta().robot.clone(),
+                robot: robot.name.clone(),
+            }
+            .into());
+        }
+        #[cfg(feature = "kinematics")]
+        if robot.kinematics.arm.dof() != index.dof() {
+            return Err(PlanError::WrongDof {
+                table,
+                table_dof: index.dof(),
+                model_dof: robot.kinematics.arm.dof(),
+            }
+            .into());
+        }
+        #[cfg(feature = "kinematics")]
+        for (file, table_sha256, text) in [
+            (
+                "URDF",
+                &index.meta().urdf_sha256,
+                &robot.kinematics.urdf_text,
+            ),
+            (
+                "robot.toml",
+                &index.meta().robot_toml_sha256,
+                &robot.kinematics.toml_text,
+            ),
+        ] {
+            let robot_sha256 = graspmap_table::sha256_hex(text.as_bytes());
+            if *table_sha256 != robot_sha256 {
+                return Err(PlanError::Stale {
+                    table: index.dir().to_path_buf(),
+                    file,
+                    table_sha256: table_sha256.clone(),
+                    robot_sha256,
+                }
+                .into());
+            }
+        }
+        let bad = |option, problem: &str| -> Error {
+            PlanError::Option {
+                option,
+                problem: problem.to_string(),
+            }
+            .into()
+        };
+        if !(opts.footprint_margin >= 0.0 && opts.footprint_margin.is_finite()) {
+            return Err(bad("footprint_margin", "must be a finite number ≥ 0"));
+        }
+        if !(opts.support_tolerance >= 0.0 && opts.support_tolerance.is_finite()) {
+            return Err(bad("support_tolerance", "must be a finite number ≥ 0"));
+        }
+        if opts.top_k == 0 {
+            return Err(bad("top_k", "must be at least 1"));
+        }
+        if !(opts.grid_resolution > 0.0 && opts.grid_resolution.is_finite()) {
+            return Err(bad("grid_resolution", "must be positive"));
+        }
+        if opts.uniform_yaw_step.is_nan() || opts.uniform_yaw_step <= 0.0 {
+            return Err(bad("uniform_yaw_step", "must be positive"));
+        }
+        if opts.refine && !cfg!(feature = "kinematics") {
+            return Err(bad("refine", "needs the `kinematics` feature"));
+        }
+        let tol = opts.tolerance.unwrap_or_else(|| index.default_tolerance());
+        let g = &index.meta().sampling.grid;
+        let height_tol = opts
+            .height_tolerance
+            .unwrap_or(0.5 * g.r_step + 0.5 * g.r_max * g.tilt_step_deg.to_radians().sin());
+        Ok(Planner {
+            index,
+            robot,
+            opts,
+            tol,
+            height_tol,
+        })
+    }
+
+    /// The options in use.
+    pub fn options(&self) -> &QueryOptions {
+        &self.opts
+    }
+
+    /// The look-up tolerances in use.
+    pub fn tolerance(&self) -> LookupTolerance {
+        self.tol
+    }
+
+    /// The arm base frame in the world for base pose `base`.
+    pub fn arm_base_in_world(&self, base: &BasePose) -> Isometry3<f64> {
+        base.isometry() * self.robot.mount
+    }
+
+    /// Looks up, for base pose `base`, the hand pose `hand_in_world`: the check a planner (or a
+    /// test) runs to re-verify a returned pose against the table.
+    pub fn lookup(&self, base: &BasePose, hand_in_world: &Isometry3<f64>) -> Lookup {
+        let hand = self.arm_base_in_world(base).inverse() * hand_in_world;
+        self.index.lookup(&hand, &self.tol)
+    }
+
+    /// Whether the footprint at `base`, grown by the margin, keeps clear of every obstacle that
+    /// reaches into the base's height band.
+    pub fn footprint_free(&self, scene: &Scene, base: &BasePose) -> bool {
+        let poly = self.robot.footprint_at(base, self.opts.footprint_margin);
+        scene
+            .obstacles
+            .iter()
+            .filter(|o| o.shape.z_range().0 < self.robot.base_height)
+            .all(|o| o.shape.plan_distance(&poly) > 0.0)
+    }
+
+    /// Plans the scene: pick only when the object has no place pose, else pick and place.
+    pub fn plan(&self, scene: &Scene) -> Plan {
+        let t0 = Instant::now();
+        let task = Task::new(self, scene);
+        let mut plan = modes::plan(self, &task);
+        plan.elapsed_ms = t0.elapsed().as_secs_f64() * 1e3;
+        plan
+    }
+
+    /// The ranking score of `base` with β width `beta` (rad), distance from `from`.
+    pub(crate) fn score(&self, from: &BasePose, base: &BasePose, beta: f64) -> f64 {
+        self.opts.weights.distance * from.distance(base) - self.opts.weights.beta * beta
+    }
+
+    /// The height (m) of a world hand pose in the arm base frame.
+    pub(crate) fn hand_height(&self, hand: &Isometry3<f64>) -> f64 {
+        hand.translation.z - self.robot.arm_base_height()
+    }
+}

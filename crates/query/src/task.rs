@@ -1,0 +1,192 @@
+//! Stage 1 of a query: what the scene asks, before any base pose is considered.
+//!
+//! The concrete grasps, for each phase (pick, place) the hand pose in the world of every grasp
+//! and whether the gripper is free there (its pose does not depend on the base), the obstacles
+//! that reach into the base's height band, and the object at the pick as an obstacle of the
+//! footprint.
+
+use nalgebra::Isometry3;
+
+use crate::geometry::Obb;
+use crate::plan::Phase;
+use crate::planner::Planner;
+use crate::scene::{GraspInstance, ObstacleShape, Scene};
+
+/// The hand poses of one phase and the gripper check at each.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct PhaseTask {
+    /// The hand (TCP) pose in the world per grasp; empty for the place of a pick-only scene.
+    pub hands: Vec<Isometry3<f64>>,
+    /// Per grasp: the gripper keeps clear of the obstacles at that hand pose.
+    pub gripper_free: Vec<bool>,
+    /// Grasps whose gripper is free.
+    pub gripper_free_count: usize,
+    /// The obstacle (or `"floor"`) the gripper hits at the first grasp that hits one.
+    pub first_gripper_hit: Option<String>,
+}
+
+impl PhaseTask {
+    /// The hand height (m) of the first grasp in the arm base frame; NaN without grasps.
+    pub fn first_hand_height(&self, planner: &Planner<'_>) -> f64 {
+        self.hands
+            .first()
+            .map_or(f64::NAN, |h| planner.hand_height(h))
+    }
+}
+
+/// Everything of one query that does not depend on the candidate.
+pub(crate) struct Task<'s> {
+    pub scene: &'s Scene,
+    pub grasps: Vec<GraspInstance>,
+    phases: [PhaseTask; 2],
+    /// Obstacles that reach into the base's height band (below the mount height).
+    pub base_obstacles: Vec<ObstacleShape>,
+    /// The object at the pick as a cylinder, when it reaches into the base's height band.
+    pub object_at_pick: Option<ObstacleShape>,
+}
+
+impl<'s> Task<'s> {
+    /// The task of `scene` for `planner`'s robot and options.
+    pub fn new(planner: &Planner<'_>, scene: &'s Scene) -> Task<'s> {
+        let robot = planner.robot;
+        let grasps = scene.grasps.instances();
+        let mut phases = [PhaseTask::default(), PhaseTask::default()];
+        for (phase, object_pose) in [
+            (Phase::Pick, Some(scene.object.pick)),
+            (Phase::Place, scene.object.place),
+        ] {
+            let Some(object_pose) = object_pose else {
+                continue;
+            };
+            let out = &mut phases[phase.index()];
+            out.hands = grasps.iter().map(|g| object_pose * g.pose).collect();
+            let support = scene.support_of(&object_pose, planner.opts.support_tolerance);
+            for hand in &out.hands {
+                let hit = gripper_hit(planner, scene, hand, support);
+                if hit.is_none() {
+                    out.gripper_free_count += 1;
+                } else if out.first_gripper_hit.is_none() {
+                    out.first_gripper_hit = hit.clone();
+                }
+                out.gripper_free.push(hit.is_none());
+            }
+        }
+        let base_obstacles = scene
+            .obstacles
+            .iter()
+            .map(|o| o.shape)
+            .filter(|s| s.z_range().0 < robot.base_height)
+            .collect();
+        let t = scene.object.pick.translation.vector;
+        let s = scene.object.size;
+        let object_at_pick = (t.z - 0.5 * s[2].max(s[0]).max(s[1]) < robot.base_height).then_some(
+            ObstacleShape::Cylinder {
+                center: [t.x, t.y, t.z],
+                radius: 0.5 * s[0].hypot(s[1]),
+                height: s[2],
+            },
+        );
+        Task {
+            scene,
+            grasps,
+            phases,
+            base_obstacles,
+            object_at_pick,
+        }
+    }
+
+    /// The hand poses and gripper checks of `phase`.
+    pub fn phase(&self, phase: Phase) -> &PhaseTask {
+        &self.phases[phase.index()]
+    }
+
+    /// The hand pose in the world of grasp `grasp` at `phase`.
+    pub fn hand(&self, phase: Phase, grasp: usize) -> &Isometry3<f64> {
+        &self.phases[phase.index()].hands[grasp]
+    }
+
+    /// Whether the gripper is free at grasp `grasp` of `phase`.
+    pub fn gripper_free(&self, phase: Phase, grasp: usize) -> bool {
+        self.phases[phase.index()].gripper_free[grasp]
+    }
+}
+
+/// The first obstacle the gripper hits at `hand` (world), ignoring the object and letting the
+/// gripper touch the support (obstacle index `support`, or the floor without one) by the support
+/// tolerance.
+fn gripper_hit(
+    planner: &Planner<'_>,
+    scene: &Scene,
+    hand: &Isometry3<f64>,
+    support: Option<usize>,
+) -> Option<String> {
+    let allow = planner.opts.support_tolerance;
+    for b in &planner.robot.gripper {
+        let obb = Obb::placed(hand, &b.obb);
+        let floor_allow = if support.is_none() { allow } else { 0.0 };
+        if obb.lowest_z() < -floor_allow {
+            return Some("floor".to_string());
+        }
+        for (i, o) in scene.obstacles.iter().enumerate() {
+            if let Some(depth) = obb.penetration(&o.shape.bounding_box()) {
+                let allowed = if Some(i) == support { allow } else { 0.0 };
+                if depth > allowed {
+                    return Some(o.name.clone());
+                }
+            }
+        }
+    }
+    None
+}
+
+#[cfg(all(test, feature = "kinematics"))]
+mod unit {
+    use super::*;
+    use crate::QueryOptions;
+    use crate::testing::{BLOCK_ON_TABLE, fixture};
+
+    #[test]
+    fn hand_poses_compose_the_object_pose_and_the_grasp() {
+        let f = fixture();
+        let planner = f.planner(QueryOptions::default());
+        let scene = Scene::from_toml_str(BLOCK_ON_TABLE).unwrap();
+        let task = Task::new(&planner, &scene);
+        assert_eq!(task.grasps.len(), 36);
+        assert!(task.phase(Phase::Place).hands.is_empty());
+        for (g, hand) in task.grasps.iter().zip(&task.phase(Phase::Pick).hands) {
+            // The grasp turns about the object's z axis through its centre: the TCP sits at the
+            // block's centre, pointing down, whatever the turn.
+            assert!(
+                (hand.translation.vector - scene.object.pick.translation.vector).norm() < 1e-12
+            );
+            let z = hand.rotation * nalgebra::Vector3::z();
+            assert!(
+                (z.z + 1.0).abs() < 1e-6,
+                "grasp {} turn {}: {z:?}",
+                g.source,
+                g.turn
+            );
+        }
+        // The block rests on the table, which the gripper may touch by the support tolerance.
+        assert_eq!(task.phase(Phase::Pick).gripper_free_count, 36);
+        // The table reaches into the base's band; the block on it does not.
+        assert_eq!(task.base_obstacles.len(), 1);
+        assert!(task.object_at_pick.is_none());
+    }
+
+    #[test]
+    fn a_lid_over_the_object_is_the_first_gripper_hit() {
+        let f = fixture();
+        let planner = f.planner(QueryOptions::default());
+        let text = BLOCK_ON_TABLE.replace(
+            "[object]",
+            "[[obstacles]]\nname = \"lid\"\ncenter = [1.2, 0.0, 0.9]\nsize = [0.4, 0.4, 0.05]\n[object]",
+        );
+        let scene = Scene::from_toml_str(&text).unwrap();
+        let task = Task::new(&planner, &scene);
+        let pick = task.phase(Phase::Pick);
+        assert_eq!(pick.gripper_free_count, 0);
+        assert!(pick.gripper_free.iter().all(|free| !free));
+        assert_eq!(pick.first_gripper_hit.as_deref(), Some("lid"));
+    }
+}

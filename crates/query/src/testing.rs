@@ -1,0 +1,65 @@
+//! Fixtures of the unit tests: the committed reference table of `robots/mobile-ur5`.
+
+use std::path::{Path, PathBuf};
+
+use crate::{MobileRobot, Planner, QueryOptions, Symmetry, TableIndex};
+
+/// The repository root.
+pub(crate) fn repo() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+/// The robot and the reference table, loaded once.
+pub(crate) struct Fixture {
+    pub robot: MobileRobot,
+    pub index: TableIndex,
+}
+
+impl Fixture {
+    /// A planner with `opts`.
+    pub fn planner(&'static self, opts: QueryOptions) -> Planner<'static> {
+        Planner::new(&self.index, &self.robot, opts).expect("planner")
+    }
+}
+
+/// The directory of the one table under `tables/reference/mobile-ur5`.
+pub(crate) fn reference_table() -> PathBuf {
+    let dir = repo().join("tables/reference/mobile-ur5");
+    let mut tables: Vec<PathBuf> = std::fs::read_dir(&dir)
+        .expect("tables/reference/mobile-ur5 exists")
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.join("manifest.json").is_file())
+        .collect();
+    assert_eq!(tables.len(), 1, "one reference table in {}", dir.display());
+    tables.pop().unwrap()
+}
+
+pub(crate) fn fixture() -> &'static Fixture {
+    static F: std::sync::OnceLock<Fixture> = std::sync::OnceLock::new();
+    F.get_or_init(|| {
+        let robot = MobileRobot::from_dir(repo().join("robots/mobile-ur5")).expect("robot loads");
+        let index = TableIndex::load(reference_table(), Symmetry::detect(&robot.kinematics.arm))
+            .expect("reference table loads");
+        Fixture { robot, index }
+    })
+}
+
+/// A block on a table 1.5 m ahead of the start, grasped from above, free about its vertical axis
+/// every 10°.
+pub(crate) const BLOCK_ON_TABLE: &str = r#"
+[start]
+x = 0.0
+y = 0.0
+[[obstacles]]
+name = "table"
+center = [1.5, 0.0, 0.36]
+size = [0.8, 0.8, 0.72]
+[object]
+name = "block"
+size = [0.05, 0.05, 0.12]
+pick = { xyz = [1.2, 0.0, 0.78] }
+[[grasps]]
+rpy = [3.14159265, 0.0, 0.0]
+free_axis = [0.0, 0.0, 1.0]
+step_deg = 10.0
+"#;
