@@ -448,6 +448,13 @@ mod unit {
                 .rings_near(in_arm.translation.z, planner.height_tol)
                 .any(|r| (r.rho - rho).abs() < 1e-9);
             assert!(on_a_ring, "ρ {rho} is no ring's radius");
+            // The key is the exact score's β term: a full look-up agrees.
+            let exact = score_exactly(&planner, &task, item, &[Phase::Pick], &scene.start).unwrap();
+            let w = planner.opts.weights;
+            assert!(
+                (item.key + w.distance * scene.start.distance(&item.base) - exact.score).abs()
+                    < 1e-12
+            );
         }
     }
 

@@ -454,7 +454,7 @@ impl TableIndex {
 
     /// The β step (rad) of the paper scheme; 0 in the uniform scheme.
     pub fn beta_step(&self) -> f64 {
-        self.scheme.beta_step().map_or(0.0, f64::to_radians)
+        self.scheme.beta_step().unwrap_or(0.0)
     }
 
     /// The α step (rad) of the paper scheme; `None` in the uniform scheme.

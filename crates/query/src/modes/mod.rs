@@ -226,3 +226,146 @@ fn no_answer(planner: &Planner<'_>, task: &Task<'_>, tally: &Tally, phase: Phase
         .phase(phase)
         .reason(phase, t, t.first_hand_height(planner))
 }
+
+#[cfg(all(test, feature = "kinematics"))]
+#[path = "../../tests/support/scenes.rs"]
+mod scenes;
+
+#[cfg(all(test, feature = "kinematics"))]
+mod unit {
+    use super::scenes::{Lcg, Table, TwoTables, two_tables};
+    use super::*;
+    use crate::candidates::{CandidatePool, RankKey, gather, score_exactly};
+    use crate::scene::Scene;
+    use crate::testing::fixture;
+    use crate::{BasePose, QueryOptions};
+
+    /// A seeded scene of two tables with the block on each, like the examples.
+    fn random_scene(rng: &mut Lcg) -> Scene {
+        let (tx, ty) = (rng.range(0.8, 2.0), rng.range(-1.0, 1.0));
+        let th = rng.range(0.4, 0.9);
+        let ang = rng.range(0.0, std::f64::consts::TAU);
+        let dist = rng.range(0.5, 1.2);
+        let (px, py) = (tx + dist * ang.cos(), ty + dist * ang.sin());
+        let text = two_tables(&TwoTables {
+            start_yaw: rng.range(-3.0, 3.0),
+            pick_table: Table {
+                xy: [tx, ty],
+                size: [0.6, 0.6],
+                height: th,
+                yaw: rng.range(-1.0, 1.0),
+            },
+            place_table: Table {
+                xy: [px, py],
+                size: [0.5, 0.7],
+                height: rng.range(0.4, 0.9),
+                yaw: 0.0,
+            },
+            pick: [tx + rng.range(-0.1, 0.1), ty + rng.range(-0.1, 0.1)],
+            place: [px + rng.range(-0.1, 0.1), py + rng.range(-0.1, 0.1)],
+            place_yaw: rng.range(-3.0, 3.0),
+            step_deg: 15.0,
+        });
+        Scene::from_toml_str(&text).unwrap()
+    }
+
+    type Ranked = (f64, usize, [u64; 3]);
+
+    fn identity(c: &Candidate) -> Ranked {
+        (
+            c.score,
+            c.grasp,
+            [c.base.x.to_bits(), c.base.y.to_bits(), c.base.yaw.to_bits()],
+        )
+    }
+
+    /// Every candidate of `phases` in the ranker's lazy order, and all of them scored eagerly and
+    /// fully sorted.
+    fn lazy_and_full(
+        planner: &Planner<'_>,
+        task: &Task<'_>,
+        phases: &[Phase],
+        key: RankKey,
+    ) -> (Vec<Ranked>, Vec<Ranked>) {
+        let start = task.scene.start;
+        let mut tally = Tally::new(task.grasps.len());
+        let (mut lazy_pool, mut full_pool) = (CandidatePool::default(), CandidatePool::default());
+        let eager = RankKey { from: None, ..key };
+        for grasp in 0..task.grasps.len() {
+            for &phase in phases {
+                gather(planner, task, phase, grasp, key, &mut tally, &mut lazy_pool);
+                gather(
+                    planner,
+                    task,
+                    phase,
+                    grasp,
+                    eager,
+                    &mut tally,
+                    &mut full_pool,
+                );
+            }
+        }
+        assert!(full_pool.groups.is_empty());
+        let mut ranker = Ranker::new(lazy_pool.unscored, lazy_pool.groups);
+        let mut scorer = Scorer {
+            planner,
+            task,
+            fans: &lazy_pool.fans,
+            phases,
+            from: start,
+            tally: &mut tally,
+        };
+        let mut lazy = Vec::new();
+        while let Some((_, c)) = ranker.next(&mut scorer) {
+            lazy.push(identity(&c));
+        }
+        let mut full: Vec<Ranked> = full_pool
+            .unscored
+            .iter()
+            .filter_map(|it| score_exactly(planner, task, it, phases, &start))
+            .map(|c| identity(&c))
+            .collect();
+        full.sort_by(|a, b| a.0.total_cmp(&b.0));
+        (lazy, full)
+    }
+
+    fn assert_same_order(lazy: &[Ranked], full: &[Ranked], what: &str) {
+        let scores = |v: &[Ranked]| v.iter().map(|r| r.0).collect::<Vec<_>>();
+        assert_eq!(scores(lazy), scores(full), "{what}: the scores in order");
+        // Candidates of equal score may come in either order: compare them as sets.
+        let sorted = |v: &[Ranked]| {
+            let mut v = v.to_vec();
+            v.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)).then(a.2.cmp(&b.2)));
+            v
+        };
+        assert_eq!(sorted(lazy), sorted(full), "{what}: the same candidates");
+    }
+
+    #[test]
+    fn ranked_candidates_of_random_scenes_come_in_full_sort_order() {
+        let f = fixture();
+        let planner = f.planner(QueryOptions::default());
+        let mut rng = Lcg(99);
+        let beta_max = planner.index.beta_step() * f64::from(planner.index.beta_count());
+        let mut ranked = 0;
+        for case in 0..16 {
+            let mut scene = random_scene(&mut rng);
+            scene.start = BasePose::new(rng.range(-1.0, 1.0), rng.range(-1.0, 1.0), 0.0);
+            let task = Task::new(&planner, &scene);
+            let single = RankKey::from_start(scene.start);
+            let (lazy, full) = lazy_and_full(&planner, &task, &[Phase::Pick], single);
+            assert_same_order(&lazy, &full, &format!("scene {case}, pick"));
+            ranked += lazy.len();
+            let common = RankKey {
+                from: Some(scene.start),
+                beta_scale: 0.5,
+                beta_offset: 0.5 * beta_max,
+            };
+            let both = [Phase::Pick, Phase::Place];
+            let (lazy, full) = lazy_and_full(&planner, &task, &both, common);
+            assert_same_order(&lazy, &full, &format!("scene {case}, common"));
+            ranked += lazy.len();
+        }
+        assert!(ranked > 1000, "only {ranked} candidates ranked");
+    }
+}
