@@ -119,12 +119,17 @@ fn bench(c: &mut Criterion) {
     g.sample_size(60).measurement_time(Duration::from_secs(8));
     for (name, far) in [("single", false), ("two", true)] {
         let set = scenes(if far { 11 } else { 5 }, far, 60);
-        for refine in [true, false] {
+        for (config, refine, whole_body) in [
+            ("whole_body", true, true),
+            ("refined", true, false),
+            ("table_only", false, false),
+        ] {
             let planner = Planner::new(
                 &index,
                 &robot,
                 QueryOptions {
                     refine,
+                    whole_body,
                     ..QueryOptions::default()
                 },
             )
@@ -139,13 +144,13 @@ fn bench(c: &mut Criterion) {
             let mut refinements: Vec<usize> = plans.iter().map(|p| p.stats.refinements).collect();
             refinements.sort_unstable();
             println!(
-                "{name} scenes, refine {refine}: refinements per plan median {}, p90 {}, max {}",
+                "{name} scenes, {config}: refinements per plan median {}, p90 {}, max {}",
                 refinements[refinements.len() / 2],
                 refinements[refinements.len() * 9 / 10],
                 refinements[refinements.len() - 1]
             );
             println!(
-                "{name} scenes, refine {refine}: per-scene wall time median {:.3} ms, p90 {:.3} ms, max {:.3} ms ({} plans)",
+                "{name} scenes, {config}: per-scene wall time median {:.3} ms, p90 {:.3} ms, max {:.3} ms ({} plans)",
                 ms[ms.len() / 2],
                 ms[ms.len() * 9 / 10],
                 ms[ms.len() - 1],
@@ -153,17 +158,31 @@ fn bench(c: &mut Criterion) {
             );
             let count = |m: Mode| modes.iter().filter(|&&x| x == m).count();
             println!(
-                "{name} scenes, refine {refine}: {} single, {} two, {} none of {}",
+                "{name} scenes, {config}: {} single, {} two, {} none of {}",
                 count(Mode::Single),
                 count(Mode::Two),
                 count(Mode::None),
                 set.len()
             );
+            if whole_body {
+                let mut gains: Vec<f64> = plans[..set.len()]
+                    .iter()
+                    .flat_map(|p| p.pick.iter().chain(&p.place))
+                    .filter_map(|p| p.whole_body.as_ref().map(|w| w.gain))
+                    .collect();
+                gains.sort_by(f64::total_cmp);
+                if !gains.is_empty() {
+                    println!(
+                        "{name} scenes, {config}: gain per pose median {:.3} m, p90 {:.3} m, max {:.3} m ({} poses)",
+                        gains[gains.len() / 2],
+                        gains[gains.len() * 9 / 10],
+                        gains[gains.len() - 1],
+                        gains.len()
+                    );
+                }
+            }
             let mut i = 0;
-            let label = format!(
-                "{name}_base_{}",
-                if refine { "refined" } else { "table_only" }
-            );
+            let label = format!("{name}_base_{config}");
             g.bench_function(label, |b| {
                 b.iter(|| {
                     i = (i + 1) % set.len();

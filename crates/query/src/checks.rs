@@ -194,13 +194,24 @@ pub(crate) fn footprint_hits(
     c: &Candidate,
     phase: Phase,
 ) -> bool {
+    footprint_hits_at(planner, task, &c.base, phase == Phase::Pick)
+}
+
+/// Whether the footprint at `base`, grown by the margin, meets an obstacle in the base's height
+/// band, or with `with_object` the object at the pick.
+pub(crate) fn footprint_hits_at(
+    planner: &Planner<'_>,
+    task: &Task<'_>,
+    base: &crate::BasePose,
+    with_object: bool,
+) -> bool {
     let poly = planner
         .robot
-        .footprint_at(&c.base, planner.opts.footprint_margin);
+        .footprint_at(base, planner.opts.footprint_margin);
     task.base_obstacles
         .iter()
         .any(|s| s.plan_distance(&poly) <= 0.0)
-        || (phase == Phase::Pick
+        || (with_object
             && task
                 .object_at_pick
                 .is_some_and(|s| s.plan_distance(&poly) <= 0.0))

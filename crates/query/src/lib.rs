@@ -20,11 +20,15 @@ mod tally;
 mod task;
 #[cfg(all(test, feature = "kinematics"))]
 mod testing;
+#[cfg(feature = "kinematics")]
+mod whole_body;
 
 pub use error::{Error, ErrorKind};
 pub use geometry::BasePose;
 pub use index::{Lookup, LookupTolerance, Symmetry, TableIndex};
-pub use plan::{Alternative, Mode, Phase, Placement, Plan, Reason, Score, Stats};
+pub use plan::{
+    Alternative, Mode, Phase, Placement, Plan, Reason, Score, Stats, WholeBody, WholeBodyStop,
+};
 pub use planner::{Planner, QueryOptions, Weights};
 pub use robot::MobileRobot;
 pub use scene::{Grasp, GraspSet, Object, Obstacle, ObstacleShape, Scene};

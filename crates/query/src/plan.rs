@@ -194,6 +194,95 @@ pub struct Placement {
     /// Drive length (m) to this pose: from the start for the first pose, from the pick pose for
     /// the place pose of a two-pose plan; 0 for the place of a common pose.
     pub path_length: Option<f64>,
+    /// The pose refined with the whole-body model ([`QueryOptions::whole_body`](crate::QueryOptions));
+    /// `None` when off, or when the robot has no whole-body model.
+    pub whole_body: Option<WholeBody>,
+}
+
+/// Why the whole-body refinement of a pose stopped (see [`WholeBody`]). New reasons may be
+/// added in a minor release.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum WholeBodyStop {
+    /// No descent direction is left: the score's gradient is orthogonal to every motion that
+    /// keeps the hands on their poses (a local optimum).
+    Stationary,
+    /// The next step would put an arm joint beyond its limit.
+    JointLimit,
+    /// The next step would bring an arm's manipulability below the solver's singular threshold.
+    Manipulability,
+    /// The next step would put the footprint (grown by the margin) into an obstacle.
+    Footprint,
+    /// The next step would put the arm into an obstacle, the floor or itself.
+    ArmCollision,
+    /// The hands could not be held on their poses along the next step.
+    HandLost,
+    /// The descent went on to a pose the base cannot drive to, and was walked back.
+    Undrivable,
+    /// The step budget ran out.
+    StepBudget,
+}
+
+impl WholeBodyStop {
+    /// `stationary`, `joint_limit`, `manipulability`, `footprint`, `arm_collision`,
+    /// `hand_lost`, `undrivable` or `step_budget`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            WholeBodyStop::Stationary => "stationary",
+            WholeBodyStop::JointLimit => "joint_limit",
+            WholeBodyStop::Manipulability => "manipulability",
+            WholeBodyStop::Footprint => "footprint",
+            WholeBodyStop::ArmCollision => "arm_collision",
+            WholeBodyStop::HandLost => "hand_lost",
+            WholeBodyStop::Undrivable => "undrivable",
+            WholeBodyStop::StepBudget => "step_budget",
+        }
+    }
+}
+
+/// A returned pose refined off the table's grid with the whole-body model (base x, y, yaw and
+/// the arm), the hand held on the same grasp pose. It passes every check the table's pose passed:
+/// the footprint, the arm against the obstacles, the floor and itself, the joint limits, the
+/// solver's manipulability threshold, and the drive.
+#[derive(Clone, Debug, PartialEq)]
+pub struct WholeBody {
+    /// The refined base pose in the world.
+    pub base: BasePose,
+    /// The arm base frame in the world at `base`.
+    pub arm_base_in_world: Isometry3<f64>,
+    /// The hand (TCP) frame in the arm base frame at `base`.
+    pub hand_in_arm_base: Isometry3<f64>,
+    /// Arm joint values (rad) reaching the hand pose from `base`.
+    pub q: Vec<f64>,
+    /// Position (m) and rotation (rad) residuals of `q`.
+    pub residual: (f64, f64),
+    /// How much nearer (m, straight-line xy distance) the refined base is to the goal of the
+    /// ranking — the start, or for the place of a two-pose plan the (refined) pick pose — than
+    /// the table's pose; ≥ 0.
+    pub gain: f64,
+    /// Drive length (m) to the refined pose, as [`Placement::path_length`] for the table's.
+    pub path_length: Option<f64>,
+    /// Descent steps taken.
+    pub steps: usize,
+    /// Why the descent stopped.
+    pub stop: WholeBodyStop,
+}
+
+impl WholeBody {
+    /// The refinement as JSON (see `docs/scene-format.md`, "Output").
+    pub fn to_json(&self) -> Value {
+        json!({
+            "base": { "x": self.base.x, "y": self.base.y, "yaw": self.base.yaw },
+            "arm_base_in_world": row_major(&self.arm_base_in_world),
+            "hand_in_arm_base": row_major(&self.hand_in_arm_base),
+            "q": self.q,
+            "residual": { "position": self.residual.0, "rotation": self.residual.1 },
+            "gain": self.gain,
+            "path_length": self.path_length,
+            "steps": self.steps,
+            "stop": self.stop.as_str(),
+        })
+    }
 }
 
 /// A ranked alternative answer.
@@ -272,6 +361,7 @@ impl Placement {
             "q": self.q,
             "residual": self.residual.map(|(p, r)| json!({ "position": p, "rotation": r })),
             "path_length": self.path_length,
+            "whole_body": self.whole_body.as_ref().map(WholeBody::to_json),
         })
     }
 }

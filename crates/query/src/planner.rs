@@ -83,6 +83,11 @@ pub struct QueryOptions {
     /// Refine each returned pose by RMRC from the table's `q` and check the arm against the
     /// obstacles (needs the `kinematics` feature). Default true with the feature.
     pub refine: bool,
+    /// Refine each returned pose off the table's grid with the whole-body model: the base moves
+    /// toward a lower score while the hand stays on the grasp pose ([`WholeBody`](crate::WholeBody)).
+    /// Needs `refine` and the `kinematics` feature; ignored without `refine`. Default true with
+    /// the feature.
+    pub whole_body: bool,
     /// Cell size (m) of the occupancy grid. Default 0.05.
     pub grid_resolution: f64,
     /// Approach-direction step (rad) in the uniform scheme. Default 10°.
@@ -106,6 +111,7 @@ impl Default for QueryOptions {
             height_tolerance: None,
             top_k: 1,
             refine: cfg!(feature = "kinematics"),
+            whole_body: cfg!(feature = "kinematics"),
             grid_resolution: 0.05,
             uniform_yaw_step: 10f64.to_radians(),
             beam: 6,
@@ -207,6 +213,9 @@ impl<'a> Planner<'a> {
         if opts.uniform_yaw_step.is_nan() || opts.uniform_yaw_step <= 0.0 {
             return Err(bad("uniform_yaw_step", "must be positive"));
         }
+        if opts.whole_body && opts.refine && !cfg!(feature = "kinematics") {
+            return Err(bad("whole_body", "needs the `kinematics` feature"));
+        }
         if opts.refine && !cfg!(feature = "kinematics") {
             return Err(bad("refine", "needs the `kinematics` feature"));
         }
@@ -255,6 +264,17 @@ impl<'a> Planner<'a> {
             .iter()
             .filter(|o| o.shape.z_range().0 < self.robot.base_height)
             .all(|o| o.shape.plan_distance(&poly) > 0.0)
+    }
+
+    /// Drive length (m) from `from` to `to` in `scene` on the occupancy grid the search uses
+    /// (see [`crate::path`]); `None` when the base cannot drive there. Builds the grid: a check
+    /// for re-verifying a returned pose, not for a loop.
+    pub fn drive_length(&self, scene: &Scene, from: &BasePose, to: &BasePose) -> Option<f64> {
+        let task = Task::new(self, scene);
+        let mut drive = crate::drive::Drive::default();
+        let a = drive.connect(self, &task, from)?;
+        let b = drive.connect(self, &task, to)?;
+        Some(drive.between(self, &task, a, b)).filter(|d| d.is_finite())
     }
 
     /// Plans the scene: pick only when the object has no place pose, else pick and place.

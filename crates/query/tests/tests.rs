@@ -11,10 +11,12 @@
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
-use graspmap_kinematics::{Robot, forward_kinematics};
+use graspmap_kinematics::{
+    BoxObstacle, Contact, Pose, Robot, check_collisions, check_obstacles, forward_kinematics,
+};
 use graspmap_query::{
-    MobileRobot, Mode, ObstacleShape, Placement, Plan, Planner, QueryOptions, Reason, Scene,
-    Symmetry, TableIndex,
+    BasePose, MobileRobot, Mode, ObstacleShape, Placement, Plan, Planner, QueryOptions, Reason,
+    Scene, Symmetry, TableIndex, WholeBody,
 };
 use graspmap_table::{GraspRow, TableReader};
 use nalgebra::{Isometry3, Rotation3, Vector2, Vector3};
@@ -69,6 +71,15 @@ fn scene(name: &str) -> Scene {
 /// The hand pose in the arm base frame, recomputed from the base pose, the robot.toml mount and
 /// the scene's object and grasps.
 fn recomputed_hand(scene: &Scene, p: &Placement) -> Isometry3<f64> {
+    recomputed_hand_at(scene, p, &p.base)
+}
+
+/// [`recomputed_hand`] for the placement's grasp seen from base pose `at`.
+fn recomputed_hand_at(
+    scene: &Scene,
+    p: &Placement,
+    at: &graspmap_query::BasePose,
+) -> Isometry3<f64> {
     let kin = Robot::from_dir(repo().join("robots/mobile-ur5")).unwrap();
     let mount = kin.config.mobile.as_ref().unwrap().mount;
     let mount = Isometry3::from_parts(
@@ -76,8 +87,8 @@ fn recomputed_hand(scene: &Scene, p: &Placement) -> Isometry3<f64> {
         nalgebra::UnitQuaternion::from_euler_angles(mount.rpy[0], mount.rpy[1], mount.rpy[2]),
     );
     let base = Isometry3::from_parts(
-        Vector3::new(p.base.x, p.base.y, 0.0).into(),
-        nalgebra::UnitQuaternion::from_euler_angles(0.0, 0.0, p.base.yaw),
+        Vector3::new(at.x, at.y, 0.0).into(),
+        nalgebra::UnitQuaternion::from_euler_angles(0.0, 0.0, at.yaw),
     );
     let object = match p.phase {
         graspmap_query::Phase::Pick => scene.object.pick,
@@ -154,6 +165,91 @@ fn verify(scene: &Scene, planner: &Planner<'_>, p: &Placement) {
     );
     // Refined joints reproduce the hand pose.
     if let Some(qv) = &p.q {
+        assert_reaches(qv, &hand);
+    }
+    assert_footprint_clear(scene, planner, &p.base);
+}
+
+/// Re-verifies the whole-body refinement of `p` (the table's pose, verified by [`verify`]): the
+/// hand pose recomputed from the refined base, the FK of the refined `q`, the joint limits, the
+/// footprint, the arm against the obstacles, the floor and itself, and the drive from `from`
+/// (the start, or the pick pose of a two-pose plan); `common` for the place of a common pose.
+fn verify_whole_body(
+    scene: &Scene,
+    planner: &Planner<'_>,
+    p: &Placement,
+    w: &WholeBody,
+    from: &BasePose,
+    common: bool,
+) {
+    let f = fixture();
+    let hand = recomputed_hand_at(scene, p, &w.base);
+    let err = (hand.translation.vector - w.hand_in_arm_base.translation.vector).norm();
+    assert!(err < 1e-9, "whole_body.hand_in_arm_base is off by {err} m");
+    assert_reaches(&w.q, &hand);
+    assert!(
+        w.residual.0 < 1e-4 && w.residual.1 < 1e-3,
+        "{:?}",
+        w.residual
+    );
+    assert_footprint_clear(scene, planner, &w.base);
+    // The arm at the refined q against the obstacles (in the arm base frame), the floor and
+    // itself.
+    let model = &f.robot.kinematics.arm;
+    let mut data = model.new_data();
+    forward_kinematics(model, &mut data, &w.q);
+    let to_arm = w.arm_base_in_world.inverse();
+    let boxes: Vec<BoxObstacle> = scene
+        .obstacles
+        .iter()
+        .map(|o| {
+            let b = o.shape.bounding_box();
+            let pose = to_arm
+                * Isometry3::from_parts(
+                    b.centre.into(),
+                    nalgebra::UnitQuaternion::from_matrix(&b.rot),
+                );
+            BoxObstacle {
+                pose: Pose::from_isometry(&pose),
+                half: b.half,
+                min_body: 1,
+            }
+        })
+        .collect();
+    assert_eq!(
+        check_obstacles(model, &data, &boxes, 0.0),
+        None,
+        "arm in an obstacle at {:?}",
+        w.base
+    );
+    assert!(
+        matches!(check_collisions(model, &data), Contact::Free),
+        "arm in the floor or itself"
+    );
+    // The refined base is drivable, and no farther from the ranking's goal than the table's.
+    let drive = planner
+        .drive_length(scene, from, &w.base)
+        .unwrap_or_else(|| panic!("refined base {:?} is not drivable from {from:?}", w.base));
+    let gain = from.distance(&p.base) - from.distance(&w.base);
+    if common {
+        assert_eq!(w.path_length, Some(0.0));
+    } else {
+        assert!(
+            (drive - w.path_length.unwrap()).abs() < 1e-9,
+            "{drive} vs {:?}",
+            w.path_length
+        );
+        assert!((gain - w.gain).abs() < 1e-9, "gain {} vs {gain}", w.gain);
+    }
+    assert!(w.gain >= -1e-12, "refinement moved away: {}", w.gain);
+}
+
+/// `q` is within the arm's limits and its forward kinematics reproduces `hand` (arm base frame)
+/// within 1e-4 m and 1e-3 rad.
+fn assert_reaches(qv: &[f64], hand: &Isometry3<f64>) {
+    let f = fixture();
+    let h = hand.translation.vector;
+    {
         let model = &f.robot.kinematics.arm;
         assert!(
             model.within_limits(qv, 1e-9),
@@ -171,7 +267,12 @@ fn verify(scene: &Scene, planner: &Planner<'_>, p: &Placement) {
             "FK(q) misses the hand by {dp} m, {dr} rad"
         );
     }
-    // The footprint, grown by the margin, clears every obstacle below the base top.
+}
+
+/// The footprint at `base`, grown by the margin, clears every obstacle below the base top
+/// (points sampled over the grown rectangle).
+fn assert_footprint_clear(scene: &Scene, planner: &Planner<'_>, base: &graspmap_query::BasePose) {
+    let f = fixture();
     let margin = planner.options().footprint_margin;
     let fp = &f.robot.footprint;
     let (mut lo, mut hi) = (
@@ -182,7 +283,7 @@ fn verify(scene: &Scene, planner: &Planner<'_>, p: &Placement) {
         lo = lo.inf(v);
         hi = hi.sup(v);
     }
-    let (s, c) = p.base.yaw.sin_cos();
+    let (s, c) = base.yaw.sin_cos();
     let n = 24;
     for i in 0..=n {
         for j in 0..=n {
@@ -191,13 +292,13 @@ fn verify(scene: &Scene, planner: &Planner<'_>, p: &Placement) {
                 lo.y - margin + (hi.y - lo.y + 2.0 * margin) * j as f64 / n as f64,
             );
             // Keep points within the margin of the (rectangular) footprint's outline.
-            let w = Vector2::new(p.base.x + c * l.x - s * l.y, p.base.y + s * l.x + c * l.y);
+            let w = Vector2::new(base.x + c * l.x - s * l.y, base.y + s * l.x + c * l.y);
             for o in &scene.obstacles {
                 if o.shape.z_range().0 < f.robot.base_height {
                     assert!(
                         !inside_outline(&o.shape, w),
                         "footprint point {w:?} of base {:?} lies in {}",
-                        p.base,
+                        base,
                         o.name
                     );
                 }
@@ -207,13 +308,40 @@ fn verify(scene: &Scene, planner: &Planner<'_>, p: &Placement) {
 }
 
 fn verify_plan(scene: &Scene, planner: &Planner<'_>, plan: &Plan) {
-    for p in plan.pick.iter().chain(&plan.place) {
-        verify(scene, planner, p);
+    if let Some(pick) = &plan.pick {
+        verify_answer(scene, planner, pick, plan.place.as_ref());
     }
     for a in &plan.alternatives {
-        verify(scene, planner, &a.pick);
-        if let Some(p) = &a.place {
-            verify(scene, planner, p);
+        verify_answer(scene, planner, &a.pick, a.place.as_ref());
+    }
+}
+
+fn verify_answer(
+    scene: &Scene,
+    planner: &Planner<'_>,
+    pick: &Placement,
+    place: Option<&Placement>,
+) {
+    verify(scene, planner, pick);
+    if let Some(w) = &pick.whole_body {
+        verify_whole_body(scene, planner, pick, w, &scene.start, false);
+    }
+    let Some(place) = place else { return };
+    verify(scene, planner, place);
+    if let Some(w) = &place.whole_body {
+        let common = pick.base == place.base;
+        let from = match (&pick.whole_body, common) {
+            (_, true) => scene.start,
+            (Some(pw), false) => pw.base,
+            (None, false) => pick.base,
+        };
+        verify_whole_body(scene, planner, place, w, &from, common);
+        if common {
+            assert_eq!(
+                pick.whole_body.as_ref().map(|w| w.base),
+                Some(w.base),
+                "one refined base"
+            );
         }
     }
 }
@@ -258,6 +386,13 @@ fn two_tables_close_together_give_one_common_pose() {
     assert_eq!(pick.base, place.base, "a common pose is one base pose");
     assert_eq!(pick.grasp, place.grasp, "with a common grasp");
     assert!(pick.q.is_some() && place.q.is_some());
+    // The whole-body refinement holds both hands from one base pose, nearer the start.
+    let (a, b) = (
+        pick.whole_body.as_ref().unwrap(),
+        place.whole_body.as_ref().unwrap(),
+    );
+    assert_eq!(a.base, b.base);
+    assert!(a.gain > 0.01, "gain {}", a.gain);
     verify_plan(&scene, &planner, &plan);
 }
 
@@ -387,7 +522,27 @@ fn without_refinement_there_is_no_q_and_the_table_still_holds() {
     let plan = planner.plan(&scene);
     assert_ne!(plan.mode, Mode::None);
     assert!(plan.pick.as_ref().unwrap().q.is_none());
+    assert!(
+        plan.pick.as_ref().unwrap().whole_body.is_none(),
+        "no refinement, no whole body"
+    );
     verify_plan(&scene, &planner, &plan);
+}
+
+#[test]
+fn without_the_whole_body_the_table_poses_are_unchanged() {
+    let scene = scene("far-table.toml");
+    let on = planner(QueryOptions::default()).plan(&scene);
+    let off = planner(QueryOptions {
+        whole_body: false,
+        ..QueryOptions::default()
+    })
+    .plan(&scene);
+    let (a, b) = (on.pick.as_ref().unwrap(), off.pick.as_ref().unwrap());
+    assert_eq!(a.base, b.base);
+    assert_eq!(a.q, b.q);
+    assert!(a.whole_body.is_some() && b.whole_body.is_none());
+    verify_plan(&scene, &planner(QueryOptions::default()), &on);
 }
 
 #[path = "support/scenes.rs"]
@@ -524,6 +679,13 @@ mod cli {
             assert_eq!(p["q"].as_array().unwrap().len(), 6);
             assert_eq!(p["beta_range_deg"].as_array().unwrap().len(), 2);
             assert!(p["grasp"]["index"].is_u64());
+            let w = &p["whole_body"];
+            assert!(
+                w["gain"].as_f64().unwrap() >= 0.0,
+                "{phase}.whole_body.gain"
+            );
+            assert_eq!(w["q"].as_array().unwrap().len(), 6);
+            assert!(w["base"]["x"].is_f64() && w["stop"].is_string());
             assert!(p["score"]["total"].is_f64());
         }
         assert_eq!(v["alternatives"].as_array().unwrap().len(), 1);

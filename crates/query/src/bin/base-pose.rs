@@ -51,9 +51,14 @@ struct Args {
     /// Print JSON instead of text.
     #[arg(long)]
     json: bool,
-    /// Skip the RMRC refinement and the arm collision check (no `q` in the output).
+    /// Skip the RMRC refinement and the arm collision check (no `q` in the output); implies
+    /// --no-whole-body.
     #[arg(long)]
     no_refine: bool,
+    /// Return the table's poses only, without refining them off the grid with the whole-body
+    /// model (no `whole_body` in the output).
+    #[arg(long)]
+    no_whole_body: bool,
     /// Ranking weight of the drive distance (per m).
     #[arg(long, default_value_t = Weights::default().distance)]
     distance_weight: f64,
@@ -127,6 +132,7 @@ fn plan(args: &Args) -> Result<Plan> {
         footprint_margin: args.footprint_margin,
         top_k: args.top,
         refine: !args.no_refine,
+        whole_body: !(args.no_refine || args.no_whole_body),
         ..QueryOptions::default()
     };
     let planner = Planner::new(&index, &robot, opts)?;
@@ -188,6 +194,20 @@ fn write_text(out: &mut impl Write, plan: &Plan) -> std::io::Result<()> {
         writeln!(out)?;
         if let Some(q) = &p.q {
             let q: Vec<String> = q.iter().map(|v| format!("{v:.4}")).collect();
+            writeln!(out, "        q [{}]", q.join(", "))?;
+        }
+        if let Some(w) = &p.whole_body {
+            let b = w.base;
+            writeln!(
+                out,
+                "        whole body: base x {:.3} m  y {:.3} m  yaw {:.1}°  {:.3} m nearer ({})",
+                b.x,
+                b.y,
+                b.yaw.to_degrees(),
+                w.gain,
+                w.stop.as_str()
+            )?;
+            let q: Vec<String> = w.q.iter().map(|v| format!("{v:.4}")).collect();
             writeln!(out, "        q [{}]", q.join(", "))?;
         }
         Ok(())

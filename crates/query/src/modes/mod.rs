@@ -51,6 +51,10 @@ pub(crate) fn plan(planner: &Planner<'_>, task: &Task<'_>) -> Plan {
         None => single::pick_only(planner, task, &mut state),
         Some(_) => pick_and_place(planner, task, &mut state),
     };
+    #[cfg(feature = "kinematics")]
+    if planner.opts.refine && planner.opts.whole_body {
+        crate::whole_body::refine_plan(planner, task, &mut state.drive, &mut plan);
+    }
     plan.stats = state.tally.stats;
     plan
 }
@@ -172,6 +176,7 @@ fn placement(
         q: accepted.q,
         residual: accepted.residual,
         path_length: None,
+        whole_body: None,
     }
 }
 

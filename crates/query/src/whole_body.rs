@@ -1,0 +1,504 @@
+//! Stage 6 of a query (feature `kinematics`): each returned pose refined with the whole-body
+//! model, off the table's grid.
+//!
+//! The table answers on its grid (rings every `r_step`, approach directions every α step), so
+//! the best table pose is not the best pose. Starting from it — the base pose and the refined arm
+//! `q` — the base moves toward a lower score while the hand stays exactly on the grasp pose: a
+//! constrained descent on the whole-body model of the kinematics crate
+//! ([`MobileBase::model`](graspmap_kinematics::MobileBase): base x, base y, base yaw, then the
+//! arm). The variables are the three base joints and one arm configuration per hand held (two
+//! for a common pose, which holds the pick and the place hand poses at once: 3 + 6 + 6). Each
+//! step moves along the score's gradient projected into the null space of the stacked hand
+//! Jacobian, `d = −(I − J⁺J) ∇s`, then restores the hand poses exactly by Gauss–Newton steps
+//! `J⁺ e`. The score is the ranking's distance term: the straight-line xy distance of the base
+//! from a goal (the start; for the place of a two-pose plan, the refined pick pose).
+//!
+//! A step is taken only when, at its end, every arm is within its joint limits with its
+//! manipulability at or above the solver's singular threshold, the footprint grown by the margin
+//! keeps clear of the obstacles (and of the object at the pick), and the arm keeps clear of the
+//! obstacles, the floor and itself; otherwise the step is halved, and the descent stops when it
+//! is shorter than 1 mm, when the projected gradient vanishes, or after a step budget. The last
+//! pose must be drivable; if it is not, the descent is walked back to the last pose that is.
+
+use nalgebra::{DMatrix, DVector, Isometry3, Matrix3, Vector2, Vector3};
+
+use graspmap_kinematics::spatial::log_so3;
+use graspmap_kinematics::{
+    BoxObstacle, Contact, Model, Pose, RmrcOptions, check_collisions, check_obstacles,
+    forward_kinematics, jacobian, manipulability,
+};
+
+use crate::drive::Drive;
+use crate::geometry::{BasePose, wrap_angle};
+use crate::plan::{Mode, Phase, Placement, Plan, WholeBody, WholeBodyStop};
+use crate::planner::Planner;
+use crate::task::Task;
+
+/// Longest base step (m) of the descent, and the shortest before it stops.
+const MAX_STEP: f64 = 0.05;
+const MIN_STEP: f64 = 1e-3;
+/// Largest change of one arm joint in a step (rad).
+const MAX_JOINT_STEP: f64 = 0.2;
+/// Descent steps at most.
+const MAX_STEPS: usize = 80;
+/// How exactly the hand poses are held (m, rad).
+const HOLD_POS: f64 = 1e-7;
+const HOLD_ROT: f64 = 1e-6;
+
+/// One hand pose to hold: the TCP pose in the world and the arm's `q` that reaches it.
+pub(crate) struct Hold<'a> {
+    pub hand: Isometry3<f64>,
+    pub q: &'a [f64],
+}
+
+/// What the descent found.
+#[derive(Clone, Debug)]
+pub(crate) struct Refinement {
+    pub base: BasePose,
+    /// Per hand held: the arm's joints (rad) and its residuals (m, rad).
+    pub arms: Vec<(Vec<f64>, (f64, f64))>,
+    pub steps: usize,
+    pub stop: WholeBodyStop,
+}
+
+/// The descent's fixed data.
+struct Problem<'a, 'p, 's> {
+    planner: &'a Planner<'p>,
+    task: &'a Task<'s>,
+    model: &'a Model,
+    arm: &'a Model,
+    targets: Vec<Pose>,
+    obstacles: Vec<BoxObstacle>,
+    goal: Vector2<f64>,
+    singular: f64,
+    with_object: bool,
+}
+
+/// Refines `base` holding every hand of `holds`, toward `goal` (world xy, m); `drivable` says
+/// whether the base can drive to a pose. `None` when the robot has no whole-body model or the
+/// starting pose does not pass the checks the descent keeps.
+pub(crate) fn refine(
+    planner: &Planner<'_>,
+    task: &Task<'_>,
+    base: BasePose,
+    holds: &[Hold<'_>],
+    goal: Vector2<f64>,
+    with_object: bool,
+    mut drivable: impl FnMut(&BasePose) -> bool,
+) -> Option<Refinement> {
+    let mobile = planner.robot.kinematics.mobile.as_ref()?;
+    let model = &mobile.model;
+    let arm = &planner.robot.kinematics.arm;
+    let dof = arm.dof();
+    if model.dof() != dof + 3 || holds.iter().any(|h| h.q.len() != dof) {
+        return None;
+    }
+    let obstacles = task
+        .scene
+        .obstacles
+        .iter()
+        .map(|o| {
+            let b = o.shape.bounding_box();
+            BoxObstacle {
+                pose: Pose::new(b.rot, b.centre),
+                half: b.half,
+                // Bodies 0–3 are the floor-level root and the base, whose footprint check
+                // covers it against the obstacles.
+                min_body: 4,
+            }
+        })
+        .collect();
+    let p = Problem {
+        planner,
+        task,
+        model,
+        arm,
+        targets: holds.iter().map(|h| Pose::from_isometry(&h.hand)).collect(),
+        obstacles,
+        goal,
+        singular: RmrcOptions::default().singular_threshold,
+        with_object,
+    };
+    let mut z = Vec::with_capacity(3 + dof * holds.len());
+    z.extend([base.x, base.y, base.yaw]);
+    for h in holds {
+        z.extend_from_slice(h.q);
+    }
+    let mut data = model.new_data();
+    if !p.hold(&mut data, &mut z) || p.violation(&mut data, &z).is_some() {
+        return None;
+    }
+    let mut history = vec![z.clone()];
+    let mut step = MAX_STEP;
+    let mut stop = WholeBodyStop::StepBudget;
+    let mut last_violation = WholeBodyStop::Stationary;
+    for _ in 0..MAX_STEPS {
+        let Some(d) = p.descent(&mut data, &z) else {
+            stop = WholeBodyStop::Stationary;
+            break;
+        };
+        let d_xy = d[0].hypot(d[1]);
+        let d_joint = d.iter().skip(2).fold(0.0f64, |m, v| m.max(v.abs()));
+        if d_xy < 1e-9 {
+            stop = WholeBodyStop::Stationary;
+            break;
+        }
+        let mut accepted = false;
+        while step >= MIN_STEP {
+            let scale = (step / d_xy).min(if d_joint > 0.0 {
+                MAX_JOINT_STEP / d_joint
+            } else {
+                f64::INFINITY
+            });
+            let mut trial: Vec<f64> = z.iter().zip(&d).map(|(a, b)| a + scale * b).collect();
+            if !p.hold(&mut data, &mut trial) {
+                last_violation = WholeBodyStop::HandLost;
+            } else if p.score(&trial) >= p.score(&z) - 1e-9 {
+                last_violation = WholeBodyStop::Stationary;
+            } else if let Some(v) = p.violation(&mut data, &trial) {
+                last_violation = v;
+            } else {
+                z = trial;
+                accepted = true;
+                break;
+            }
+            step *= 0.5;
+        }
+        if !accepted {
+            stop = last_violation;
+            break;
+        }
+        history.push(z.clone());
+        step = (step * 2.0).min(MAX_STEP);
+    }
+    // The last drivable pose of the descent; the table's pose was checked drivable.
+    let mut chosen = history.len() - 1;
+    if !drivable(&p.base(&history[chosen])) {
+        stop = WholeBodyStop::Undrivable;
+        let (mut lo, mut hi) = (0, chosen);
+        while hi - lo > 1 {
+            let mid = (lo + hi) / 2;
+            if drivable(&p.base(&history[mid])) {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        chosen = lo;
+    }
+    let z = &history[chosen];
+    let arms = (0..holds.len())
+        .map(|i| {
+            let q = p.arm_q(z, i);
+            forward_kinematics(model, &mut data, &q);
+            let (pos, rot) = data.tcp().distance(&p.targets[i]);
+            (q[3..].to_vec(), (pos, rot))
+        })
+        .collect();
+    Some(Refinement {
+        base: p.base(z),
+        arms,
+        steps: chosen,
+        stop,
+    })
+}
+
+impl Problem<'_, '_, '_> {
+    fn hands(&self) -> usize {
+        self.targets.len()
+    }
+
+    /// The whole-body joints of hand `i`: the base's three, then arm `i`'s.
+    fn arm_q(&self, z: &[f64], i: usize) -> Vec<f64> {
+        let dof = self.arm.dof();
+        let mut q = Vec::with_capacity(3 + dof);
+        q.extend_from_slice(&z[..3]);
+        q.extend_from_slice(&z[3 + i * dof..3 + (i + 1) * dof]);
+        q
+    }
+
+    fn base(&self, z: &[f64]) -> BasePose {
+        BasePose::new(z[0], z[1], wrap_angle(z[2]))
+    }
+
+    /// The score: the base's xy distance from the goal (m).
+    fn score(&self, z: &[f64]) -> f64 {
+        (Vector2::new(z[0], z[1]) - self.goal).norm()
+    }
+
+    /// The stacked hand Jacobian (6 rows per hand, world-aligned) and the hand errors
+    /// `[p* − p; log(R* Rᵀ)]`.
+    fn linearise(
+        &self,
+        data: &mut graspmap_kinematics::Data,
+        z: &[f64],
+    ) -> (DMatrix<f64>, DVector<f64>) {
+        let dof = self.arm.dof();
+        let k = self.hands();
+        let mut jac = DMatrix::zeros(6 * k, 3 + dof * k);
+        let mut err = DVector::zeros(6 * k);
+        for i in 0..k {
+            let q = self.arm_q(z, i);
+            let j = jacobian(self.model, data, &q);
+            for r in 0..6 {
+                for c in 0..3 {
+                    jac[(6 * i + r, c)] = j[(r, c)];
+                }
+                for c in 0..dof {
+                    jac[(6 * i + r, 3 + i * dof + c)] = j[(r, 3 + c)];
+                }
+            }
+            let tcp = *data.tcp();
+            let t = &self.targets[i];
+            let dp: Vector3<f64> = t.pos - tcp.pos;
+            let dr: Matrix3<f64> = t.rot * tcp.rot.transpose();
+            let w = log_so3(&dr);
+            for r in 0..3 {
+                err[6 * i + r] = dp[r];
+                err[6 * i + 3 + r] = w[r];
+            }
+        }
+        (jac, err)
+    }
+
+    /// Gauss–Newton steps `z += J⁺ e` until every hand is within the hold tolerances; false
+    /// when they do not converge (a singular arm, or a target out of reach).
+    fn hold(&self, data: &mut graspmap_kinematics::Data, z: &mut [f64]) -> bool {
+        for _ in 0..10 {
+            let (jac, err) = self.linearise(data, z);
+            let k = self.hands();
+            let held = (0..k).all(|i| {
+                let e = err.rows(6 * i, 6);
+                e.rows(0, 3).norm() < HOLD_POS && e.rows(3, 3).norm() < HOLD_ROT
+            });
+            if held {
+                return true;
+            }
+            let Some(dz) = pinv_apply(&jac, &err) else {
+                return false;
+            };
+            for (v, d) in z.iter_mut().zip(dz.iter()) {
+                *v += d;
+            }
+        }
+        false
+    }
+
+    /// The descent direction `−(I − J⁺J) ∇s`; `None` at a singular Jacobian.
+    fn descent(&self, data: &mut graspmap_kinematics::Data, z: &[f64]) -> Option<DVector<f64>> {
+        let (jac, _) = self.linearise(data, z);
+        let n = z.len();
+        let mut g = DVector::zeros(n);
+        let to = Vector2::new(z[0], z[1]) - self.goal;
+        let d = to.norm();
+        if d < 1e-12 {
+            return None;
+        }
+        g[0] = to.x / d;
+        g[1] = to.y / d;
+        let jg = &jac * &g;
+        let back = pinv_apply(&jac, &jg)?;
+        Some(-(g - back))
+    }
+
+    /// The first check the pose `z` fails, if any.
+    fn violation(&self, data: &mut graspmap_kinematics::Data, z: &[f64]) -> Option<WholeBodyStop> {
+        let base = self.base(z);
+        if crate::checks::footprint_hits_at(self.planner, self.task, &base, self.with_object) {
+            return Some(WholeBodyStop::Footprint);
+        }
+        let mut arm_data = self.arm.new_data();
+        for i in 0..self.hands() {
+            let q = self.arm_q(z, i);
+            if !self.arm.within_limits(&q[3..], 0.0) {
+                return Some(WholeBodyStop::JointLimit);
+            }
+            if manipulability(self.arm, &mut arm_data, &q[3..]) < self.singular {
+                return Some(WholeBodyStop::Manipulability);
+            }
+            forward_kinematics(self.model, data, &q);
+            if check_obstacles(self.model, data, &self.obstacles, 0.0).is_some() {
+                return Some(WholeBodyStop::ArmCollision);
+            }
+            if !matches!(check_collisions(self.model, data), Contact::Free) {
+                return Some(WholeBodyStop::ArmCollision);
+            }
+        }
+        None
+    }
+}
+
+/// `J⁺ v = Jᵀ (J Jᵀ)⁻¹ v` for a full-row-rank `J`; `None` when `J Jᵀ` is singular.
+fn pinv_apply(jac: &DMatrix<f64>, v: &DVector<f64>) -> Option<DVector<f64>> {
+    let jjt = jac * jac.transpose();
+    let ch = jjt.cholesky()?;
+    Some(jac.transpose() * ch.solve(v))
+}
+
+/// Where the drive to a refined pose starts.
+#[derive(Clone, Copy)]
+enum DriveFrom {
+    Start,
+    Pose(BasePose),
+}
+
+/// Refines every answer of `plan` in place (see the module doc): a pick-only answer and a common
+/// pose toward the start, a two-pose answer's pick toward the start and its place toward the
+/// refined pick.
+pub(crate) fn refine_plan(
+    planner: &Planner<'_>,
+    task: &Task<'_>,
+    drive: &mut Drive,
+    plan: &mut Plan,
+) {
+    let mode = plan.mode;
+    if let Some(pick) = plan.pick.as_mut() {
+        refine_answer(planner, task, drive, mode, pick, plan.place.as_mut());
+    }
+    for a in &mut plan.alternatives {
+        refine_answer(planner, task, drive, mode, &mut a.pick, a.place.as_mut());
+    }
+}
+
+fn refine_answer(
+    planner: &Planner<'_>,
+    task: &Task<'_>,
+    drive: &mut Drive,
+    mode: Mode,
+    pick: &mut Placement,
+    place: Option<&mut Placement>,
+) {
+    match place {
+        None => {
+            refine_placements(planner, task, drive, &mut [pick], DriveFrom::Start);
+        }
+        Some(place) if mode == Mode::Single => {
+            refine_placements(planner, task, drive, &mut [pick, place], DriveFrom::Start);
+        }
+        Some(place) => {
+            refine_placements(planner, task, drive, &mut [&mut *pick], DriveFrom::Start);
+            let from = pick.whole_body.as_ref().map_or(pick.base, |w| w.base);
+            refine_placements(planner, task, drive, &mut [place], DriveFrom::Pose(from));
+        }
+    }
+}
+
+/// Refines the placements of one base pose together (one, or the pick and place of a common
+/// pose), writing each one's [`WholeBody`]; the refined base, if any.
+fn refine_placements(
+    planner: &Planner<'_>,
+    task: &Task<'_>,
+    drive: &mut Drive,
+    placements: &mut [&mut Placement],
+    from: DriveFrom,
+) -> Option<BasePose> {
+    let table_base = placements[0].base;
+    let goal = match from {
+        DriveFrom::Start => task.scene.start,
+        DriveFrom::Pose(p) => p,
+    };
+    let goal_xy = Vector2::new(goal.x, goal.y);
+    let holds: Vec<Hold<'_>> = placements
+        .iter()
+        .map(|p| {
+            Some(Hold {
+                hand: p.hand_in_world,
+                q: p.q.as_deref()?,
+            })
+        })
+        .collect::<Option<_>>()?;
+    let with_object = placements.iter().any(|p| p.phase == Phase::Pick);
+    let length = |drive: &mut Drive, b: &BasePose| -> f64 {
+        match from {
+            DriveFrom::Start => drive.length_from_start(planner, task, b),
+            DriveFrom::Pose(p) => match (
+                drive.connect(planner, task, &p),
+                drive.connect(planner, task, b),
+            ) {
+                (Some(a), Some(c)) => drive.between(planner, task, a, c),
+                _ => f64::INFINITY,
+            },
+        }
+    };
+    let r = refine(
+        planner,
+        task,
+        table_base,
+        &holds,
+        goal_xy,
+        with_object,
+        |b| length(drive, b).is_finite(),
+    )?;
+    let path = length(drive, &r.base);
+    let gain = goal.distance(&table_base) - goal.distance(&r.base);
+    let arm_base_in_world = planner.arm_base_in_world(&r.base);
+    for (i, (p, (q, residual))) in placements.iter_mut().zip(r.arms).enumerate() {
+        // The place of a common pose is served where the pick is: no drive in between.
+        let path_length = if i == 0 { Some(path) } else { Some(0.0) };
+        p.whole_body = Some(WholeBody {
+            base: r.base,
+            arm_base_in_world,
+            hand_in_arm_base: arm_base_in_world.inverse() * p.hand_in_world,
+            q,
+            residual,
+            gain,
+            path_length,
+            steps: r.steps,
+            stop: r.stop,
+        });
+    }
+    Some(r.base)
+}
+
+#[cfg(test)]
+mod unit {
+    use super::*;
+    use crate::QueryOptions;
+    use crate::scene::Scene;
+    use crate::testing::{BLOCK_ON_TABLE, fixture};
+
+    #[test]
+    fn the_whole_body_chain_is_the_base_pose_times_the_mount_times_the_arm() {
+        // The descent reads the first three whole-body joints as the base pose (x, y, yaw):
+        // check that against the composition of the base frame, the mount and the arm's FK.
+        let f = fixture();
+        let planner = f.planner(QueryOptions::default());
+        let model = &f.robot.kinematics.mobile.as_ref().unwrap().model;
+        let arm = &f.robot.kinematics.arm;
+        let (mut wb, mut ad) = (model.new_data(), arm.new_data());
+        let q = [0.3, -1.1, 0.4, -1.2, 0.7, -0.5, 0.9, 1.1];
+        for (x, y, yaw) in [(0.0, 0.0, 0.0), (1.2, -0.7, 2.5), (-3.0, 0.4, -1.0)] {
+            let base = BasePose::new(x, y, yaw);
+            let mut z = vec![x, y, yaw];
+            z.extend_from_slice(&q[..6]);
+            let tcp = *forward_kinematics(model, &mut wb, &z);
+            let arm_tcp = forward_kinematics(arm, &mut ad, &q[..6]).to_isometry();
+            let want = planner.arm_base_in_world(&base) * arm_tcp;
+            assert!((tcp.pos - want.translation.vector).norm() < 1e-12);
+            let (_, rot) = tcp.distance(&Pose::from_isometry(&want));
+            assert!(rot < 1e-12);
+        }
+    }
+
+    #[test]
+    fn a_refined_pick_is_nearer_the_start_and_holds_the_hand() {
+        let f = fixture();
+        let planner = f.planner(QueryOptions::default());
+        let scene = Scene::from_toml_str(BLOCK_ON_TABLE).unwrap();
+        let plan = planner.plan(&scene);
+        let pick = plan.pick.as_ref().unwrap();
+        let w = pick.whole_body.as_ref().unwrap();
+        assert!(w.gain > 0.0 && w.steps > 0, "{w:?}");
+        assert!(scene.start.distance(&w.base) < scene.start.distance(&pick.base));
+        // FK of the refined q from the refined base reproduces the hand in the world.
+        let arm = &f.robot.kinematics.arm;
+        let mut data = arm.new_data();
+        let tcp = forward_kinematics(arm, &mut data, &w.q).to_isometry();
+        let hand = planner.arm_base_in_world(&w.base) * tcp;
+        let dp = (hand.translation.vector - pick.hand_in_world.translation.vector).norm();
+        assert!(dp < 1e-6, "{dp}");
+        // A step more toward the start breaks one of the checks or loses the hand, which is why
+        // the descent stopped where it did (it is not merely out of budget).
+        assert_ne!(w.stop, WholeBodyStop::StepBudget);
+    }
+}
