@@ -42,7 +42,9 @@ impl Checks {
     }
 
     /// Checks candidate `c` in each of `phases`, counting a rejection in `tally`; what each phase
-    /// found when all pass.
+    /// found when all pass. The cheap checks of every phase (the footprint, the reach bounds) run
+    /// before any phase's RMRC, so that a common pose whose place is out of reach costs no
+    /// refinement of its pick.
     pub fn check(
         &mut self,
         planner: &Planner<'_>,
@@ -51,9 +53,15 @@ impl Checks {
         phases: &[Phase],
         tally: &mut Tally,
     ) -> Option<Vec<Accepted>> {
+        for &phase in phases {
+            if let Err(r) = precheck(planner, task, c, phase, tally) {
+                tally.reject(phase, r);
+                return None;
+            }
+        }
         let mut out = Vec::with_capacity(phases.len());
         for &phase in phases {
-            match self.check_phase(planner, task, c, phase, tally) {
+            match self.solve(planner, task, c, phase, tally) {
                 Ok(x) => out.push(x),
                 Err(r) => {
                     tally.reject(phase, r);
@@ -64,8 +72,8 @@ impl Checks {
         Some(out)
     }
 
-    /// Checks one phase of a candidate: the footprint, then refinement and the arm. A rejection
-    /// is returned, not counted.
+    /// Checks one phase of a candidate: the footprint and the reach bounds, then refinement and
+    /// the arm. A rejection is returned, not counted.
     pub fn check_phase(
         &mut self,
         planner: &Planner<'_>,
@@ -74,9 +82,19 @@ impl Checks {
         phase: Phase,
         tally: &mut Tally,
     ) -> Result<Accepted, Rejection> {
-        if footprint_hits(planner, task, c, phase) {
-            return Err(Rejection::Footprint);
-        }
+        precheck(planner, task, c, phase, tally)?;
+        self.solve(planner, task, c, phase, tally)
+    }
+
+    /// Refinement and the arm check of one phase whose precheck passed.
+    fn solve(
+        &mut self,
+        planner: &Planner<'_>,
+        task: &Task<'_>,
+        c: &Candidate,
+        phase: Phase,
+        tally: &mut Tally,
+    ) -> Result<Accepted, Rejection> {
         if !planner.opts.refine {
             return Ok(Accepted {
                 q: None,
@@ -118,10 +136,8 @@ impl Checks {
         let key = target_key(&hand_in_arm);
         let solved = !self.solutions.contains_key(&key);
         let solutions = self.solutions.entry(key).or_insert_with(|| {
-            let target = Pose::new(
-                hand_in_arm.rotation.to_rotation_matrix().into_inner(),
-                hand_in_arm.translation.vector,
-            );
+            let target = target_pose(&hand_in_arm);
+            let opts = RmrcOptions::default();
             let mut tried: Vec<Vec<f64>> = Vec::new();
             let mut reached = Vec::new();
             for seed in planner.index.seeds(&look) {
@@ -133,7 +149,7 @@ impl Checks {
                 if tried.len() >= planner.opts.seeds_per_candidate {
                     break;
                 }
-                let out = rmrc(model, &mut data, &seed, &target, &RmrcOptions::default());
+                let out = rmrc(model, &mut data, &seed, &target, &opts);
                 tried.push(seed);
                 if out.stop == Stop::Reached {
                     reached.push((out.q.to_vec(), out.pos_err, out.rot_err));
@@ -184,6 +200,45 @@ impl Checks {
     ) -> (Result<Accepted, Rejection>, bool) {
         (Err(Rejection::Refinement), false)
     }
+}
+
+/// The checks of one phase that cost no RMRC: the footprint, and (with refinement) whether the
+/// exact hand pose lies within the arm's reach bounds. The look-up tolerance lets the hand lie
+/// beyond the reach where the table's node is within it — at the edge of the workspace, which the
+/// distance ranking reaches first — and RMRC would spend its whole budget on such a target.
+fn precheck(
+    planner: &Planner<'_>,
+    task: &Task<'_>,
+    c: &Candidate,
+    phase: Phase,
+    tally: &mut Tally,
+) -> Result<(), Rejection> {
+    if footprint_hits(planner, task, c, phase) {
+        return Err(Rejection::Footprint);
+    }
+    #[cfg(feature = "kinematics")]
+    if planner.opts.refine
+        && let Some(reach) = &planner.reach
+    {
+        let opts = graspmap_kinematics::RmrcOptions::default();
+        let hand = planner.arm_base_in_world(&c.base).inverse() * task.hand(phase, c.grasp);
+        if !reach.admits(&target_pose(&hand), opts.tol_pos, opts.tol_rot) {
+            tally.out_of_reach();
+            return Err(Rejection::Refinement);
+        }
+    }
+    #[cfg(not(feature = "kinematics"))]
+    let _ = tally;
+    Ok(())
+}
+
+/// A hand pose in the arm base frame as the kinematics crate's pose.
+#[cfg(feature = "kinematics")]
+fn target_pose(hand: &nalgebra::Isometry3<f64>) -> graspmap_kinematics::Pose {
+    graspmap_kinematics::Pose::new(
+        hand.rotation.to_rotation_matrix().into_inner(),
+        hand.translation.vector,
+    )
 }
 
 /// Whether the footprint at the candidate's base, grown by the margin, meets an obstacle in the

@@ -312,6 +312,9 @@ pub struct Stats {
     /// Refinements run: targets solved by RMRC (a target in the arm base frame that several
     /// candidates share is solved once per query).
     pub refinements: usize,
+    /// Refinements refused without RMRC: the exact hand pose lies outside the arm's reach bounds
+    /// (the table's node, within the look-up tolerance of it, does not).
+    pub out_of_reach: usize,
 }
 
 /// The answer to a query.
@@ -387,6 +390,7 @@ impl Plan {
                 "footprint_rejected": self.stats.footprint_rejected,
                 "arm_rejected": self.stats.arm_rejected,
                 "refinements": self.stats.refinements,
+                "out_of_reach": self.stats.out_of_reach,
             },
         })
     }

@@ -121,8 +121,9 @@ impl Default for QueryOptions {
     }
 }
 
-/// Selects base poses against one table for one robot. Cheap to create; immutable; one planner
-/// serves any number of scenes (each [`Planner::plan`] call owns its own search state).
+/// Selects base poses against one table for one robot. Immutable; one planner serves any number
+/// of scenes (each [`Planner::plan`] call owns its own search state). Creating one costs a few
+/// milliseconds with the `kinematics` feature (the arm's reach bounds).
 #[derive(Clone, Debug)]
 pub struct Planner<'a> {
     pub(crate) index: &'a TableIndex,
@@ -131,6 +132,9 @@ pub struct Planner<'a> {
     pub(crate) tol: LookupTolerance,
     /// Height window (m) of the rings that generate candidates.
     pub(crate) height_tol: f64,
+    /// The arm's reach bounds: a target outside them is not handed to RMRC.
+    #[cfg(feature = "kinematics")]
+    pub(crate) reach: Option<graspmap_kinematics::ReachBounds>,
 }
 
 impl<'a> Planner<'a> {
@@ -230,6 +234,8 @@ impl<'a> Planner<'a> {
             opts,
             tol,
             height_tol,
+            #[cfg(feature = "kinematics")]
+            reach: graspmap_kinematics::ReachBounds::new(&robot.kinematics.arm),
         })
     }
 

@@ -120,6 +120,12 @@ impl Tally {
         self.phases[Phase::Pick.index()].count(Rejection::Undrivable);
     }
 
+    /// A target refused before RMRC: outside the arm's reach bounds.
+    #[cfg_attr(not(feature = "kinematics"), allow(dead_code))]
+    pub fn out_of_reach(&mut self) {
+        self.stats.out_of_reach += 1;
+    }
+
     /// One RMRC refinement run (a target solved).
     pub fn refinement(&mut self) {
         self.stats.refinements += 1;

@@ -548,6 +548,50 @@ fn without_the_whole_body_the_table_poses_are_unchanged() {
 #[path = "support/scenes.rs"]
 mod scenes;
 
+#[path = "support/brute.rs"]
+mod brute;
+
+#[test]
+fn the_whole_body_answer_is_within_3_cm_of_a_brute_force_best() {
+    // Distance-only ranking, as the optimality gap is defined.
+    let planner = planner(QueryOptions {
+        weights: graspmap_query::Weights {
+            distance: 1.0,
+            beta: 0.0,
+        },
+        ..QueryOptions::default()
+    });
+    let f = fixture();
+    for (name, scene) in [
+        (
+            "block on a table",
+            Scene::from_toml_str(BLOCK_ON_TABLE).unwrap(),
+        ),
+        ("two-tables.toml", scene("two-tables.toml")),
+    ] {
+        let plan = planner.plan(&scene);
+        let pick = plan.pick.as_ref().unwrap();
+        let w = pick.whole_body.as_ref().unwrap();
+        let mut hands = vec![pick.hand_in_world];
+        hands.extend(plan.place.as_ref().map(|p| p.hand_in_world));
+        let best = brute::nearest_base(&planner, &f.robot, &scene, &hands, 1.0)
+            .unwrap_or_else(|| panic!("{name}: the brute force finds no pose"));
+        let table = scene.start.distance(&pick.base) - best.distance;
+        let gap = scene.start.distance(&w.base) - best.distance;
+        println!(
+            "{name}: brute force {:.3} m at {:?} ({} arm base positions), table pose {table:+.3} m, whole body {gap:+.3} m",
+            best.distance, best.base, best.positions
+        );
+        assert!(gap <= 0.03, "{name}: optimality gap {gap} m");
+        // A refined pose much nearer than the brute force's best would skip a check.
+        assert!(
+            gap >= -0.03,
+            "{name}: the answer beats the brute force by {} m",
+            -gap
+        );
+    }
+}
+
 use scenes::{Lcg, Table, TwoTables};
 
 #[test]
