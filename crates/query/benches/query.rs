@@ -3,12 +3,16 @@
 //!
 //! `cargo bench -p graspmap-query --bench query`
 //!
-//! The table is generated into `target/bench-tables/` on first use (a release `table-gen` run,
-//! about two minutes on two cores). Scenes are seeded and randomized: a pick table and a place
+//! The table is generated into `target/bench-tables/` on first use (a release `table-gen` run in
+//! the bench process). Scenes are seeded and randomized: a pick table and a place
 //! table of random size, height and yaw, with the block at a random spot on each; "single" scenes
 //! put the tables side by side (the paper's first simulation), "two" scenes put them 2.5–3.5 m
 //! apart (the second). Each benchmark iteration plans the next scene of its set, so the median is
-//! over many scenes.
+//! over many scenes. Each set is run three times outside the timing: the bench prints the
+//! quantiles of all 180 plans' wall times and, per scene, of the fastest of its three plans
+//! (which leaves out the other work of a shared machine), with the refinements per plan and the
+//! whole-body gains. Three configurations: `whole_body` (the default), `refined` (RMRC and the
+//! arm check without the whole-body refinement) and `table_only`.
 
 use std::path::{Path, PathBuf};
 use std::time::Duration;
@@ -141,6 +145,24 @@ fn bench(c: &mut Criterion) {
             let modes: Vec<Mode> = plans[..set.len()].iter().map(|p| p.mode).collect();
             let mut ms: Vec<f64> = plans.iter().map(|p| p.elapsed_ms).collect();
             ms.sort_by(f64::total_cmp);
+            // Per scene the fastest of its three plans: what the scene costs, without the other
+            // work of a shared machine that lands on single plans.
+            let n = set.len();
+            let mut best: Vec<f64> = (0..n)
+                .map(|k| {
+                    (0..3)
+                        .map(|r| plans[r * n + k].elapsed_ms)
+                        .fold(f64::INFINITY, f64::min)
+                })
+                .collect();
+            best.sort_by(f64::total_cmp);
+            println!(
+                "{name} scenes, {config}: per-scene best of 3 median {:.3} ms, p90 {:.3} ms ({:.1} x the median), max {:.3} ms ({n} scenes)",
+                best[n / 2],
+                best[n * 9 / 10],
+                best[n * 9 / 10] / best[n / 2],
+                best[n - 1]
+            );
             let mut refinements: Vec<usize> = plans.iter().map(|p| p.stats.refinements).collect();
             refinements.sort_unstable();
             println!(

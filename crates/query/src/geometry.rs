@@ -34,8 +34,8 @@ impl BasePose {
 
     /// Euclidean distance of the positions (m), heading ignored.
     pub fn distance(&self, other: &BasePose) -> f64 {
-        // Not `hypot`: the ranking calls this for every candidate, and libm's hypot (overflow-
-        // safe) costs several times a square root; base coordinates are far from overflow.
+        // Not `hypot`: the ranking calls this for every candidate, and hypot's guard against
+        // overflow, which base coordinates are far from, costs more than the square root.
         let (dx, dy) = (self.x - other.x, self.y - other.y);
         (dx * dx + dy * dy).sqrt()
     }
