@@ -914,3 +914,30 @@ mod cli {
         assert!(err.contains("stale") && err.contains("robot.toml"), "{err}");
     }
 }
+
+#[test]
+#[allow(deprecated)]
+fn the_old_search_paths_still_build_a_planner() {
+    use graspmap_query::search;
+    let f = fixture();
+    let opts = search::QueryOptions {
+        weights: search::Weights::default(),
+        ..search::QueryOptions::default()
+    };
+    let planner: Result<search::Planner<'_>, search::PlanError> =
+        search::Planner::new(&f.index, &f.robot, opts);
+    let plan = planner.expect("planner").plan(&scene("two-tables.toml"));
+    assert_eq!(plan.mode, Mode::Single);
+    // A bad option through the old path is the crate's one error, with its kind.
+    let err = search::Planner::new(
+        &f.index,
+        &f.robot,
+        search::QueryOptions {
+            top_k: 0,
+            ..search::QueryOptions::default()
+        },
+    )
+    .unwrap_err();
+    assert_eq!(err.kind(), graspmap_query::ErrorKind::InvalidOption);
+    assert_eq!(err.field(), Some("top_k"));
+}
