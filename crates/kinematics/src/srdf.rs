@@ -62,6 +62,15 @@ pub enum SrdfError {
     },
 }
 
+impl SrdfError {
+    /// The SRDF file.
+    pub fn path(&self) -> Option<&Path> {
+        match self {
+            SrdfError::Io { path, .. } | SrdfError::Parse { path, .. } => Some(path),
+        }
+    }
+}
+
 impl Srdf {
     /// Reads an SRDF file.
     pub fn from_file(path: impl AsRef<Path>) -> Result<Srdf, SrdfError> {

@@ -21,7 +21,7 @@ use graspmap_table::{
 };
 use nalgebra::{Isometry3, Matrix3, Rotation3, Vector3};
 
-use crate::error::IndexError;
+use crate::error::{Error, IndexError};
 use crate::geometry::rotation_distance;
 
 /// Whether the table may be turned about the arm base z axis (see the module doc).
@@ -191,11 +191,18 @@ impl TableIndex {
     ///
     /// # Errors
     ///
-    /// [`IndexError::Read`] when the directory fails the table reader's checks (layout, version,
-    /// schema, shards); [`IndexError::Decode`] for a row whose ids are out of range.
-    pub fn load(dir: impl AsRef<Path>, symmetry: Symmetry) -> Result<TableIndex, IndexError> {
-        let dir = dir.as_ref();
-        let reader = TableReader::open(dir)?;
+    /// An [`Error`] of kind [`ErrorKind::Table`](crate::ErrorKind::Table) when the directory
+    /// fails the table reader's checks (layout, version, schema, shards), a file cannot be
+    /// decoded or a row's ids are out of range.
+    pub fn load(dir: impl AsRef<Path>, symmetry: Symmetry) -> Result<TableIndex, Error> {
+        Self::read(dir.as_ref(), symmetry).map_err(Error::from)
+    }
+
+    fn read(dir: &Path, symmetry: Symmetry) -> Result<TableIndex, IndexError> {
+        let reader = TableReader::open(dir).map_err(|reader| IndexError::Read {
+            path: dir.to_path_buf(),
+            reader,
+        })?;
         let meta = reader.meta().clone();
         let grid = meta.sampling.grid.clone();
         let scheme = meta.sampling.orientations.clone();
@@ -233,11 +240,17 @@ impl TableIndex {
         let columns = [col::NODE_ID, col::ORIENT_ID, col::REACHABLE, col::Q];
         let batches = reader
             .projected(FileKind::Grasps, &columns)
-            .map_err(IndexError::Read)?;
+            .map_err(|reader| IndexError::Read {
+                path: dir.to_path_buf(),
+                reader,
+            })?;
         // Rows before the current batch, for messages: row numbers count from the table's start.
         let mut first_row = 0usize;
         for batch in batches {
-            let batch = batch.map_err(IndexError::Read)?;
+            let batch = batch.map_err(|reader| IndexError::Read {
+                path: dir.to_path_buf(),
+                reader,
+            })?;
             let c = GraspColumns::new(&batch, dof);
             let undecodable = |e: graspmap_table::read::DecodeError| IndexError::Decode {
                 path: dir.to_path_buf(),
@@ -427,7 +440,7 @@ impl TableIndex {
 
     /// The β step (rad) of the paper scheme; 0 in the uniform scheme.
     pub fn beta_step(&self) -> f64 {
-        self.scheme.beta_step().map_or(0.0, f64::to_radians)
+        self.scheme.beta_step().unwrap_or(0.0)
     }
 
     /// The α step (rad) of the paper scheme; `None` in the uniform scheme.

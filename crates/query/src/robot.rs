@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 
 use nalgebra::{Isometry3, Matrix3, Vector2, Vector3};
 
-use crate::error::RobotError;
+use crate::error::{Error, RobotError};
 use crate::geometry::{Obb, rpy_rotation, xyz_rpy};
 
 /// A collision box of the gripper, in the TCP frame.
@@ -46,10 +46,16 @@ impl MobileRobot {
     ///
     /// # Errors
     ///
-    /// [`RobotError::Description`] for a directory that does not load, naming the file and the
-    /// field; [`RobotError::Invalid`] when `robot.toml` has no `[mobile]` section.
-    pub fn from_dir(dir: impl AsRef<Path>) -> Result<MobileRobot, RobotError> {
-        let description = graspmap_robot::RobotDescription::from_dir(dir.as_ref())?;
+    /// An [`Error`] of kind [`ErrorKind::Robot`](crate::ErrorKind::Robot) naming the file and
+    /// field: a directory that does not load (`graspmap-robot`'s checks: a footprint that is not
+    /// a convex polygon, a mount that tilts the arm base, a gripper box with a non-positive size,
+    /// a URDF that does not give the chain, ...), or no `[mobile]` section.
+    pub fn from_dir(dir: impl AsRef<Path>) -> Result<MobileRobot, Error> {
+        Ok(Self::read(dir.as_ref())?)
+    }
+
+    fn read(dir: &Path) -> Result<MobileRobot, RobotError> {
+        let description = graspmap_robot::RobotDescription::from_dir(dir)?;
         let config = &description.config;
         let mobile = config.mobile.as_ref().ok_or_else(|| RobotError::Invalid {
             path: description.toml_path.clone(),

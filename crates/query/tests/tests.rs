@@ -11,10 +11,12 @@
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
-use graspmap_kinematics::forward_kinematics;
+use graspmap_kinematics::{
+    BoxObstacle, Contact, Pose, check_collisions, check_obstacles, forward_kinematics,
+};
 use graspmap_query::{
-    MobileRobot, Mode, ObstacleShape, Placement, Plan, Planner, QueryOptions, Reason, Scene,
-    Symmetry, TableIndex,
+    BasePose, MobileRobot, Mode, ObstacleShape, Placement, Plan, Planner, QueryOptions, Reason,
+    Scene, Symmetry, TableIndex, WholeBody,
 };
 use graspmap_robot::Robot;
 use graspmap_table::{GraspRow, TableReader};
@@ -70,6 +72,15 @@ fn scene(name: &str) -> Scene {
 /// The hand pose in the arm base frame, recomputed from the base pose, the robot.toml mount and
 /// the scene's object and grasps.
 fn recomputed_hand(scene: &Scene, p: &Placement) -> Isometry3<f64> {
+    recomputed_hand_at(scene, p, &p.base)
+}
+
+/// [`recomputed_hand`] for the placement's grasp seen from base pose `at`.
+fn recomputed_hand_at(
+    scene: &Scene,
+    p: &Placement,
+    at: &graspmap_query::BasePose,
+) -> Isometry3<f64> {
     let kin = Robot::from_dir(repo().join("robots/mobile-ur5")).unwrap();
     let mount = kin.config.mobile.as_ref().unwrap().mount;
     let mount = Isometry3::from_parts(
@@ -77,8 +88,8 @@ fn recomputed_hand(scene: &Scene, p: &Placement) -> Isometry3<f64> {
         nalgebra::UnitQuaternion::from_euler_angles(mount.rpy[0], mount.rpy[1], mount.rpy[2]),
     );
     let base = Isometry3::from_parts(
-        Vector3::new(p.base.x, p.base.y, 0.0).into(),
-        nalgebra::UnitQuaternion::from_euler_angles(0.0, 0.0, p.base.yaw),
+        Vector3::new(at.x, at.y, 0.0).into(),
+        nalgebra::UnitQuaternion::from_euler_angles(0.0, 0.0, at.yaw),
     );
     let object = match p.phase {
         graspmap_query::Phase::Pick => scene.object.pick,
@@ -155,6 +166,91 @@ fn verify(scene: &Scene, planner: &Planner<'_>, p: &Placement) {
     );
     // Refined joints reproduce the hand pose.
     if let Some(qv) = &p.q {
+        assert_reaches(qv, &hand);
+    }
+    assert_footprint_clear(scene, planner, &p.base);
+}
+
+/// Re-verifies the whole-body refinement of `p` (the table's pose, verified by [`verify`]): the
+/// hand pose recomputed from the refined base, the FK of the refined `q`, the joint limits, the
+/// footprint, the arm against the obstacles, the floor and itself, and the drive from `from`
+/// (the start, or the pick pose of a two-pose plan); `common` for the place of a common pose.
+fn verify_whole_body(
+    scene: &Scene,
+    planner: &Planner<'_>,
+    p: &Placement,
+    w: &WholeBody,
+    from: &BasePose,
+    common: bool,
+) {
+    let f = fixture();
+    let hand = recomputed_hand_at(scene, p, &w.base);
+    let err = (hand.translation.vector - w.hand_in_arm_base.translation.vector).norm();
+    assert!(err < 1e-9, "whole_body.hand_in_arm_base is off by {err} m");
+    assert_reaches(&w.q, &hand);
+    assert!(
+        w.residual.0 < 1e-4 && w.residual.1 < 1e-3,
+        "{:?}",
+        w.residual
+    );
+    assert_footprint_clear(scene, planner, &w.base);
+    // The arm at the refined q against the obstacles (in the arm base frame), the floor and
+    // itself.
+    let model = &f.robot.kinematics.arm;
+    let mut data = model.new_data();
+    forward_kinematics(model, &mut data, &w.q);
+    let to_arm = w.arm_base_in_world.inverse();
+    let boxes: Vec<BoxObstacle> = scene
+        .obstacles
+        .iter()
+        .map(|o| {
+            let b = o.shape.bounding_box();
+            let pose = to_arm
+                * Isometry3::from_parts(
+                    b.centre.into(),
+                    nalgebra::UnitQuaternion::from_matrix(&b.rot),
+                );
+            BoxObstacle {
+                pose: Pose::from_isometry(&pose),
+                half: b.half,
+                min_body: 1,
+            }
+        })
+        .collect();
+    assert_eq!(
+        check_obstacles(model, &data, &boxes, 0.0),
+        None,
+        "arm in an obstacle at {:?}",
+        w.base
+    );
+    assert!(
+        matches!(check_collisions(model, &data), Contact::Free),
+        "arm in the floor or itself"
+    );
+    // The refined base is drivable, and no farther from the ranking's goal than the table's.
+    let drive = planner
+        .drive_length(scene, from, &w.base)
+        .unwrap_or_else(|| panic!("refined base {:?} is not drivable from {from:?}", w.base));
+    let gain = from.distance(&p.base) - from.distance(&w.base);
+    if common {
+        assert_eq!(w.path_length, Some(0.0));
+    } else {
+        assert!(
+            (drive - w.path_length.unwrap()).abs() < 1e-9,
+            "{drive} vs {:?}",
+            w.path_length
+        );
+        assert!((gain - w.gain).abs() < 1e-9, "gain {} vs {gain}", w.gain);
+    }
+    assert!(w.gain >= -1e-12, "refinement moved away: {}", w.gain);
+}
+
+/// `q` is within the arm's limits and its forward kinematics reproduces `hand` (arm base frame)
+/// within 1e-4 m and 1e-3 rad.
+fn assert_reaches(qv: &[f64], hand: &Isometry3<f64>) {
+    let f = fixture();
+    let h = hand.translation.vector;
+    {
         let model = &f.robot.kinematics.arm;
         assert!(
             model.within_limits(qv, 1e-9),
@@ -172,7 +268,12 @@ fn verify(scene: &Scene, planner: &Planner<'_>, p: &Placement) {
             "FK(q) misses the hand by {dp} m, {dr} rad"
         );
     }
-    // The footprint, grown by the margin, clears every obstacle below the base top.
+}
+
+/// The footprint at `base`, grown by the margin, clears every obstacle below the base top
+/// (points sampled over the grown rectangle).
+fn assert_footprint_clear(scene: &Scene, planner: &Planner<'_>, base: &graspmap_query::BasePose) {
+    let f = fixture();
     let margin = planner.options().footprint_margin;
     let fp = &f.robot.footprint;
     let (mut lo, mut hi) = (
@@ -183,7 +284,7 @@ fn verify(scene: &Scene, planner: &Planner<'_>, p: &Placement) {
         lo = lo.inf(v);
         hi = hi.sup(v);
     }
-    let (s, c) = p.base.yaw.sin_cos();
+    let (s, c) = base.yaw.sin_cos();
     let n = 24;
     for i in 0..=n {
         for j in 0..=n {
@@ -192,13 +293,13 @@ fn verify(scene: &Scene, planner: &Planner<'_>, p: &Placement) {
                 lo.y - margin + (hi.y - lo.y + 2.0 * margin) * j as f64 / n as f64,
             );
             // Keep points within the margin of the (rectangular) footprint's outline.
-            let w = Vector2::new(p.base.x + c * l.x - s * l.y, p.base.y + s * l.x + c * l.y);
+            let w = Vector2::new(base.x + c * l.x - s * l.y, base.y + s * l.x + c * l.y);
             for o in &scene.obstacles {
                 if o.shape.z_range().0 < f.robot.base_height {
                     assert!(
                         !inside_outline(&o.shape, w),
                         "footprint point {w:?} of base {:?} lies in {}",
-                        p.base,
+                        base,
                         o.name
                     );
                 }
@@ -208,13 +309,40 @@ fn verify(scene: &Scene, planner: &Planner<'_>, p: &Placement) {
 }
 
 fn verify_plan(scene: &Scene, planner: &Planner<'_>, plan: &Plan) {
-    for p in plan.pick.iter().chain(&plan.place) {
-        verify(scene, planner, p);
+    if let Some(pick) = &plan.pick {
+        verify_answer(scene, planner, pick, plan.place.as_ref());
     }
     for a in &plan.alternatives {
-        verify(scene, planner, &a.pick);
-        if let Some(p) = &a.place {
-            verify(scene, planner, p);
+        verify_answer(scene, planner, &a.pick, a.place.as_ref());
+    }
+}
+
+fn verify_answer(
+    scene: &Scene,
+    planner: &Planner<'_>,
+    pick: &Placement,
+    place: Option<&Placement>,
+) {
+    verify(scene, planner, pick);
+    if let Some(w) = &pick.whole_body {
+        verify_whole_body(scene, planner, pick, w, &scene.start, false);
+    }
+    let Some(place) = place else { return };
+    verify(scene, planner, place);
+    if let Some(w) = &place.whole_body {
+        let common = pick.base == place.base;
+        let from = match (&pick.whole_body, common) {
+            (_, true) => scene.start,
+            (Some(pw), false) => pw.base,
+            (None, false) => pick.base,
+        };
+        verify_whole_body(scene, planner, place, w, &from, common);
+        if common {
+            assert_eq!(
+                pick.whole_body.as_ref().map(|w| w.base),
+                Some(w.base),
+                "one refined base"
+            );
         }
     }
 }
@@ -259,6 +387,13 @@ fn two_tables_close_together_give_one_common_pose() {
     assert_eq!(pick.base, place.base, "a common pose is one base pose");
     assert_eq!(pick.grasp, place.grasp, "with a common grasp");
     assert!(pick.q.is_some() && place.q.is_some());
+    // The whole-body refinement holds both hands from one base pose, nearer the start.
+    let (a, b) = (
+        pick.whole_body.as_ref().unwrap(),
+        place.whole_body.as_ref().unwrap(),
+    );
+    assert_eq!(a.base, b.base);
+    assert!(a.gain > 0.01, "gain {}", a.gain);
     verify_plan(&scene, &planner, &plan);
 }
 
@@ -388,11 +523,75 @@ fn without_refinement_there_is_no_q_and_the_table_still_holds() {
     let plan = planner.plan(&scene);
     assert_ne!(plan.mode, Mode::None);
     assert!(plan.pick.as_ref().unwrap().q.is_none());
+    assert!(
+        plan.pick.as_ref().unwrap().whole_body.is_none(),
+        "no refinement, no whole body"
+    );
     verify_plan(&scene, &planner, &plan);
+}
+
+#[test]
+fn without_the_whole_body_the_table_poses_are_unchanged() {
+    let scene = scene("far-table.toml");
+    let on = planner(QueryOptions::default()).plan(&scene);
+    let off = planner(QueryOptions {
+        whole_body: false,
+        ..QueryOptions::default()
+    })
+    .plan(&scene);
+    let (a, b) = (on.pick.as_ref().unwrap(), off.pick.as_ref().unwrap());
+    assert_eq!(a.base, b.base);
+    assert_eq!(a.q, b.q);
+    assert!(a.whole_body.is_some() && b.whole_body.is_none());
+    verify_plan(&scene, &planner(QueryOptions::default()), &on);
 }
 
 #[path = "support/scenes.rs"]
 mod scenes;
+
+#[path = "support/brute.rs"]
+mod brute;
+
+#[test]
+fn the_whole_body_answer_is_within_3_cm_of_a_brute_force_best() {
+    // Distance-only ranking, as the optimality gap is defined.
+    let planner = planner(QueryOptions {
+        weights: graspmap_query::Weights {
+            distance: 1.0,
+            beta: 0.0,
+        },
+        ..QueryOptions::default()
+    });
+    let f = fixture();
+    for (name, scene) in [
+        (
+            "block on a table",
+            Scene::from_toml_str(BLOCK_ON_TABLE).unwrap(),
+        ),
+        ("two-tables.toml", scene("two-tables.toml")),
+    ] {
+        let plan = planner.plan(&scene);
+        let pick = plan.pick.as_ref().unwrap();
+        let w = pick.whole_body.as_ref().unwrap();
+        let mut hands = vec![pick.hand_in_world];
+        hands.extend(plan.place.as_ref().map(|p| p.hand_in_world));
+        let best = brute::nearest_base(&planner, &f.robot, &scene, &hands, 1.0)
+            .unwrap_or_else(|| panic!("{name}: the brute force finds no pose"));
+        let table = scene.start.distance(&pick.base) - best.distance;
+        let gap = scene.start.distance(&w.base) - best.distance;
+        println!(
+            "{name}: brute force {:.3} m at {:?} ({} arm base positions), table pose {table:+.3} m, whole body {gap:+.3} m",
+            best.distance, best.base, best.positions
+        );
+        assert!(gap <= 0.03, "{name}: optimality gap {gap} m");
+        // A refined pose much nearer than the brute force's best would skip a check.
+        assert!(
+            gap >= -0.03,
+            "{name}: the answer beats the brute force by {} m",
+            -gap
+        );
+    }
+}
 
 use scenes::{Lcg, Table, TwoTables};
 
@@ -525,6 +724,13 @@ mod cli {
             assert_eq!(p["q"].as_array().unwrap().len(), 6);
             assert_eq!(p["beta_range_deg"].as_array().unwrap().len(), 2);
             assert!(p["grasp"]["index"].is_u64());
+            let w = &p["whole_body"];
+            assert!(
+                w["gain"].as_f64().unwrap() >= 0.0,
+                "{phase}.whole_body.gain"
+            );
+            assert_eq!(w["q"].as_array().unwrap().len(), 6);
+            assert!(w["base"]["x"].is_f64() && w["stop"].is_string());
             assert!(p["score"]["total"].is_f64());
         }
         assert_eq!(v["alternatives"].as_array().unwrap().len(), 1);
@@ -599,5 +805,140 @@ mod cli {
         ]);
         assert_eq!(o.status.code(), Some(2));
         assert!(String::from_utf8_lossy(&o.stderr).contains("no/such/dir"));
+        // A bad argument.
+        let o = base_pose(&["--table", t, "--top", "many"]);
+        assert_eq!(o.status.code(), Some(2));
     }
+
+    fn two_tables_args(table: &Path) -> Vec<String> {
+        [
+            "--table",
+            table.to_str().unwrap(),
+            "--robot",
+            "robots/mobile-ur5",
+            "--scene",
+            "docs/examples/two-tables.toml",
+            "--json",
+        ]
+        .map(String::from)
+        .to_vec()
+    }
+
+    #[test]
+    fn help_documents_the_exit_codes() {
+        let o = base_pose(&["--help"]);
+        assert_eq!(o.status.code(), Some(0));
+        let help = String::from_utf8_lossy(&o.stdout);
+        for line in [
+            "0  a plan was found",
+            "1  the run was valid",
+            "2  bad input",
+            "3  a failure while running",
+        ] {
+            assert!(help.contains(line), "--help lacks {line:?}:\n{help}");
+        }
+    }
+
+    #[test]
+    fn a_full_disk_is_reported_with_exit_code_3() {
+        let Ok(full) = std::fs::OpenOptions::new().write(true).open("/dev/full") else {
+            eprintln!("no /dev/full here: skipped");
+            return;
+        };
+        let o = Command::new(env!("CARGO_BIN_EXE_base-pose"))
+            .current_dir(repo())
+            .args(two_tables_args(&reference_table()))
+            .stdout(full)
+            .output()
+            .unwrap();
+        assert_eq!(o.status.code(), Some(3));
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(
+            err.starts_with("base-pose: error: cannot write the plan to stdout: "),
+            "{err}"
+        );
+    }
+
+    #[test]
+    fn a_closed_pipe_ends_quietly_with_the_runs_code() {
+        use std::process::Stdio;
+        // A plan and no plan: the reader closes the pipe before the first byte either way.
+        for (scene, code) in [
+            ("docs/examples/two-tables.toml", 0),
+            ("docs/examples/high-shelf.toml", 1),
+        ] {
+            let table = reference_table();
+            let mut args = two_tables_args(&table);
+            args[5] = scene.to_string();
+            let mut child = Command::new(env!("CARGO_BIN_EXE_base-pose"))
+                .current_dir(repo())
+                .args(&args)
+                .stdout(Stdio::piped())
+                .stderr(Stdio::piped())
+                .spawn()
+                .unwrap();
+            drop(child.stdout.take());
+            let o = child.wait_with_output().unwrap();
+            assert_eq!(o.status.code(), Some(code), "{scene}");
+            assert!(
+                o.stderr.is_empty(),
+                "{}",
+                String::from_utf8_lossy(&o.stderr)
+            );
+        }
+    }
+
+    #[test]
+    fn a_stale_table_is_bad_input() {
+        // The reference table with its robot.toml edited: the digests no longer match.
+        let dir = tempfile::tempdir().unwrap();
+        let robot = dir.path().join("robot");
+        std::fs::create_dir(&robot).unwrap();
+        for entry in std::fs::read_dir(repo().join("robots/mobile-ur5")).unwrap() {
+            let p = entry.unwrap().path();
+            if p.is_file() {
+                std::fs::copy(&p, robot.join(p.file_name().unwrap())).unwrap();
+            }
+        }
+        let toml = robot.join("robot.toml");
+        let text = std::fs::read_to_string(&toml).unwrap();
+        std::fs::write(&toml, format!("{text}\n# edited\n")).unwrap();
+        let mut args = two_tables_args(&reference_table());
+        args[3] = robot.to_str().unwrap().to_string();
+        let o = Command::new(env!("CARGO_BIN_EXE_base-pose"))
+            .current_dir(repo())
+            .args(&args)
+            .output()
+            .unwrap();
+        assert_eq!(o.status.code(), Some(2));
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(err.contains("stale") && err.contains("robot.toml"), "{err}");
+    }
+}
+
+#[test]
+#[allow(deprecated)]
+fn the_old_search_paths_still_build_a_planner() {
+    use graspmap_query::search;
+    let f = fixture();
+    let opts = search::QueryOptions {
+        weights: search::Weights::default(),
+        ..search::QueryOptions::default()
+    };
+    let planner: Result<search::Planner<'_>, search::PlanError> =
+        search::Planner::new(&f.index, &f.robot, opts);
+    let plan = planner.expect("planner").plan(&scene("two-tables.toml"));
+    assert_eq!(plan.mode, Mode::Single);
+    // A bad option through the old path is the crate's one error, with its kind.
+    let err = search::Planner::new(
+        &f.index,
+        &f.robot,
+        search::QueryOptions {
+            top_k: 0,
+            ..search::QueryOptions::default()
+        },
+    )
+    .unwrap_err();
+    assert_eq!(err.kind(), graspmap_query::ErrorKind::InvalidOption);
+    assert_eq!(err.field(), Some("top_k"));
 }

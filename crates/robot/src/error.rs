@@ -49,6 +49,19 @@ pub enum RobotError {
 }
 
 impl RobotError {
+    /// The file at fault: `robot.toml`, the URDF, the SRDF, or a file they name.
+    pub fn path(&self) -> Option<&std::path::Path> {
+        match self {
+            RobotError::Io { path, .. }
+            | RobotError::Toml { path, .. }
+            | RobotError::Field { path, .. } => Some(path),
+            #[cfg(feature = "kinematics")]
+            RobotError::Urdf { path, .. } => Some(path),
+            #[cfg(feature = "kinematics")]
+            RobotError::Srdf(e) => e.path(),
+        }
+    }
+
     /// The dotted field at fault, for [`RobotError::Field`].
     pub fn field(&self) -> Option<&str> {
         match self {
