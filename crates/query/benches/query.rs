@@ -26,11 +26,10 @@ fn repo() -> PathBuf {
 
 fn paper_table() -> PathBuf {
     let out = repo().join("target/bench-tables");
-    let source = graspmap_table_gen::RobotSource::from_dir(&repo().join("robots/mobile-ur5"))
-        .expect("robot");
+    let source = graspmap_robot::Robot::from_dir(repo().join("robots/mobile-ur5")).expect("robot");
     let sampling = graspmap_table_gen::presets::resolve(&source, "paper", &Default::default())
         .expect("preset");
-    let solver = graspmap_table_gen::SolverSettings::for_model(&source.model);
+    let solver = graspmap_table_gen::SolverSettings::for_model(&source.arm);
     let job = graspmap_table_gen::Job {
         robot: source,
         sampling,

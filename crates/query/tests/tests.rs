@@ -349,11 +349,10 @@ fn verify_answer(
 
 #[test]
 fn reference_table_matches_the_robot_files() {
-    let source =
-        graspmap_table_gen::RobotSource::from_dir(&repo().join("robots/mobile-ur5")).unwrap();
+    let source = graspmap_robot::Robot::from_dir(repo().join("robots/mobile-ur5")).unwrap();
     let sampling =
         graspmap_table_gen::presets::resolve(&source, "coarse", &Default::default()).unwrap();
-    let solver = graspmap_table_gen::SolverSettings::for_model(&source.model);
+    let solver = graspmap_table_gen::SolverSettings::for_model(&source.arm);
     let job = graspmap_table_gen::Job {
         robot: source,
         sampling,

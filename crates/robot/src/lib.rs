@@ -14,4 +14,4 @@ pub use config::{
 pub use error::RobotError;
 pub use polygon::convex_ccw;
 #[cfg(feature = "kinematics")]
-pub use robot::{MobileBase, Robot};
+pub use robot::{AUTO_DISABLE_SAMPLES, AUTO_DISABLE_SEED, MobileBase, Robot};

@@ -4,8 +4,9 @@ use std::path::{Path, PathBuf};
 
 use graspmap_kinematics::{
     ChainSpec, Decompose, JointKind, MeshOptions, Model, PackageResolver, Pose, Srdf, UrdfError,
-    forward_kinematics, link_placement,
+    always_in_contact, forward_kinematics, link_placement,
 };
+use graspmap_table::{RobotFile, RobotFileRole, RobotSource};
 
 use crate::config::{DecomposeSetting, MobileConfig, RobotConfig, RobotDescription};
 use crate::error::RobotError;
@@ -22,10 +23,20 @@ pub struct MobileBase {
     pub model: Model,
 }
 
-/// A robot directory: `robot.toml`, its URDF, and the models built from them.
+/// Configurations sampled to find the link pairs in contact at all of them
+/// ([`Robot::auto_disabled`]).
+pub const AUTO_DISABLE_SAMPLES: usize = 1000;
+
+/// The seed of that sample.
+pub const AUTO_DISABLE_SEED: u64 = 0x0067_7261_7370; // "grasp"
+
+/// A robot: `robot.toml` (or the settings that stand for it), its URDF, and the models built from
+/// them.
 #[derive(Clone, Debug)]
 pub struct Robot {
-    /// The directory.
+    /// Where it came from.
+    pub source: RobotSource,
+    /// The robot directory (for a bare URDF, the URDF's directory).
     pub dir: PathBuf,
     /// The checked `robot.toml`.
     pub config: RobotConfig,
@@ -35,6 +46,15 @@ pub struct Robot {
     pub urdf_text: String,
     /// The SRDF named by `srdf`, if any (its `path` is the file read).
     pub srdf: Option<Srdf>,
+    /// The robot's other files whose bytes shape a table — every collision mesh the URDF names
+    /// and the SRDF — with their digests, in canonical order (`docs/table-format.md` §6).
+    pub files: Vec<RobotFile>,
+    /// Without an SRDF: the link pairs (`floor` for the floor) in contact at every one of
+    /// [`AUTO_DISABLE_SAMPLES`] seeded configurations, which the models do not check (parts built
+    /// into each other, such as a base housing and the shoulder turning in it). A pair in contact
+    /// only at some configurations, home among them, stays checked. Empty with an SRDF, whose
+    /// pairs are the robot's own word.
+    pub auto_disabled: Vec<(String, String)>,
     /// The arm: base link to tip link with the TCP, the floor and the allowed pairs.
     pub arm: Model,
     /// The mobile base, when `[mobile]` is present.
@@ -91,6 +111,128 @@ impl Robot {
         description: RobotDescription,
         resolver: &PackageResolver,
     ) -> Result<Robot, RobotError> {
+        let source = RobotSource::Dir {
+            dir: description.dir.clone(),
+        };
+        Robot::load(description, resolver, source, None)
+    }
+
+    /// Loads the robot recorded as `source` (a table manifest's `robot_source`, or what a command
+    /// line names): a robot directory as [`Robot::from_dir_with`] does, a bare URDF as
+    /// [`Robot::from_urdf_with`] does.
+    ///
+    /// # Errors
+    ///
+    /// As those.
+    pub fn from_source_with(
+        source: &RobotSource,
+        resolver: &PackageResolver,
+    ) -> Result<Robot, RobotError> {
+        match source {
+            RobotSource::Dir { dir } => Robot::from_dir_with(dir, resolver),
+            RobotSource::Urdf { .. } => Robot::from_urdf_with(source, resolver),
+        }
+    }
+
+    /// A bare URDF with no `robot.toml`, from a [`RobotSource::Urdf`]: the chain from `base_link`
+    /// to `tip_link`, the TCP at the tip link frame, the given home or each joint's zero clamped
+    /// into its limits (checked against the limits like `robot.toml`'s), the floor at `z = floor_z` of the base link frame, the SRDF's pairs (if any) not
+    /// checked, `package://` paths looked up in `package_paths` first. The name is the URDF's
+    /// robot name (its file stem if empty). [`Robot::toml_text`] holds the settings that no file
+    /// digest covers, written as a `robot.toml`, so that a table's `robot_toml_sha256` names them.
+    ///
+    /// # Errors
+    ///
+    /// As [`Robot::from_description`]; a source that is not [`RobotSource::Urdf`] is an
+    /// [`RobotError::Field`] error.
+    pub fn from_urdf_with(
+        source: &RobotSource,
+        resolver: &PackageResolver,
+    ) -> Result<Robot, RobotError> {
+        let RobotSource::Urdf {
+            urdf,
+            base_link,
+            tip_link,
+            srdf,
+            package_paths,
+            floor_z,
+            home,
+        } = source
+        else {
+            return Err(RobotError::Field {
+                path: PathBuf::from("<robot source>"),
+                field: "kind".into(),
+                message: "not a bare URDF".into(),
+            });
+        };
+        let urdf_err = |source| RobotError::Urdf {
+            path: urdf.clone(),
+            source,
+        };
+        if !floor_z.is_finite() {
+            return Err(RobotError::Field {
+                path: urdf.clone(),
+                field: "floor_z".into(),
+                message: format!("{floor_z} is not a finite number"),
+            });
+        }
+        // A first load names the robot and its joints, for the name and the home.
+        let mut spec = ChainSpec::new(base_link.clone(), tip_link.clone());
+        spec.meshes.resolver = resolver
+            .clone()
+            .with_package_paths(package_paths.iter().cloned());
+        spec.srdf = srdf.as_ref().map(Srdf::from_file).transpose()?;
+        let model = Model::from_urdf_file(urdf, &spec).map_err(urdf_err)?;
+        let name = match model.name() {
+            "" => urdf
+                .file_stem()
+                .map_or_else(|| "robot".into(), |s| s.to_string_lossy().into_owned()),
+            n => n.to_owned(),
+        };
+        let home: Vec<f64> = match home {
+            Some(home) => home.clone(),
+            None => model
+                .joints()
+                .iter()
+                .map(|j| 0.0f64.clamp(j.lower, j.upper))
+                .collect(),
+        };
+        let file_name = urdf
+            .file_name()
+            .map_or_else(String::new, |n| n.to_string_lossy().into_owned());
+        let toml_text = format!(
+            "# A bare URDF: the settings that no file digest covers.\n\
+             name = {name:?}\nurdf = {file_name:?}\nbase_link = {base_link:?}\n\
+             tip_link = {tip_link:?}\nhome = {home:?}\nfloor_below_base = {below:?}\n",
+            // `+ 0.0` writes a floor at 0 as `0.0`, not `-0.0`.
+            below = -floor_z + 0.0,
+        );
+        let dir = urdf
+            .parent()
+            .map_or_else(|| PathBuf::from("."), Path::to_owned);
+        let toml_path = urdf.clone();
+        let mut config = crate::RobotConfig::parse(&toml_text, &toml_path)?;
+        // Paths as given, not in the hashed text: their files' digests stand for them.
+        config.srdf = srdf.clone();
+        config.package_paths = package_paths.clone();
+        let description = RobotDescription {
+            dir,
+            toml_path,
+            toml_text,
+            config,
+        };
+        Robot::load(description, resolver, source.clone(), srdf.clone())
+    }
+
+    /// Builds the models of `description`. The SRDF and package paths of its config are relative
+    /// to its directory, except for a bare URDF, whose paths are as given (`srdf_as_given`).
+    fn load(
+        description: RobotDescription,
+        resolver: &PackageResolver,
+        source: RobotSource,
+        srdf_as_given: Option<PathBuf>,
+    ) -> Result<Robot, RobotError> {
+        let bare = matches!(source, RobotSource::Urdf { .. });
         let RobotDescription {
             dir,
             toml_path,
@@ -117,13 +259,15 @@ impl Robot {
             .iter()
             .map(|[a, b]| (a.clone(), b.clone()))
             .collect();
-        let srdf = match &config.srdf {
-            Some(p) => Some(Srdf::from_file(dir.join(p))?),
-            None => None,
-        };
+        let in_dir = |p: &PathBuf| if bare { p.clone() } else { dir.join(p) };
+        let srdf = config
+            .srdf
+            .as_ref()
+            .map(|p| Srdf::from_file(in_dir(p)))
+            .transpose()?;
         let resolver = resolver
             .clone()
-            .with_package_paths(config.package_paths.iter().map(|p| dir.join(p)));
+            .with_package_paths(config.package_paths.iter().map(in_dir));
         let mut spec = ChainSpec::new(config.base_link.clone(), config.tip_link.clone());
         spec.tcp = config.tcp.pose();
         spec.floor_z = Some(-config.floor_below_base);
@@ -141,7 +285,16 @@ impl Robot {
             },
             ..MeshOptions::default()
         };
-        let arm = Model::from_urdf_str(&urdf_text, &spec).map_err(urdf_err)?;
+        let mut arm = Model::from_urdf_str(&urdf_text, &spec).map_err(urdf_err)?;
+        let auto_disabled = if srdf.is_none() {
+            always_in_contact(&arm, AUTO_DISABLE_SAMPLES, AUTO_DISABLE_SEED)
+        } else {
+            Vec::new()
+        };
+        if !auto_disabled.is_empty() {
+            arm = arm.with_allowed_pairs(&auto_disabled);
+            spec.allowed_pairs.extend(auto_disabled.iter().cloned());
+        }
         if config.home.len() != arm.dof() {
             return Err(field(
                 "home",
@@ -169,12 +322,43 @@ impl Robot {
                 m, &config, &urdf_text, &spec, &field, &urdf_err,
             )?),
         };
+        let mut files = Vec::new();
+        let models = std::iter::once(&arm).chain(mobile.as_ref().map(|m| &m.model));
+        for mesh in models.flat_map(Model::collision_meshes) {
+            if files
+                .iter()
+                .any(|f: &RobotFile| f.role == RobotFileRole::Mesh && f.path == mesh.uri)
+            {
+                continue;
+            }
+            let bytes = std::fs::read(&mesh.path).map_err(|source| RobotError::Io {
+                path: mesh.path.clone(),
+                source,
+            })?;
+            files.push(RobotFile::new(
+                RobotFileRole::Mesh,
+                mesh.uri.clone(),
+                &bytes,
+            ));
+        }
+        if let (Some(written), Some(read)) = (srdf_as_given.or(config.srdf.clone()), &srdf) {
+            let bytes = std::fs::read(&read.path).map_err(|source| RobotError::Io {
+                path: read.path.clone(),
+                source,
+            })?;
+            let written = written.to_string_lossy().into_owned();
+            files.push(RobotFile::new(RobotFileRole::Srdf, written, &bytes));
+        }
+        let files = graspmap_table::meta::canonical_robot_files(&files);
         Ok(Robot {
+            source,
             dir,
             config,
             toml_text,
             urdf_text,
             srdf,
+            files,
+            auto_disabled,
             arm,
             mobile,
         })

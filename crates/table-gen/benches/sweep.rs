@@ -11,9 +11,7 @@ use std::time::Instant;
 
 use graspmap_kinematics::Pose;
 use graspmap_table::Shard;
-use graspmap_table_gen::{
-    Job, Outcome, Overrides, RobotSource, SolverSettings, Sweeper, presets, run,
-};
+use graspmap_table_gen::{Job, Outcome, Overrides, SolverSettings, Sweeper, presets, run};
 use k::InverseKinematicsSolver;
 
 fn peak_rss_mib() -> f64 {
@@ -39,13 +37,13 @@ fn main() {
     let preset = args.get(1).cloned().unwrap_or_else(|| "paper".into());
     let sample_nodes: u32 = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(24);
 
-    let robot = RobotSource::from_dir(&robot_dir).expect("robot directory");
+    let robot = graspmap_robot::Robot::from_dir(&robot_dir).expect("robot directory");
     let sampling = presets::resolve(&robot, &preset, &Overrides::default()).expect("preset");
     let out = tempfile::tempdir().expect("temp dir");
     let job = Job {
         robot: robot.clone(),
         sampling: sampling.clone(),
-        solver: SolverSettings::for_model(&robot.model),
+        solver: SolverSettings::for_model(&robot.arm),
         out: out.path().to_path_buf(),
         threads: 0,
         shard: Shard::new(1, 1).expect("1/1"),
@@ -56,7 +54,7 @@ fn main() {
     };
     println!(
         "sweep: {} preset {}: {} nodes x {} orientations = {} poses",
-        robot.name,
+        robot.config.name,
         preset,
         sampling.node_count(),
         sampling.orientation_count(),
@@ -84,10 +82,10 @@ fn main() {
     println!("sweep: strategies {:?}", s.by_strategy);
 
     // The peer, on the targets of a seeded sample of nodes within reach.
-    let model = &robot.model;
+    let model = &robot.arm;
     let sweeper = Sweeper::new(
         model,
-        &robot.home,
+        robot.home(),
         &sampling,
         &SolverSettings::for_model(model),
     );
@@ -135,7 +133,7 @@ fn main() {
     let t = Instant::now();
     let mut k_ok = 0;
     for target in &targets {
-        arm.set_joint_positions_unchecked(&robot.home);
+        arm.set_joint_positions_unchecked(robot.home());
         let q = target.quaternion();
         let iso = k::Isometry3::from_parts(
             k::Translation3::new(target.pos.x, target.pos.y, target.pos.z),

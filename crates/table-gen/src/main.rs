@@ -1,29 +1,54 @@
 //! `table-gen`: generate a grasp look-up table for a robot.
 //!
-//! Exit codes: 0 success (or an identical complete table kept), 1 a failure
-//! while generating, 2 bad input (missing file, bad robot.toml field, unknown
-//! preset or link); nothing is written for bad input.
+//! Exit codes (the same meanings for every graspmap binary):
+//! 0 success (or an identical complete table kept);
+//! 2 bad input — arguments, a robot directory, URDF, mesh or SRDF that does not load, an unknown
+//!   preset, a home in collision — with nothing written;
+//! 3 a failure while running: a file that cannot be written (a full disk), a checkpoint that
+//!   cannot be read.
+//! (1, a valid run with a negative answer, does not occur: every run that finishes writes a
+//! table.) A closed standard output ends quietly.
 
+use std::io::Write as _;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
 use anyhow::Context;
 use clap::Parser;
-use graspmap_table::Shard;
+use graspmap_kinematics::{PackageResolver, write_srdf};
+use graspmap_robot::Robot;
+use graspmap_table::{RobotSource, Shard};
 use graspmap_table_gen::{
-    GenError, Job, Outcome, Overrides, Progress, RobotSource, SolverSettings, presets, run,
+    GenError, Job, Outcome, Overrides, Progress, SolverSettings, origin, presets, run,
 };
 use indicatif::{ProgressBar, ProgressStyle};
 
-/// Generate a grasp look-up table: sample hand poses on a spherical grid
-/// around the arm base, test each by RMRC from the home configuration (with
-/// singularity recovery and a strategy ladder), and write a versioned Parquet
-/// table to `OUT/ROBOT/TABLE_ID/`.
+const EXIT_BAD_INPUT: u8 = 2;
+const EXIT_FAILURE: u8 = 3;
+
+/// Generate a grasp look-up table: sample hand poses on a spherical grid around the arm base, test
+/// each by RMRC from the home configuration (with singularity recovery and a strategy ladder), and
+/// write a versioned Parquet table to `OUT/ROBOT/TABLE_ID/`.
 #[derive(Parser, Debug)]
-#[command(version, about)]
+#[command(
+    version,
+    about,
+    after_help = "Collision geometry: URDF primitives, and collision meshes (STL, Collada, OBJ) \
+bounded by their convex hulls. Link pairs on the same or adjacent bodies are never checked, nor \
+the pairs of the SRDF (--srdf, or robot.toml `srdf`); without an SRDF, pairs in contact at every \
+one of 1000 seeded configurations are not checked either, and are listed (--write-srdf writes them \
+for review).
+
+With --urdf, the floor is the plane z = --floor-z of the base link frame (default 0: the base on \
+the floor; -0.8 for an arm on a 0.8 m pedestal), home is --home or each joint's zero clamped into \
+its limits, and the TCP is the tip link frame.
+
+Exit codes: 0 success (or an identical table kept); 2 bad input (arguments, robot, URDF, mesh, \
+SRDF, preset, a home in collision), nothing written; 3 a failure while running (I/O, a full disk)."
+)]
 struct Args {
     /// Robot directory with robot.toml and its URDF.
-    #[arg(long, conflicts_with = "urdf")]
+    #[arg(long, conflicts_with_all = ["urdf", "floor_z", "home"])]
     robot: Option<PathBuf>,
     /// A bare URDF (no robot.toml): needs --base-link and --tip-link.
     #[arg(long, requires_all = ["base_link", "tip_link"])]
@@ -34,6 +59,29 @@ struct Args {
     /// With --urdf: the arm's tip link (the TCP is its frame).
     #[arg(long)]
     tip_link: Option<String>,
+    /// With --urdf: a MoveIt SRDF whose <disable_collisions> pairs are not checked.
+    #[arg(long, value_name = "FILE", requires = "urdf")]
+    srdf: Option<PathBuf>,
+    /// A directory searched first for `package://NAME/...` mesh paths: a package itself, a
+    /// directory holding NAME/, or one searched for its package.xml (repeatable; then
+    /// ROS_PACKAGE_PATH and AMENT_PREFIX_PATH).
+    #[arg(long, value_name = "DIR")]
+    package_path: Vec<PathBuf>,
+    /// With --urdf: height of the floor plane in the base link frame (m).
+    #[arg(long, value_name = "M", allow_negative_numbers = true)]
+    floor_z: Option<f64>,
+    /// With --urdf: the home configuration, comma-separated joint values (rad or m, chain order).
+    #[arg(
+        long,
+        value_name = "Q,Q,...",
+        value_delimiter = ',',
+        allow_negative_numbers = true
+    )]
+    home: Option<Vec<f64>>,
+    /// Write the link pairs this run does not check (besides same and adjacent bodies) as an SRDF,
+    /// for review.
+    #[arg(long, value_name = "FILE")]
+    write_srdf: Option<PathBuf>,
     /// Sampling preset: robot.toml's `[presets.NAME]`, else built-in coarse, paper or fine.
     #[arg(long, default_value = "coarse")]
     preset: String,
@@ -61,8 +109,8 @@ struct Args {
     /// Only the paper's straight line from home (with recovery), no strategy ladder.
     #[arg(long)]
     paper_only: bool,
-    /// Run the solver on every target, also those outside the chain's reach
-    /// shell (which no configuration reaches; they are `out_of_reach` otherwise).
+    /// Run the solver on every target, also those outside the chain's reach shell (which no
+    /// configuration reaches; they are `out_of_reach` otherwise).
     #[arg(long)]
     no_reach_shell: bool,
     /// Tables root directory.
@@ -91,48 +139,137 @@ struct Args {
     stop_after_waves: Option<u32>,
 }
 
-/// Bad input (exit 2) versus a failure while running (exit 1).
-struct BadInput(anyhow::Error);
-
-fn main() -> ExitCode {
-    let args = Args::parse();
-    match real_main(args) {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(Failure::Input(e)) => {
-            eprintln!("table-gen: error: {:#}", e.0);
-            ExitCode::from(2)
-        }
-        Err(Failure::Run(e)) => {
-            eprintln!("table-gen: error: {e:#}");
-            ExitCode::from(1)
-        }
-    }
-}
-
+/// A failure, with the exit code it maps to.
 enum Failure {
-    Input(BadInput),
+    /// Bad input (exit 2).
+    Input(anyhow::Error),
+    /// A failure while running (exit 3).
     Run(anyhow::Error),
 }
 
 fn input<E: Into<anyhow::Error>>(e: E) -> Failure {
-    Failure::Input(BadInput(e.into()))
+    Failure::Input(e.into())
+}
+
+impl From<GenError> for Failure {
+    fn from(e: GenError) -> Failure {
+        if e.is_bad_input() {
+            Failure::Input(e.into())
+        } else {
+            Failure::Run(e.into())
+        }
+    }
+}
+
+fn main() -> ExitCode {
+    let args = match Args::try_parse() {
+        Ok(a) => a,
+        Err(e) => {
+            let code = if e.use_stderr() { EXIT_BAD_INPUT } else { 0 };
+            let _ = e.print();
+            return ExitCode::from(code);
+        }
+    };
+    let (code, e) = match real_main(args) {
+        Ok(()) => return ExitCode::SUCCESS,
+        Err(Failure::Input(e)) => (EXIT_BAD_INPUT, e),
+        Err(Failure::Run(e)) => (EXIT_FAILURE, e),
+    };
+    // A closed pipe (`table-gen ... | head`) is how the reader says it has read enough.
+    if is_broken_pipe(&e) {
+        return ExitCode::SUCCESS;
+    }
+    eprintln!("table-gen: error: {e:#}");
+    ExitCode::from(code)
+}
+
+fn is_broken_pipe(e: &anyhow::Error) -> bool {
+    e.chain().any(|c| {
+        c.downcast_ref::<std::io::Error>()
+            .is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe)
+    })
+}
+
+/// Loads the robot of `--robot` or `--urdf`.
+fn load_robot(args: &Args) -> Result<Robot, Failure> {
+    let resolver =
+        PackageResolver::from_env().with_package_paths(args.package_path.iter().cloned());
+    let source = match (&args.robot, &args.urdf) {
+        (Some(dir), None) => RobotSource::Dir { dir: dir.clone() },
+        (None, Some(urdf)) => RobotSource::Urdf {
+            urdf: urdf.clone(),
+            base_link: args.base_link.clone().expect("clap requires it"),
+            tip_link: args.tip_link.clone().expect("clap requires it"),
+            srdf: args.srdf.clone(),
+            package_paths: args.package_path.clone(),
+            floor_z: args.floor_z.unwrap_or(0.0),
+            home: args.home.clone(),
+        },
+        _ => return Err(input(anyhow::anyhow!("give --robot DIR or --urdf FILE"))),
+    };
+    Robot::from_source_with(&source, &resolver).map_err(|e| input(GenError::Robot(e)))
+}
+
+/// The SRDF of the pairs `robot`'s models do not check beyond same and adjacent bodies: those of
+/// robot.toml (`User`), of its SRDF (their reasons) and the ones in contact everywhere (`Always`).
+fn srdf_text(robot: &Robot) -> String {
+    let mut pairs: Vec<(String, String, String)> = Vec::new();
+    let mut floor = Vec::new();
+    let robot_pairs = robot
+        .config
+        .collision
+        .allowed
+        .iter()
+        .map(|[a, b]| (a.clone(), b.clone(), "User".to_owned()));
+    let srdf_pairs = robot.srdf.iter().flat_map(|s| {
+        s.pairs
+            .iter()
+            .map(|p| (p.link1.clone(), p.link2.clone(), p.reason.clone()))
+    });
+    let auto = robot
+        .auto_disabled
+        .iter()
+        .map(|(a, b)| (a.clone(), b.clone(), "Always".to_owned()));
+    for (a, b, reason) in robot_pairs.chain(srdf_pairs).chain(auto) {
+        if a == "floor" || b == "floor" {
+            floor.push(if a == "floor" { b } else { a });
+        } else if !pairs
+            .iter()
+            .any(|(x, y, _)| (x, y) == (&a, &b) || (x, y) == (&b, &a))
+        {
+            pairs.push((a, b, reason));
+        }
+    }
+    let mut comment = format!(
+        "Pairs not checked by table-gen for {} (same and adjacent bodies aside).",
+        origin(robot)
+    );
+    if !floor.is_empty() {
+        comment.push_str(&format!(
+            " Links allowed to touch the floor (not expressible in an SRDF): {}.",
+            floor.join(", ")
+        ));
+    }
+    write_srdf(&robot.config.name, &pairs, &comment)
 }
 
 fn real_main(args: Args) -> Result<(), Failure> {
     use std::fmt::Write as _;
-    let mut report_text = String::new();
-    let robot = match (&args.robot, &args.urdf) {
-        (Some(dir), None) => RobotSource::from_dir(dir).map_err(input)?,
-        (None, Some(urdf)) => RobotSource::from_urdf(
-            urdf,
-            args.base_link.as_deref().expect("clap requires it"),
-            args.tip_link.as_deref().expect("clap requires it"),
-        )
-        .map_err(input)?,
-        _ => return Err(input(anyhow::anyhow!("give --robot DIR or --urdf FILE"))),
-    };
-    for w in robot.model.warnings() {
-        eprintln!("table-gen: warning: {}: {w}", robot.origin);
+    let robot = load_robot(&args)?;
+    for w in robot.arm.warnings() {
+        eprintln!("table-gen: warning: {}: {w}", origin(&robot));
+    }
+    if !robot.auto_disabled.is_empty() && !args.quiet {
+        let pairs: Vec<String> = robot
+            .auto_disabled
+            .iter()
+            .map(|(a, b)| format!("{a}–{b}"))
+            .collect();
+        eprintln!(
+            "table-gen: not checked, in contact at every one of {} sampled configurations: {}",
+            graspmap_robot::AUTO_DISABLE_SAMPLES,
+            pairs.join(", ")
+        );
     }
     let shard: Shard = args
         .shard
@@ -148,11 +285,11 @@ fn real_main(args: Args) -> Result<(), Failure> {
         beta_step_deg: args.beta_step,
         count: args.count,
     };
-    let sampling = presets::resolve(&robot, &args.preset, &overrides).map_err(input)?;
+    let sampling = presets::resolve(&robot, &args.preset, &overrides)?;
     let solver = SolverSettings {
         ladder: !args.paper_only,
         reach_shell: !args.no_reach_shell,
-        ..SolverSettings::for_model(&robot.model)
+        ..SolverSettings::for_model(&robot.arm)
     };
     let job = Job {
         robot,
@@ -166,12 +303,19 @@ fn real_main(args: Args) -> Result<(), Failure> {
         wave_nodes: args.wave_nodes,
         stop_after_waves: args.stop_after_waves,
     };
+    job.check()?;
+    // The input is good: from here on, files are written.
+    if let Some(path) = &args.write_srdf {
+        graspmap_table::write::write_atomic(path, srdf_text(&job.robot).as_bytes())
+            .with_context(|| format!("--write-srdf {}", path.display()))
+            .map_err(Failure::Run)?;
+    }
     let range = job.shard.node_range(job.sampling.node_count() as u32);
     let total = u64::from(range.end - range.start) * job.sampling.orientation_count();
     if !args.quiet {
         eprintln!(
             "table-gen: {} — preset {}, {} nodes × {} orientations = {} poses{}",
-            job.robot.name,
+            job.robot.config.name,
             args.preset,
             job.sampling.node_count(),
             job.sampling.orientation_count(),
@@ -202,30 +346,28 @@ fn real_main(args: Args) -> Result<(), Failure> {
             ));
         }
     };
-    let outcome = run(&job, &report).map_err(|e| match e {
-        GenError::Robot(_) | GenError::Urdf { .. } | GenError::UnknownPreset { .. } => input(e),
-        other => Failure::Run(other.into()),
-    })?;
+    let outcome = run(&job, &report)?;
     bar.finish_and_clear();
+    let mut text = String::new();
     match outcome {
         Outcome::Kept { dir } => {
             let _ = writeln!(
-                report_text,
+                text,
                 "table-gen: {} is already complete; kept (use --force to regenerate)",
                 dir.display()
             );
         }
         Outcome::Interrupted { waves } => {
             let _ = writeln!(
-                report_text,
+                text,
                 "table-gen: stopped after {waves} waves; continue with --resume"
             );
         }
         Outcome::Written(s) => {
             let pct = |n: u64| 100.0 * n as f64 / s.rows.max(1) as f64;
-            let _ = writeln!(report_text, "table-gen: wrote {}", s.dir.display());
+            let _ = writeln!(text, "table-gen: wrote {}", s.dir.display());
             let _ = writeln!(
-                report_text,
+                text,
                 "  rows {}  reachable {} ({:.1}%)  recovered {} ({:.1}%)",
                 s.rows,
                 s.reachable,
@@ -234,35 +376,46 @@ fn real_main(args: Args) -> Result<(), Failure> {
                 pct(s.recovered)
             );
             let _ = writeln!(
-                report_text,
+                text,
                 "  wall {:.2} s  {:.0} poses/s  threads {}",
                 s.wall_time_s,
                 s.solved as f64 / s.wall_time_s.max(1e-9),
                 s.threads
             );
-            let strategies: Vec<String> = s
-                .by_strategy
-                .iter()
-                .map(|(k, v)| format!("{k} {v}"))
-                .collect();
-            let _ = writeln!(report_text, "  strategies: {}", strategies.join(", "));
-            let statuses: Vec<String> = s
-                .by_status
-                .iter()
-                .map(|(k, v)| format!("{k} {v}"))
-                .collect();
-            let _ = writeln!(report_text, "  statuses: {}", statuses.join(", "));
+            let join = |m: &std::collections::BTreeMap<String, u64>| {
+                m.iter()
+                    .map(|(k, v)| format!("{k} {v}"))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            };
+            let _ = writeln!(text, "  strategies: {}", join(&s.by_strategy));
+            let _ = writeln!(text, "  statuses: {}", join(&s.by_status));
+            if !s.manifest.auto_disabled_pairs.is_empty() {
+                let pairs: Vec<String> = s
+                    .manifest
+                    .auto_disabled_pairs
+                    .iter()
+                    .map(|[a, b]| format!("{a}–{b}"))
+                    .collect();
+                let _ = writeln!(
+                    text,
+                    "  not checked (always in contact): {}",
+                    pairs.join(", ")
+                );
+            }
             if !s.complete {
                 let _ = writeln!(
-                    report_text,
+                    text,
                     "  shard {} written; the table is complete when all shards are",
                     job.shard
                 );
             }
         }
     }
-    // A closed pipe (`table-gen ... | head`) is not an error.
-    use std::io::Write as _;
-    let _ = std::io::stdout().write_all(report_text.as_bytes());
-    Ok(())
+    let mut stdout = std::io::stdout().lock();
+    stdout
+        .write_all(text.as_bytes())
+        .and_then(|()| stdout.flush())
+        .context("cannot write the summary to stdout")
+        .map_err(Failure::Run)
 }

@@ -1,130 +1,12 @@
-//! Robots and sampling presets: `robot.toml` `[presets.<name>]` first, then
-//! built-in presets scaled to the arm's estimated reach.
-
-use std::path::Path;
+//! Sampling presets: `robot.toml` `[presets.<name>]` first, then built-in presets scaled to the
+//! arm's estimated reach, with the command line's overrides.
 
 use graspmap_kinematics::sample::{SplitMix64, random_configuration};
-use std::collections::BTreeMap;
-
-use graspmap_kinematics::{ChainSpec, Contact, Model, check_collisions, forward_kinematics};
+use graspmap_kinematics::{Model, forward_kinematics};
 use graspmap_robot::Robot;
 use graspmap_table::{NodeGrid, OrientationScheme, Sampling};
 
 use crate::GenError;
-
-/// The arm a table is generated for, with the bytes that identify it.
-#[derive(Clone, Debug)]
-pub struct RobotSource {
-    /// Robot name (table path component).
-    pub name: String,
-    /// Where it came from, for messages.
-    pub origin: String,
-    /// The URDF text (hashed into the table id).
-    pub urdf_text: String,
-    /// The `robot.toml` text, or for `--urdf` runs a canonical description of
-    /// the command-line settings (hashed into the table id).
-    pub toml_text: String,
-    /// The arm model.
-    pub model: Model,
-    /// The home configuration.
-    pub home: Vec<f64>,
-    /// `[presets.*]` from `robot.toml`, each already checked.
-    pub presets: BTreeMap<String, Sampling>,
-    /// For `--urdf` runs: the contacts at home that were allowed.
-    pub allowed_at_home: Vec<(String, String)>,
-}
-
-impl RobotSource {
-    /// A robot directory (`robot.toml` + URDF).
-    pub fn from_dir(dir: &Path) -> Result<Self, GenError> {
-        let robot = Robot::from_dir(dir).map_err(GenError::Robot)?;
-        Ok(Self {
-            name: robot.config.name.clone(),
-            origin: dir.display().to_string(),
-            home: robot.home().to_vec(),
-            presets: robot.config.presets.clone(),
-            urdf_text: robot.urdf_text,
-            toml_text: robot.toml_text,
-            model: robot.arm,
-            allowed_at_home: Vec::new(),
-        })
-    }
-
-    /// A bare URDF with no `robot.toml`: home is the zero configuration
-    /// (each joint clamped into its limits), the floor is the plane through
-    /// the base origin, the TCP the tip link frame. Link pairs, and links and
-    /// the floor, already in contact at home are allowed to touch (as a
-    /// robot's own design puts them), and listed in
-    /// [`RobotSource::allowed_at_home`].
-    pub fn from_urdf(path: &Path, base_link: &str, tip_link: &str) -> Result<Self, GenError> {
-        let urdf_text = std::fs::read_to_string(path).map_err(|source| GenError::Io {
-            path: path.to_owned(),
-            source,
-        })?;
-        let mut spec = ChainSpec::new(base_link, tip_link);
-        spec.floor_z = Some(0.0);
-        let model = Model::from_urdf_str(&urdf_text, &spec).map_err(|source| GenError::Urdf {
-            path: path.to_owned(),
-            source,
-        })?;
-        let home: Vec<f64> = model
-            .joints()
-            .iter()
-            .map(|j| 0.0f64.clamp(j.lower, j.upper))
-            .collect();
-        let allowed = contacts_at(&model, &home);
-        spec.allowed_pairs = allowed.clone();
-        let model = Model::from_urdf_str(&urdf_text, &spec).map_err(|source| GenError::Urdf {
-            path: path.to_owned(),
-            source,
-        })?;
-        let name = if model.name().is_empty() {
-            path.file_stem()
-                .map(|s| s.to_string_lossy().into_owned())
-                .unwrap_or_else(|| "robot".into())
-        } else {
-            model.name().to_owned()
-        };
-        let pairs: Vec<String> = allowed
-            .iter()
-            .map(|(a, b)| format!("[{a:?}, {b:?}]"))
-            .collect();
-        let toml_text = format!(
-            "# table-gen --urdf\nname = {name:?}\nbase_link = {base_link:?}\ntip_link = {tip_link:?}\nfloor_below_base = 0.0\n[collision]\nallowed = [{}]\n",
-            pairs.join(", ")
-        );
-        Ok(Self {
-            name,
-            origin: path.display().to_string(),
-            urdf_text,
-            toml_text,
-            model,
-            home,
-            presets: BTreeMap::new(),
-            allowed_at_home: allowed,
-        })
-    }
-}
-
-/// Link pairs (and links with `floor`) in contact at `q`.
-fn contacts_at(model: &Model, q: &[f64]) -> Vec<(String, String)> {
-    let mut data = model.new_data();
-    forward_kinematics(model, &mut data, q);
-    let name = |shape: usize| model.links()[model.shapes()[shape].link].name.clone();
-    let mut out: Vec<(String, String)> = Vec::new();
-    // Disable one contact at a time until the home is free.
-    let mut probe = model.clone();
-    for _ in 0..model.shapes().len() * model.shapes().len() + 1 {
-        let pair = match check_collisions(&probe, &data) {
-            Contact::Free => break,
-            Contact::Floor { shape } => (name(shape as usize), "floor".to_owned()),
-            Contact::SelfCollision { a, b } => (name(a as usize), name(b as usize)),
-        };
-        out.push(pair);
-        probe = probe.with_allowed_pairs(&out);
-    }
-    out
-}
 
 /// Explicit steps that override a preset's.
 #[derive(Clone, Debug, Default)]
@@ -192,19 +74,15 @@ pub fn builtin(name: &str, reach: f64) -> Option<Sampling> {
 }
 
 /// The sampling for `preset` with `overrides` applied, validated.
-pub fn resolve(
-    robot: &RobotSource,
-    preset: &str,
-    overrides: &Overrides,
-) -> Result<Sampling, GenError> {
-    let mut sampling = match robot.presets.get(preset) {
+pub fn resolve(robot: &Robot, preset: &str, overrides: &Overrides) -> Result<Sampling, GenError> {
+    let mut sampling = match robot.config.presets.get(preset) {
         Some(sampling) => sampling.clone(),
-        None => builtin(preset, estimate_reach(&robot.model)).ok_or_else(|| {
-            GenError::UnknownPreset {
+        None => {
+            builtin(preset, estimate_reach(&robot.arm)).ok_or_else(|| GenError::UnknownPreset {
                 preset: preset.to_owned(),
                 known: known_presets(robot),
-            }
-        })?,
+            })?
+        }
     };
     let g = &mut sampling.grid;
     if let Some(v) = overrides.r_step {
@@ -252,8 +130,8 @@ pub fn resolve(
     Ok(sampling)
 }
 
-fn known_presets(robot: &RobotSource) -> Vec<String> {
-    let mut v: Vec<String> = robot.presets.keys().cloned().collect();
+fn known_presets(robot: &Robot) -> Vec<String> {
+    let mut v: Vec<String> = robot.config.presets.keys().cloned().collect();
     for b in ["coarse", "paper", "fine"] {
         if !v.iter().any(|k| k == b) {
             v.push(b.to_owned());

@@ -729,15 +729,16 @@ mod tests {
     #[test]
     fn a_rounded_row_near_a_singularity_stores_the_manipulability_of_its_q() {
         let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../robots/ur5");
-        let src = crate::RobotSource::from_dir(&dir).unwrap();
+        let src = graspmap_robot::Robot::from_dir(&dir).unwrap();
         let sampling = crate::presets::resolve(&src, "coarse", &Default::default()).unwrap();
-        let sweeper = Sweeper::new(&src.model, &src.home, &sampling, &SolverSettings::default());
-        let mut data = src.model.new_data();
+        let model = &src.arm;
+        let sweeper = Sweeper::new(model, src.home(), &sampling, &SolverSettings::default());
+        let mut data = model.new_data();
         // The wrist nearly aligned (q5 ≈ 0, w of order 1e-9) with the other joints far from
         // zero, so that rounding them moves w by far more than its own 20-bit rounding.
         let q = [2.9, -2.7, 2.8, -2.9, 3e-7, 2.95];
-        let target = *forward_kinematics(&src.model, &mut data, &q);
-        let w0 = manipulability(&src.model, &mut data, &q);
+        let target = *forward_kinematics(model, &mut data, &q);
+        let w0 = manipulability(model, &mut data, &q);
         assert!(w0 > 0.0 && w0 < 1e-7, "{w0}");
         let node = sampling.grid.node(0).unwrap();
         let pose = sampling.pose_at(&node, 0).unwrap();
@@ -753,13 +754,13 @@ mod tests {
         sweeper.round_row(&mut data, &target, &mut row);
         let stored_q = row.q.clone().unwrap();
         assert_ne!(stored_q, q.to_vec(), "q is rounded");
-        let w = manipulability(&src.model, &mut data, &stored_q);
+        let w = manipulability(model, &mut data, &stored_q);
         let stored = row.manipulability.unwrap();
         assert!(
             (w - stored).abs() <= 1e-6 * w,
             "stored {stored:e}, at the stored q {w:e}"
         );
-        let (dp, dr) = forward_kinematics(&src.model, &mut data, &stored_q).distance(&target);
+        let (dp, dr) = forward_kinematics(model, &mut data, &stored_q).distance(&target);
         assert_eq!(
             (row.pos_err, row.rot_err),
             (

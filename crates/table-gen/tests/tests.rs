@@ -21,15 +21,13 @@ fn table_gen(args: &[&str]) -> std::process::Output {
         .expect("table-gen runs")
 }
 
-/// Runs table-gen and returns the table directory it reports.
+/// Runs table-gen (on `robots/ur5` unless `extra` names a robot) and returns the table directory
+/// it reports.
 fn generate(out: &Path, extra: &[&str]) -> PathBuf {
-    let mut args = vec![
-        "--robot",
-        "robots/ur5",
-        "--quiet",
-        "--out",
-        out.to_str().unwrap(),
-    ];
+    let mut args = vec!["--quiet", "--out", out.to_str().unwrap()];
+    if !extra.iter().any(|a| *a == "--robot" || *a == "--urdf") {
+        args.extend(["--robot", "robots/ur5"]);
+    }
     args.extend_from_slice(extra);
     let o = table_gen(&args);
     let stdout = String::from_utf8_lossy(&o.stdout);
@@ -404,4 +402,230 @@ fn the_uniform_scheme_writes_absolute_orientations_without_alpha_beta() {
         .collect();
     assert_eq!(first, other);
     assert_eq!(reader.beta_ranges().count(), 0);
+}
+
+/// Copies `robots/ur5-ros` (URDF, meshes, SRDF, robot.toml) into `dst`.
+fn copy_vendor_robot(dst: &Path) {
+    fn copy(from: &Path, to: &Path) {
+        std::fs::create_dir_all(to).unwrap();
+        for e in std::fs::read_dir(from).unwrap() {
+            let e = e.unwrap();
+            let target = to.join(e.file_name());
+            if e.file_type().unwrap().is_dir() {
+                copy(&e.path(), &target);
+            } else {
+                std::fs::copy(e.path(), target).unwrap();
+            }
+        }
+    }
+    copy(&repo().join("robots/ur5-ros"), dst);
+}
+
+fn manifest_json(dir: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(dir.join("manifest.json")).unwrap()).unwrap()
+}
+
+#[test]
+fn a_mesh_robot_records_its_files_and_a_changed_mesh_changes_the_table_id() {
+    let tmp = tempfile::tempdir().unwrap();
+    let robot = tmp.path().join("ur5-ros");
+    copy_vendor_robot(&robot);
+    let out = tmp.path().join("out");
+    let robot_s = robot.to_str().unwrap();
+    let mut args = vec!["--robot", robot_s];
+    args.extend(SMALL);
+    let first = generate(&out, &args);
+    let m = manifest_json(&first);
+    assert_eq!(m["format_version"], "2.0");
+    let files = m["robot_files"].as_array().unwrap();
+    let meshes = files.iter().filter(|f| f["role"] == "mesh").count();
+    assert_eq!(meshes, 7, "{files:?}");
+    let srdf: Vec<_> = files.iter().filter(|f| f["role"] == "srdf").collect();
+    assert_eq!(srdf.len(), 1);
+    assert_eq!(srdf[0]["path"], "ur5.srdf");
+    let base = files
+        .iter()
+        .find(|f| f["path"].as_str().unwrap().ends_with("collision/base.stl"))
+        .unwrap();
+    let bytes = std::fs::read(robot.join("ur_description/meshes/ur5/collision/base.stl")).unwrap();
+    assert_eq!(base["sha256"], graspmap_table::sha256_hex(&bytes));
+    assert_eq!(m["robot_source"]["kind"], "dir");
+    assert_eq!(m["robot_source"]["dir"], robot_s);
+    // The metadata carries the same list.
+    let reader = TableReader::open(&first).unwrap();
+    assert_eq!(reader.meta().robot_files.len(), 8);
+
+    // One byte of one mesh (an STL header byte: the shape is the same) makes another table.
+    let mut changed = bytes.clone();
+    changed[0] ^= 0x20;
+    std::fs::write(
+        robot.join("ur_description/meshes/ur5/collision/base.stl"),
+        changed,
+    )
+    .unwrap();
+    let second = generate(&out, &args);
+    assert_ne!(first, second, "a changed mesh keeps the table id");
+    // So does the SRDF.
+    let srdf_path = robot.join("ur5.srdf");
+    let text = std::fs::read_to_string(&srdf_path).unwrap();
+    std::fs::write(&srdf_path, format!("{text}\n<!-- reviewed -->\n")).unwrap();
+    let third = generate(&out, &args);
+    assert_ne!(second, third, "a changed SRDF keeps the table id");
+}
+
+#[test]
+fn no_reachable_row_of_the_vendor_ur5_collides_with_its_exact_meshes() {
+    use graspmap_kinematics::{check_floor_exact, check_self_exact};
+    let tmp = tempfile::tempdir().unwrap();
+    let mut args = vec!["--robot", "robots/ur5-ros"];
+    args.extend(SMALL);
+    let dir = generate(tmp.path(), &args);
+    let robot = Robot::from_dir(repo().join("robots/ur5-ros")).unwrap();
+    let model = &robot.arm;
+    let mut data = model.new_data();
+    let reached: Vec<GraspRow> = rows(&dir).into_iter().filter(|r| r.reachable()).collect();
+    assert!(reached.len() > 100, "{} reachable rows", reached.len());
+    for row in &reached {
+        let q = row.q.as_ref().unwrap();
+        forward_kinematics(model, &mut data, q);
+        assert_eq!(check_self_exact(model, &data), Contact::Free, "{q:?}");
+        assert_eq!(check_floor_exact(model, &data), Contact::Free, "{q:?}");
+    }
+}
+
+#[test]
+fn a_bare_vendor_urdf_uses_its_package_paths_srdf_floor_and_home() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("out");
+    let out_s = out.to_str().unwrap();
+    let srdf_out = tmp.path().join("written.srdf");
+    let base = [
+        "--urdf",
+        "robots/ur5-ros/ur5.urdf",
+        "--base-link",
+        "base_link",
+        "--tip-link",
+        "tool0",
+        "--quiet",
+        "--out",
+        out_s,
+    ];
+    // Without a package path the meshes are not found: bad input, naming the link, the path as
+    // written and where it looked; nothing written.
+    let o = table_gen(&base);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("package://ur_description/meshes/ur5/collision/") && err.contains("link"),
+        "{err}"
+    );
+    assert!(!out.exists());
+    // At the zero configuration the stretched arm's hulls reach below the floor through the base
+    // frame: bad input, naming what touches.
+    let mut with_paths = base.to_vec();
+    with_paths.extend(["--package-path", "robots/ur5-ros"]);
+    let o = table_gen(&with_paths);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("home") && err.contains("floor"), "{err}");
+    assert!(!out.exists());
+    // On a pedestal, with the vendor's SRDF, a home of the arm folded up: a table, and an SRDF
+    // of every pair the run does not check.
+    let mut args = with_paths.clone();
+    args.extend([
+        "--srdf",
+        "robots/ur5-ros/ur5.srdf",
+        "--floor-z",
+        "-0.5",
+        "--home",
+        "0,-1.5707963267948966,1.5707963267948966,-1.5707963267948966,-1.5707963267948966,0",
+        "--write-srdf",
+        srdf_out.to_str().unwrap(),
+    ]);
+    args.extend(SMALL);
+    let o = table_gen(&args);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let dir = std::fs::read_dir(out.join("ur5"))
+        .unwrap()
+        .next()
+        .unwrap()
+        .unwrap()
+        .path();
+    let m = manifest_json(&dir);
+    assert_eq!(m["robot_source"]["kind"], "urdf");
+    assert_eq!(m["robot_source"]["floor_z"], -0.5);
+    assert_eq!(m["robot_source"]["srdf"], "robots/ur5-ros/ur5.srdf");
+    let srdf = graspmap_kinematics::Srdf::from_file(&srdf_out).unwrap();
+    let vendor =
+        graspmap_kinematics::Srdf::from_file(repo().join("robots/ur5-ros/ur5.srdf")).unwrap();
+    assert_eq!(srdf.pairs.len(), vendor.pairs.len());
+    // The floor 0.5 m down: a configuration the floor at 0 forbids is in the table.
+    assert!(
+        rows(&dir)
+            .iter()
+            .any(|r| r.reachable() && r.position[2] < -0.1)
+    );
+}
+
+#[test]
+fn failures_while_running_exit_3_and_a_closed_pipe_is_quiet() {
+    let tmp = tempfile::tempdir().unwrap();
+    // The tables root is a file: the run cannot create its directories.
+    let blocker = tmp.path().join("a-file");
+    std::fs::write(&blocker, "").unwrap();
+    let mut args = vec![
+        "--robot",
+        "robots/ur5",
+        "--quiet",
+        "--out",
+        blocker.to_str().unwrap(),
+    ];
+    args.extend(SMALL);
+    let o = table_gen(&args);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(3), "{err}");
+    assert!(
+        err.starts_with("table-gen: error: ") && err.contains("a-file"),
+        "{err}"
+    );
+    // A full disk for the summary.
+    let out = tmp.path().join("out");
+    let mut args = vec![
+        "--robot",
+        "robots/ur5",
+        "--quiet",
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    args.extend(SMALL);
+    let full = Command::new(env!("CARGO_BIN_EXE_table-gen"))
+        .current_dir(repo())
+        .args(&args)
+        .stdout(std::fs::File::create("/dev/full").unwrap())
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&full.stderr);
+    assert_eq!(full.status.code(), Some(3), "{err}");
+    assert!(err.contains("stdout"), "{err}");
+    // A closed pipe: the reader has gone, which is no error.
+    let mut child = Command::new(env!("CARGO_BIN_EXE_table-gen"))
+        .current_dir(repo())
+        .args(&args)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    let o = child.wait_with_output().unwrap();
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(
+        o.stderr.is_empty(),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
 }

@@ -1,7 +1,7 @@
 //! Writes the golden table of the current format version (spec §3) into the given directory:
 //!
 //! ```text
-//! cargo run -p graspmap-table --example write_golden -- crates/table/tests/data/golden-v1.0
+//! cargo run -p graspmap-table --example write_golden -- crates/table/tests/data/golden-v2.0
 //! ```
 //!
 //! Run it once per released format version, into a new directory, and commit the result; the
@@ -10,8 +10,8 @@
 //! target follows the rule that the test checks.
 
 use graspmap_table::{
-    GraspRow, JointInfo, JointKind, RunInfo, RunInputs, Sampling, Shard, Status, TableMeta,
-    TableWriter, WriterOptions, strategy,
+    GraspRow, JointInfo, JointKind, RobotFile, RobotFileRole, RobotSource, RunInfo, RunInputs,
+    Sampling, Shard, Status, TableMeta, TableWriter, WriterOptions, strategy,
 };
 
 /// The golden rule: reached unless `node_id + orient_id` is a multiple of 3, which is `joint_limit` for
@@ -71,6 +71,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         solver: serde_json::json!({"max_steps": 300}),
         joint_names: joint_names.clone(),
         shard: Shard::UNSHARDED,
+        robot_files: vec![RobotFile::new(
+            RobotFileRole::Mesh,
+            "package://golden_arm/meshes/upper.stl",
+            b"solid upper\nendsolid upper\n",
+        )],
     })?;
     let mut writer = TableWriter::create(dir, meta, WriterOptions::default())?;
     for node_id in 0..sampling.node_count() as u32 {
@@ -91,6 +96,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         joints,
         wall_time_s: 0.0,
         threads: 1,
+        robot_source: Some(RobotSource::Dir {
+            dir: "robots/golden_arm".into(),
+        }),
+        auto_disabled_pairs: Vec::new(),
     })?;
     println!(
         "wrote {} ({} rows)",

@@ -20,9 +20,10 @@ pub mod write;
 pub use grid::{Node, NodeGrid};
 pub use layout::{LayoutError, Listing, PartFile, Shard, ShardError, scan_dir};
 pub use manifest::{
-    JointInfo, JointKind, Manifest, ManifestError, RunInfo, finalize_sharded, merge_manifests,
+    JointInfo, JointKind, Manifest, ManifestError, RobotSource, RunInfo, finalize_sharded,
+    merge_manifests,
 };
-pub use meta::{MetaError, RunInputs, TableMeta};
+pub use meta::{MetaError, RobotFile, RobotFileRole, RunInputs, TableMeta};
 pub use orient::{OrientationScheme, target_rotation};
 pub use read::{GraspColumns, JointColumn, ReadError, TableReader};
 pub use rotation::Quat;

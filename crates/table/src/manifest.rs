@@ -10,7 +10,7 @@
 use std::path::{Path, PathBuf};
 
 use crate::layout::{LayoutError, MANIFEST_FILE, PartFile, Shard, scan_dir};
-use crate::meta::TableMeta;
+use crate::meta::{RobotFile, TableMeta};
 use crate::sampling::Sampling;
 use crate::version::FormatVersion;
 use crate::write::{WriteError, write_atomic};
@@ -82,6 +82,40 @@ pub struct ShardLayout {
     pub parts: Vec<PartInfo>,
 }
 
+/// Where a table's robot came from (spec §8): what a validator loads when it is not given a
+/// robot. Paths are as the run was given them; a relative path is relative to the directory the
+/// run was started in.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum RobotSource {
+    /// A robot directory (`robot.toml` and the files it names).
+    Dir {
+        /// The directory.
+        dir: PathBuf,
+    },
+    /// A bare URDF with the settings of the command line.
+    Urdf {
+        /// The URDF file.
+        urdf: PathBuf,
+        /// The arm's base link.
+        base_link: String,
+        /// The arm's tip link.
+        tip_link: String,
+        /// The SRDF, if one was given.
+        #[serde(default)]
+        srdf: Option<PathBuf>,
+        /// Directories searched first for `package://` paths.
+        #[serde(default)]
+        package_paths: Vec<PathBuf>,
+        /// Height of the floor plane in the arm base frame (m).
+        floor_z: f64,
+        /// The home configuration (rad or m, chain order); `None`: each joint's zero clamped into
+        /// its limits.
+        #[serde(default)]
+        home: Option<Vec<f64>>,
+    },
+}
+
 /// The manifest of a run or of a whole table (spec §8).
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Manifest {
@@ -111,6 +145,17 @@ pub struct Manifest {
     pub threads: u32,
     /// Shard layout.
     pub shards: ShardLayout,
+    /// The robot's other files with their digests (spec §6 `graspmap.robot_files`); empty in
+    /// version 1.x manifests.
+    #[serde(default)]
+    pub robot_files: Vec<RobotFile>,
+    /// Where the robot came from; absent in manifests written before version 2.0.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub robot_source: Option<RobotSource>,
+    /// Link pairs the run stopped checking because they touch at every configuration of a seeded
+    /// sample (robots without an SRDF), by link name; `floor` names the floor.
+    #[serde(default)]
+    pub auto_disabled_pairs: Vec<[String; 2]>,
 }
 
 /// What a run reports about itself for its manifest.
@@ -122,6 +167,10 @@ pub struct RunInfo {
     pub wall_time_s: f64,
     /// Worker threads of the run.
     pub threads: u32,
+    /// Where the robot came from.
+    pub robot_source: Option<RobotSource>,
+    /// Link pairs disabled for touching at every sampled configuration.
+    pub auto_disabled_pairs: Vec<[String; 2]>,
 }
 
 impl Manifest {
@@ -148,6 +197,9 @@ impl Manifest {
                 count: part.shard.count,
                 parts: vec![part],
             },
+            robot_files: meta.robot_files.clone(),
+            robot_source: run.robot_source,
+            auto_disabled_pairs: run.auto_disabled_pairs,
         }
     }
 
@@ -231,6 +283,11 @@ pub fn merge_manifests(parts: &[Manifest]) -> Result<Manifest, ManifestError> {
             ("sampling", m.sampling != first.sampling),
             ("solver", m.solver != first.solver),
             ("joints", m.joints != first.joints),
+            ("robot_files", m.robot_files != first.robot_files),
+            (
+                "auto_disabled_pairs",
+                m.auto_disabled_pairs != first.auto_disabled_pairs,
+            ),
             ("shards.count", m.shards.count != first.shards.count),
         ];
         if let Some((field, _)) = differs.iter().find(|(_, d)| *d) {
@@ -394,6 +451,8 @@ mod tests {
                 joints: joints(),
                 wall_time_s: f64::from(k),
                 threads: k,
+                robot_source: None,
+                auto_disabled_pairs: Vec::new(),
             },
             PartInfo {
                 shard,
@@ -422,11 +481,13 @@ mod tests {
         assert_eq!(
             keys,
             [
+                "auto_disabled_pairs",
                 "counts",
                 "format_version",
                 "generator_version",
                 "joints",
                 "robot",
+                "robot_files",
                 "robot_toml_sha256",
                 "sampling",
                 "shards",
@@ -438,7 +499,8 @@ mod tests {
             ]
         );
         assert_eq!(v["shards"]["parts"][0]["shard"], "1/1");
-        assert_eq!(v["format_version"], "1.0");
+        assert_eq!(v["format_version"], "2.0");
+        assert_eq!(v["robot_files"][0]["role"], "mesh");
         assert_eq!(v["joints"][5]["kind"], "continuous");
         assert_eq!(v["joints"][5]["lower"], serde_json::Value::Null);
     }
@@ -451,12 +513,12 @@ mod tests {
         v["added_in_1_1"] = serde_json::json!(true);
         std::fs::write(&path, v.to_string()).unwrap();
         assert_eq!(Manifest::read(&path).unwrap(), part_manifest(1, 1));
-        v["format_version"] = "2.0".into();
+        v["format_version"] = "3.0".into();
         v.as_object_mut().unwrap().remove("counts");
         std::fs::write(&path, v.to_string()).unwrap();
         let err = Manifest::read(&path).unwrap_err();
         assert!(matches!(err, ManifestError::Version { .. }), "{err}");
-        assert!(err.to_string().contains("2.0") && err.to_string().contains("1.0"));
+        assert!(err.to_string().contains("3.0") && err.to_string().contains("2.0"));
         std::fs::write(&path, "{").unwrap();
         assert!(matches!(
             Manifest::read(&path),

@@ -2,7 +2,9 @@
 //!
 //! [`TableMeta`] holds the values of the `graspmap.*` keys; [`TableMeta::new`] derives the digests
 //! and the table id from the raw inputs of a run, [`TableMeta::to_key_values`] and
-//! [`TableMeta::from_key_values`] convert to and from the footer's pairs.
+//! [`TableMeta::from_key_values`] convert to and from the footer's pairs. Version 1.x files carry
+//! the keys of [`keys::V1`]; version 2.x files add `graspmap.robot_files`, the digests of the
+//! robot's other files ([`RobotFile`]).
 
 use std::collections::HashMap;
 
@@ -13,7 +15,7 @@ use crate::version::{FormatVersion, VersionError};
 
 /// The metadata keys of spec §6.
 pub mod keys {
-    /// Format version, `"1.0"`.
+    /// Format version, `"2.0"`.
     pub const FORMAT_VERSION: &str = "graspmap.format_version";
     /// Robot name.
     pub const ROBOT: &str = "graspmap.robot";
@@ -33,8 +35,10 @@ pub mod keys {
     pub const JOINT_NAMES: &str = "graspmap.joint_names";
     /// The run's shard, `"K/N"`.
     pub const SHARD: &str = "graspmap.shard";
-    /// All keys, in the order of spec §6.
-    pub const ALL: [&str; 10] = [
+    /// Canonical JSON array of the robot's other files (since 2.0).
+    pub const ROBOT_FILES: &str = "graspmap.robot_files";
+    /// The keys of version 1.x files, in the order of spec §6.
+    pub const V1: [&str; 10] = [
         FORMAT_VERSION,
         ROBOT,
         URDF_SHA256,
@@ -46,6 +50,79 @@ pub mod keys {
         JOINT_NAMES,
         SHARD,
     ];
+    /// All keys of the current version (2.x), in the order of spec §6.
+    pub const ALL: [&str; 11] = [
+        FORMAT_VERSION,
+        ROBOT,
+        URDF_SHA256,
+        ROBOT_TOML_SHA256,
+        GENERATOR_VERSION,
+        TABLE_ID,
+        SAMPLING,
+        SOLVER,
+        JOINT_NAMES,
+        SHARD,
+        ROBOT_FILES,
+    ];
+
+    /// The keys files of `version` carry.
+    pub fn of(version: crate::FormatVersion) -> &'static [&'static str] {
+        if version.major >= 2 { &ALL } else { &V1 }
+    }
+}
+
+/// What a file beside the URDF and `robot.toml` is to the robot (spec §6).
+#[derive(
+    Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, serde::Serialize, serde::Deserialize,
+)]
+#[serde(rename_all = "snake_case")]
+pub enum RobotFileRole {
+    /// A collision mesh named by a URDF `<collision>` element.
+    Mesh,
+    /// The MoveIt SRDF whose pairs are never checked.
+    Srdf,
+}
+
+/// A file of the robot other than the URDF and `robot.toml` whose bytes shape the table (spec §6):
+/// its role, the path as the URDF or the settings write it, and the digest of its bytes.
+#[derive(
+    Clone, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, serde::Serialize, serde::Deserialize,
+)]
+#[serde(deny_unknown_fields)]
+pub struct RobotFile {
+    /// Mesh or SRDF. Sorts first, so the canonical order is by role, then path.
+    pub role: RobotFileRole,
+    /// The path as written: a URDF's `filename` (`package://ur_description/meshes/base.stl`), or
+    /// the SRDF path of `robot.toml` or of the command line.
+    pub path: String,
+    /// Lowercase hex SHA-256 of the file's bytes.
+    pub sha256: String,
+}
+
+impl RobotFile {
+    /// The file `path` (as written) with the digest of `bytes`.
+    pub fn new(role: RobotFileRole, path: impl Into<String>, bytes: &[u8]) -> RobotFile {
+        RobotFile {
+            role,
+            path: path.into(),
+            sha256: sha256_hex(bytes),
+        }
+    }
+}
+
+/// `files` in canonical order (role, then path) without repeats: the value of
+/// `graspmap.robot_files` and an input of the table id.
+pub fn canonical_robot_files(files: &[RobotFile]) -> Vec<RobotFile> {
+    let mut out = files.to_vec();
+    out.sort();
+    out.dedup();
+    out
+}
+
+/// The canonical JSON of canonically ordered `files` (spec §6, §9).
+pub fn robot_files_json(files: &[RobotFile]) -> String {
+    let value = serde_json::to_value(canonical_robot_files(files)).expect("robot files serialize");
+    crate::json::canonical_json(&value)
 }
 
 /// The `graspmap.*` metadata of a run (spec §6); the same in each of the run's files.
@@ -71,6 +148,8 @@ pub struct TableMeta {
     pub joint_names: Vec<String>,
     /// The run's shard.
     pub shard: Shard,
+    /// The robot's other files, in canonical order (spec §6; empty in version 1.x files).
+    pub robot_files: Vec<RobotFile>,
 }
 
 /// The raw inputs of a run, from which [`TableMeta::new`] derives digests and the table id.
@@ -92,6 +171,8 @@ pub struct RunInputs<'a> {
     pub joint_names: Vec<String>,
     /// The run's shard (`Shard::UNSHARDED` for a whole table).
     pub shard: Shard,
+    /// The robot's other files with their digests (collision meshes, SRDF), any order.
+    pub robot_files: Vec<RobotFile>,
 }
 
 impl TableMeta {
@@ -121,6 +202,7 @@ impl TableMeta {
         let urdf_sha256 = sha256_hex(inputs.urdf);
         let robot_toml_sha256 = sha256_hex(inputs.robot_toml);
         let format_version = FormatVersion::CURRENT;
+        let robot_files = canonical_robot_files(&inputs.robot_files);
         let id = table_id(&TableIdInputs {
             format_version,
             urdf_sha256: &urdf_sha256,
@@ -128,6 +210,7 @@ impl TableMeta {
             sampling: &inputs.sampling,
             solver: &inputs.solver,
             generator_version: inputs.generator_version,
+            robot_files: &robot_files,
         });
         Ok(TableMeta {
             format_version,
@@ -140,6 +223,7 @@ impl TableMeta {
             solver: inputs.solver,
             joint_names: inputs.joint_names,
             shard: inputs.shard,
+            robot_files,
         })
     }
 
@@ -158,10 +242,11 @@ impl TableMeta {
             sampling: &self.sampling,
             solver: &self.solver,
             generator_version: &self.generator_version,
+            robot_files: &self.robot_files,
         })
     }
 
-    /// The key-value pairs of spec §6, in its order.
+    /// The key-value pairs of spec §6 for this metadata's format version, in the spec's order.
     pub fn to_key_values(&self) -> Vec<(String, String)> {
         let names = serde_json::Value::from(self.joint_names.clone());
         let values = [
@@ -175,8 +260,9 @@ impl TableMeta {
             crate::json::canonical_json(&self.solver),
             crate::json::canonical_json(&names),
             self.shard.to_string(),
+            robot_files_json(&self.robot_files),
         ];
-        keys::ALL
+        keys::of(self.format_version)
             .iter()
             .zip(values)
             .map(|(k, v)| ((*k).to_owned(), v))
@@ -229,6 +315,25 @@ impl TableMeta {
                 value: shard_raw.clone(),
                 reason: e.to_string(),
             })?;
+        let robot_files = if format_version.major >= 2 {
+            let raw = get(keys::ROBOT_FILES)?;
+            let files: Vec<RobotFile> =
+                serde_json::from_str(raw).map_err(|e| MetaError::Malformed {
+                    key: keys::ROBOT_FILES,
+                    value: raw.clone(),
+                    reason: e.to_string(),
+                })?;
+            if files != canonical_robot_files(&files) {
+                return Err(MetaError::Malformed {
+                    key: keys::ROBOT_FILES,
+                    value: raw.clone(),
+                    reason: "not in canonical order (by role, then path, no repeats)".into(),
+                });
+            }
+            files
+        } else {
+            Vec::new()
+        };
         Ok(TableMeta {
             format_version,
             robot: get(keys::ROBOT)?.clone(),
@@ -240,6 +345,7 @@ impl TableMeta {
             solver: json(keys::SOLVER)?,
             joint_names,
             shard,
+            robot_files,
         })
     }
 
@@ -295,6 +401,10 @@ pub(crate) mod tests {
             solver: serde_json::json!({"max_steps": 400, "step": 0.01}),
             joint_names: (1..=6).map(|j| format!("j{j}")).collect(),
             shard,
+            robot_files: vec![
+                RobotFile::new(RobotFileRole::Srdf, "fara.srdf", b"<robot/>"),
+                RobotFile::new(RobotFileRole::Mesh, "package://fara/base.stl", b"solid"),
+            ],
         })
         .unwrap()
     }
@@ -304,12 +414,59 @@ pub(crate) mod tests {
         let meta = example_meta(example_sampling(), Shard::new(2, 3).unwrap());
         assert_eq!(meta.expected_table_id(), meta.table_id);
         let kv: HashMap<String, String> = meta.to_key_values().into_iter().collect();
-        assert_eq!(kv.len(), 10);
+        assert_eq!(kv.len(), 11);
         assert_eq!(kv[keys::SHARD], "2/3");
+        // Canonical order: meshes before the SRDF, keys sorted.
+        assert!(
+            kv[keys::ROBOT_FILES]
+                .starts_with(r#"[{"path":"package://fara/base.stl","role":"mesh","sha256":""#),
+            "{}",
+            kv[keys::ROBOT_FILES]
+        );
         assert_eq!(kv[keys::JOINT_NAMES], r#"["j1","j2","j3","j4","j5","j6"]"#);
         assert_eq!(kv[keys::SOLVER], r#"{"max_steps":400,"step":0.01}"#);
-        assert_eq!(kv[keys::FORMAT_VERSION], "1.0");
+        assert_eq!(kv[keys::FORMAT_VERSION], "2.0");
         assert_eq!(TableMeta::from_key_values(&kv).unwrap(), meta);
+    }
+
+    #[test]
+    fn version_1_metadata_has_no_robot_files_and_keeps_its_keys() {
+        let mut meta = example_meta(example_sampling(), Shard::UNSHARDED);
+        meta.format_version = FormatVersion::V1_0;
+        meta.robot_files.clear();
+        meta.table_id = meta.expected_table_id();
+        let kv: HashMap<String, String> = meta.to_key_values().into_iter().collect();
+        assert_eq!(kv.len(), 10);
+        assert!(!kv.contains_key(keys::ROBOT_FILES));
+        assert_eq!(TableMeta::from_key_values(&kv).unwrap(), meta);
+        // A 2.0 file must have the key.
+        let mut v2 = kv.clone();
+        v2.insert(keys::FORMAT_VERSION.into(), "2.0".into());
+        assert_eq!(
+            TableMeta::from_key_values(&v2),
+            Err(MetaError::Missing {
+                key: keys::ROBOT_FILES
+            })
+        );
+    }
+
+    #[test]
+    fn robot_files_out_of_canonical_order_are_refused() {
+        let meta = example_meta(example_sampling(), Shard::UNSHARDED);
+        let mut kv: HashMap<String, String> = meta.to_key_values().into_iter().collect();
+        let mut files = meta.robot_files.clone();
+        files.reverse();
+        kv.insert(
+            keys::ROBOT_FILES.into(),
+            serde_json::to_string(&files).unwrap(),
+        );
+        assert!(matches!(
+            TableMeta::from_key_values(&kv),
+            Err(MetaError::Malformed {
+                key: keys::ROBOT_FILES,
+                ..
+            })
+        ));
     }
 
     #[test]
@@ -332,12 +489,12 @@ pub(crate) mod tests {
     #[test]
     fn unknown_major_is_reported_before_anything_else() {
         let mut kv = HashMap::new();
-        kv.insert(keys::FORMAT_VERSION.to_owned(), "2.0".to_owned());
+        kv.insert(keys::FORMAT_VERSION.to_owned(), "3.0".to_owned());
         let err = TableMeta::from_key_values(&kv).unwrap_err();
         assert_eq!(
             err,
             MetaError::Version(VersionError::UnsupportedMajor {
-                found: FormatVersion::new(2, 0),
+                found: FormatVersion::new(3, 0),
                 supported: FormatVersion::CURRENT
             })
         );

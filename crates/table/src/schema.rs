@@ -270,8 +270,9 @@ impl fmt::Display for FileKind {
 /// Checks a file's Arrow schema against the spec (spec §10, rule 3).
 ///
 /// * `file_version` is the version in the file's metadata: columns added after it are not
-///   expected; columns unknown to this crate are refused when `file_version` is not newer than
-///   [`FormatVersion::CURRENT`], and ignored otherwise (later optional columns).
+///   expected; columns unknown to this crate are refused unless `file_version` is a later minor
+///   version than this crate knows of its major ([`FormatVersion::is_newer_minor`]), whose
+///   optional columns are ignored.
 /// * `n_joints` is the length of `graspmap.joint_names`.
 ///
 /// # Errors
@@ -311,7 +312,7 @@ pub fn check_schema(
             });
         }
     }
-    if file_version <= FormatVersion::CURRENT {
+    if !file_version.is_newer_minor() {
         for field in found.fields() {
             if !kind.columns().iter().any(|c| c.name == field.name()) {
                 return Err(SchemaError::UnexpectedColumn {

@@ -3,7 +3,8 @@
 //! `table_id = "v" + MAJOR + "-" + 16 hex digits of SHA-256(preimage)`, where the preimage frames
 //! each input with its length. Only the digests of the URDF and `robot.toml` enter, so a validator
 //! can recompute the id from a manifest alone ([`table_id`]); [`table_id_from_files`] hashes the raw
-//! bytes first.
+//! bytes first. From version 2.0 the digests of the robot's other files (collision meshes, SRDF)
+//! are an eighth field; a 1.x id is computed with the seven fields of 1.0, so old ids stay true.
 
 use sha2::{Digest, Sha256};
 
@@ -50,6 +51,8 @@ pub struct TableIdInputs<'a> {
     pub solver: &'a serde_json::Value,
     /// Generator name and version, e.g. `table-gen 0.1.0`.
     pub generator_version: &'a str,
+    /// The robot's other files (spec §6), in canonical order; an input from version 2.0 on.
+    pub robot_files: &'a [crate::meta::RobotFile],
 }
 
 /// The table id of `inputs` (spec §9), e.g. `v1-0123456789abcdef`. Deterministic; any change of an
@@ -58,8 +61,8 @@ pub fn table_id(inputs: &TableIdInputs<'_>) -> String {
     let version = inputs.format_version.to_string();
     let sampling = inputs.sampling.canonical_json();
     let solver = crate::json::canonical_json(inputs.solver);
-    let mut hasher = Sha256::new();
-    for field in [
+    let robot_files = crate::meta::robot_files_json(inputs.robot_files);
+    let mut fields = vec![
         DOMAIN,
         &version,
         inputs.urdf_sha256,
@@ -67,7 +70,13 @@ pub fn table_id(inputs: &TableIdInputs<'_>) -> String {
         &sampling,
         &solver,
         inputs.generator_version,
-    ] {
+    ];
+    // Version 2.0 added the robot's other files (spec §9, field 8); a 1.x id keeps its 7 fields.
+    if inputs.format_version.major >= 2 {
+        fields.push(&robot_files);
+    }
+    let mut hasher = Sha256::new();
+    for field in fields {
         hasher.update((field.len() as u64).to_le_bytes());
         hasher.update(field.as_bytes());
     }
@@ -75,7 +84,7 @@ pub fn table_id(inputs: &TableIdInputs<'_>) -> String {
     format!("v{}-{}", inputs.format_version.major, &digest[..16])
 }
 
-/// [`table_id`] from the raw URDF and `robot.toml` bytes.
+/// [`table_id`] from the raw URDF and `robot.toml` bytes and the robot's other files (any order).
 pub fn table_id_from_files(
     format_version: FormatVersion,
     urdf: &[u8],
@@ -83,6 +92,7 @@ pub fn table_id_from_files(
     sampling: &Sampling,
     solver: &serde_json::Value,
     generator_version: &str,
+    robot_files: &[crate::meta::RobotFile],
 ) -> String {
     table_id(&TableIdInputs {
         format_version,
@@ -91,12 +101,14 @@ pub fn table_id_from_files(
         sampling,
         solver,
         generator_version,
+        robot_files: &crate::meta::canonical_robot_files(robot_files),
     })
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::meta::{RobotFile, RobotFileRole};
     use crate::orient::OrientationScheme;
     use crate::sampling::tests::example_sampling;
     use serde_json::json;
@@ -110,6 +122,7 @@ mod tests {
                 serde_json::Value,
                 String,
                 FormatVersion,
+                Vec<RobotFile>,
             ),
         ),
     ) -> String {
@@ -120,18 +133,25 @@ mod tests {
             json!({"max_steps": 500, "tol": 1e-6}),
             "table-gen 0.1.0".to_owned(),
             FormatVersion::CURRENT,
+            vec![RobotFile::new(
+                RobotFileRole::Mesh,
+                "package://arm/link.stl",
+                b"solid arm",
+            )],
         );
         edit(&mut inputs);
-        let (urdf, toml, sampling, solver, generator, version) = inputs;
-        table_id_from_files(version, &urdf, &toml, &sampling, &solver, &generator)
+        let (urdf, toml, sampling, solver, generator, version, files) = inputs;
+        table_id_from_files(
+            version, &urdf, &toml, &sampling, &solver, &generator, &files,
+        )
     }
 
     #[test]
     fn id_is_stable_and_well_formed() {
         let a = id_with(|_| {});
         assert_eq!(a, id_with(|_| {}));
-        assert_eq!(a.len(), "v1-".len() + 16);
-        assert!(a.starts_with("v1-"));
+        assert_eq!(a.len(), "v2-".len() + 16);
+        assert!(a.starts_with("v2-"));
         assert!(
             a[3..]
                 .bytes()
@@ -158,7 +178,13 @@ mod tests {
             id_with(|i| i.2.orientations = OrientationScheme::Uniform { count: 648 }),
             id_with(|i| i.3 = json!({"max_steps": 501, "tol": 1e-6})),
             id_with(|i| i.4 = "table-gen 0.1.1".into()),
-            id_with(|i| i.5 = FormatVersion::new(1, 1)),
+            id_with(|i| i.5 = FormatVersion::new(2, 1)),
+            id_with(|i| i.6[0].sha256 = crate::sha256_hex(b"solid arm, remeshed")),
+            id_with(|i| i.6[0].path = "package://arm/link2.stl".into()),
+            id_with(|i| i.6.clear()),
+            id_with(|i| {
+                i.6.push(RobotFile::new(RobotFileRole::Srdf, "arm.srdf", b"<robot/>"))
+            }),
         ];
         for (k, id) in changed.iter().enumerate() {
             assert_ne!(*id, base, "input {k} did not change the id");
@@ -181,6 +207,25 @@ mod tests {
             crate::json::canonical_json(&json!({"max_steps": 500, "tol": 1e-6})),
             r#"{"max_steps":500,"tol":1e-6}"#
         );
-        assert_eq!(id_with(|_| {}), "v1-f36d5d362f0ca775");
+        assert_eq!(id_with(|_| {}), "v2-0b83f171076a3359");
+        assert_eq!(id_with(|i| i.6.clear()), "v2-6adb9b3706e4e328");
+        // A 1.0 id has the seven fields of 1.0, whatever files are given.
+        assert_eq!(
+            id_with(|i| i.5 = FormatVersion::V1_0),
+            "v1-f36d5d362f0ca775"
+        );
+    }
+
+    #[test]
+    fn file_order_does_not_change_the_id() {
+        let two = |rev: bool| {
+            id_with(|i| {
+                i.6.push(RobotFile::new(RobotFileRole::Srdf, "arm.srdf", b"<robot/>"));
+                if rev {
+                    i.6.reverse();
+                }
+            })
+        };
+        assert_eq!(two(false), two(true));
     }
 }

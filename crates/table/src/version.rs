@@ -7,16 +7,17 @@
 use std::fmt;
 use std::str::FromStr;
 
-/// A format version `MAJOR.MINOR` (spec §3), written as the string `"1.0"`.
+/// A format version `MAJOR.MINOR` (spec §3), written as the string `"2.0"`.
 ///
 /// Ordered by major, then minor.
 ///
 /// ```
 /// use graspmap_table::FormatVersion;
-/// let v: FormatVersion = "1.0".parse().unwrap();
+/// let v: FormatVersion = "2.0".parse().unwrap();
 /// assert_eq!(v, FormatVersion::CURRENT);
-/// assert_eq!(v.to_string(), "1.0");
-/// assert!(FormatVersion::new(2, 0).check_readable().is_err());
+/// assert_eq!(v.to_string(), "2.0");
+/// assert!(FormatVersion::V1_0.check_readable().is_ok());
+/// assert!(FormatVersion::new(3, 0).check_readable().is_err());
 /// ```
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
 pub struct FormatVersion {
@@ -30,23 +31,30 @@ impl FormatVersion {
     /// Version 1.0, the first version of the format.
     pub const V1_0: FormatVersion = FormatVersion { major: 1, minor: 0 };
 
+    /// Version 2.0: the digests of the robot's other files (collision meshes, SRDF) in the
+    /// metadata and the table id.
+    pub const V2_0: FormatVersion = FormatVersion { major: 2, minor: 0 };
+
     /// The version this crate writes and the newest it fully understands.
-    pub const CURRENT: FormatVersion = FormatVersion::V1_0;
+    pub const CURRENT: FormatVersion = FormatVersion::V2_0;
+
+    /// The major versions this crate reads (spec §3: old tables stay readable).
+    pub const READABLE_MAJORS: [u16; 2] = [1, 2];
 
     /// Makes a version from its parts.
     pub const fn new(major: u16, minor: u16) -> FormatVersion {
         FormatVersion { major, minor }
     }
 
-    /// Checks that this crate can read files of this version: the major version must be the one of
-    /// [`FormatVersion::CURRENT`]. Newer minor versions are readable (their extra columns are
-    /// ignored, spec §10).
+    /// Checks that this crate can read files of this version: the major version must be one of
+    /// [`FormatVersion::READABLE_MAJORS`]. Newer minor versions are readable (their extra columns
+    /// are ignored, spec §10).
     ///
     /// # Errors
     ///
     /// [`VersionError::UnsupportedMajor`] naming this version and [`FormatVersion::CURRENT`].
     pub fn check_readable(self) -> Result<(), VersionError> {
-        if self.major == FormatVersion::CURRENT.major {
+        if FormatVersion::READABLE_MAJORS.contains(&self.major) {
             Ok(())
         } else {
             Err(VersionError::UnsupportedMajor {
@@ -54,6 +62,19 @@ impl FormatVersion {
                 supported: FormatVersion::CURRENT,
             })
         }
+    }
+}
+
+impl FormatVersion {
+    /// Whether this is a later minor version of a readable major than this crate knows (spec §3:
+    /// it may hold optional columns, keys and fields that a reader ignores).
+    pub fn is_newer_minor(self) -> bool {
+        let known_minor = match self.major {
+            1 => FormatVersion::V1_0.minor,
+            2 => FormatVersion::V2_0.minor,
+            _ => return false,
+        };
+        self.minor > known_minor
     }
 }
 
@@ -116,8 +137,8 @@ pub enum VersionError {
     },
     /// The major version is not one this crate reads.
     #[error(
-        "unsupported format version {found}: this reader supports {supported} \
-         (major {}); use a graspmap version that reads major {}",
+        "unsupported format version {found}: this reader writes {supported} and reads majors 1 \
+         to {}; use a graspmap version that reads major {}",
         supported.major, found.major
     )]
     UnsupportedMajor {
@@ -162,16 +183,17 @@ mod tests {
     #[test]
     fn newer_minor_is_readable_other_major_is_not() {
         assert!(FormatVersion::new(1, 7).check_readable().is_ok());
-        let err = FormatVersion::new(2, 0).check_readable().unwrap_err();
+        assert!(FormatVersion::new(2, 3).check_readable().is_ok());
+        let err = FormatVersion::new(3, 0).check_readable().unwrap_err();
         assert_eq!(
             err,
             VersionError::UnsupportedMajor {
-                found: FormatVersion::new(2, 0),
+                found: FormatVersion::new(3, 0),
                 supported: FormatVersion::CURRENT
             }
         );
         let msg = err.to_string();
-        assert!(msg.contains("2.0") && msg.contains("1.0"), "{msg}");
+        assert!(msg.contains("3.0") && msg.contains("2.0"), "{msg}");
         assert!(FormatVersion::new(0, 9).check_readable().is_err());
     }
 

@@ -195,6 +195,7 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), WriteError> {
 /// #     robot: "arm", urdf: b"<robot/>", robot_toml: b"", generator_version: "doc 0",
 /// #     sampling, solver: serde_json::json!({}), joint_names: vec!["j1".into()],
 /// #     shard: Shard::UNSHARDED,
+/// #     robot_files: vec![],
 /// # }).unwrap();
 /// let dir = tempfile::tempdir().unwrap();
 /// let path = dir.path().join("nodes.parquet");

@@ -54,9 +54,9 @@ fn unknown_major_version_is_refused_naming_both_versions() {
         Shard::UNSHARDED,
         WriterOptions::default(),
     );
-    // Overwrite nodes.parquet with a file claiming version 2.0.
+    // Overwrite nodes.parquet with a file claiming version 3.0.
     let mut future = meta(&sampling, Shard::UNSHARDED);
-    future.format_version = FormatVersion::new(2, 0);
+    future.format_version = FormatVersion::new(3, 0);
     let path = dir.path().join("nodes.parquet");
     let writer =
         FileWriter::create(&path, FileKind::Nodes, &future, &WriterOptions::default()).unwrap();
@@ -71,14 +71,14 @@ fn unknown_major_version_is_refused_naming_both_versions() {
             supported,
         } => {
             assert_eq!(p, &path);
-            assert_eq!(*found, FormatVersion::new(2, 0));
+            assert_eq!(*found, FormatVersion::new(3, 0));
             assert_eq!(*supported, FormatVersion::CURRENT);
         }
         other => panic!("{other}"),
     }
     let msg = err.to_string();
     assert!(
-        msg.contains("2.0") && msg.contains("1.0") && msg.contains("nodes.parquet"),
+        msg.contains("3.0") && msg.contains("2.0") && msg.contains("nodes.parquet"),
         "{msg}"
     );
 }
@@ -102,7 +102,7 @@ fn newer_minor_version_with_an_extra_column_is_read() {
         .map(|f| f.as_ref().clone())
         .collect();
     let mut columns = batch.columns().to_vec();
-    fields.push(Field::new("added_in_1_1", DataType::Float64, true));
+    fields.push(Field::new("added_in_2_1", DataType::Float64, true));
     columns.push(Arc::new(arrow_array::Float64Array::from(vec![
         None;
         batch
@@ -110,17 +110,17 @@ fn newer_minor_version_with_an_extra_column_is_read() {
             )
     ])));
     let mut newer = meta(&sampling, Shard::UNSHARDED);
-    newer.format_version = FormatVersion::new(1, 1);
+    newer.format_version = FormatVersion::new(2, 1);
     rewrite(&path, Schema::new(fields.clone()), columns.clone(), &newer);
     let n = TableReader::open(dir.path()).map(|t| t.nodes().count());
     assert!(
         matches!(n, Err(ReadError::TableMismatch { .. })),
-        "1.1 file beside 1.0 files"
+        "2.1 file beside 2.0 files"
     );
     // Alone, the newer file opens and the extra column is ignored by decoding.
     let file = open_file(&path, FileKind::Nodes).unwrap();
-    assert_eq!(file.meta.format_version, FormatVersion::new(1, 1));
-    // The same extra column in a file claiming 1.0 is refused.
+    assert_eq!(file.meta.format_version, FormatVersion::new(2, 1));
+    // The same extra column in a file claiming 2.0 is refused.
     rewrite(
         &path,
         Schema::new(fields),
@@ -129,7 +129,7 @@ fn newer_minor_version_with_an_extra_column_is_read() {
     );
     let err = open_file(&path, FileKind::Nodes).unwrap_err();
     assert!(
-        matches!(&err, ReadError::Schema { source: SchemaError::UnexpectedColumn { column, .. }, .. } if column == "added_in_1_1"),
+        matches!(&err, ReadError::Schema { source: SchemaError::UnexpectedColumn { column, .. }, .. } if column == "added_in_2_1"),
         "{err}"
     );
 }

@@ -55,8 +55,9 @@ fn check_golden_row(row: &GraspRow) {
 fn golden_tables_stay_readable() {
     let dirs = golden_dirs();
     assert!(
-        dirs.iter().any(|d| d.ends_with("golden-v1.0")),
-        "the 1.0 golden table is committed: {dirs:?}"
+        dirs.iter().any(|d| d.ends_with("golden-v1.0"))
+            && dirs.iter().any(|d| d.ends_with("golden-v2.0")),
+        "the 1.0 and 2.0 golden tables are committed: {dirs:?}"
     );
     for dir in dirs {
         let table = TableReader::open(&dir).unwrap_or_else(|e| panic!("{}: {e}", dir.display()));
@@ -117,4 +118,33 @@ fn golden_v1_0_values() {
         node0,
         [(0, 2), (90, 2), (90, 1), (180, 1), (180, 2), (270, 2)]
     );
+}
+
+#[test]
+fn golden_v2_0_robot_files_and_source() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/golden-v2.0");
+    let table = TableReader::open(&dir).unwrap();
+    let meta = table.meta();
+    assert_eq!(meta.format_version, graspmap_table::FormatVersion::V2_0);
+    assert_eq!(meta.table_id, "v2-592112d61ea1a025");
+    assert_eq!(meta.robot_files.len(), 1);
+    let file = &meta.robot_files[0];
+    assert_eq!(file.role, graspmap_table::RobotFileRole::Mesh);
+    assert_eq!(file.path, "package://golden_arm/meshes/upper.stl");
+    assert_eq!(
+        file.sha256,
+        graspmap_table::sha256_hex(b"solid upper\nendsolid upper\n")
+    );
+    let manifest = table.manifest().unwrap();
+    assert_eq!(manifest.robot_files, meta.robot_files);
+    assert_eq!(
+        manifest.robot_source,
+        Some(graspmap_table::RobotSource::Dir {
+            dir: "robots/golden_arm".into()
+        })
+    );
+    // The 1.0 table has none of these, and reads all the same.
+    let old = TableReader::open(&dir.with_file_name("golden-v1.0")).unwrap();
+    assert!(old.meta().robot_files.is_empty());
+    assert_eq!(old.manifest().unwrap().robot_source, None);
 }

@@ -3,8 +3,9 @@
 use std::path::Path;
 
 use graspmap_table::{
-    GraspRow, JointInfo, JointKind, Manifest, NodeGrid, OrientationScheme, Pose, RunInfo,
-    RunInputs, Sampling, Shard, Status, TableMeta, TableWriter, WriterOptions, strategy,
+    GraspRow, JointInfo, JointKind, Manifest, NodeGrid, OrientationScheme, Pose, RobotFile,
+    RobotFileRole, RobotSource, RunInfo, RunInputs, Sampling, Shard, Status, TableMeta,
+    TableWriter, WriterOptions, strategy,
 };
 
 pub const N_JOINTS: usize = 6;
@@ -57,6 +58,11 @@ pub fn meta(sampling: &Sampling, shard: Shard) -> TableMeta {
         solver: serde_json::json!({"max_steps": 300, "damping": 0.01}),
         joint_names: joint_names(),
         shard,
+        robot_files: vec![RobotFile::new(
+            RobotFileRole::Mesh,
+            "package://fara/meshes/link1.stl",
+            b"solid link1",
+        )],
     })
     .unwrap()
 }
@@ -74,6 +80,10 @@ pub fn run_info() -> RunInfo {
             .collect(),
         wall_time_s: 1.5,
         threads: 2,
+        robot_source: Some(RobotSource::Dir {
+            dir: "robots/fara".into(),
+        }),
+        auto_disabled_pairs: vec![["link0".into(), "link1".into()]],
     }
 }
 

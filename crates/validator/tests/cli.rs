@@ -246,10 +246,10 @@ fn an_unknown_format_version_is_unreadable() {
     let (_tmp, dir) = fresh(1);
     let path = dir.join("grasps.parquet");
     let mut meta = open_file(&path, FileKind::Grasps).unwrap().meta;
-    meta.format_version = FormatVersion::new(2, 0);
+    meta.format_version = FormatVersion::new(3, 0);
     let batch = grasps_batch(&read_rows(&dir), meta.n_joints()).unwrap();
     rewrite_batch(&path, &meta, &batch);
-    assert_unreadable(&dir, "format version 2.0 is not supported");
+    assert_unreadable(&dir, "format version 3.0 is not supported");
 }
 
 #[test]

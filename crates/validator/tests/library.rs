@@ -2,6 +2,7 @@
 
 use std::collections::BTreeMap;
 
+use graspmap_robot::Robot;
 use graspmap_table::{GraspRow, Status};
 use graspmap_validator::coverage::neighbours;
 use graspmap_validator::{CheckStatus, Error, IssueKind, NoProgress, Options, Verdict, validate};
@@ -105,11 +106,11 @@ fn a_fresh_coarse_table_passes_with_figures_counted_from_its_rows() {
 /// library (full strategy ladder) passes every check, against the same robot directory.
 #[test]
 fn a_table_gen_table_passes() {
-    use graspmap_table_gen::{Job, Outcome, RobotSource, SolverSettings, run};
+    use graspmap_table_gen::{Job, Outcome, SolverSettings, run};
     let fx = fixture();
     let out = tempfile::tempdir().unwrap();
-    let robot = RobotSource::from_dir(&robot_dir()).unwrap();
-    let solver = SolverSettings::for_model(&robot.model);
+    let robot = Robot::from_dir(robot_dir()).unwrap();
+    let solver = SolverSettings::for_model(&robot.arm);
     let job = Job {
         robot,
         sampling: fx.sampling.clone(),

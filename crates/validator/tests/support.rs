@@ -113,6 +113,7 @@ fn meta(fx: &Fixture, shard: Shard) -> TableMeta {
         solver: serde_json::json!({"tol_pos": 1e-4, "tol_rot": 1e-3, "lm_iters": 60}),
         joint_names: model.joints().iter().map(|j| j.name.clone()).collect(),
         shard,
+        robot_files: fx.robot.files.clone(),
     })
     .expect("valid metadata")
 }
@@ -154,6 +155,8 @@ pub fn write_table(dir: &Path, rows: &[GraspRow], parts: u32) {
                 joints: joints(fx),
                 wall_time_s: 1.0,
                 threads: 2,
+                robot_source: Some(fx.robot.source.clone()),
+                auto_disabled_pairs: Vec::new(),
             })
             .expect("finish");
     }
