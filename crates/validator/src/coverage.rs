@@ -26,7 +26,7 @@
 
 use std::collections::BTreeMap;
 
-use graspmap_table::{NodeGrid, OrientationScheme, Sampling};
+use graspmap_table::{BetaRangeRow, NodeGrid, OrientationScheme, Sampling};
 use serde::Serialize;
 
 /// What the `grasps` rows of one node say, counted by the validator.
@@ -163,6 +163,27 @@ pub struct BetaRuns {
     pub by_length: Vec<u64>,
     /// (node, α) pairs with at least one run.
     pub alphas_with_runs: u64,
+}
+
+impl BetaRuns {
+    /// The counts of the rows of `beta_ranges.parquet`, in file order.
+    pub fn of(rows: &[BetaRangeRow]) -> BetaRuns {
+        let mut runs = BetaRuns::default();
+        let mut last: Option<(u32, u64)> = None;
+        for r in rows {
+            let len = r.run_length as usize;
+            if runs.by_length.len() <= len {
+                runs.by_length.resize(len + 1, 0);
+            }
+            runs.by_length[len] += 1;
+            let key = (r.node_id, r.alpha.to_bits());
+            if last != Some(key) {
+                runs.alphas_with_runs += 1;
+                last = Some(key);
+            }
+        }
+        runs
+    }
 }
 
 /// Per-node values kept for the figures (not part of the JSON, which would be as long as the

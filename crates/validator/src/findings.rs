@@ -201,6 +201,13 @@ impl Findings {
         }
     }
 
+    /// Records every finding of `issues`, in order.
+    pub fn extend(&mut self, issues: impl IntoIterator<Item = Issue>) {
+        for issue in issues {
+            self.push(issue);
+        }
+    }
+
     /// Findings of `kind` so far.
     pub fn count(&self, kind: IssueKind) -> u64 {
         self.by_kind.get(&kind).map_or(0, |s| s.count)

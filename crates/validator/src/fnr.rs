@@ -33,6 +33,7 @@ use graspmap_kinematics::{LmOptions, Model, Pose, Stop, forward_kinematics, leve
 use graspmap_table::{GraspRow, Quat, Sampling, Status};
 use rayon::prelude::*;
 
+use crate::checks::robot::RobotCheck;
 use crate::coverage::neighbours;
 use crate::options::Options;
 use crate::progress::Progress;
@@ -40,6 +41,7 @@ use crate::report::{
     FalseNegatives, FoundRow, OutOfReachSample, SeedKind, StatusSample, Tolerance,
 };
 use crate::rng::{Reservoir, SplitMix64, mix};
+use crate::scan::Scan;
 use crate::stats::{Proportion, Recall};
 
 /// The statuses of the rows sampled for the estimate.
@@ -183,7 +185,7 @@ fn attempt(
     Attempt { found: None }
 }
 
-fn run(
+fn search_all(
     model: &Model,
     sampling: &Sampling,
     seeds: &NodeSeeds,
@@ -217,7 +219,7 @@ fn run(
 /// Runs the estimate on the sampled `candidates` (and `out_of_reach` ones, if sampled) of a
 /// table with `reachable` reachable rows. See the [module documentation](self).
 #[allow(clippy::too_many_arguments)]
-pub(crate) fn estimate(
+fn estimate(
     model: &Model,
     sampling: &Sampling,
     seeds: &NodeSeeds,
@@ -245,8 +247,8 @@ pub(crate) fn estimate(
     oor_sample.sort_by_key(|c| (c.node_id, c.orient_id));
 
     progress.start("false negatives", (sample.len() + oor_sample.len()) as u64);
-    let found = run(model, sampling, seeds, &sample, &lm, options, progress);
-    let found_oor = run(model, sampling, seeds, &oor_sample, &lm, options, progress);
+    let found = search_all(model, sampling, seeds, &sample, &lm, options, progress);
+    let found_oor = search_all(model, sampling, seeds, &oor_sample, &lm, options, progress);
     progress.finish();
 
     let mut by_status: BTreeMap<String, StatusSample> = BTreeMap::new();
@@ -277,6 +279,79 @@ pub(crate) fn estimate(
         lm_iterations: lm.max_iters,
         found: found.into_iter().chain(found_oor).flatten().collect(),
         elapsed_s: started.elapsed().as_secs_f64(),
+    }
+}
+
+/// The estimate on the samples the row pass drew into `scan`, with each status's row count.
+pub(crate) fn run(
+    model: &Model,
+    sampling: &Sampling,
+    scan: &mut Scan,
+    tol: &Tolerance,
+    options: &Options,
+    progress: &dyn Progress,
+) -> FalseNegatives {
+    let candidates = scan
+        .fn_candidates
+        .take()
+        .expect("drawn when the estimate runs");
+    let oor = scan.oor_candidates.take();
+    let seeds = scan.seeds.take().expect("drawn when the estimate runs");
+    let mut estimate = estimate(
+        model,
+        sampling,
+        &seeds,
+        candidates,
+        oor,
+        scan.reachable,
+        tol,
+        options,
+        progress,
+    );
+    for status in STATUSES {
+        estimate
+            .by_status
+            .entry(status.as_str().to_owned())
+            .or_default()
+            .population = scan.by_status.get(status.as_str()).copied().unwrap_or(0);
+    }
+    estimate
+}
+
+/// Why the estimate does not run: `fn_runs` says whether its samples were drawn (a robot that
+/// fits and `fn_sample > 0`); if they were, the table failed its integrity checks.
+pub(crate) fn skip_reason(options: &Options, robot: &RobotCheck, fn_runs: bool) -> &'static str {
+    if fn_runs {
+        "the table failed integrity checks"
+    } else if options.fn_sample == 0 {
+        "turned off (fn_sample = 0)"
+    } else if robot.robot.is_none() {
+        "no robot directory (--robot)"
+    } else if robot.stale() {
+        "the table is stale"
+    } else {
+        "the robot does not fit the table"
+    }
+}
+
+impl FalseNegatives {
+    /// The report of an estimate that did not run, for `reason`.
+    pub(crate) fn skipped(reason: &str, options: &Options) -> FalseNegatives {
+        FalseNegatives {
+            ran: false,
+            skipped: Some(reason.to_owned()),
+            statuses: STATUSES.iter().map(|s| s.as_str()).collect(),
+            population: 0,
+            estimate: None,
+            recall: None,
+            by_status: BTreeMap::new(),
+            out_of_reach: None,
+            random_starts: options.fn_starts,
+            seeds_per_node: options.fn_seeds_per_node,
+            lm_iterations: options.lm.max_iters,
+            found: Vec::new(),
+            elapsed_s: 0.0,
+        }
     }
 }
 

@@ -1,6 +1,7 @@
 #![doc = include_str!("../README.md")]
 #![warn(missing_docs)]
 
+mod checks;
 pub mod coverage;
 mod error;
 pub mod findings;
@@ -10,13 +11,17 @@ pub mod plot;
 mod progress;
 pub mod report;
 pub mod rng;
+mod scan;
 pub mod stats;
 mod validate;
+mod verdict;
 
+pub use checks::fk::{MANIPULABILITY_RTOL, TOLERANCE_SLACK};
+pub use checks::rows::LIMIT_SLACK;
 pub use error::Error;
 pub use findings::{Issue, IssueKind, IssueSummary};
 pub use options::Options;
 pub use plot::write_figures;
 pub use progress::{NoProgress, Progress};
 pub use report::{CheckStatus, Report, Verdict};
-pub use validate::{LIMIT_SLACK, MANIPULABILITY_RTOL, TOLERANCE_SLACK, validate};
+pub use validate::validate;
