@@ -65,4 +65,14 @@ impl Error {
     pub fn is_unreadable_table(&self) -> bool {
         matches!(self, Error::Open { .. })
     }
+
+    /// Whether this error is about the run's input — the table (unreadable), the robot
+    /// directory (does not load) or a setting — rather than a failure while running (a figure
+    /// that cannot be written). `table-validate` exits 2 for bad input and 3 otherwise.
+    pub fn is_bad_input(&self) -> bool {
+        matches!(
+            self,
+            Error::Open { .. } | Error::Robot { .. } | Error::Options { .. }
+        )
+    }
 }

@@ -1,8 +1,17 @@
 //! `table-validate`: checks a grasp table's integrity and coverage (`docs/validation.md`).
 //!
-//! Exit codes: 0 every check passed; 1 the table is valid but below `--min-coverage` or above
-//! `--max-false-negative`; 2 the table is invalid, stale or unreadable; 3 the run itself failed
-//! (bad arguments, a robot directory that does not load, figures that cannot be written).
+//! Exit codes, shared by the workspace's binaries:
+//!
+//! * 0 — success: every check passed, every threshold given is met;
+//! * 1 — a valid run whose answer is negative: the table is valid and fresh but below
+//!   `--min-coverage` or `--min-recall`, or above `--max-false-negative`;
+//! * 2 — bad input: the arguments (clap's usage errors, settings out of range), the robot
+//!   directory (does not load), or the table (unreadable, invalid or stale);
+//! * 3 — a failure while running: the worker threads do not start, the report or the figures
+//!   cannot be written (I/O, a full disk).
+//!
+//! A closed stdout (`| head`) ends the run quietly with the code it had; other errors are
+//! printed as `table-validate: error: ...` with their causes, naming the file and field.
 
 use std::io::{IsTerminal, Write};
 use std::path::PathBuf;
@@ -14,15 +23,27 @@ use clap::Parser;
 use graspmap_validator::{Error, NoProgress, Options, Progress, Report, validate, write_figures};
 use indicatif::{ProgressBar, ProgressStyle};
 
-/// Exit code of a run that could not be carried out.
+/// Exit code for bad input: arguments, robot directory, an unreadable, invalid or stale table.
+const EXIT_BAD_INPUT: u8 = 2;
+/// Exit code of a run that failed while running (I/O).
 const EXIT_FAILURE: u8 = 3;
+
+/// The exit codes, for `--help`.
+const EXIT_CODES: &str = "\
+Exit codes:
+  0  every check passed and every threshold given is met
+  1  the table is valid and fresh but a threshold is not met (--min-coverage, --min-recall,
+     --max-false-negative)
+  2  bad input: arguments, a robot directory that does not load, or a table that is
+     unreadable, invalid or stale
+  3  a failure while running: the worker threads, the report or the figures cannot be
+     started or written (I/O, a full disk)";
 
 /// Checks a grasp table: integrity (format, manifest, every stored solution re-checked by forward
 /// kinematics) and coverage (reachable share, shells, height slices, holes, β ranges, and an
-/// estimate of the false negatives). Exit codes: 0 pass, 1 below a threshold, 2 invalid, stale or
-/// unreadable, 3 the run failed.
+/// estimate of the false negatives).
 #[derive(Debug, Parser)]
-#[command(name = "table-validate", version, about)]
+#[command(name = "table-validate", version, about, after_help = EXIT_CODES)]
 struct Args {
     /// The table directory (`tables/<robot>/<table-id>`).
     table: PathBuf,
@@ -118,12 +139,21 @@ enum Outcome {
     Unreadable(Error),
 }
 
-fn run(args: &Args) -> anyhow::Result<Outcome> {
+/// Why a run ended without a report.
+enum Failure {
+    /// Bad arguments or a robot directory that does not load (exit code 2).
+    BadInput(anyhow::Error),
+    /// A failure while running (exit code 3).
+    Run(anyhow::Error),
+}
+
+fn run(args: &Args) -> Result<Outcome, Failure> {
     if args.threads > 0 {
         rayon::ThreadPoolBuilder::new()
             .num_threads(args.threads)
             .build_global()
-            .context("cannot start the worker threads")?;
+            .context("cannot start the worker threads")
+            .map_err(Failure::Run)?;
     }
     let options = Options {
         robot: args.robot.clone(),
@@ -150,12 +180,20 @@ fn run(args: &Args) -> anyhow::Result<Outcome> {
         Ok(r) => r,
         Err(e) if e.is_unreadable_table() => return Ok(Outcome::Unreadable(e)),
         Err(e) => {
-            return Err(e).with_context(|| format!("cannot validate {}", args.table.display()));
+            let bad_input = e.is_bad_input();
+            let e =
+                anyhow::Error::new(e).context(format!("cannot validate {}", args.table.display()));
+            return Err(if bad_input {
+                Failure::BadInput(e)
+            } else {
+                Failure::Run(e)
+            });
         }
     };
     if let Some(dir) = &args.plot {
         write_figures(&report.coverage, dir, args.plot_height)
-            .with_context(|| format!("cannot write the figures into {}", dir.display()))?;
+            .with_context(|| format!("cannot write the figures into {}", dir.display()))
+            .map_err(Failure::Run)?;
     }
     Ok(Outcome::Report(Box::new(report)))
 }
@@ -169,13 +207,18 @@ fn print(text: &str) -> std::io::Result<()> {
     }
 }
 
+/// Prints an error and its causes on stderr.
+fn print_error(e: &anyhow::Error) {
+    eprintln!("table-validate: error: {e:#}");
+}
+
 fn main() -> ExitCode {
     let args = match Args::try_parse() {
         Ok(a) => a,
         Err(e) => {
-            let code = if e.use_stderr() { EXIT_FAILURE } else { 0 };
+            // Usage errors exit 2, --help and --version 0; a closed pipe is not an error.
             let _ = e.print();
-            return ExitCode::from(code);
+            return ExitCode::from(if e.use_stderr() { EXIT_BAD_INPUT } else { 0 });
         }
     };
     let printed = match run(&args) {
@@ -189,11 +232,11 @@ fn main() -> ExitCode {
         }
         Ok(Outcome::Unreadable(e)) => {
             let message = format!("{:#}", anyhow::Error::new(e));
-            eprintln!("error: the table is unreadable: {message}");
+            eprintln!("table-validate: error: the table is unreadable: {message}");
             let result = if args.json {
                 let json = serde_json::json!({
                     "verdict": "unreadable",
-                    "exit_code": 2,
+                    "exit_code": EXIT_BAD_INPUT,
                     "table": { "dir": args.table.display().to_string() },
                     "error": message,
                 });
@@ -201,17 +244,21 @@ fn main() -> ExitCode {
             } else {
                 Ok(())
             };
-            result.map(|()| 2)
+            result.map(|()| EXIT_BAD_INPUT)
         }
-        Err(e) => {
-            eprintln!("error: {e:#}");
+        Err(Failure::BadInput(e)) => {
+            print_error(&e);
+            return ExitCode::from(EXIT_BAD_INPUT);
+        }
+        Err(Failure::Run(e)) => {
+            print_error(&e);
             return ExitCode::from(EXIT_FAILURE);
         }
     };
     match printed {
         Ok(code) => ExitCode::from(code),
         Err(e) => {
-            eprintln!("error: cannot write the report: {e}");
+            print_error(&anyhow::Error::new(e).context("cannot write the report to stdout"));
             ExitCode::from(EXIT_FAILURE)
         }
     }

@@ -188,20 +188,131 @@ fn figures_are_valid_png_files() {
 }
 
 #[test]
-fn usage_errors_exit_3_and_help_exits_0() {
+fn bad_arguments_and_a_robot_that_does_not_load_exit_2() {
+    // Clap's usage errors.
     let out = validate_cli(&["--no-such-flag"]);
-    assert_eq!(out.status.code(), Some(3));
+    assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
+    let out = validate_cli(&["a-table", "--fn-sample", "many"]);
+    assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
+    // A setting out of range, named.
+    let (_tmp, dir) = fresh(1);
+    let robot = robot_dir();
+    let out = validate_cli(&[
+        dir.to_str().unwrap(),
+        "--robot",
+        robot.to_str().unwrap(),
+        "--min-coverage",
+        "1.5",
+    ]);
+    assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
+    let err = stderr(&out);
+    assert!(
+        err.starts_with("table-validate: error: ") && err.contains("min_coverage"),
+        "{err}"
+    );
+    // A robot directory that does not load, naming the file.
+    let out = validate_cli(&[dir.to_str().unwrap(), "--robot", "/nonexistent/robot"]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = stderr(&out);
+    assert!(
+        err.starts_with("table-validate: error: ") && err.contains("/nonexistent/robot/robot.toml"),
+        "{err}"
+    );
+    assert!(out.stdout.is_empty());
+}
+
+#[test]
+fn help_lists_the_exit_codes_and_exits_0() {
     let out = validate_cli(&["--help"]);
     assert_eq!(out.status.code(), Some(0));
-    assert!(String::from_utf8_lossy(&out.stdout).contains("--max-false-negative"));
-    // A robot directory that does not load is a failed run, not a bad table.
-    let (_tmp, dir) = fresh(1);
-    let out = validate_cli(&[dir.to_str().unwrap(), "--robot", "/nonexistent/robot"]);
-    assert_eq!(out.status.code(), Some(3));
+    let help = String::from_utf8_lossy(&out.stdout);
+    assert!(help.contains("--max-false-negative"), "{help}");
+    for code in [
+        "0  every check passed",
+        "1  the table is valid",
+        "2  bad input",
+        "3  a failure while running",
+    ] {
+        assert!(help.contains(code), "missing {code:?} in\n{help}");
+    }
+    let out = validate_cli(&["--version"]);
+    assert_eq!(out.status.code(), Some(0));
+}
+
+#[test]
+fn figures_that_cannot_be_written_exit_3() {
+    let (tmp, dir) = fresh(1);
+    // The figure directory would have to be made inside a regular file.
+    let file = tmp.path().join("not-a-directory");
+    std::fs::write(&file, "x").unwrap();
+    let plots = file.join("plots");
+    let robot = robot_dir();
+    let out = validate_cli(&[
+        dir.to_str().unwrap(),
+        "--robot",
+        robot.to_str().unwrap(),
+        "--fn-sample",
+        "0",
+        "--plot",
+        plots.to_str().unwrap(),
+    ]);
+    assert_eq!(out.status.code(), Some(3), "{}", stderr(&out));
+    let err = stderr(&out);
     assert!(
-        stderr(&out).contains("/nonexistent/robot"),
-        "{}",
-        stderr(&out)
+        err.starts_with("table-validate: error: cannot write the figures into")
+            && err.contains("not-a-directory"),
+        "{err}"
+    );
+}
+
+#[test]
+fn a_closed_pipe_ends_quietly_with_the_runs_code() {
+    let (_tmp, dir) = fresh(1);
+    let robot = robot_dir();
+    let run = |extra: &[&str]| {
+        let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_table-validate"))
+            .arg(&dir)
+            .arg("--robot")
+            .arg(&robot)
+            .args(["--fn-sample", "0"])
+            .args(extra)
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        // The reader goes away before the report is written.
+        drop(child.stdout.take());
+        child.wait_with_output().unwrap()
+    };
+    let out = run(&[]);
+    assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
+    assert!(out.stderr.is_empty(), "{}", stderr(&out));
+    // A threshold not met keeps its code 1.
+    let out = run(&["--json", "--min-coverage", "0.99"]);
+    assert_eq!(out.status.code(), Some(1), "{}", stderr(&out));
+    assert!(out.stderr.is_empty(), "{}", stderr(&out));
+}
+
+#[test]
+fn a_full_disk_is_reported_and_exits_3() {
+    let Ok(full) = std::fs::OpenOptions::new().write(true).open("/dev/full") else {
+        return; // no /dev/full on this system
+    };
+    let (_tmp, dir) = fresh(1);
+    let robot = robot_dir();
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_table-validate"))
+        .arg(&dir)
+        .arg("--robot")
+        .arg(&robot)
+        .args(["--fn-sample", "0"])
+        .stdout(full)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(3), "{}", stderr(&out));
+    let err = stderr(&out);
+    assert!(
+        err.starts_with("table-validate: error: cannot write the report to stdout"),
+        "{err}"
     );
 }
 
