@@ -2,6 +2,7 @@
 #![warn(missing_docs)]
 
 mod algorithm;
+pub mod analytic;
 pub mod collision;
 mod data;
 pub mod ik;
@@ -17,6 +18,7 @@ pub use algorithm::{
     Frame, JacobianView, forward_kinematics, jacobian, jacobian_in, link_placement, manipulability,
     manipulability_gradient, tip_placement,
 };
+pub use analytic::{AnalyticIk, Family, NotAnalytic};
 pub use collision::{
     BoxObstacle, Contact, Geometry, Shape, check_collisions, check_floor, check_floor_at_tcp,
     check_obstacles, check_self, check_self_at_tcp,

@@ -2,6 +2,7 @@
 
 #[allow(unsafe_code)] // a counting global allocator
 mod alloc;
+mod analytic;
 mod common;
 mod fk;
 mod jacobian;
