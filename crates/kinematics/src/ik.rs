@@ -142,8 +142,9 @@ fn gram_without(model: &Model, data: &Data, held: u32) -> nalgebra::Matrix6<f64>
     }
 }
 
+/// The pose error `[target.pos − at.pos; log(target.rot · at.rotᵀ)]` (m, rad), base frame.
 #[inline]
-fn error(target: &Pose, at: &Pose) -> Vector6<f64> {
+pub(crate) fn error(target: &Pose, at: &Pose) -> Vector6<f64> {
     let ep = target.pos - at.pos;
     let er = log_so3(&(target.rot * at.rot.transpose()));
     Vector6::new(ep.x, ep.y, ep.z, er.x, er.y, er.z)

@@ -5,6 +5,7 @@ mod alloc;
 mod analytic;
 mod common;
 mod fk;
+mod global;
 mod jacobian;
 mod loading;
 mod reach;
