@@ -56,6 +56,10 @@ pub enum IssueKind {
     BetaRanges,
     /// The robot's joints or limits differ from the table's although the digests match.
     RobotMismatch,
+    /// A row that a bound rejected without solving (`out_of_reach`, or `floor_collision` /
+    /// `self_collision` with `steps = 0`, spec §7.4) is reachable: the generator's bound is
+    /// wrong. Found by the false-negative estimate's separate samples.
+    Bound,
     /// The URDF or `robot.toml` digest differs from the robot directory's: the table was built
     /// for other inputs. Verdict `stale`.
     Stale,
@@ -86,6 +90,7 @@ impl IssueKind {
             IssueKind::Nodes => "nodes",
             IssueKind::BetaRanges => "beta_ranges",
             IssueKind::RobotMismatch => "robot_mismatch",
+            IssueKind::Bound => "bound",
             IssueKind::Stale => "stale",
         }
     }

@@ -1,51 +1,124 @@
-//! The false-negative estimate: how many poses a table marks unreachable are in fact reachable.
+//! The false-negative estimate: how many of the poses a table marks unreachable are reachable,
+//! and so the table's recall.
 //!
-//! A seeded random sample of the rows marked unreachable with status `joint_limit`, `singular`
-//! or `not_converged` ([`STATUSES`]) is drawn during the row pass. Rows that failed on floor or
-//! self-collision are left out (another IK reaching them would not contradict the table: the
-//! straight-line path from home collided) and so are `out_of_reach` rows, which the reach bound
-//! rejected without a solve; those can be sampled separately as a check of the bound.
+//! **Population.** Every unreached row that no bound rejected: the statuses of [`STATUSES`],
+//! where `floor_collision` and `self_collision` count only with `steps > 0` (the solver ran and
+//! its path collided; another configuration may reach the pose cleanly). Rows a bound rejected
+//! without solving — `out_of_reach` (the reach bounds) and `floor_collision` / `self_collision`
+//! with `steps = 0` (the checks at the TCP) — are claimed unreachable for every configuration
+//! (spec §7.4); they are sampled apart ([`Bound`]) as a check of those bounds, and any of them
+//! found reachable is a [`IssueKind::Bound`] finding.
 //!
-//! For each sampled row, Levenberg–Marquardt ([`levenberg_marquardt`]) — an IK that follows no
-//! path, unlike the sweep's straight-line RMRC — is started from, in order:
+//! **Sample.** The row pass keeps a seeded uniform reservoir per status; after it,
+//! [`allocate`] splits `fn_sample` over the statuses by their row counts and each reservoir is
+//! cut down to its share, uniformly.
 //!
-//! 1. stored solutions of other orientations of the same node (up to `fn_seeds_per_node`, a
-//!    seeded uniform choice among the node's reachable rows);
-//! 2. stored solutions of the grid neighbours (same choice per node);
-//! 3. `fn_starts` configurations drawn uniformly within the joint limits (±π for an unlimited
-//!    joint).
+//! **Estimator** ([`Estimator`]), independent of the table's generator: no stored solution,
+//! home configuration or path is used.
 //!
-//! The first start that reaches the target within the table's tolerance, within the limits and
-//! free of floor and self-collision at the solution makes the row a *false negative*. The share
-//! found, with its Wilson interval, estimates the share of all rows of those statuses that are
-//! reachable, and converts to the table's recall ([`crate::stats`]). Each row's random starts come
-//! from its own stream `(seed, node_id, orient_id)`, so the result does not depend on the thread
-//! count.
+//! * `analytic`: where the arm's geometry admits one ([`AnalyticIk`]), the closed-form
+//!   inverse kinematics gives every branch; a row is reachable when one of them, in a `2π` copy
+//!   within the limits, is free of floor and self-collision. Exact but for poses within the
+//!   tolerance of the workspace boundary and outside it.
+//! * `global_search`: otherwise (the Panda, any arm not detected), [`global_search`] from the
+//!   configurations of a bank of FK samples nearest the target pose and from uniform random
+//!   ones, each refined by damped Newton with null-space moves. It can miss a reachable pose
+//!   whose valid configurations no seed's basin reaches.
 //!
-//! What "reachable" means here: some collision-free configuration within the limits puts the TCP
-//! on the target. The table's own criterion is stricter (a straight-line RMRC path from home), so
-//! the estimate bounds what a better solver could add, not a defect of the paper's method.
+//! Either way a solution counts only when it passes the checks of a stored row: FK within the
+//! table's tolerance, within the manifest's limits, free of floor and self-collision
+//! (the checks of `checks/fk.rs` and `checks/rows.rs`). Each row's random choices come from its own stream
+//! `(seed, node_id, orient_id)`, so the result does not depend on the thread count.
+//!
+//! **Estimate.** Per status the share found with its Wilson interval; over the population the
+//! strata weighted by their row counts with the stratified Wilson interval
+//! ([`StratifiedShare`]); and the recall `R / (R + p̂ · N)` ([`Recall`]).
+//!
+//! What "reachable" means: some collision-free configuration within the limits puts the TCP on
+//! the target. The table's own criterion may be stricter (the paper's straight-line RMRC path
+//! from home), so the estimate bounds what a better solver could add.
 
 use std::collections::BTreeMap;
 use std::time::Instant;
 
-use graspmap_kinematics::{LmOptions, Model, Pose, Stop, forward_kinematics, levenberg_marquardt};
-use graspmap_table::{GraspRow, Quat, Sampling, Status};
+use graspmap_kinematics::analytic::{AnalyticIk, Branches, Family};
+use graspmap_kinematics::global::{GlobalOptions, PoseBank, SeedOrigin, global_search};
+use graspmap_kinematics::{
+    Contact, Data, Model, Pose, check_floor, check_self, forward_kinematics,
+};
+use graspmap_table::{GraspRow, Quat, Status};
 use rayon::prelude::*;
 
+use crate::checks::Line;
+use crate::checks::fk::check_solution;
 use crate::checks::robot::RobotCheck;
-use crate::coverage::neighbours;
-use crate::options::Options;
+use crate::checks::rows::check_limits;
+use crate::error::Error;
+use crate::findings::{Issue, IssueKind};
+use crate::options::{EstimatorChoice, Options};
 use crate::progress::Progress;
 use crate::report::{
-    FalseNegatives, FoundRow, OutOfReachSample, SeedKind, StatusSample, Tolerance,
+    BoundSample, EstimatorInfo, FalseNegatives, FoundRow, SeedKind, StatusSample, Tolerance,
 };
 use crate::rng::{Reservoir, SplitMix64, mix};
-use crate::scan::Scan;
-use crate::stats::{Proportion, Recall};
+use crate::stats::{Proportion, Recall, StratifiedShare, Stratum, allocate};
 
-/// The statuses of the rows sampled for the estimate.
-pub const STATUSES: [Status; 3] = [Status::JointLimit, Status::Singular, Status::NotConverged];
+/// The statuses of the population, one stratum each (`floor_collision` and `self_collision`
+/// with `steps > 0` only).
+pub const STATUSES: [Status; 5] = [
+    Status::JointLimit,
+    Status::Singular,
+    Status::NotConverged,
+    Status::FloorCollision,
+    Status::SelfCollision,
+];
+
+/// A bound that rejects rows without solving, checked by a separate sample.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Bound {
+    /// The reach bounds: status `out_of_reach`.
+    Reach,
+    /// The floor and self-collision checks at the TCP: status `floor_collision` or
+    /// `self_collision` with `steps = 0`.
+    TcpChecks,
+}
+
+impl Bound {
+    /// The name in reports: `reach`, `tcp_checks`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Bound::Reach => "reach",
+            Bound::TcpChecks => "tcp_checks",
+        }
+    }
+
+    /// The bound that rejected `row` without solving, if one did.
+    pub fn of(row: &GraspRow) -> Option<Bound> {
+        match row.status {
+            Status::OutOfReach => Some(Bound::Reach),
+            Status::FloorCollision | Status::SelfCollision if row.steps == 0 => {
+                Some(Bound::TcpChecks)
+            }
+            _ => None,
+        }
+    }
+
+    fn describe(self, status: &str) -> String {
+        match self {
+            Bound::Reach => "status out_of_reach (the reach bounds)".to_owned(),
+            Bound::TcpChecks => format!("status {status} with steps = 0 (the checks at the TCP)"),
+        }
+    }
+}
+
+/// The stratum of an unreached row in the population, or `None` (reached, or rejected by a
+/// bound).
+pub fn stratum_of(row: &GraspRow) -> Option<usize> {
+    if Bound::of(row).is_some() {
+        return None;
+    }
+    STATUSES.iter().position(|&s| s == row.status)
+}
 
 /// A row marked unreachable, kept for the estimate.
 #[derive(Clone, Debug, PartialEq)]
@@ -73,249 +146,424 @@ impl Candidate {
             rotation: row.rotation,
         }
     }
+
+    fn target(&self) -> Pose {
+        let r = self.rotation;
+        Pose::from_quaternion([r.x, r.y, r.z, r.w], self.position)
+    }
 }
 
-/// Up to `per_node` stored solutions per node, a seeded uniform choice among the node's reachable
-/// rows.
+/// Streams of the seeded random choices, one per sample.
+const STREAM_STRATA: u64 = 2;
+const STREAM_REACH: u64 = 3;
+const STREAM_TCP: u64 = 4;
+const STREAM_CUT: u64 = 5;
+const STREAM_BANK: u64 = 6;
+
+/// The samples the row pass draws: a reservoir per stratum, large enough for any allocation,
+/// and one per bound.
 #[derive(Clone, Debug)]
-pub struct NodeSeeds {
-    per_node: usize,
-    seed: u64,
-    nodes: Vec<Option<Reservoir<Vec<f64>>>>,
+pub(crate) struct Samples {
+    strata: Vec<Reservoir<Candidate>>,
+    reach: Reservoir<Candidate>,
+    tcp: Reservoir<Candidate>,
 }
 
-impl NodeSeeds {
-    /// Room for `node_count` nodes.
-    pub fn new(node_count: usize, per_node: usize, seed: u64) -> NodeSeeds {
-        NodeSeeds {
-            per_node,
-            seed,
-            nodes: vec![None; node_count],
+impl Samples {
+    /// Empty samples for `options`.
+    pub fn new(options: &Options) -> Samples {
+        let seed = |stream| SplitMix64::stream(options.seed, stream).next_u64();
+        Samples {
+            strata: (0..STATUSES.len())
+                .map(|h| Reservoir::new(options.fn_sample, mix(seed(STREAM_STRATA) ^ h as u64)))
+                .collect(),
+            reach: Reservoir::new(options.fn_sample_out_of_reach, seed(STREAM_REACH)),
+            tcp: Reservoir::new(options.fn_sample_rejected, seed(STREAM_TCP)),
         }
     }
 
-    /// Offers the stored solution `q` of a reachable row of `node_id`.
-    pub fn offer(&mut self, node_id: u32, q: &[f64]) {
-        if self.per_node == 0 {
-            return;
-        }
-        let (per_node, seed) = (self.per_node, self.seed);
-        if let Some(slot) = self.nodes.get_mut(node_id as usize) {
-            slot.get_or_insert_with(|| {
-                Reservoir::new(per_node, mix(seed ^ mix(u64::from(node_id) + 1)))
-            })
-            .offer_with(|| q.to_vec());
-        }
-    }
-
-    /// The solutions kept for `node_id`.
-    pub fn of(&self, node_id: u32) -> Vec<Vec<f64>> {
-        self.nodes
-            .get(node_id as usize)
-            .and_then(|s| s.clone())
-            .map(Reservoir::into_items)
-            .unwrap_or_default()
+    /// Offers an unreached row that passed the row checks.
+    pub fn offer(&mut self, row: &GraspRow) {
+        let pool = match (Bound::of(row), stratum_of(row)) {
+            (Some(Bound::Reach), _) => &mut self.reach,
+            (Some(Bound::TcpChecks), _) => &mut self.tcp,
+            (None, Some(h)) => &mut self.strata[h],
+            (None, None) => return,
+        };
+        pool.offer_with(|| Candidate::of(row));
     }
 }
 
-/// The outcome of the multi-start IK on one candidate.
-struct Attempt {
-    found: Option<FoundRow>,
+/// A method that decides whether a pose is reachable, independent of the table's generator.
+/// See the [module documentation](self).
+#[derive(Debug)]
+pub enum Estimator {
+    /// The closed form of the arm (boxed: it is ten times the size of the other variant).
+    Analytic(Box<AnalyticIk>),
+    /// The global search with its bank.
+    Global {
+        /// The bank of FK samples.
+        bank: PoseBank,
+        /// Seeds and solver.
+        options: GlobalOptions,
+    },
 }
 
-fn attempt(
+impl Estimator {
+    /// The estimator `choice` for `model`, with the table's tolerances `tol`.
+    ///
+    /// # Errors
+    ///
+    /// [`Error::Options`] for [`EstimatorChoice::Analytic`] on an arm without a closed form.
+    pub fn new(
+        model: &Model,
+        choice: EstimatorChoice,
+        tol: &Tolerance,
+        options: &Options,
+    ) -> Result<Estimator, Error> {
+        let analytic = match choice {
+            EstimatorChoice::Global => None,
+            _ => match AnalyticIk::new(model) {
+                Ok(ik) => Some(ik),
+                Err(e) if choice == EstimatorChoice::Analytic => {
+                    return Err(Error::Options {
+                        setting: "fn_estimator",
+                        reason: format!("the arm has no closed-form inverse kinematics: {e}"),
+                    });
+                }
+                Err(_) => None,
+            },
+        };
+        Ok(match analytic {
+            Some(ik) => Estimator::Analytic(Box::new(ik)),
+            None => {
+                let mut newton = options.newton.clone();
+                newton.tol_pos = tol.pos;
+                newton.tol_rot = tol.rot;
+                newton.check_collisions = true;
+                let seed = SplitMix64::stream(options.seed, STREAM_BANK).next_u64();
+                Estimator::Global {
+                    bank: PoseBank::new(model, options.fn_bank, seed),
+                    options: GlobalOptions {
+                        bank_seeds: options.fn_bank_seeds,
+                        random_starts: options.fn_starts,
+                        newton,
+                        ..GlobalOptions::default()
+                    },
+                }
+            }
+        })
+    }
+
+    /// What the report says about it (`rejected`: solutions that failed the checks).
+    fn info(&self, rejected: u64) -> EstimatorInfo {
+        match self {
+            Estimator::Analytic(ik) => EstimatorInfo {
+                name: "analytic",
+                family: Some(ik.family().as_str()),
+                detail: format!(
+                    "closed-form inverse kinematics ({}), every branch and 2π copy within the limits",
+                    match ik.family() {
+                        Family::ParallelTriple => "joints 2-4 parallel, axes 5 and 6 meeting",
+                        Family::SphericalWrist => "spherical wrist, axes 2 and 3 parallel",
+                        _ => "closed form",
+                    }
+                ),
+                bank_size: None,
+                bank_seeds: None,
+                newton_iterations: None,
+                null_samples: None,
+                rejected_solutions: rejected,
+            },
+            Estimator::Global { bank, options } => EstimatorInfo {
+                name: "global_search",
+                family: None,
+                detail: format!(
+                    "global search: {} seeds from a bank of {} FK samples nearest the target and {} uniform ones, damped Newton ({} iterations, {} null-space steps)",
+                    options.bank_seeds,
+                    bank.len(),
+                    options.random_starts,
+                    options.newton.max_iters,
+                    options.newton.null_samples
+                ),
+                bank_size: Some(bank.len()),
+                bank_seeds: Some(options.bank_seeds),
+                newton_iterations: Some(options.newton.max_iters),
+                null_samples: Some(options.newton.null_samples),
+                rejected_solutions: rejected,
+            },
+        }
+    }
+
+    fn random_starts(&self) -> usize {
+        match self {
+            Estimator::Analytic(_) => 0,
+            Estimator::Global { options, .. } => options.random_starts,
+        }
+    }
+
+    /// Candidate solutions of `target`, first valid one by the estimator's own checks, with how
+    /// it was found and its Newton iterations.
+    fn search(
+        &self,
+        model: &Model,
+        scratch: &mut Scratch,
+        target: &Pose,
+        rng: &mut SplitMix64,
+    ) -> Option<(Vec<f64>, SeedKind, u32)> {
+        match self {
+            Estimator::Analytic(ik) => {
+                ik.branches_into(target, &mut scratch.branches);
+                for b in scratch.branches.iter() {
+                    let Some(q) = ik.within_limits(b) else {
+                        continue;
+                    };
+                    forward_kinematics(model, &mut scratch.data, &q);
+                    if check_floor(model, &scratch.data) == Contact::Free
+                        && check_self(model, &scratch.data) == Contact::Free
+                    {
+                        return Some((q.to_vec(), SeedKind::Analytic, 0));
+                    }
+                }
+                None
+            }
+            Estimator::Global { bank, options } => {
+                let (found, _) = global_search(
+                    model,
+                    &mut scratch.data,
+                    bank,
+                    target,
+                    options,
+                    rng,
+                    &mut scratch.nearest,
+                );
+                found.map(|f| {
+                    let seed = match f.seed {
+                        SeedOrigin::Bank => SeedKind::Bank,
+                        SeedOrigin::Random => SeedKind::Random,
+                    };
+                    (f.q.to_vec(), seed, f.iterations)
+                })
+            }
+        }
+    }
+}
+
+/// Per-thread workspace of the search.
+struct Scratch {
+    data: Data,
+    branches: Branches,
+    nearest: Vec<usize>,
+}
+
+/// What the search made of one candidate.
+enum Verdict {
+    Found(FoundRow),
+    NotFound,
+    /// The estimator returned a solution that fails the checks of a stored row.
+    Rejected,
+}
+
+/// Searches `c` and checks the solution as a stored row's `q` would be checked.
+fn decide(
     model: &Model,
-    data: &mut graspmap_kinematics::Data,
-    sampling: &Sampling,
-    seeds: &NodeSeeds,
+    estimator: &Estimator,
+    scratch: &mut Scratch,
     c: &Candidate,
-    lm: &LmOptions,
-    starts: usize,
+    tol: &Tolerance,
+    limits: Option<&[(f64, f64)]>,
     seed: u64,
-) -> Attempt {
-    let r = c.rotation;
-    let target = Pose::from_quaternion([r.x, r.y, r.z, r.w], c.position);
-    let mut starts_list: Vec<(SeedKind, Vec<f64>)> = seeds
-        .of(c.node_id)
-        .into_iter()
-        .map(|q| (SeedKind::SameNode, q))
-        .collect();
-    let (nb, _) = neighbours(&sampling.grid, c.node_id);
-    for id in nb {
-        starts_list.extend(seeds.of(id).into_iter().map(|q| (SeedKind::Neighbour, q)));
-    }
+) -> Verdict {
+    let target = c.target();
     let mut rng = SplitMix64::stream(seed, (u64::from(c.node_id) << 32) | u64::from(c.orient_id));
-    for _ in 0..starts {
-        let q = model
-            .joints()
-            .iter()
-            .map(|j| {
-                let (lo, hi) = if j.lower.is_finite() && j.upper.is_finite() {
-                    (j.lower, j.upper)
-                } else {
-                    (-std::f64::consts::PI, std::f64::consts::PI)
-                };
-                rng.uniform(lo, hi)
-            })
-            .collect();
-        starts_list.push((SeedKind::Random, q));
+    let Some((q, kind, iterations)) = estimator.search(model, scratch, &target, &mut rng) else {
+        return Verdict::NotFound;
+    };
+    let within = limits.is_none_or(|l| check_limits(&q, l).is_none());
+    let (broken, dp, dr) = check_solution(model, &mut scratch.data, &q, &target, tol);
+    if !within || broken.is_some() {
+        return Verdict::Rejected;
     }
-    for (kind, q0) in starts_list {
-        let out = levenberg_marquardt(model, data, &q0, &target, lm);
-        if out.stop != Stop::Reached || !model.within_limits(&out.q, 0.0) {
-            continue;
-        }
-        // Verify independently of the solver's own bookkeeping.
-        let (dp, dr) = forward_kinematics(model, data, &out.q).distance(&target);
-        if dp <= lm.tol_pos && dr <= lm.tol_rot {
-            return Attempt {
-                found: Some(FoundRow {
-                    node_id: c.node_id,
-                    orient_id: c.orient_id,
-                    status: c.status.as_str().to_owned(),
-                    seed: kind,
-                    iterations: out.steps,
-                    pos_err: dp,
-                    rot_err: dr,
-                    q: out.q.to_vec(),
-                }),
-            };
-        }
-    }
-    Attempt { found: None }
+    Verdict::Found(FoundRow {
+        node_id: c.node_id,
+        orient_id: c.orient_id,
+        status: c.status.as_str().to_owned(),
+        seed: kind,
+        iterations,
+        pos_err: dp,
+        rot_err: dr,
+        q,
+    })
 }
 
-fn search_all(
+/// The limits the solutions are checked against (those of the stored rows' `q` check), and the
+/// tolerances.
+pub(crate) struct Checks<'a> {
+    /// The tolerances of the FK check.
+    pub tol: &'a Tolerance,
+    /// The joint limits of the `q` check.
+    pub limits: Option<&'a [(f64, f64)]>,
+}
+
+/// Runs the estimate on the `samples` of a table with `reachable` reachable rows; returns the
+/// report's section and the `bound` findings.
+///
+/// # Errors
+///
+/// [`Error::Options`] when the estimator chosen does not apply to the arm.
+pub(crate) fn run(
     model: &Model,
-    sampling: &Sampling,
-    seeds: &NodeSeeds,
-    candidates: &[Candidate],
-    lm: &LmOptions,
+    samples: Samples,
+    reachable: u64,
+    checks: &Checks<'_>,
     options: &Options,
     progress: &dyn Progress,
-) -> Vec<Option<FoundRow>> {
-    candidates
+) -> Result<(FalseNegatives, Vec<Issue>), Error> {
+    let started = Instant::now();
+    let estimator = Estimator::new(model, options.fn_estimator, checks.tol, options)?;
+    let population: Vec<u64> = samples.strata.iter().map(Reservoir::seen).collect();
+    let sizes = allocate(options.fn_sample as u64, &population);
+    let mut cut = SplitMix64::stream(options.seed, STREAM_CUT);
+    let mut strata: Vec<Vec<Candidate>> = samples
+        .strata
+        .into_iter()
+        .zip(&sizes)
+        .map(|(r, &n)| subsample(r.into_items(), n as usize, &mut cut))
+        .collect();
+    let (reach_rows, tcp_rows) = (samples.reach.seen(), samples.tcp.seen());
+    let mut reach = samples.reach.into_items();
+    let mut tcp = samples.tcp.into_items();
+    for list in strata.iter_mut().chain([&mut reach, &mut tcp]) {
+        list.sort_by_key(|c| (c.node_id, c.orient_id));
+    }
+    let all: Vec<&Candidate> = strata.iter().flatten().chain(&reach).chain(&tcp).collect();
+    progress.start("false negatives", all.len() as u64);
+    let verdicts: Vec<Verdict> = all
         .par_iter()
         .map_init(
-            || model.new_data(),
-            |data, c| {
-                let a = attempt(
+            || Scratch {
+                data: model.new_data(),
+                branches: Branches::default(),
+                nearest: Vec::new(),
+            },
+            |scratch, c| {
+                let v = decide(
                     model,
-                    data,
-                    sampling,
-                    seeds,
+                    &estimator,
+                    scratch,
                     c,
-                    lm,
-                    options.fn_starts,
+                    checks.tol,
+                    checks.limits,
                     options.seed,
                 );
                 progress.advance(1);
-                a.found
+                v
             },
         )
-        .collect()
-}
-
-/// Runs the estimate on the sampled `candidates` (and `out_of_reach` ones, if sampled) of a
-/// table with `reachable` reachable rows. See the [module documentation](self).
-#[allow(clippy::too_many_arguments)]
-fn estimate(
-    model: &Model,
-    sampling: &Sampling,
-    seeds: &NodeSeeds,
-    candidates: Reservoir<Candidate>,
-    out_of_reach: Option<Reservoir<Candidate>>,
-    reachable: u64,
-    tol: &Tolerance,
-    options: &Options,
-    progress: &dyn Progress,
-) -> FalseNegatives {
-    let started = Instant::now();
-    let lm = LmOptions {
-        tol_pos: tol.pos,
-        tol_rot: tol.rot,
-        check_collisions: true,
-        ..options.lm.clone()
-    };
-    let population = candidates.seen();
-    let mut sample = candidates.into_items();
-    sample.sort_by_key(|c| (c.node_id, c.orient_id));
-    let (oor_population, mut oor_sample) = match out_of_reach {
-        Some(r) => (r.seen(), r.into_items()),
-        None => (0, Vec::new()),
-    };
-    oor_sample.sort_by_key(|c| (c.node_id, c.orient_id));
-
-    progress.start("false negatives", (sample.len() + oor_sample.len()) as u64);
-    let found = search_all(model, sampling, seeds, &sample, &lm, options, progress);
-    let found_oor = search_all(model, sampling, seeds, &oor_sample, &lm, options, progress);
+        .collect();
     progress.finish();
 
-    let mut by_status: BTreeMap<String, StatusSample> = BTreeMap::new();
-    for (c, f) in sample.iter().zip(&found) {
-        let s = by_status.entry(c.status.as_str().to_owned()).or_default();
-        s.sampled += 1;
-        s.found += u64::from(f.is_some());
+    let rejected = verdicts
+        .iter()
+        .filter(|v| matches!(v, Verdict::Rejected))
+        .count() as u64;
+    let mut found: Vec<Option<FoundRow>> = verdicts
+        .into_iter()
+        .map(|v| match v {
+            Verdict::Found(f) => Some(f),
+            _ => None,
+        })
+        .collect();
+    // Per stratum, in the order of `all`.
+    let mut at = 0;
+    let mut by_status = BTreeMap::new();
+    let mut stratum_counts = Vec::with_capacity(STATUSES.len());
+    for (h, list) in strata.iter().enumerate() {
+        let hits = found[at..at + list.len()].iter().flatten().count() as u64;
+        at += list.len();
+        let s = Stratum {
+            population: population[h],
+            sampled: list.len() as u64,
+            found: hits,
+        };
+        let p = Proportion::wilson(hits, s.sampled);
+        by_status.insert(
+            STATUSES[h].as_str().to_owned(),
+            StatusSample {
+                population: s.population,
+                sampled: s.sampled,
+                found: s.found,
+                share: p.share,
+                ci_low: p.ci_low,
+                ci_high: p.ci_high,
+            },
+        );
+        stratum_counts.push(s);
     }
-    let hits = found.iter().filter(|f| f.is_some()).count() as u64;
-    let estimate = Proportion::wilson(hits, sample.len() as u64);
-    let oor_hits = found_oor.iter().filter(|f| f.is_some()).count() as u64;
-    FalseNegatives {
+    let estimate = StratifiedShare::estimate(&stratum_counts);
+    let total: u64 = population.iter().sum();
+    let mut issues = Vec::new();
+    let mut bounds = Vec::new();
+    for (bound, list, rows) in [
+        (Bound::Reach, &reach, reach_rows),
+        (Bound::TcpChecks, &tcp, tcp_rows),
+    ] {
+        let finds = &found[at..at + list.len()];
+        at += list.len();
+        for (c, f) in list.iter().zip(finds) {
+            if let Some(f) = f {
+                issues.push(Issue::row(
+                    IssueKind::Bound,
+                    c.node_id,
+                    c.orient_id,
+                    format!(
+                        "{} but q = {:?} reaches the target ({:.1e} m, {:.1e} rad) within the limits and free of collisions: the bound is wrong",
+                        bound.describe(c.status.as_str()),
+                        f.q,
+                        f.pos_err,
+                        f.rot_err
+                    ),
+                ));
+            }
+        }
+        let hits = finds.iter().flatten().count() as u64;
+        bounds.push((!list.is_empty()).then(|| BoundSample {
+            bound: bound.as_str(),
+            population: rows,
+            estimate: Proportion::wilson(hits, list.len() as u64),
+        }));
+    }
+    let rejected_at_tcp = bounds.pop().flatten();
+    let out_of_reach = bounds.pop().flatten();
+    let report = FalseNegatives {
         ran: true,
         skipped: None,
+        estimator: Some(estimator.info(rejected)),
         statuses: STATUSES.iter().map(|s| s.as_str()).collect(),
-        population,
-        recall: Some(Recall::from_false_negatives(
-            reachable, population, &estimate,
-        )),
+        population: total,
+        recall: Some(Recall::from_estimate(reachable, total, &estimate)),
         estimate: Some(estimate),
         by_status,
-        out_of_reach: (!oor_sample.is_empty()).then(|| OutOfReachSample {
-            population: oor_population,
-            estimate: Proportion::wilson(oor_hits, oor_sample.len() as u64),
-        }),
-        random_starts: options.fn_starts,
-        seeds_per_node: options.fn_seeds_per_node,
-        lm_iterations: lm.max_iters,
-        found: found.into_iter().chain(found_oor).flatten().collect(),
+        out_of_reach,
+        rejected_at_tcp,
+        random_starts: estimator.random_starts(),
+        seeds_per_node: 0,
+        lm_iterations: 0,
+        found: found.iter_mut().filter_map(Option::take).collect(),
         elapsed_s: started.elapsed().as_secs_f64(),
-    }
+    };
+    Ok((report, issues))
 }
 
-/// The estimate on the samples the row pass drew into `scan`, with each status's row count.
-pub(crate) fn run(
-    model: &Model,
-    sampling: &Sampling,
-    scan: &mut Scan,
-    tol: &Tolerance,
-    options: &Options,
-    progress: &dyn Progress,
-) -> FalseNegatives {
-    let candidates = scan
-        .fn_candidates
-        .take()
-        .expect("drawn when the estimate runs");
-    let oor = scan.oor_candidates.take();
-    let seeds = scan.seeds.take().expect("drawn when the estimate runs");
-    let mut estimate = estimate(
-        model,
-        sampling,
-        &seeds,
-        candidates,
-        oor,
-        scan.reachable,
-        tol,
-        options,
-        progress,
-    );
-    for status in STATUSES {
-        estimate
-            .by_status
-            .entry(status.as_str().to_owned())
-            .or_default()
-            .population = scan.by_status.get(status.as_str()).copied().unwrap_or(0);
+/// `n` of `items`, a uniform choice (a seeded partial shuffle); all of them when fewer.
+fn subsample(mut items: Vec<Candidate>, n: usize, rng: &mut SplitMix64) -> Vec<Candidate> {
+    let n = n.min(items.len());
+    for i in 0..n {
+        let j = i + rng.below((items.len() - i) as u64) as usize;
+        items.swap(i, j);
     }
-    estimate
+    items.truncate(n);
+    items
 }
 
 /// Why the estimate does not run: `fn_runs` says whether its samples were drawn (a robot that
@@ -336,41 +584,54 @@ pub(crate) fn skip_reason(options: &Options, robot: &RobotCheck, fn_runs: bool) 
 
 impl FalseNegatives {
     /// The report of an estimate that did not run, for `reason`.
-    pub(crate) fn skipped(reason: &str, options: &Options) -> FalseNegatives {
+    pub(crate) fn skipped(reason: &str) -> FalseNegatives {
         FalseNegatives {
             ran: false,
             skipped: Some(reason.to_owned()),
+            estimator: None,
             statuses: STATUSES.iter().map(|s| s.as_str()).collect(),
             population: 0,
             estimate: None,
             recall: None,
             by_status: BTreeMap::new(),
             out_of_reach: None,
-            random_starts: options.fn_starts,
-            seeds_per_node: options.fn_seeds_per_node,
-            lm_iterations: options.lm.max_iters,
+            rejected_at_tcp: None,
+            random_starts: 0,
+            seeds_per_node: 0,
+            lm_iterations: 0,
             found: Vec::new(),
             elapsed_s: 0.0,
         }
     }
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn node_seeds_keep_at_most_per_node_and_only_offered_nodes() {
-        let mut s = NodeSeeds::new(4, 2, 9);
-        for k in 0..10 {
-            s.offer(1, &[f64::from(k)]);
-        }
-        s.offer(3, &[7.0]);
-        s.offer(99, &[1.0]); // beyond the grid: ignored
-        assert_eq!(s.of(1).len(), 2);
-        assert!(s.of(1).iter().all(|q| q[0] < 10.0));
-        assert_eq!(s.of(3), vec![vec![7.0]]);
-        assert!(s.of(0).is_empty());
-        assert!(NodeSeeds::new(2, 0, 1).of(0).is_empty());
-    }
+/// The report's line of the bound checks.
+pub(crate) fn lines(fnr: &FalseNegatives) -> Vec<Line> {
+    let samples: Vec<&BoundSample> = [&fnr.out_of_reach, &fnr.rejected_at_tcp]
+        .into_iter()
+        .flatten()
+        .collect();
+    let detail = samples
+        .iter()
+        .map(|b| {
+            format!(
+                "{} of {} rows rejected by the {} bound sampled",
+                b.estimate.trials, b.population, b.bound
+            )
+        })
+        .collect::<Vec<_>>()
+        .join("; ");
+    vec![
+        Line::ran(
+            "bounds",
+            &[IssueKind::Bound],
+            format!("{detail}: none may be reachable"),
+        )
+        .skipped_for(samples.is_empty().then(|| {
+            fnr.skipped.clone().unwrap_or_else(|| {
+                "no rows sampled (fn_sample_out_of_reach = fn_sample_rejected = 0, or none rejected)"
+                    .to_owned()
+            })
+        })),
+    ]
 }

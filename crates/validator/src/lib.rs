@@ -20,7 +20,7 @@ pub use checks::fk::{MANIPULABILITY_RTOL, TOLERANCE_SLACK};
 pub use checks::rows::LIMIT_SLACK;
 pub use error::Error;
 pub use findings::{Issue, IssueKind, IssueSummary};
-pub use options::Options;
+pub use options::{EstimatorChoice, Options};
 pub use plot::write_figures;
 pub use progress::{NoProgress, Progress};
 pub use report::{CheckStatus, Report, Verdict};

@@ -20,7 +20,9 @@ use std::sync::Mutex;
 
 use anyhow::Context;
 use clap::Parser;
-use graspmap_validator::{Error, NoProgress, Options, Progress, Report, validate, write_figures};
+use graspmap_validator::{
+    Error, EstimatorChoice, NoProgress, Options, Progress, Report, validate, write_figures,
+};
 use indicatif::{ProgressBar, ProgressStyle};
 
 /// Exit code for bad input: arguments, robot directory, an unreadable, invalid or stale table.
@@ -58,16 +60,30 @@ struct Args {
     /// Seed of every random choice.
     #[arg(long, default_value_t = 1)]
     seed: u64,
-    /// Rows marked unreachable (joint_limit, singular, not_converged) sampled for the
-    /// false-negative estimate; 0 turns it off.
-    #[arg(long, value_name = "N", default_value_t = 200)]
+    /// Rows sampled for the false-negative estimate among the unreached rows that no bound
+    /// rejected, stratified by status; 0 turns it off.
+    #[arg(long, value_name = "N", default_value_t = Options::default().fn_sample)]
     fn_sample: usize,
-    /// Rows marked out_of_reach sampled separately (a check of the reach bound).
-    #[arg(long, value_name = "N", default_value_t = 0)]
+    /// Rows marked out_of_reach sampled separately (a check of the reach bounds).
+    #[arg(long, value_name = "N", default_value_t = Options::default().fn_sample_out_of_reach)]
     fn_sample_out_of_reach: usize,
-    /// Random Levenberg–Marquardt starts per sampled row.
-    #[arg(long, value_name = "N", default_value_t = 16)]
+    /// Rows rejected at the TCP without solving (floor_collision or self_collision with
+    /// steps = 0) sampled separately (a check of those checks).
+    #[arg(long, value_name = "N", default_value_t = Options::default().fn_sample_rejected)]
+    fn_sample_rejected: usize,
+    /// The false-negative estimator: auto (the closed form where the arm has one, else the
+    /// global search), analytic, global.
+    #[arg(long, value_name = "NAME", default_value = "auto")]
+    fn_estimator: EstimatorChoice,
+    /// Uniform random starts per sampled row of the global search.
+    #[arg(long, value_name = "N", default_value_t = Options::default().fn_starts)]
     fn_starts: usize,
+    /// Seeds per sampled row from the global search's bank of FK samples.
+    #[arg(long, value_name = "N", default_value_t = Options::default().fn_bank_seeds)]
+    fn_bank_seeds: usize,
+    /// Configurations drawn for the global search's bank.
+    #[arg(long, value_name = "N", default_value_t = Options::default().fn_bank)]
+    fn_bank: usize,
     /// Position tolerance (m); default the table's solver settings.
     #[arg(long, value_name = "M")]
     tol_pos: Option<f64>,
@@ -163,7 +179,11 @@ fn run(args: &Args) -> Result<Outcome, Failure> {
         tol_rot: args.tol_rot,
         fn_sample: args.fn_sample,
         fn_sample_out_of_reach: args.fn_sample_out_of_reach,
+        fn_sample_rejected: args.fn_sample_rejected,
+        fn_estimator: args.fn_estimator,
         fn_starts: args.fn_starts,
+        fn_bank_seeds: args.fn_bank_seeds,
+        fn_bank: args.fn_bank,
         slice_height: args.slice_height,
         min_coverage: args.min_coverage,
         max_false_negative: args.max_false_negative,

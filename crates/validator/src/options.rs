@@ -2,7 +2,50 @@
 
 use std::path::PathBuf;
 
-use graspmap_kinematics::LmOptions;
+use graspmap_kinematics::newton::NewtonOptions;
+
+/// Which method estimates the false negatives (`docs/validation.md`, "False negatives").
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum EstimatorChoice {
+    /// The closed form where the arm's geometry admits one, else the global search.
+    #[default]
+    Auto,
+    /// The closed-form inverse kinematics, every branch
+    /// ([`AnalyticIk`](graspmap_kinematics::AnalyticIk)); a setting error for an arm without
+    /// one.
+    Analytic,
+    /// The global search ([`global_search`](graspmap_kinematics::global::global_search)): seeds
+    /// from a bank of FK samples near the target and uniform ones, damped Newton with
+    /// null-space moves.
+    Global,
+}
+
+impl EstimatorChoice {
+    /// The name used on the command line: `auto`, `analytic`, `global`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            EstimatorChoice::Auto => "auto",
+            EstimatorChoice::Analytic => "analytic",
+            EstimatorChoice::Global => "global",
+        }
+    }
+}
+
+impl std::str::FromStr for EstimatorChoice {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "auto" => Ok(EstimatorChoice::Auto),
+            "analytic" => Ok(EstimatorChoice::Analytic),
+            "global" => Ok(EstimatorChoice::Global),
+            other => Err(format!(
+                "unknown estimator {other:?}: auto, analytic or global"
+            )),
+        }
+    }
+}
 
 /// Settings of [`validate`](crate::validate). Every field has a documented default
 /// ([`Options::default`]); the `table-validate` flags map one to one onto them.
@@ -25,22 +68,33 @@ pub struct Options {
     /// Rotation tolerance (rad), as [`Options::tol_pos`]. Default `None`: `tol_rot` of the solver
     /// settings, else 1e-3.
     pub tol_rot: Option<f64>,
-    /// Rows sampled for the false-negative estimate among the rows marked unreachable with
-    /// status `joint_limit`, `singular` or `not_converged`. 0 turns the estimate off.
-    /// Default 200.
+    /// Rows sampled for the false-negative estimate among the rows marked unreachable that no
+    /// bound rejected (statuses `joint_limit`, `singular`, `not_converged`, and
+    /// `floor_collision` / `self_collision` with `steps > 0`), stratified by status
+    /// ([`stats::allocate`](crate::stats::allocate)). 0 turns the estimate off. Default 1000.
     pub fn_sample: usize,
-    /// Rows sampled separately among the `out_of_reach` rows (the reach bound's check).
-    /// Default 0.
+    /// Rows sampled separately among the `out_of_reach` rows, a check of the reach bound.
+    /// Default 100.
     pub fn_sample_out_of_reach: usize,
-    /// Random Levenberg–Marquardt starts per sampled row (seeds uniform within the joint limits),
-    /// after the seeds from stored solutions. Default 16.
+    /// Rows sampled separately among the rows rejected at the TCP without solving
+    /// (`floor_collision` / `self_collision` with `steps = 0`), a check of those checks.
+    /// Default 100.
+    pub fn_sample_rejected: usize,
+    /// The estimator. Default [`EstimatorChoice::Auto`].
+    pub fn_estimator: EstimatorChoice,
+    /// Uniform random starts per sampled row of the global search, after the bank's seeds.
+    /// Default 16.
     pub fn_starts: usize,
-    /// Stored solutions kept per node as seeds for the rows of that node and of its grid
-    /// neighbours. Default 4.
-    pub fn_seeds_per_node: usize,
-    /// Levenberg–Marquardt settings of the false-negative IK; its tolerances are replaced by the
-    /// table's. Default [`LmOptions::default`] (60 iterations, collisions checked at the solution).
-    pub lm: LmOptions,
+    /// Seeds per sampled row from the global search's bank of FK samples, nearest the target
+    /// pose first. Default 8.
+    pub fn_bank_seeds: usize,
+    /// Configurations drawn for the global search's bank (the collision-free ones are kept).
+    /// Default 16384.
+    pub fn_bank: usize,
+    /// The global search's solver; its tolerances are replaced by the table's. Default
+    /// [`NewtonOptions::default`] (40 iterations per convergence, 8 limit repairs, 16
+    /// null-space steps, collisions checked at the solution).
+    pub newton: NewtonOptions,
     /// Thickness of the height slices (m). Default `None`: the grid's radius step.
     pub slice_height: Option<f64>,
     /// Smallest acceptable share of reachable poses (reachable rows / all rows), in `[0, 1]`.
@@ -66,11 +120,14 @@ impl Default for Options {
             fk_sample: None,
             tol_pos: None,
             tol_rot: None,
-            fn_sample: 200,
-            fn_sample_out_of_reach: 0,
+            fn_sample: 1000,
+            fn_sample_out_of_reach: 100,
+            fn_sample_rejected: 100,
+            fn_estimator: EstimatorChoice::Auto,
             fn_starts: 16,
-            fn_seeds_per_node: 4,
-            lm: LmOptions::default(),
+            fn_bank_seeds: 8,
+            fn_bank: 16384,
+            newton: NewtonOptions::default(),
             slice_height: None,
             min_coverage: None,
             max_false_negative: None,

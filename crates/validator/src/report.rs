@@ -10,7 +10,7 @@ use serde::Serialize;
 
 use crate::coverage::Coverage;
 use crate::findings::{IssueKind, IssueSummary};
-use crate::stats::{Proportion, Recall};
+use crate::stats::{Proportion, Recall, StratifiedShare};
 
 /// The outcome of a validation, worst first.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Serialize)]
@@ -166,12 +166,13 @@ pub struct FkSummary {
 /// How a false negative was found.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "snake_case")]
+#[non_exhaustive]
 pub enum SeedKind {
-    /// From the stored solution of another orientation of the same node.
-    SameNode,
-    /// From the stored solution of a neighbouring node.
-    Neighbour,
-    /// From a random configuration within the joint limits.
+    /// A branch of the closed-form inverse kinematics.
+    Analytic,
+    /// The global search, from a configuration of its bank near the target pose.
+    Bank,
+    /// The global search, from a configuration drawn uniformly within the joint limits.
     Random,
 }
 
@@ -179,14 +180,14 @@ impl SeedKind {
     /// The snake_case name.
     pub fn as_str(self) -> &'static str {
         match self {
-            SeedKind::SameNode => "same_node",
-            SeedKind::Neighbour => "neighbour",
+            SeedKind::Analytic => "analytic",
+            SeedKind::Bank => "bank",
             SeedKind::Random => "random",
         }
     }
 }
 
-/// A row the table marks unreachable that the independent IK reached.
+/// A row the table marks unreachable that the estimator reached.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct FoundRow {
     /// Node id.
@@ -195,19 +196,20 @@ pub struct FoundRow {
     pub orient_id: u32,
     /// The status the table gives it.
     pub status: String,
-    /// The seed that led to the solution.
+    /// How the solution was found.
     pub seed: SeedKind,
-    /// Levenberg–Marquardt iterations of the successful start.
+    /// Newton iterations of the successful seed (0 for a closed-form branch).
     pub iterations: u32,
     /// Position error at the solution (m).
     pub pos_err: f64,
     /// Rotation error at the solution (rad).
     pub rot_err: f64,
-    /// The solution (rad or m, `q` order).
+    /// The solution (rad or m, `q` order): within the limits, free of floor and
+    /// self-collision.
     pub q: Vec<f64>,
 }
 
-/// Sampled and found, for one status.
+/// Population, sample and finds of one status (one stratum of the estimate).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
 pub struct StatusSample {
     /// Rows of this status in the population.
@@ -216,15 +218,52 @@ pub struct StatusSample {
     pub sampled: u64,
     /// Sampled rows found reachable.
     pub found: u64,
+    /// `found / sampled` (0 without a sample).
+    pub share: f64,
+    /// Lower end of the 95 % Wilson interval of the share.
+    pub ci_low: f64,
+    /// Upper end of the 95 % Wilson interval of the share (1 without a sample).
+    pub ci_high: f64,
 }
 
-/// The separate sample of `out_of_reach` rows.
+/// A separate sample of rows that a bound rejected without solving (`out_of_reach`, or
+/// `floor_collision` / `self_collision` with `steps = 0`): none of them may be reachable.
 #[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct OutOfReachSample {
-    /// `out_of_reach` rows in the table.
+pub struct BoundSample {
+    /// The bound: `reach` (the reach bounds) or `tcp_checks` (the floor and self-collision
+    /// checks at the TCP).
+    pub bound: &'static str,
+    /// Rows the bound rejected in the table.
     pub population: u64,
-    /// Share found reachable, with its 95 % Wilson interval.
+    /// Share found reachable, with its 95 % Wilson interval: each one is a `bound` finding.
     pub estimate: Proportion,
+}
+
+/// The estimator that ran.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct EstimatorInfo {
+    /// `analytic` (closed-form inverse kinematics) or `global_search`.
+    pub name: &'static str,
+    /// For `analytic`, the family of the arm (`parallel_triple`, `spherical_wrist`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub family: Option<&'static str>,
+    /// In words.
+    pub detail: String,
+    /// For `global_search`: configurations in the bank (collision-free ones of those drawn).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub bank_size: Option<usize>,
+    /// For `global_search`: bank seeds per row.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub bank_seeds: Option<usize>,
+    /// For `global_search`: Newton iterations per convergence.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub newton_iterations: Option<u32>,
+    /// For `global_search`: null-space steps per seed (redundant arms).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub null_samples: Option<u32>,
+    /// Solutions the estimator returned that failed the checks of a stored row (FK, limits,
+    /// collisions) and were not counted; 0 unless the estimator and the checks disagree.
+    pub rejected_solutions: u64,
 }
 
 /// The false-negative estimate (`docs/validation.md`, "False negatives").
@@ -235,29 +274,35 @@ pub struct FalseNegatives {
     /// Why it did not run.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub skipped: Option<String>,
-    /// The statuses sampled.
-    pub statuses: Vec<&'static str>,
-    /// Rows of those statuses in the table (the population).
-    pub population: u64,
-    /// Share of the sampled rows found reachable, with its 95 % Wilson interval (the figure
-    /// `max_false_negative` bounds).
+    /// The estimator, when it ran.
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub estimate: Option<Proportion>,
+    pub estimator: Option<EstimatorInfo>,
+    /// The statuses of the population (the strata).
+    pub statuses: Vec<&'static str>,
+    /// Rows of the population: unreached, and rejected by no bound.
+    pub population: u64,
+    /// The share of the population estimated reachable, strata weighted by their row counts,
+    /// with its 95 % stratified Wilson interval (the figure `max_false_negative` bounds).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub estimate: Option<StratifiedShare>,
     /// The recall of the table implied by the estimate.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub recall: Option<Recall>,
-    /// Population, sample and finds per status.
+    /// Population, sample, finds and interval per status.
     pub by_status: BTreeMap<String, StatusSample>,
     /// The separate sample of `out_of_reach` rows, when taken.
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub out_of_reach: Option<OutOfReachSample>,
-    /// Random starts per row.
+    pub out_of_reach: Option<BoundSample>,
+    /// The separate sample of rows rejected at the TCP without solving, when taken.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub rejected_at_tcp: Option<BoundSample>,
+    /// Uniform random starts per row of the global search (0 for the closed form).
     pub random_starts: usize,
-    /// Stored solutions kept per node as seeds.
+    /// Always 0: stored solutions are not used as seeds (kept for readers of earlier reports).
     pub seeds_per_node: usize,
-    /// Levenberg–Marquardt iteration budget per start.
+    /// Always 0: no Levenberg–Marquardt runs (kept for readers of earlier reports).
     pub lm_iterations: u32,
-    /// The rows found reachable, in table order.
+    /// The rows found reachable, population first, then the bound samples; each in table order.
     pub found: Vec<FoundRow>,
     /// Wall-clock seconds spent.
     pub elapsed_s: f64,
@@ -566,23 +611,22 @@ impl fmt::Display for Report {
             (Some(reason), _) => writeln!(f, "  skipped: {reason}")?,
             (None, None) => writeln!(f, "  no estimate")?,
             (None, Some(e)) => {
+                if let Some(est) = &fnr.estimator {
+                    writeln!(f, "  estimator              {}", est.detail)?;
+                }
                 writeln!(
                     f,
-                    "  sampled {} of {} rows marked {} ({} random starts + up to {} stored solutions per node, LM {} iterations)",
-                    e.trials,
-                    fnr.population,
-                    fnr.statuses.join(" / "),
-                    fnr.random_starts,
-                    fnr.seeds_per_node,
-                    fnr.lm_iterations
+                    "  population             {} unreached rows that no bound rejected; {} sampled, stratified by status",
+                    fnr.population, e.trials
                 )?;
                 writeln!(
                     f,
-                    "  found reachable        {} = {} (95 % Wilson CI {} – {})",
+                    "  estimated reachable    {} = {} of the population (95 % CI {} – {}, stratified Wilson, effective sample {:.0})",
                     e.successes,
                     pct(e.share),
                     pct(e.ci_low),
-                    pct(e.ci_high)
+                    pct(e.ci_high),
+                    e.effective_trials.min(1e12)
                 )?;
                 if let Some(r) = &fnr.recall {
                     writeln!(
@@ -591,35 +635,51 @@ impl fmt::Display for Report {
                         r.recall, r.ci_low, r.ci_high, r.found, r.estimated_missed
                     )?;
                 }
+                writeln!(
+                    f,
+                    "    {:<16} {:>8} {:>8} {:>6}  share (95 % Wilson CI)",
+                    "status", "rows", "sampled", "found"
+                )?;
                 for (status, s) in &fnr.by_status {
                     writeln!(
                         f,
-                        "    {status:<14} {:>7} rows, {:>4} sampled, {:>4} found",
-                        s.population, s.sampled, s.found
+                        "    {status:<16} {:>8} {:>8} {:>6}  {} ({} – {})",
+                        s.population,
+                        s.sampled,
+                        s.found,
+                        pct(s.share),
+                        pct(s.ci_low),
+                        pct(s.ci_high)
                     )?;
                 }
-                if let Some(o) = &fnr.out_of_reach {
+                for b in [&fnr.out_of_reach, &fnr.rejected_at_tcp]
+                    .into_iter()
+                    .flatten()
+                {
                     writeln!(
                         f,
-                        "  out_of_reach check     {} of {} sampled (of {}) found reachable (95 % CI {} – {})",
-                        o.estimate.successes,
-                        o.estimate.trials,
-                        o.population,
-                        pct(o.estimate.ci_low),
-                        pct(o.estimate.ci_high)
+                        "  bound check ({:<10}) {} of {} sampled (of {}) found reachable (95 % CI {} – {})",
+                        b.bound,
+                        b.estimate.successes,
+                        b.estimate.trials,
+                        b.population,
+                        pct(b.estimate.ci_low),
+                        pct(b.estimate.ci_high)
                     )?;
                 }
                 for row in fnr.found.iter().take(10) {
+                    let how = match row.seed {
+                        SeedKind::Analytic => "by a closed-form branch".to_owned(),
+                        seed => format!(
+                            "from a {} seed in {} iterations",
+                            seed.as_str(),
+                            row.iterations
+                        ),
+                    };
                     writeln!(
                         f,
-                        "    node {}, orientation {} ({}): reached from a {} seed in {} iterations, {:.1e} m, {:.1e} rad",
-                        row.node_id,
-                        row.orient_id,
-                        row.status,
-                        row.seed.as_str().replace('_', "-"),
-                        row.iterations,
-                        row.pos_err,
-                        row.rot_err
+                        "    node {}, orientation {} ({}): reached {how}, {:.1e} m, {:.1e} rad",
+                        row.node_id, row.orient_id, row.status, row.pos_err, row.rot_err
                     )?;
                 }
                 if fnr.found.len() > 10 {

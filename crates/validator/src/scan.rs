@@ -11,7 +11,7 @@ use std::path::{Path, PathBuf};
 
 use graspmap_table::read::{decode_beta_ranges, decode_nodes};
 use graspmap_table::{
-    BetaRangeRow, FileKind, GraspRow, Listing, NodeRow, Shard, Status, TableMeta, TableReader,
+    BetaRangeRow, FileKind, GraspRow, Listing, NodeRow, Shard, TableMeta, TableReader,
 };
 use rayon::prelude::*;
 
@@ -20,15 +20,13 @@ use crate::checks::fk::{FkStats, check_fk};
 use crate::checks::rows::{Decoded, RowContext, check_row, decode_lenient};
 use crate::coverage::NodeTally;
 use crate::findings::{Findings, Issue, IssueKind};
-use crate::fnr::{Candidate, NodeSeeds};
+use crate::fnr::Samples;
 use crate::options::Options;
 use crate::progress::Progress;
 use crate::rng::{Reservoir, SplitMix64};
 
-/// Streams of the seeded random choices, so that each sample is independent of the others.
+/// The stream of the FK sample's seeded choices (the false-negative samples have their own).
 const STREAM_FK: u64 = 1;
-const STREAM_FN: u64 = 2;
-const STREAM_OOR: u64 = 3;
 
 /// Counts of one part, from its files.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -69,12 +67,8 @@ pub(crate) struct Scan {
     pub fk: FkStats,
     /// The FK sample (`--sample`), when one is drawn.
     pub fk_sample: Option<Reservoir<GraspRow>>,
-    /// The false-negative sample.
-    pub fn_candidates: Option<Reservoir<Candidate>>,
-    /// The separate sample of `out_of_reach` rows.
-    pub oor_candidates: Option<Reservoir<Candidate>>,
-    /// Stored solutions kept as seeds.
-    pub seeds: Option<NodeSeeds>,
+    /// The false-negative samples, when the estimate runs.
+    pub samples: Option<Samples>,
 }
 
 /// Whether bit `i` is set.
@@ -124,21 +118,7 @@ impl Scan {
             fk_sample: options
                 .fk_sample
                 .map(|n| Reservoir::new(n, SplitMix64::stream(options.seed, STREAM_FK).next_u64())),
-            fn_candidates: fn_runs.then(|| {
-                Reservoir::new(
-                    options.fn_sample,
-                    SplitMix64::stream(options.seed, STREAM_FN).next_u64(),
-                )
-            }),
-            oor_candidates: (fn_runs && options.fn_sample_out_of_reach > 0).then(|| {
-                Reservoir::new(
-                    options.fn_sample_out_of_reach,
-                    SplitMix64::stream(options.seed, STREAM_OOR).next_u64(),
-                )
-            }),
-            seeds: fn_runs.then(|| {
-                NodeSeeds::new(node_count as usize, options.fn_seeds_per_node, options.seed)
-            }),
+            samples: fn_runs.then(|| Samples::new(options)),
         }
     }
 
@@ -319,21 +299,13 @@ impl Scan {
         }
         if row.reachable() {
             self.fk.candidates += 1;
-            if let (Some(seeds), Some(q)) = (&mut self.seeds, &row.q) {
-                seeds.offer(row.node_id, q);
-            }
             if let Some(sample) = &mut self.fk_sample {
                 sample.offer(row);
             }
             return;
         }
-        let pool = match row.status {
-            Status::JointLimit | Status::Singular | Status::NotConverged => &mut self.fn_candidates,
-            Status::OutOfReach => &mut self.oor_candidates,
-            _ => return,
-        };
-        if let Some(pool) = pool {
-            pool.offer_with(|| Candidate::of(&row));
+        if let Some(samples) = &mut self.samples {
+            samples.offer(&row);
         }
     }
 

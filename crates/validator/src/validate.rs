@@ -86,11 +86,18 @@ pub fn validate(dir: &Path, options: &Options, progress: &dyn Progress) -> Resul
     );
 
     // False negatives, on a table that passed the integrity checks.
-    let false_negatives = match model {
-        Some(model) if fn_runs && !findings.any(&INVALID_KINDS) => {
-            fnr::run(model, sampling, &mut scan, &tolerance, options, progress)
+    let false_negatives = match (model, scan.samples.take()) {
+        (Some(model), Some(samples)) if !findings.any(&INVALID_KINDS) => {
+            let checks = fnr::Checks {
+                tol: &tolerance,
+                limits: limits.as_deref(),
+            };
+            let (report, issues) =
+                fnr::run(model, samples, scan.reachable, &checks, options, progress)?;
+            findings.extend(issues);
+            report
         }
-        _ => FalseNegatives::skipped(fnr::skip_reason(options, &robot, fn_runs), options),
+        _ => FalseNegatives::skipped(fnr::skip_reason(options, &robot, fn_runs)),
     };
 
     // Checks, thresholds, verdict.
@@ -99,6 +106,7 @@ pub fn validate(dir: &Path, options: &Options, progress: &dyn Progress) -> Resul
     lines.extend(robot::lines(&robot));
     lines.extend(fk::lines(&robot, &scan.fk));
     lines.extend(derived::lines(rows_complete));
+    lines.extend(fnr::lines(&false_negatives));
     let checks = verdict::checks(lines, &findings);
     let thresholds = verdict::thresholds(options, &coverage, &false_negatives);
     let verdict = verdict::verdict(&findings, robot.stale(), &thresholds);

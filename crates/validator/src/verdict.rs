@@ -7,7 +7,7 @@ use crate::options::Options;
 use crate::report::{Check, CheckStatus, FalseNegatives, Threshold, Thresholds, Verdict};
 
 /// The kinds that make a table invalid (or unreadable); `stale` is its own verdict.
-pub(crate) const INVALID_KINDS: [IssueKind; 21] = [
+pub(crate) const INVALID_KINDS: [IssueKind; 22] = [
     IssueKind::Unreadable,
     IssueKind::Manifest,
     IssueKind::TableId,
@@ -29,6 +29,7 @@ pub(crate) const INVALID_KINDS: [IssueKind; 21] = [
     IssueKind::Nodes,
     IssueKind::BetaRanges,
     IssueKind::RobotMismatch,
+    IssueKind::Bound,
 ];
 
 /// Findings after which the per-node derivations cannot be trusted (rows missing, doubled or

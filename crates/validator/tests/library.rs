@@ -77,22 +77,26 @@ fn a_fresh_coarse_table_passes_with_figures_counted_from_its_rows() {
     assert_eq!(report.fk.checked, reachable);
     assert!(!report.fk.sampled);
     assert!(report.fk.max_pos_err <= 1e-4 && report.fk.max_rot_err <= 1e-3);
-    // The false-negative estimate sampled the eligible rows.
+    // The false-negative estimate sampled every unreached row that no bound rejected (the
+    // fixture's sweep rejects only by the reach bound).
     let fnr = &report.false_negatives;
     let eligible = rows
         .iter()
-        .filter(|r| {
-            matches!(
-                r.status,
-                Status::JointLimit | Status::Singular | Status::NotConverged
-            )
-        })
+        .filter(|r| !r.reachable() && r.status != Status::OutOfReach)
         .count() as u64;
     assert!(fnr.ran);
     assert_eq!(fnr.population, eligible);
+    assert!(fnr.by_status["floor_collision"].population > 0);
     let e = fnr.estimate.unwrap();
-    assert_eq!(e.trials, 200.min(eligible));
-    assert_eq!(e.successes, fnr.found.len() as u64);
+    assert_eq!(e.trials, 1000.min(eligible));
+    assert_eq!(
+        e.successes,
+        fnr.found
+            .iter()
+            .filter(|f| f.status != "out_of_reach")
+            .count() as u64
+    );
+    assert!(e.ci_low <= e.share && e.share <= e.ci_high);
     let r = fnr.recall.unwrap();
     assert!(r.ci_low <= r.recall && r.recall <= r.ci_high && r.ci_high <= 1.0);
     // β widths come from beta_ranges.parquet: 6 β samples of 30°.
@@ -397,4 +401,73 @@ fn out_of_reach_rows_sampled_separately_are_not_reachable() {
             .iter()
             .all(|f| f.status != "out_of_reach")
     );
+    assert_eq!(report.count(IssueKind::Bound), 0);
+}
+
+/// A reachable row turned into one a bound rejected without solving.
+fn plant_rejected(row: &mut GraspRow, status: Status) {
+    assert!(row.reachable());
+    *row = GraspRow {
+        status,
+        pos_err: (status != Status::OutOfReach).then_some(0.3),
+        rot_err: (status != Status::OutOfReach).then_some(1.0),
+        ..GraspRow::out_of_reach(&fixture().sampling.pose(row.node_id, row.orient_id).unwrap())
+    };
+}
+
+#[test]
+fn a_reachable_row_that_a_bound_rejected_is_a_bound_finding() {
+    let fx = fixture();
+    for (status, bound) in [
+        (Status::OutOfReach, "reach"),
+        (Status::FloorCollision, "tcp_checks"),
+        (Status::SelfCollision, "tcp_checks"),
+    ] {
+        let mut rows = fx.rows.clone();
+        let i = rows.iter().position(GraspRow::reachable).unwrap();
+        plant_rejected(&mut rows[i], status);
+        let tmp = tempfile::tempdir().unwrap();
+        let dir = tmp.path().join("bound");
+        write_table(&dir, &rows, 1);
+        // Every rejected row sampled: the planted one among them.
+        let options = Options {
+            fn_sample: 20,
+            fn_sample_out_of_reach: 100_000,
+            fn_sample_rejected: 100_000,
+            ..with_robot()
+        };
+        let report = validate(&dir, &options, &NoProgress).unwrap();
+        assert_eq!(report.verdict, Verdict::Invalid, "{status}: {report}");
+        assert_eq!(report.count(IssueKind::Bound), 1, "{status}");
+        assert_eq!(report.check("bounds").unwrap().status, CheckStatus::Fail);
+        let example = &report
+            .issues
+            .iter()
+            .find(|s| s.kind == IssueKind::Bound)
+            .unwrap()
+            .examples[0];
+        assert_eq!(
+            (example.node_id, example.orient_id),
+            (Some(rows[i].node_id), Some(rows[i].orient_id))
+        );
+        assert!(
+            example.message.contains("the bound is wrong"),
+            "{}",
+            example.message
+        );
+        let sample = match bound {
+            "reach" => report.false_negatives.out_of_reach.as_ref(),
+            _ => report.false_negatives.rejected_at_tcp.as_ref(),
+        }
+        .unwrap();
+        assert_eq!((sample.bound, sample.estimate.successes), (bound, 1));
+        // The row is not counted in the population.
+        assert!(
+            report
+                .false_negatives
+                .found
+                .iter()
+                .any(|f| f.node_id == rows[i].node_id && f.orient_id == rows[i].orient_id)
+        );
+    }
 }

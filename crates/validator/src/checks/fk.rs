@@ -82,23 +82,43 @@ pub(crate) fn check_fk(
         .expect("only reachable rows with q are checked");
     let r = row.rotation;
     let target = Pose::from_quaternion([r.x, r.y, r.z, r.w], row.position);
+    let (broken, dp, dr) = check_solution(model, data, q, &target, tol);
+    let issue = |(kind, message)| Some(Issue::row(kind, row.node_id, row.orient_id, message));
+    if let Some(b) = broken {
+        return (issue(b), dp, dr);
+    }
+    if let Some(stored) = row.manipulability {
+        let w = manipulability(model, data, q);
+        if (w - stored).abs() > MANIPULABILITY_RTOL * w.abs() + 1e-12 {
+            let m = format!("stored manipulability {stored:.6e}, at q it is {w:.6e}");
+            return (issue((IssueKind::Manipulability, m)), dp, dr);
+        }
+    }
+    (None, dp, dr)
+}
+
+/// The checks of a solution `q` of `target` (the TCP pose in the arm base frame) that a stored
+/// row's `q` must pass and the false-negative estimate's solutions too: forward kinematics
+/// within the tolerance (relative slack [`TOLERANCE_SLACK`]), then no floor or self-collision.
+/// Returns the first rule broken (kind and message) and the position and rotation errors; FK at
+/// `q` stays in `data`.
+pub(crate) fn check_solution(
+    model: &Model,
+    data: &mut Data,
+    q: &[f64],
+    target: &Pose,
+    tol: &Tolerance,
+) -> (Option<(IssueKind, String)>, f64, f64) {
     let at = *forward_kinematics(model, data, q);
-    let (dp, dr) = at.distance(&target);
-    let issue = |kind, message: String| Some(Issue::row(kind, row.node_id, row.orient_id, message));
+    let (dp, dr) = at.distance(target);
     let over = |err: f64, tol: f64| err > tol * (1.0 + TOLERANCE_SLACK) + 1e-15;
     if over(dp, tol.pos) || over(dr, tol.rot) {
         let p = at.pos;
-        return (
-            issue(
-                IssueKind::FkMismatch,
-                format!(
-                    "FK(q) puts the TCP at ({:.4}, {:.4}, {:.4}), {dp:.3e} m and {dr:.3e} rad from the target (tolerance {:.1e} m, {:.1e} rad)",
-                    p.x, p.y, p.z, tol.pos, tol.rot
-                ),
-            ),
-            dp,
-            dr,
+        let m = format!(
+            "FK(q) puts the TCP at ({:.4}, {:.4}, {:.4}), {dp:.3e} m and {dr:.3e} rad from the target (tolerance {:.1e} m, {:.1e} rad)",
+            p.x, p.y, p.z, tol.pos, tol.rot
         );
+        return (Some((IssueKind::FkMismatch, m)), dp, dr);
     }
     let link = |shape: u16| {
         let link = model.shapes()[shape as usize].link;
@@ -108,31 +128,18 @@ pub(crate) fn check_fk(
         Contact::Free => check_self(model, data),
         floor => floor,
     };
-    match contact {
-        Contact::Free => {}
-        Contact::Floor { shape } => {
-            let m = format!("at q, link {} reaches below the floor", link(shape));
-            return (issue(IssueKind::Collision, m), dp, dr);
-        }
-        Contact::SelfCollision { a, b } => {
-            let m = format!("at q, links {} and {} collide", link(a), link(b));
-            return (issue(IssueKind::Collision, m), dp, dr);
-        }
-    }
-    if let Some(stored) = row.manipulability {
-        let w = manipulability(model, data, q);
-        if (w - stored).abs() > MANIPULABILITY_RTOL * w.abs() + 1e-12 {
-            return (
-                issue(
-                    IssueKind::Manipulability,
-                    format!("stored manipulability {stored:.6e}, at q it is {w:.6e}"),
-                ),
-                dp,
-                dr,
-            );
-        }
-    }
-    (None, dp, dr)
+    let broken = match contact {
+        Contact::Free => None,
+        Contact::Floor { shape } => Some((
+            IssueKind::Collision,
+            format!("at q, link {} reaches below the floor", link(shape)),
+        )),
+        Contact::SelfCollision { a, b } => Some((
+            IssueKind::Collision,
+            format!("at q, links {} and {} collide", link(a), link(b)),
+        )),
+    };
+    (broken, dp, dr)
 }
 
 /// The tolerances of the FK check and of the false-negative search: the options, else the

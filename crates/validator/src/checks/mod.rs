@@ -7,6 +7,7 @@
 //! | [`robot`] | `robot` | `stale`, `robot_mismatch` |
 //! | [`fk`] | `fk`, `collision`, `manipulability` | `fk_mismatch`, `collision`, `manipulability` |
 //! | [`derived`] | `nodes`, `beta_ranges` | `nodes`, `beta_ranges` |
+//! | [`crate::fnr`] | `bounds` | `bound` (from the false-negative estimate's bound samples) |
 //!
 //! Each family returns its findings as [`Issue`](crate::Issue)s (row checks one per row, from
 //! the pass over the rows in [`crate::scan`]) and describes its lines of the report as

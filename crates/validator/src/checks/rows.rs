@@ -94,17 +94,21 @@ pub(crate) fn check_row(ctx: &RowContext<'_>, row: &GraspRow) -> Option<Issue> {
         return issue(IssueKind::Target, format!("column {} {}", e.column, e.rule));
     }
     // 5. q within the joint limits.
-    if let (Some(q), Some(limits)) = (&row.q, ctx.limits) {
-        for (j, (&v, &(lo, hi))) in q.iter().zip(limits).enumerate() {
-            if v < lo - LIMIT_SLACK || v > hi + LIMIT_SLACK {
-                return issue(
-                    IssueKind::JointLimit,
-                    format!("q[{j}] = {v} is outside its limits [{lo}, {hi}]"),
-                );
-            }
-        }
+    if let (Some(q), Some(limits)) = (&row.q, ctx.limits)
+        && let Some(message) = check_limits(q, limits)
+    {
+        return issue(IssueKind::JointLimit, message);
     }
     None
+}
+
+/// Whether `q` lies within `limits` (slack [`LIMIT_SLACK`]): `None`, or what is outside.
+pub(crate) fn check_limits(q: &[f64], limits: &[(f64, f64)]) -> Option<String> {
+    q.iter()
+        .zip(limits)
+        .enumerate()
+        .find(|(_, (v, (lo, hi)))| **v < lo - LIMIT_SLACK || **v > hi + LIMIT_SLACK)
+        .map(|(j, (v, (lo, hi)))| format!("q[{j}] = {v} is outside its limits [{lo}, {hi}]"))
 }
 
 /// The joint limits of the `q` check: the manifest's (spec §8), else the robot's.
