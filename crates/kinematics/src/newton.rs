@@ -10,8 +10,11 @@
 //! manifold, in the Jacobian's null space, each move followed by Newton steps back onto the
 //! target: from a solution outside the joint limits, towards the limits it violates
 //! ([`NewtonOptions::repair_iters`] moves); from one that still violates a limit or collides,
-//! random steps ([`NewtonOptions::null_samples`]), until a configuration within the limits and
-//! free of floor and self-collision turns up.
+//! along the manifold one way and then the other, each step continuing the direction of the one
+//! before ([`NewtonOptions::null_samples`] steps of [`NewtonOptions::null_step`]), until a
+//! configuration within the limits and free of floor and self-collision turns up. For one
+//! redundant joint the manifold is a curve, which this walks in both directions from the seed's
+//! solution.
 //!
 //! It differs on purpose from [`levenberg_marquardt`](crate::levenberg_marquardt) (adaptive
 //! damping, limits clamped at every step, no motion in the null space), the table generator's
@@ -46,8 +49,8 @@ pub struct NewtonOptions {
     /// Moves in the null space of a redundant arm towards the limits a solution violates, each
     /// followed by a convergence back onto the target. Default 8.
     pub repair_iters: u32,
-    /// Null-space steps tried from a solution that violates a limit or collides (redundant
-    /// arms only). Default 16.
+    /// Steps along the self-motion manifold from a solution that violates a limit or collides,
+    /// half each way (redundant arms only). Default 16.
     pub null_samples: u32,
     /// Length of one null-space step (rad or m, joint space). Default 1.0.
     pub null_step: f64,
@@ -79,7 +82,7 @@ impl Default for NewtonOptions {
 /// a re-check with other rounding passes), within the limits and, with
 /// [`NewtonOptions::check_collisions`], free of floor and self-collision; otherwise the reason
 /// of the last solution rejected (`JointLimit`, `FloorCollision`, `SelfCollision`), or
-/// `NotConverged`. `steps` counts Newton iterations; `rng` draws the null-space steps. No
+/// `NotConverged`. `steps` counts Newton iterations; `rng` draws the first direction along the manifold. No
 /// allocation.
 ///
 /// ```
@@ -129,19 +132,34 @@ pub fn newton(
                     }
                 }
             }
-            for _ in 0..opts.null_samples {
-                let mut next = q;
-                if !null_step(model, data, &mut next, opts, rng) {
-                    continue;
-                }
-                if !converge(model, data, &mut next, target, opts, &mut steps) {
-                    continue;
-                }
-                q = next;
-                let mut candidate = q;
-                match accept(model, data, &mut candidate, opts) {
-                    None => return outcome(model, data, candidate, target, steps, Stop::Reached),
-                    Some(s) => stop = s,
+            // Along the self-motion manifold from q, one way then the other: each step along
+            // the null space, continuing the previous step's direction.
+            let per_side = opts.null_samples.div_ceil(2);
+            let mut first: Option<[f64; MAX_DOF]> = None;
+            for side in [1.0, -1.0] {
+                let mut at = q;
+                let mut along: [f64; MAX_DOF] = match first {
+                    Some(d) => d.map(|v| side * v),
+                    None => std::array::from_fn(|_| rng.uniform(-1.0, 1.0)),
+                };
+                for _ in 0..per_side {
+                    let mut next = at;
+                    let Some(d) = null_step(model, data, &mut next, &along, opts) else {
+                        break;
+                    };
+                    if !converge(model, data, &mut next, target, opts, &mut steps) {
+                        break;
+                    }
+                    first.get_or_insert(d);
+                    along = d;
+                    at = next;
+                    let mut candidate = at;
+                    match accept(model, data, &mut candidate, opts) {
+                        None => {
+                            return outcome(model, data, candidate, target, steps, Stop::Reached);
+                        }
+                        Some(s) => stop = s,
+                    }
                 }
             }
         }
@@ -334,15 +352,15 @@ fn project_out(model: &Model, data: &Data, ch: &Chol6, h: &mut [f64; MAX_DOF]) {
     }
 }
 
-/// A random step of length `null_step` in the null space of the Jacobian at `q` (joints drawn
-/// uniformly in `[-1, 1]`, projected). `false` when the projection vanishes.
+/// A step of length `null_step` from `q` along `along` projected onto the null space of the
+/// Jacobian at `q`; returns the unit direction taken, `None` when the projection vanishes.
 fn null_step(
     model: &Model,
     data: &mut Data,
     q: &mut JointVec,
+    along: &[f64; MAX_DOF],
     opts: &NewtonOptions,
-    rng: &mut SplitMix64,
-) -> bool {
+) -> Option<[f64; MAX_DOF]> {
     let n = model.dof();
     forward_kinematics(model, data, q);
     fill_jacobian(model, data);
@@ -350,22 +368,21 @@ fn null_step(
     for i in 0..6 {
         g[(i, i)] += opts.damping;
     }
-    let Some(ch) = Chol6::new(&g) else {
-        return false;
-    };
+    let ch = Chol6::new(&g)?;
     let mut h = [0.0; MAX_DOF];
-    for v in h.iter_mut().take(n) {
-        *v = rng.uniform(-1.0, 1.0);
-    }
+    h[..n].copy_from_slice(&along[..n]);
     project_out(model, data, &ch, &mut h);
     let norm = h[..n].iter().map(|v| v * v).sum::<f64>().sqrt();
     if norm < 1e-9 {
-        return false;
+        return None;
+    }
+    for v in h.iter_mut().take(n) {
+        *v /= norm;
     }
     for k in 0..n {
-        q[k] += h[k] * (opts.null_step / norm);
+        q[k] += h[k] * opts.null_step;
     }
-    true
+    Some(h)
 }
 
 /// Brings `q` (on the target) into the joint limits through `2π` copies of revolute angles and
