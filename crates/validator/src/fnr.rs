@@ -467,7 +467,7 @@ pub(crate) fn run(
         .iter()
         .filter(|v| matches!(v, Verdict::Rejected))
         .count() as u64;
-    let mut found: Vec<Option<FoundRow>> = verdicts
+    let found: Vec<Option<FoundRow>> = verdicts
         .into_iter()
         .map(|v| match v {
             Verdict::Found(f) => Some(f),
@@ -549,10 +549,22 @@ pub(crate) fn run(
         random_starts: estimator.random_starts(),
         seeds_per_node: 0,
         lm_iterations: 0,
-        found: found.iter_mut().filter_map(Option::take).collect(),
+        found: in_table_order(found, strata.iter().map(Vec::len).sum()),
         elapsed_s: started.elapsed().as_secs_f64(),
     };
     Ok((report, issues))
+}
+
+/// The rows found: those of the population (the first `population` entries) in table order,
+/// then those of the bound samples.
+fn in_table_order(found: Vec<Option<FoundRow>>, population: usize) -> Vec<FoundRow> {
+    let mut rows: Vec<(bool, FoundRow)> = found
+        .into_iter()
+        .enumerate()
+        .filter_map(|(i, f)| f.map(|f| (i >= population, f)))
+        .collect();
+    rows.sort_by_key(|(bound, f)| (*bound, f.node_id, f.orient_id));
+    rows.into_iter().map(|(_, f)| f).collect()
 }
 
 /// `n` of `items`, a uniform choice (a seeded partial shuffle); all of them when fewer.
@@ -615,8 +627,10 @@ pub(crate) fn lines(fnr: &FalseNegatives) -> Vec<Line> {
         .iter()
         .map(|b| {
             format!(
-                "{} of {} rows rejected by the {} bound sampled",
-                b.estimate.trials, b.population, b.bound
+                "{} of {} rows rejected by {} searched",
+                b.estimate.trials,
+                b.population,
+                crate::report::bound_words(b.bound)
             )
         })
         .collect::<Vec<_>>()

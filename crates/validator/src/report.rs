@@ -619,14 +619,21 @@ impl fmt::Display for Report {
                     "  population             {} unreached rows that no bound rejected; {} sampled, stratified by status",
                     fnr.population, e.trials
                 )?;
+                let interval = if e.trials >= fnr.population {
+                    "every row searched".to_owned()
+                } else {
+                    format!(
+                        "95 % CI {} – {}, stratified Wilson, effective sample {:.0}",
+                        pct(e.ci_low),
+                        pct(e.ci_high),
+                        e.effective_trials
+                    )
+                };
                 writeln!(
                     f,
-                    "  estimated reachable    {} = {} of the population (95 % CI {} – {}, stratified Wilson, effective sample {:.0})",
+                    "  estimated reachable    {} = {} of the population ({interval})",
                     e.successes,
                     pct(e.share),
-                    pct(e.ci_low),
-                    pct(e.ci_high),
-                    e.effective_trials.min(1e12)
                 )?;
                 if let Some(r) = &fnr.recall {
                     writeln!(
@@ -658,10 +665,10 @@ impl fmt::Display for Report {
                 {
                     writeln!(
                         f,
-                        "  bound check ({:<10}) {} of {} sampled (of {}) found reachable (95 % CI {} – {})",
-                        b.bound,
+                        "  bound check            {} of {} sampled rows rejected by {} (of {}) reachable (95 % CI {} – {})",
                         b.estimate.successes,
                         b.estimate.trials,
+                        bound_words(b.bound),
                         b.population,
                         pct(b.estimate.ci_low),
                         pct(b.estimate.ci_high)
@@ -718,6 +725,15 @@ impl fmt::Display for Report {
             self.exit_code,
             self.elapsed_s
         )
+    }
+}
+
+/// A bound's name in words.
+pub(crate) fn bound_words(bound: &str) -> &'static str {
+    match bound {
+        "reach" => "the reach bounds",
+        "tcp_checks" => "the checks at the TCP",
+        _ => "a bound",
     }
 }
 

@@ -1,7 +1,7 @@
 //! Seeded randomness: a SplitMix64 generator and reservoir sampling.
 //!
 //! The validator draws its samples (rows for the forward-kinematics subset, rows for the
-//! false-negative estimate, Levenberg–Marquardt seeds) from [`SplitMix64`], a 64-bit generator
+//! false-negative estimate, the global search's seeds) from [`SplitMix64`], a 64-bit generator
 //! whose output is a fixed function of the seed, so a report is reproducible from its seed on any
 //! platform and with any thread count. A library generator (`rand`'s `SmallRng`) is explicitly
 //! not reproducible across versions, which a validation report has to be.

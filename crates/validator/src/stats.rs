@@ -187,7 +187,8 @@ pub struct StratifiedShare {
     pub ci_low: f64,
     /// Upper end of the 95 % stratified Wilson interval.
     pub ci_high: f64,
-    /// The effective sample size `n_eff` of the interval.
+    /// The effective sample size `n_eff` of the interval (the rows of the sampled strata when
+    /// every one of them is a census).
     pub effective_trials: f64,
     /// The interval's method: `stratified_wilson`.
     pub method: &'static str,
@@ -254,8 +255,8 @@ impl StratifiedShare {
         let (p, c) = (share / known, centre / known);
         let v = variance / (known * known);
         let (low, high) = if v <= 0.0 {
-            // Every sampled stratum is a census: the share is exact.
-            out.effective_trials = f64::INFINITY;
+            // Every sampled stratum is a census: the share is exact, the whole population seen.
+            out.effective_trials = total as f64 * known;
             (p, p)
         } else {
             let n_eff = c * (1.0 - c) / v;

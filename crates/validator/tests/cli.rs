@@ -130,10 +130,28 @@ fn the_report_does_not_depend_on_the_thread_count() {
         walk(&mut v);
         v
     };
-    let (c1, serial) = validate_json(&dir, &["--threads", "1", "--fn-sample", "60"]);
-    let (c2, parallel) = validate_json(&dir, &["--threads", "2", "--fn-sample", "60"]);
-    assert_eq!((c1, c2), (0, 0));
-    assert_eq!(strip(serial), strip(parallel));
+    for estimator in ["analytic", "global"] {
+        let args = |threads| {
+            [
+                "--threads",
+                threads,
+                "--fn-sample",
+                "60",
+                "--fn-estimator",
+                estimator,
+            ]
+        };
+        let (c1, serial) = validate_json(&dir, &args("1"));
+        let (c2, parallel) = validate_json(&dir, &args("2"));
+        assert_eq!((c1, c2), (0, 0));
+        assert_eq!(
+            serial["false_negatives"]["estimator"]["name"]
+                .as_str()
+                .map(|n| n.starts_with(&estimator[..4])),
+            Some(true)
+        );
+        assert_eq!(strip(serial), strip(parallel));
+    }
 }
 
 fn png_size(path: &Path) -> (u32, u32) {
