@@ -238,3 +238,77 @@ fn the_global_search_agrees_with_the_closed_form() {
         k.recall()
     );
 }
+
+/// The Panda has no closed form: `auto` runs the global search on a paper-only table of it, and
+/// every row it finds is a solution by forward kinematics, limits and collisions; forcing the
+/// closed form is a setting error.
+#[test]
+fn an_arm_without_a_closed_form_gets_the_global_search() {
+    use graspmap_table_gen::{Job, Outcome, RobotSource, SolverSettings, presets, run};
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = robot_dir().join("../panda");
+    let robot = RobotSource::from_dir(&dir).unwrap();
+    let sampling = presets::resolve(&robot, "coarse", &Default::default()).unwrap();
+    let solver = SolverSettings {
+        ladder: false,
+        ..SolverSettings::for_model(&robot.model)
+    };
+    let model = robot.model.clone();
+    let job = Job {
+        robot,
+        sampling: sampling.clone(),
+        solver,
+        out: tmp.path().to_path_buf(),
+        threads: 0,
+        shard: graspmap_table::Shard::UNSHARDED,
+        resume: false,
+        force: false,
+        wave_nodes: 32,
+        stop_after_waves: None,
+    };
+    let Outcome::Written(summary) = run(&job, &|_| {}).unwrap() else {
+        panic!("a fresh run writes a table");
+    };
+    let options = Options {
+        robot: Some(dir.clone()),
+        fn_sample: 120,
+        fn_sample_out_of_reach: 20,
+        fn_sample_rejected: 20,
+        ..Options::default()
+    };
+    let report = validate(&summary.dir, &options, &NoProgress).unwrap();
+    assert_eq!(report.verdict, Verdict::Pass, "{report}");
+    let fnr = &report.false_negatives;
+    let estimator = fnr.estimator.as_ref().unwrap();
+    assert_eq!((estimator.name, estimator.family), ("global_search", None));
+    assert!(estimator.bank_size.unwrap() > 1000);
+    // The straight line from home misses many reachable poses of the Panda.
+    assert!(fnr.found.len() > 20, "{}", fnr.found.len());
+    let mut data = model.new_data();
+    for f in &fnr.found {
+        let pose = sampling.pose(f.node_id, f.orient_id).unwrap();
+        let r = pose.rotation;
+        let target = Pose::from_quaternion([r.x, r.y, r.z, r.w], pose.position());
+        let (dp, dr) = forward_kinematics(&model, &mut data, &f.q).distance(&target);
+        assert!(dp <= 1e-4 && dr <= 1e-3, "{f:?}");
+        assert!(model.within_limits(&f.q, 0.0), "{f:?}");
+        assert_eq!(check_floor(&model, &data), Contact::Free, "{f:?}");
+        assert_eq!(check_self(&model, &data), Contact::Free, "{f:?}");
+    }
+    let r = fnr.recall.unwrap();
+    assert!(
+        r.ci_low < r.recall && r.recall < r.ci_high && r.recall < 0.95,
+        "{r:?}"
+    );
+    let forced = Options {
+        fn_estimator: EstimatorChoice::Analytic,
+        ..options
+    };
+    match validate(&summary.dir, &forced, &NoProgress) {
+        Err(graspmap_validator::Error::Options { setting, reason }) => {
+            assert_eq!(setting, "fn_estimator");
+            assert!(reason.contains("7 joints"), "{reason}");
+        }
+        other => panic!("{other:?}"),
+    }
+}
