@@ -255,6 +255,37 @@ impl Estimator {
         })
     }
 
+    /// A configuration reaching `target` (the TCP pose in the arm base frame) within the
+    /// model's joint limits and free of floor and self-collision, if the estimator finds one
+    /// (within the tolerances it was built with, for the global search); `rng` draws the global
+    /// search's seeds. Cost: the closed form's branches, or up to every seed of the global
+    /// search.
+    ///
+    /// ```
+    /// use graspmap_kinematics::{Robot, forward_kinematics};
+    /// use graspmap_validator::fnr::Estimator;
+    /// use graspmap_validator::report::Tolerance;
+    /// use graspmap_validator::rng::SplitMix64;
+    /// use graspmap_validator::{EstimatorChoice, Options};
+    /// let robot = Robot::from_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/../../robots/ur5"))?;
+    /// let tol = Tolerance { pos: 1e-4, rot: 1e-3, source: "default" };
+    /// let ik = Estimator::new(&robot.arm, EstimatorChoice::Auto, &tol, &Options::default())?;
+    /// let target = *forward_kinematics(&robot.arm, &mut robot.arm.new_data(), robot.home());
+    /// let q = ik.solution(&robot.arm, &target, &mut SplitMix64::new(1)).expect("home is reachable");
+    /// let (dp, dr) = forward_kinematics(&robot.arm, &mut robot.arm.new_data(), &q).distance(&target);
+    /// assert!(dp < 1e-9 && dr < 1e-9);
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
+    pub fn solution(&self, model: &Model, target: &Pose, rng: &mut SplitMix64) -> Option<Vec<f64>> {
+        let mut scratch = Scratch {
+            data: model.new_data(),
+            branches: Branches::default(),
+            nearest: Vec::new(),
+        };
+        self.search(model, &mut scratch, target, rng)
+            .map(|(q, _, _)| q)
+    }
+
     /// What the report says about it (`rejected`: solutions that failed the checks).
     fn info(&self, rejected: u64) -> EstimatorInfo {
         match self {
