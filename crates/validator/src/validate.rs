@@ -26,7 +26,8 @@ use crate::verdict::{self, INVALID_KINDS, ROW_SHAPE_KINDS};
 ///
 /// [`Error::Open`] when the directory cannot be opened as a table (the table is unreadable),
 /// [`Error::Robot`] when the robot directory cannot be loaded, [`Error::Options`] for a setting
-/// out of range. A table that breaks rules is not an error: the report's verdict says so.
+/// out of range or an estimator that does not apply to the arm. A table that breaks rules is not
+/// an error: the report's verdict says so.
 pub fn validate(dir: &Path, options: &Options, progress: &dyn Progress) -> Result<Report, Error> {
     let started = Instant::now();
     options.check()?;
