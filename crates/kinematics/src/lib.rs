@@ -2,15 +2,18 @@
 #![warn(missing_docs)]
 
 mod algorithm;
+pub mod analytic;
 pub mod collision;
 mod data;
 pub mod decompose;
 pub mod exact;
 mod gjk;
+pub mod global;
 pub mod hull;
 pub mod ik;
 pub mod mesh;
 mod model;
+pub mod newton;
 pub mod pairs;
 mod reach;
 pub mod resolve;
@@ -25,6 +28,7 @@ pub use algorithm::{
     Frame, JacobianView, forward_kinematics, jacobian, jacobian_in, link_placement, manipulability,
     manipulability_gradient, tip_placement,
 };
+pub use analytic::{AnalyticIk, Family, NotAnalytic};
 pub use collision::{
     BoxObstacle, Contact, Geometry, Shape, check_collisions, check_floor, check_floor_at_tcp,
     check_obstacles, check_self, check_self_at_tcp, shape_distance,

@@ -2,8 +2,10 @@
 
 #[allow(unsafe_code)] // a counting global allocator
 mod alloc;
+mod analytic;
 mod common;
 mod fk;
+mod global;
 mod jacobian;
 mod loading;
 mod meshes;
