@@ -41,7 +41,7 @@ def test_every_readme_command_runs(tmp_path):
             continue
         exe, args = debug_binary(cmd)
         assert exe.is_file(), f"{exe} not built (tests/run-all.sh builds it)"
-        # bash expands the README's globs (tables/mobile-ur5/v1-*) as a user's shell would.
+        # bash expands the README's globs (tables/mobile-ur5/v2-*) as a user's shell would.
         out = subprocess.run(["bash", "-c", f"{shlex.quote(str(exe))} {args}"], cwd=tmp_path,
                              capture_output=True, text=True)
         assert out.returncode == 0, f"{cmd}\n{out.stdout}\n{out.stderr}"
