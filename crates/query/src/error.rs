@@ -60,7 +60,10 @@ impl Error {
             Repr::Robot(_) => ErrorKind::Robot,
             Repr::Index(_) => ErrorKind::Table,
             Repr::Plan(
-                PlanError::WrongRobot { .. } | PlanError::WrongDof { .. } | PlanError::Stale { .. },
+                PlanError::WrongRobot { .. }
+                | PlanError::WrongDof { .. }
+                | PlanError::Stale { .. }
+                | PlanError::StaleFiles { .. },
             ) => ErrorKind::TableMismatch,
             Repr::Plan(PlanError::Option { .. }) => ErrorKind::InvalidOption,
         }
@@ -82,7 +85,8 @@ impl Error {
             Repr::Plan(
                 PlanError::WrongRobot { table, .. }
                 | PlanError::WrongDof { table, .. }
-                | PlanError::Stale { table, .. },
+                | PlanError::Stale { table, .. }
+                | PlanError::StaleFiles { table, .. },
             ) => Some(table),
             Repr::Plan(PlanError::Option { .. }) => None,
         }
@@ -261,6 +265,19 @@ pub(crate) enum PlanError {
         table_sha256: String,
         /// The digest of the robot directory's file.
         robot_sha256: String,
+    },
+    /// The table was built from other collision meshes or another SRDF than the robot's
+    /// (`graspmap.robot_files`, format 2.0).
+    #[cfg_attr(not(feature = "kinematics"), allow(dead_code))]
+    #[error(
+        "table {} is stale: its robot files (collision meshes, SRDF) differ from the robot directory's, first at {path}: rebuild the table",
+        table.display()
+    )]
+    StaleFiles {
+        /// The table directory.
+        table: PathBuf,
+        /// The first file that differs, as written (the URDF's path or the SRDF's).
+        path: String,
     },
     /// An option out of range.
     #[error("option {option}: {problem}")]

@@ -195,6 +195,20 @@ impl<'a> Planner<'a> {
                 .into());
             }
         }
+        #[cfg(feature = "kinematics")]
+        if index.meta().robot_files != robot.kinematics.files {
+            let (table_files, robot_files) = (&index.meta().robot_files, &robot.kinematics.files);
+            let differs = table_files
+                .iter()
+                .find(|f| !robot_files.contains(f))
+                .or_else(|| robot_files.iter().find(|f| !table_files.contains(f)))
+                .expect("two different lists differ in an entry");
+            return Err(PlanError::StaleFiles {
+                table: index.dir().to_path_buf(),
+                path: differs.path.clone(),
+            }
+            .into());
+        }
         let bad = |option, problem: &str| -> Error {
             PlanError::Option {
                 option,

@@ -49,11 +49,16 @@ Exit codes:
 struct Args {
     /// The table directory (`tables/<robot>/<table-id>`).
     table: PathBuf,
-    /// Robot directory (robot.toml + URDF) to check the table against; default the manifest's
-    /// `robot_dir`, if any. Without one, staleness, forward kinematics, collisions and the
-    /// false-negative estimate are skipped.
+    /// Robot directory (robot.toml + URDF) to check the table against; default the robot the
+    /// table's manifest records (its directory, or the bare URDF with the settings table-gen was
+    /// given). Without one, staleness, forward kinematics, collisions and the false-negative
+    /// estimate are skipped.
     #[arg(long, value_name = "DIR")]
     robot: Option<PathBuf>,
+    /// A directory searched first for `package://NAME/...` mesh paths (repeatable; then
+    /// ROS_PACKAGE_PATH and AMENT_PREFIX_PATH).
+    #[arg(long, value_name = "DIR")]
+    package_path: Vec<PathBuf>,
     /// Re-check forward kinematics on a seeded random sample of N reachable rows instead of all.
     #[arg(long, value_name = "N")]
     sample: Option<usize>,
@@ -173,6 +178,7 @@ fn run(args: &Args) -> Result<Outcome, Failure> {
     }
     let options = Options {
         robot: args.robot.clone(),
+        package_paths: args.package_path.clone(),
         seed: args.seed,
         fk_sample: args.sample,
         tol_pos: args.tol_pos,

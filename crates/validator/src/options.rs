@@ -52,11 +52,14 @@ impl std::str::FromStr for EstimatorChoice {
 #[derive(Clone, Debug, PartialEq)]
 pub struct Options {
     /// The robot directory (`robot.toml` + URDF) to re-check the table against. `None`: the
-    /// string field `robot_dir` of the table's manifest, if it has one (a relative path is tried
-    /// against the current directory, then against the table directory); without either the
-    /// robot checks (staleness, forward kinematics, collisions, false negatives) are skipped.
-    /// Default `None`.
+    /// robot source the table's manifest records (format 2.0: the robot directory, or the bare
+    /// URDF with its settings, that `table-gen` was given; a relative path is relative to the
+    /// current directory); without either the robot checks (staleness, forward kinematics,
+    /// collisions, false negatives) are skipped. Default `None`.
     pub robot: Option<PathBuf>,
+    /// Directories searched first for `package://` mesh paths (then `ROS_PACKAGE_PATH` and
+    /// `AMENT_PREFIX_PATH`), after a robot directory's own `package_paths`. Default none.
+    pub package_paths: Vec<PathBuf>,
     /// Seed of every random choice (samples and IK starts). Default 1.
     pub seed: u64,
     /// Check forward kinematics, collisions and manipulability on a seeded random subset of this
@@ -116,6 +119,7 @@ impl Default for Options {
     fn default() -> Self {
         Self {
             robot: None,
+            package_paths: Vec::new(),
             seed: 1,
             fk_sample: None,
             tol_pos: None,

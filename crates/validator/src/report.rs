@@ -117,9 +117,9 @@ pub struct Digest {
 /// The robot the table was checked against.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct RobotInfo {
-    /// The robot directory.
+    /// The robot directory, or the bare URDF of the manifest's robot source.
     pub dir: String,
-    /// Where the directory came from: `argument` (`--robot`) or `manifest` (`robot_dir`).
+    /// Where the robot came from: `argument` (`--robot`) or `manifest` (its `robot_source`).
     pub source: &'static str,
     /// Robot name in its `robot.toml`.
     pub name: String,
@@ -127,8 +127,26 @@ pub struct RobotInfo {
     pub urdf_sha256: Digest,
     /// `robot.toml` digest.
     pub robot_toml_sha256: Digest,
-    /// Whether either digest differs.
+    /// The digests of the other robot files (collision meshes, SRDF; format 2.0): the table's and
+    /// the robot's, by role and path.
+    pub files: Vec<FileDigest>,
+    /// Whether any digest differs.
     pub stale: bool,
+}
+
+/// One robot file of the table or of the robot, with both digests.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct FileDigest {
+    /// `mesh` or `srdf`.
+    pub role: &'static str,
+    /// The path as written.
+    pub path: String,
+    /// The table's digest, `None` when the table has no such file.
+    pub table: Option<String>,
+    /// The robot's digest, `None` when the robot has no such file.
+    pub robot: Option<String>,
+    /// Whether both digests exist and are equal.
+    pub matches: bool,
 }
 
 /// The tolerances of the forward-kinematics check and of the false-negative IK.
@@ -427,7 +445,23 @@ impl fmt::Display for Report {
                 } else {
                     "DIFFERS"
                 },
-            )?,
+            )
+            .and_then(|()| {
+                if r.files.is_empty() {
+                    return Ok(());
+                }
+                let differ = r.files.iter().filter(|d| !d.matches).count();
+                writeln!(
+                    f,
+                    "           {} mesh and SRDF files: {}",
+                    r.files.len(),
+                    if differ == 0 {
+                        "all match".to_owned()
+                    } else {
+                        format!("{differ} DIFFER")
+                    }
+                )
+            })?,
             None => writeln!(f, "robot      none given: robot checks skipped")?,
         }
         writeln!(

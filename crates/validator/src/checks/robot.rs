@@ -1,20 +1,18 @@
-//! The robot directory the table is checked against: which one, whether the table is stale for
-//! it (its URDF or `robot.toml` digest differs from the table's), and whether its arm fits the
-//! table (robot name, joints, limits).
+//! The robot the table is checked against: which one (the options' directory, else the robot
+//! source the manifest records), whether the table is stale for it (the digest of its URDF,
+//! `robot.toml`, a collision mesh or the SRDF differs from the table's), and whether its arm fits
+//! the table (robot name, joints, limits).
 
-use std::path::PathBuf;
-
-use graspmap_kinematics::Model;
+use graspmap_kinematics::{Model, PackageResolver};
 use graspmap_robot::Robot;
-use graspmap_table::layout::PartFile;
-use graspmap_table::{Listing, sha256_hex};
+use graspmap_table::{RobotFile, RobotSource, sha256_hex};
 
 use super::Line;
 use super::manifest::Opened;
 use crate::error::Error;
 use crate::findings::{Issue, IssueKind};
 use crate::options::Options;
-use crate::report::{Digest, RobotInfo};
+use crate::report::{Digest, FileDigest, RobotInfo};
 
 /// The robot of a run and what the robot checks found out about it.
 pub(crate) struct RobotCheck {
@@ -54,24 +52,34 @@ impl RobotCheck {
     }
 }
 
-/// Loads the robot directory of the options, else the manifest's `robot_dir`, and checks it
-/// against the table: digests (staleness), then, for a fresh table, the robot name, joint
-/// names and limits.
+/// Loads the robot directory of the options, else the robot source of the table's manifest
+/// (format 2.0: a robot directory, or a bare URDF with its settings), and checks it against the
+/// table: digests (staleness), then, for a fresh table, the robot name, joint names and limits.
 ///
 /// # Errors
 ///
-/// [`Error::Robot`] when the directory does not load; [`Error::Options`] when a threshold
-/// that needs the false-negative estimate is set without a robot.
+/// [`Error::Robot`] when the robot does not load; [`Error::Options`] when a threshold that needs
+/// the false-negative estimate is set without a robot.
 pub(crate) fn check(table: &Opened, options: &Options) -> Result<(RobotCheck, Vec<Issue>), Error> {
-    let robot_dir = match &options.robot {
-        Some(d) => Some((d.clone(), "argument")),
-        None => manifest_robot_dir(&table.listing).map(|d| (d, "manifest")),
+    let source = match &options.robot {
+        Some(d) => Some((RobotSource::Dir { dir: d.clone() }, "argument")),
+        None => table
+            .manifest
+            .as_ref()
+            .and_then(|m| m.robot_source.clone())
+            .map(|s| (s, "manifest")),
     };
-    let robot = match &robot_dir {
-        Some((d, _)) => Some(Robot::from_dir(d).map_err(|source| Error::Robot {
-            dir: d.clone(),
-            source,
-        })?),
+    let resolver =
+        PackageResolver::from_env().with_package_paths(options.package_paths.iter().cloned());
+    let robot = match &source {
+        Some((s, _)) => {
+            Some(
+                Robot::from_source_with(s, &resolver).map_err(|source| Error::Robot {
+                    dir: source_path(s),
+                    source,
+                })?,
+            )
+        }
         None => None,
     };
     for (setting, value) in [
@@ -86,7 +94,7 @@ pub(crate) fn check(table: &Opened, options: &Options) -> Result<(RobotCheck, Ve
         }
     }
     let meta = &table.meta;
-    let info = robot.as_ref().zip(robot_dir.as_ref()).map(|(r, (d, src))| {
+    let info = robot.as_ref().zip(source.as_ref()).map(|(r, (s, src))| {
         let urdf = sha256_hex(r.urdf_text.as_bytes());
         let toml = sha256_hex(r.toml_text.as_bytes());
         let urdf_sha256 = Digest {
@@ -99,13 +107,17 @@ pub(crate) fn check(table: &Opened, options: &Options) -> Result<(RobotCheck, Ve
             table: meta.robot_toml_sha256.clone(),
             robot: toml,
         };
+        let files = file_digests(&meta.robot_files, &r.files);
         RobotInfo {
-            dir: d.display().to_string(),
+            dir: source_path(s).display().to_string(),
             source: src,
             name: r.config.name.clone(),
-            stale: !(urdf_sha256.matches && robot_toml_sha256.matches),
+            stale: !(urdf_sha256.matches
+                && robot_toml_sha256.matches
+                && files.iter().all(|f| f.matches)),
             urdf_sha256,
             robot_toml_sha256,
+            files,
         }
     });
     let mut issues = Vec::new();
@@ -123,6 +135,18 @@ pub(crate) fn check(table: &Opened, options: &Options) -> Result<(RobotCheck, Ve
                     ),
                 ));
             }
+        }
+        for f in info.files.iter().filter(|f| !f.matches) {
+            let what = match (&f.table, &f.robot) {
+                (Some(t), Some(r)) => format!("has sha256 {r}, the table was built from {t}"),
+                (Some(_), None) => "is not among the robot's files any more".to_owned(),
+                (None, Some(_)) => "is new: the table was built without it".to_owned(),
+                (None, None) => unreachable!("a file is the table's or the robot's"),
+            };
+            issues.push(Issue::new(
+                IssueKind::Stale,
+                format!("{} `{}` {what}: rebuild the table", f.role, f.path),
+            ));
         }
     }
     let stale = info.as_ref().is_some_and(|r| r.stale);
@@ -177,35 +201,44 @@ fn fits(table: &Opened, robot: &Robot, issues: &mut Vec<Issue>) -> bool {
     model.dof() == meta.n_joints()
 }
 
-/// The string field `robot_dir` of the table's manifest (not part of format 1.0; a generator
-/// may add it, readers ignore unknown fields). Relative paths are tried against the current
-/// directory, then against the table directory.
-fn manifest_robot_dir(listing: &Listing) -> Option<PathBuf> {
-    let path = if listing.shard_count == 1 {
-        listing
-            .parts
-            .get(&1)?
-            .get(PartFile::Manifest)?
-            .to_path_buf()
-    } else {
-        match &listing.merged_manifest {
-            Some(p) => p.clone(),
-            None => listing
-                .parts
-                .values()
-                .next()?
-                .get(PartFile::Manifest)?
-                .to_path_buf(),
-        }
-    };
-    let text = std::fs::read_to_string(path).ok()?;
-    let value: serde_json::Value = serde_json::from_str(&text).ok()?;
-    let dir = PathBuf::from(value.get("robot_dir")?.as_str()?);
-    if dir.is_absolute() || dir.join("robot.toml").exists() {
-        Some(dir)
-    } else {
-        Some(listing.dir.join(dir))
+/// The directory or URDF of a robot source, for messages.
+fn source_path(source: &RobotSource) -> std::path::PathBuf {
+    match source {
+        RobotSource::Dir { dir } => dir.clone(),
+        RobotSource::Urdf { urdf, .. } => urdf.clone(),
     }
+}
+
+/// The table's robot files against the robot's, by role and path, in canonical order.
+fn file_digests(table: &[RobotFile], robot: &[RobotFile]) -> Vec<FileDigest> {
+    let mut keys: Vec<(graspmap_table::RobotFileRole, &str)> = table
+        .iter()
+        .chain(robot)
+        .map(|f| (f.role, f.path.as_str()))
+        .collect();
+    keys.sort();
+    keys.dedup();
+    keys.into_iter()
+        .map(|(role, path)| {
+            let find = |files: &[RobotFile]| {
+                files
+                    .iter()
+                    .find(|f| f.role == role && f.path == path)
+                    .map(|f| f.sha256.clone())
+            };
+            let (t, r) = (find(table), find(robot));
+            FileDigest {
+                role: match role {
+                    graspmap_table::RobotFileRole::Mesh => "mesh",
+                    graspmap_table::RobotFileRole::Srdf => "srdf",
+                },
+                path: path.to_owned(),
+                matches: t.is_some() && t == r,
+                table: t,
+                robot: r,
+            }
+        })
+        .collect()
 }
 
 /// The report's line of this family.
