@@ -155,7 +155,8 @@ pub fn write_table(dir: &Path, rows: &[GraspRow], parts: u32) {
                 joints: joints(fx),
                 wall_time_s: 1.0,
                 threads: 2,
-                robot_source: Some(fx.robot.source.clone()),
+                // No robot source: these tables are checked against the robot given, or none.
+                robot_source: None,
                 auto_disabled_pairs: Vec::new(),
             })
             .expect("finish");
