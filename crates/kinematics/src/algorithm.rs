@@ -279,9 +279,9 @@ pub(crate) fn gram(model: &Model, data: &Data) -> Matrix6<f64> {
 /// The factorisation `A = L D Lᵀ` (`L` unit lower triangular, `D`
 /// diagonal and positive) of a symmetric positive definite 6×6 matrix, on
 /// the stack: a Cholesky factorisation without its square roots. Written
-/// out because the solver factors one or two such matrices per iteration and
-/// nalgebra's generic factorisation and solve were a fifth of the sweep's
-/// profile; the square roots of the plain Cholesky factor sat on the
+/// out because the solver factors one or two such matrices per iteration,
+/// where a generic factorisation and solve cost more than the rest of the
+/// step; the square roots of a plain Cholesky factor would sit on the
 /// factorisation's dependency chain, one per column.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct Chol6 {
@@ -301,8 +301,8 @@ const fn tri(i: usize, k: usize) -> usize {
 
 impl Chol6 {
     /// Factors the lower triangle of `a`; `None` unless positive definite.
-    /// Always inlined: returned from a call, the 27-value factor was copied
-    /// through `memcpy` (2 % of a sweep's profile).
+    /// Always inlined: returned from a call, the 27-value factor would be
+    /// copied through `memcpy`.
     #[inline(always)]
     pub(crate) fn new(a: &Matrix6<f64>) -> Option<Self> {
         let mut f = Self {

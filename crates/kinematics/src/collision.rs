@@ -9,9 +9,9 @@
 //!
 //! # Design: specialised primitives, not a general library
 //! The sweep checks every waypoint of every RMRC path, millions of times per
-//! table, so a check must cost nanoseconds. A general narrow phase (parry3d,
-//! about 1 µs per capsule pair) would dominate the solver's cost, so this
-//! module uses closed-form primitives instead:
+//! table, so a check must cost nanoseconds. A general narrow phase would
+//! dominate the solver's cost, so this module uses closed-form primitives
+//! instead:
 //!
 //! * **floor**: the exact lowest point of each shape (sphere, capsule,
 //!   cylinder, box) against the plane `z = floor_z`, a handful of flops per
@@ -56,12 +56,12 @@
 //! Why not parry3d-f64: 0.25 is its last release on nalgebra (0.26 moved to
 //! glam) and fits the workspace's nalgebra 0.34, so it was measured
 //! (`benches/convex.rs`, feature `parry-peer`) on the vendor UR5's hulls:
-//! the same hull vertices for every mesh and the same answers on 896 pair
-//! queries, but its contact test (`intersection_test`, a vertex scan for the
-//! support) took 1.49 µs a pair where [`shapes_within`] takes 0.21 µs, and
-//! its distance 3.9 µs against [`shape_distance`]'s 1.75 µs; its hull build
-//! is faster (0.36 against 0.49 ms a mesh), which happens once per model.
-//! The figures are in `docs/benchmarks.md`.
+//! the same hull vertices for every mesh and the same answers on every pair
+//! query, but its contact test (`intersection_test`, a vertex scan for the
+//! support) and its distance are several times slower than [`shapes_within`]
+//! and [`shape_distance`], on the path that runs per waypoint; its hull
+//! build is faster, which happens once per model. The figures are in
+//! `docs/benchmarks.md`.
 //!
 //! # Pairs
 //! Links on the same body or on adjacent bodies are never checked against

@@ -15,7 +15,7 @@ use crate::collision::{Contact, check_floor, check_self};
 use crate::data::{Data, JointVec};
 use crate::model::{MAX_DOF, Model};
 use crate::rmrc::{Outcome, Stop, clamp_into_limits};
-use crate::spatial::{Pose, log_so3};
+use crate::spatial::{Pose, pose_error};
 
 /// Levenberg–Marquardt settings. Lengths in metres, angles in radians.
 #[derive(Clone, Debug, PartialEq)]
@@ -142,14 +142,6 @@ fn gram_without(model: &Model, data: &Data, held: u32) -> nalgebra::Matrix6<f64>
     }
 }
 
-/// The pose error `[target.pos − at.pos; log(target.rot · at.rotᵀ)]` (m, rad), base frame.
-#[inline]
-pub(crate) fn error(target: &Pose, at: &Pose) -> Vector6<f64> {
-    let ep = target.pos - at.pos;
-    let er = log_so3(&(target.rot * at.rot.transpose()));
-    Vector6::new(ep.x, ep.y, ep.z, er.x, er.y, er.z)
-}
-
 /// Converges from `q_seed` onto `target` (the TCP pose in the base frame).
 ///
 /// Returns an [`Outcome`]: `Reached` when within tolerance, limits and free
@@ -169,7 +161,7 @@ pub fn levenberg_marquardt(
     clamp_into_limits(model, &mut q);
     forward_kinematics(model, data, &q);
     fill_jacobian(model, data);
-    let mut e = error(target, &data.tcp);
+    let mut e = pose_error(&target.pos, &target.rot, &data.tcp);
     let cost = |e: &Vector6<f64>| e.norm_squared();
     let mut c = cost(&e);
     let mut mu = opts.initial_damping;
@@ -230,7 +222,7 @@ pub fn levenberg_marquardt(
         // at `q` back (the bodies are redone at the end if needed).
         let tcp_q = data.tcp;
         forward_kinematics(model, data, &trial);
-        let e_new = error(target, &data.tcp);
+        let e_new = pose_error(&target.pos, &target.rot, &data.tcp);
         let c_new = cost(&e_new);
         if c_new < c {
             q = trial;

@@ -602,16 +602,6 @@ impl Model {
         &self.warnings
     }
 
-    /// Lower joint limits (rad or m).
-    pub fn lower_limits(&self) -> impl Iterator<Item = f64> + '_ {
-        self.joints.iter().map(|j| j.lower)
-    }
-
-    /// Upper joint limits (rad or m).
-    pub fn upper_limits(&self) -> impl Iterator<Item = f64> + '_ {
-        self.joints.iter().map(|j| j.upper)
-    }
-
     /// Whether `q` lies within the joint limits (inclusive), with slack `tol`.
     pub fn within_limits(&self, q: &[f64], tol: f64) -> bool {
         q.len() == self.dof()

@@ -26,11 +26,10 @@ use nalgebra::Vector6;
 use crate::algorithm::{Chol6, fill_jacobian, forward_kinematics, gram, manipulability_of};
 use crate::collision::{Contact, check_floor, check_self};
 use crate::data::{Data, JointVec};
-use crate::ik::error;
 use crate::model::{MAX_DOF, Model};
 use crate::rmrc::{Outcome, Stop};
 use crate::sample::SplitMix64;
-use crate::spatial::Pose;
+use crate::spatial::{Pose, pose_error};
 
 /// Settings of [`newton`]. Lengths in metres, angles in radians.
 #[derive(Clone, Debug, PartialEq)]
@@ -205,7 +204,7 @@ fn converge(
 ) -> bool {
     let n = model.dof();
     forward_kinematics(model, data, q);
-    let mut e = error(target, &data.tcp);
+    let mut e = pose_error(&target.pos, &target.rot, &data.tcp);
     let mut cost = e.norm_squared();
     for _ in 0..opts.max_iters {
         let (ep, er) = (e.fixed_rows::<3>(0).norm(), e.fixed_rows::<3>(3).norm());
@@ -239,7 +238,7 @@ fn converge(
                 trial[k] = q[k] + scale * dq[k];
             }
             forward_kinematics(model, data, &trial);
-            let e_new = error(target, &data.tcp);
+            let e_new = pose_error(&target.pos, &target.rot, &data.tcp);
             let c_new = e_new.norm_squared();
             if c_new < cost {
                 *q = trial;

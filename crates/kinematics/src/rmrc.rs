@@ -22,7 +22,7 @@
 //! In a sweep "unreachable" is data, so [`rmrc`] returns an [`Outcome`]
 //! with the reason it stopped, never an error.
 
-use nalgebra::{Vector3, Vector6};
+use nalgebra::Vector6;
 
 use crate::algorithm::{
     Chol6, fill_jacobian, forward_kinematics, gram, manipulability_gradient, manipulability_of,
@@ -30,7 +30,7 @@ use crate::algorithm::{
 use crate::collision::{Contact, check_floor, check_self};
 use crate::data::{Data, JointVec};
 use crate::model::{MAX_DOF, Model};
-use crate::spatial::{Pose, exp_so3, log_so3};
+use crate::spatial::{Pose, exp_so3, log_so3, pose_error};
 
 /// Solver settings. Lengths in metres, angles in radians.
 #[derive(Clone, Debug, PartialEq)]
@@ -361,18 +361,6 @@ pub fn maximize_manipulability(
         *q = trial;
     }
     iters
-}
-
-/// The 6-vector pose error `[p_d - p; log(R_d Rᵀ)]` in base-frame axes.
-#[inline]
-fn pose_error(
-    desired_pos: &Vector3<f64>,
-    desired_rot: &nalgebra::Matrix3<f64>,
-    at: &Pose,
-) -> Vector6<f64> {
-    let ep = desired_pos - at.pos;
-    let er = log_so3(&(desired_rot * at.rot.transpose()));
-    Vector6::new(ep.x, ep.y, ep.z, er.x, er.y, er.z)
 }
 
 /// One damped-least-squares step for error `e` from the Jacobian in `data`,

@@ -6,7 +6,7 @@
 //! directly. Convert to and from [`nalgebra::Isometry3`] at API boundaries
 //! with [`Pose::to_isometry`] and [`Pose::from_isometry`].
 
-use nalgebra::{Isometry3, Matrix3, Rotation3, Translation3, UnitQuaternion, Vector3};
+use nalgebra::{Isometry3, Matrix3, Rotation3, Translation3, UnitQuaternion, Vector3, Vector6};
 
 /// A rigid transform `x ↦ rot · x + pos` (metres for `pos`).
 ///
@@ -317,4 +317,18 @@ mod tests {
         assert!((i.rot - Matrix3::identity()).norm() < 1e-14);
         assert!(i.pos.norm() < 1e-15);
     }
+}
+
+/// The pose error `[p_d − p; log(R_d · Rᵀ)]` of pose `at` from the desired position `p_d` (m) and
+/// rotation `R_d`, in base-frame axes (m, rad): what resolved-rate and Newton-type solvers drive
+/// to zero.
+#[inline]
+pub(crate) fn pose_error(
+    desired_pos: &Vector3<f64>,
+    desired_rot: &Matrix3<f64>,
+    at: &Pose,
+) -> Vector6<f64> {
+    let ep = desired_pos - at.pos;
+    let er = log_so3(&(desired_rot * at.rot.transpose()));
+    Vector6::new(ep.x, ep.y, ep.z, er.x, er.y, er.z)
 }

@@ -1,8 +1,8 @@
 //! Sines and cosines of all joint values at once.
 //!
 //! Forward kinematics needs `sin q_i` and `cos q_i` of every revolute joint;
-//! six or seven calls of the C library's `sincos` were a tenth of a sweep's
-//! profile, each with its own range reduction and branches. Here the joint
+//! a call of the C library's `sincos` per joint brings each its own range
+//! reduction and branches, on the sweep's hottest path. Here the joint
 //! values go through one branch-free pass in lanes, which the compiler
 //! turns into vector instructions: a Cody–Waite reduction by π/2 with a
 //! three-part constant (exact for |x| < 2²⁰·π/2), then fdlibm's
@@ -11,11 +11,8 @@
 //! `f64::sin_cos`. Within the range the results differ from `f64::sin_cos`
 //! by at most half an ulp of 1 (1.1e-16) on 200,000 seeded values in
 //! [−20, 20], 20,000 spread over ±1e5 and the quadrant boundaries (the test
-//! allows 2 ulp).
-//!
-//! Measured on the 2-core development machine, one forward kinematics call
-//! took 102–106 ns instead of 121–132 ns with a library call per joint on
-//! the UR5, and 113–116 ns instead of 141–152 ns on the Panda.
+//! allows 2 ulp). What it saves per forward kinematics call is measured by
+//! the kinematics bench (`docs/benchmarks.md`).
 
 /// Largest |x| (rad) reduced in lanes; beyond it (and for non-finite x)
 /// `f64::sin_cos` is used.

@@ -79,24 +79,24 @@ pub struct SolverSettings {
     /// Ladder steps beyond the paper's straight line (2–4 above).
     pub ladder: bool,
     /// Reject targets outside the reach shell of the chain without solving
-    /// ([`ReachBounds`]). Absent from the settings of tables written before
-    /// it existed, which did not use it.
+    /// ([`ReachBounds`]). Settings that do not name it read as `false`: the
+    /// solver ran on every target.
     #[serde(default)]
     pub reach_shell: bool,
     /// Levenberg–Marquardt gives up after this many iterations in a row
-    /// without a 1 % gain ([`LmOptions::stall_iters`]); 0 (tables written
-    /// before it existed) runs every polish to `lm_iters`.
+    /// without a 1 % gain ([`LmOptions::stall_iters`]); 0, also what settings
+    /// that do not name it read as, runs every polish to `lm_iters`.
     #[serde(default)]
     pub lm_stall: u32,
     /// Solutions of a node, spread over joint space, tried as seeds for each
     /// orientation of that node still unsolved after the neighbour passes
-    /// (strategy `node_seed`); 0 (tables written before it existed) turns
-    /// the step off.
+    /// (strategy `node_seed`); 0, also what settings that do not name it read
+    /// as, turns the step off.
     #[serde(default)]
     pub node_seeds: u32,
     /// Levenberg–Marquardt holds a joint at a limit out of a step that would
-    /// push it further out ([`LmOptions::hold_limits`]); `false` in tables
-    /// written before it existed, whose polish clamped the whole step.
+    /// push it further out ([`LmOptions::hold_limits`]); `false`, also what
+    /// settings that do not name it read as, clamps the whole step.
     #[serde(default)]
     pub lm_hold_limits: bool,
 }
@@ -129,11 +129,9 @@ impl SolverSettings {
     /// The defaults for `model`: [`Default`], with 12 node seeds instead of 6
     /// for a redundant arm (more than six joints). Its solutions of one node
     /// spread along the self-motion of each branch as well as over branches,
-    /// and the `joint_limit` rows it misses are reached from more of them: on
-    /// a 171,072-pose Panda run, 12 seeds found 179 more rows than 6 (the
-    /// validator's recall estimate 0.998 against 0.997), where on the UR5's
-    /// `paper` preset they made the sweep 6–8 % slower for 237 more rows of
-    /// 802,896.
+    /// and the `joint_limit` rows it misses are reached from more of them; on
+    /// a six-joint arm the extra seeds cost more time than they find rows
+    /// (`docs/benchmarks.md`).
     pub fn for_model(model: &Model) -> Self {
         let mut s = Self::default();
         if model.dof() > 6 {
