@@ -10,7 +10,7 @@
 
 use nalgebra::Vector6;
 
-use crate::algorithm::{Chol6, fill_jacobian, forward_kinematics, gram, manipulability_of};
+use crate::algorithm::{Chol6, fill_jacobian, forward_kinematics, gram};
 use crate::collision::{Contact, check_floor, check_self};
 use crate::data::{Data, JointVec};
 use crate::model::{MAX_DOF, Model};
@@ -267,17 +267,5 @@ pub fn levenberg_marquardt(
             stop = Stop::SelfCollision;
         }
     }
-    let (pos_err, rot_err) = data.tcp.distance(target);
-    let w = manipulability_of(&gram(model, data)).0;
-    Outcome {
-        q,
-        converged: stop == Stop::Reached,
-        steps: iters,
-        pos_err,
-        rot_err,
-        manipulability: w,
-        min_manipulability: w,
-        recovered: false,
-        stop,
-    }
+    Outcome::at_rest(model, data, q, target, iters, stop)
 }

@@ -23,7 +23,7 @@
 
 use nalgebra::Vector6;
 
-use crate::algorithm::{Chol6, fill_jacobian, forward_kinematics, gram, manipulability_of};
+use crate::algorithm::{Chol6, fill_jacobian, forward_kinematics, gram};
 use crate::collision::{Contact, check_floor, check_self};
 use crate::data::{Data, JointVec};
 use crate::model::{MAX_DOF, Model};
@@ -177,19 +177,7 @@ fn outcome(
 ) -> Outcome {
     forward_kinematics(model, data, &q);
     fill_jacobian(model, data);
-    let (pos_err, rot_err) = data.tcp.distance(target);
-    let w = manipulability_of(&gram(model, data)).0;
-    Outcome {
-        q,
-        converged: stop == Stop::Reached,
-        steps,
-        pos_err,
-        rot_err,
-        manipulability: w,
-        min_manipulability: w,
-        recovered: false,
-        stop,
-    }
+    Outcome::at_rest(model, data, q, target, steps, stop)
 }
 
 /// Newton steps from `q` onto the target until within a tenth of the tolerance (`true`), the

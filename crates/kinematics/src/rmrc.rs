@@ -177,6 +177,35 @@ pub struct Outcome {
     pub stop: Stop,
 }
 
+impl Outcome {
+    /// The outcome of a solver that follows no path (Levenberg–Marquardt, Newton) and stopped at
+    /// `q` for `stop` after `steps` iterations: its residuals against `target` and its
+    /// manipulability (also the path's least, there being no path), from `data`, which holds the
+    /// forward kinematics and the Jacobian at `q`.
+    pub(crate) fn at_rest(
+        model: &Model,
+        data: &Data,
+        q: JointVec,
+        target: &Pose,
+        steps: u32,
+        stop: Stop,
+    ) -> Outcome {
+        let (pos_err, rot_err) = data.tcp.distance(target);
+        let w = manipulability_of(&gram(model, data)).0;
+        Outcome {
+            q,
+            converged: stop == Stop::Reached,
+            steps,
+            pos_err,
+            rot_err,
+            manipulability: w,
+            min_manipulability: w,
+            recovered: false,
+            stop,
+        }
+    }
+}
+
 /// Moves the TCP in a straight line from its pose at `q_start` to `target`
 /// (the TCP pose in the base frame) and returns where it got. See the
 /// [module documentation](self).

@@ -46,20 +46,4 @@ pub(crate) fn fixture() -> &'static Fixture {
 
 /// A block on a table 1.5 m ahead of the start, grasped from above, free about its vertical axis
 /// every 10°.
-pub(crate) const BLOCK_ON_TABLE: &str = r#"
-[start]
-x = 0.0
-y = 0.0
-[[obstacles]]
-name = "table"
-center = [1.5, 0.0, 0.36]
-size = [0.8, 0.8, 0.72]
-[object]
-name = "block"
-size = [0.05, 0.05, 0.12]
-pick = { xyz = [1.2, 0.0, 0.78] }
-[[grasps]]
-rpy = [3.14159265, 0.0, 0.0]
-free_axis = [0.0, 0.0, 1.0]
-step_deg = 10.0
-"#;
+pub(crate) const BLOCK_ON_TABLE: &str = include_str!("../tests/data/block-on-table.toml");

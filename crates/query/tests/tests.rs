@@ -432,23 +432,8 @@ fn out_of_reach_says_so() {
     assert!(plan.pick.is_none() && plan.place.is_none());
 }
 
-const BLOCK_ON_TABLE: &str = r#"
-[start]
-x = 0.0
-y = 0.0
-[[obstacles]]
-name = "table"
-center = [1.5, 0.0, 0.36]
-size = [0.8, 0.8, 0.72]
-[object]
-name = "block"
-size = [0.05, 0.05, 0.12]
-pick = { xyz = [1.2, 0.0, 0.78] }
-[[grasps]]
-rpy = [3.14159265, 0.0, 0.0]
-free_axis = [0.0, 0.0, 1.0]
-step_deg = 10.0
-"#;
+/// A block on a table, grasped from above (`tests/data/block-on-table.toml`).
+const BLOCK_ON_TABLE: &str = include_str!("data/block-on-table.toml");
 
 #[test]
 fn pick_only_scene_returns_a_verified_pose() {

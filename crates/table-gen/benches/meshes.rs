@@ -16,25 +16,6 @@ use graspmap_table::{Shard, TableReader};
 use graspmap_table_gen::{Job, Outcome, Overrides, SolverSettings, presets, run};
 use rayon::prelude::*;
 
-fn peak_rss_mib() -> f64 {
-    let status = std::fs::read_to_string("/proc/self/status").unwrap_or_default();
-    status
-        .lines()
-        .find(|l| l.starts_with("VmHWM:"))
-        .and_then(|l| l.split_whitespace().nth(1))
-        .and_then(|kb| kb.parse::<f64>().ok())
-        .map_or(f64::NAN, |kb| kb / 1024.0)
-}
-
-fn cpu_model() -> String {
-    std::fs::read_to_string("/proc/cpuinfo")
-        .unwrap_or_default()
-        .lines()
-        .find(|l| l.starts_with("model name"))
-        .and_then(|l| l.split(':').nth(1))
-        .map_or_else(|| "unknown".into(), |s| s.trim().to_owned())
-}
-
 /// Generates `preset` of the robot in `dir` into a temporary directory; returns the robot, the
 /// table directory (kept alive by the returned guard), the wall time and the rows.
 fn sweep(dir: &PathBuf, preset: &str) -> (Robot, tempfile::TempDir, PathBuf, f64, u64, u64) {
@@ -61,6 +42,11 @@ fn sweep(dir: &PathBuf, preset: &str) -> (Robot, tempfile::TempDir, PathBuf, f64
     (robot, out, s.dir.clone(), wall, s.rows, s.reachable)
 }
 
+#[path = "support/machine.rs"]
+mod machine;
+
+use machine::{cpu_model, peak_rss_mib};
+
 fn main() {
     let args: Vec<String> = std::env::args()
         .skip(1)
@@ -76,7 +62,11 @@ fn main() {
         .get(2)
         .map(PathBuf::from)
         .unwrap_or_else(|| root.join("robots/ur5-ros"));
-    println!("meshes: CPU {}, {} threads", cpu_model(), rayon::current_num_threads());
+    println!(
+        "meshes: CPU {}, {} threads",
+        cpu_model(),
+        rayon::current_num_threads()
+    );
 
     let (_, _keep_a, _, wall_a, rows_a, reach_a) = sweep(&capsules, &preset);
     println!(

@@ -14,15 +14,10 @@ use graspmap_table::Shard;
 use graspmap_table_gen::{Job, Outcome, Overrides, SolverSettings, Sweeper, presets, run};
 use k::InverseKinematicsSolver;
 
-fn peak_rss_mib() -> f64 {
-    let status = std::fs::read_to_string("/proc/self/status").unwrap_or_default();
-    status
-        .lines()
-        .find(|l| l.starts_with("VmHWM:"))
-        .and_then(|l| l.split_whitespace().nth(1))
-        .and_then(|kb| kb.parse::<f64>().ok())
-        .map_or(f64::NAN, |kb| kb / 1024.0)
-}
+#[path = "support/machine.rs"]
+mod machine;
+
+use machine::{cpu_model, peak_rss_mib};
 
 fn main() {
     let args: Vec<String> = std::env::args()
@@ -52,6 +47,7 @@ fn main() {
         wave_nodes: 16,
         stop_after_waves: None,
     };
+    println!("sweep: CPU {}", cpu_model());
     println!(
         "sweep: {} preset {}: {} nodes x {} orientations = {} poses",
         robot.config.name,

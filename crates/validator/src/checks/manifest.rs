@@ -69,7 +69,7 @@ pub(crate) fn check(table: &Opened) -> Vec<Issue> {
     let Some(m) = &table.manifest else {
         return issues;
     };
-    let differs: [(&str, bool); 10] = [
+    let differs: [(&str, bool); 11] = [
         ("format_version", m.format_version != meta.format_version),
         ("table_id", m.table_id != meta.table_id),
         ("robot", m.robot != meta.robot),
@@ -92,6 +92,7 @@ pub(crate) fn check(table: &Opened) -> Vec<Issue> {
                 .ne(meta.joint_names.iter().map(String::as_str)),
         ),
         ("shards.count", m.shards.count != listing.shard_count),
+        ("robot_files", m.robot_files != meta.robot_files),
     ];
     for (field, _) in differs.iter().filter(|(_, d)| *d) {
         issues.push(Issue::new(
