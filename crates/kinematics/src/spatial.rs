@@ -233,6 +233,20 @@ pub fn exp_so3(w: &Vector3<f64>) -> Matrix3<f64> {
     axis_angle_matrix(&(w / theta), theta)
 }
 
+/// The pose error `[p_d − p; log(R_d · Rᵀ)]` of pose `at` from the desired position `p_d` (m) and
+/// rotation `R_d`, in base-frame axes (m, rad): what resolved-rate and Newton-type solvers drive
+/// to zero.
+#[inline]
+pub(crate) fn pose_error(
+    desired_pos: &Vector3<f64>,
+    desired_rot: &Matrix3<f64>,
+    at: &Pose,
+) -> Vector6<f64> {
+    let ep = desired_pos - at.pos;
+    let er = log_so3(&(desired_rot * at.rot.transpose()));
+    Vector6::new(ep.x, ep.y, ep.z, er.x, er.y, er.z)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -317,18 +331,4 @@ mod tests {
         assert!((i.rot - Matrix3::identity()).norm() < 1e-14);
         assert!(i.pos.norm() < 1e-15);
     }
-}
-
-/// The pose error `[p_d − p; log(R_d · Rᵀ)]` of pose `at` from the desired position `p_d` (m) and
-/// rotation `R_d`, in base-frame axes (m, rad): what resolved-rate and Newton-type solvers drive
-/// to zero.
-#[inline]
-pub(crate) fn pose_error(
-    desired_pos: &Vector3<f64>,
-    desired_rot: &Matrix3<f64>,
-    at: &Pose,
-) -> Vector6<f64> {
-    let ep = desired_pos - at.pos;
-    let er = log_so3(&(desired_rot * at.rot.transpose()));
-    Vector6::new(ep.x, ep.y, ep.z, er.x, er.y, er.z)
 }
