@@ -4,7 +4,8 @@
 //! `cargo bench -p graspmap-query --bench query`
 //!
 //! The table is generated into `target/bench-tables/` on first use (a release `table-gen` run in
-//! the bench process). Scenes are seeded and randomized: a pick table and a place
+//! the bench process). Scenes are read from `benches/scenes/` (the files the Python bench plans
+//! too), seeded and randomized: a pick table and a place
 //! table of random size, height and yaw, with the block at a random spot on each; "single" scenes
 //! put the tables side by side (the paper's first simulation), "two" scenes put them 2.5–3.5 m
 //! apart (the second). Each benchmark iteration plans the next scene of its set, so the median is
@@ -51,55 +52,25 @@ fn paper_table() -> PathBuf {
     dir
 }
 
-#[path = "../tests/support/scenes.rs"]
-mod scenes;
-
-use scenes::{Lcg, Table, TwoTables};
-
-fn scenes(seed: u64, far: bool, n: usize) -> Vec<Scene> {
-    let mut rng = Lcg(seed);
-    (0..n)
-        .map(|_| {
-            let (tx, ty) = (rng.range(1.2, 2.0), rng.range(-1.0, 1.0));
-            let th = rng.range(0.5, 0.85);
-            let (dist, ang) = if far {
-                (rng.range(2.5, 3.5), rng.range(0.0, std::f64::consts::TAU))
-            } else {
-                (0.7, std::f64::consts::FRAC_PI_2)
-            };
-            let (px, py) = (tx + dist * ang.cos(), ty + dist * ang.sin());
-            let ph = if far { rng.range(0.5, 0.85) } else { th };
-            let start_yaw = rng.range(-3.0, 3.0);
-            let pick_table = Table {
-                xy: [tx, ty],
-                size: [0.8, 0.6],
-                height: th,
-                yaw: if far { rng.range(-0.5, 0.5) } else { 0.0 },
-            };
-            let pick = [
-                tx - 0.25 + rng.range(-0.05, 0.05),
-                ty + 0.15 + rng.range(-0.05, 0.05),
-            ];
-            let place = [
-                px - 0.25 + rng.range(-0.05, 0.05),
-                py - 0.15 + rng.range(-0.05, 0.05),
-            ];
-            let text = scenes::two_tables(&TwoTables {
-                start_yaw,
-                pick_table,
-                place_table: Table {
-                    xy: [px, py],
-                    size: [0.8, 0.6],
-                    height: ph,
-                    yaw: 0.0,
-                },
-                pick,
-                place,
-                place_yaw: rng.range(-3.0, 3.0),
-                step_deg: 10.0,
-            });
-            Scene::from_toml_str(&text).expect("scene")
+/// The scenes of one set, `single` or `two`, from the committed files of `benches/scenes/`
+/// (written by `cargo run -p graspmap-query --example bench_scenes`; the Python bench plans the
+/// same files).
+fn scenes(set: &str) -> Vec<Scene> {
+    let dir = repo().join("crates/query/benches/scenes");
+    let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
+        .expect("crates/query/benches/scenes")
+        .map(|e| e.expect("entry").path())
+        .filter(|p| {
+            p.file_name()
+                .and_then(|n| n.to_str())
+                .is_some_and(|n| n.starts_with(&format!("{set}-")) && n.ends_with(".toml"))
         })
+        .collect();
+    files.sort();
+    assert_eq!(files.len(), 60, "{set} scenes in {}", dir.display());
+    files
+        .iter()
+        .map(|f| Scene::from_file(f).expect("scene"))
         .collect()
 }
 
@@ -121,8 +92,8 @@ fn bench(c: &mut Criterion) {
     );
     let mut g = c.benchmark_group("query");
     g.sample_size(60).measurement_time(Duration::from_secs(8));
-    for (name, far) in [("single", false), ("two", true)] {
-        let set = scenes(if far { 11 } else { 5 }, far, 60);
+    for name in ["single", "two"] {
+        let set = scenes(name);
         for (config, refine, whole_body) in [
             ("whole_body", true, true),
             ("refined", true, false),

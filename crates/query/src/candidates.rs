@@ -131,7 +131,7 @@ pub(crate) fn gather(
     tally: &mut Tally,
     out: &mut CandidatePool,
 ) {
-    let index = planner.index;
+    let index = planner.index();
     let hand = *task.hand(phase, grasp);
     let z = planner.hand_height(&hand);
     let r = hand.rotation.to_rotation_matrix().into_inner();
@@ -161,7 +161,7 @@ pub(crate) fn gather(
     let da = index
         .alpha_step()
         .expect("the fast path is the paper scheme");
-    let robot = planner.robot;
+    let robot = planner.robot();
     let mount = robot.mount.translation.vector.xy();
     let mount_yaw = robot.mount_yaw();
     let (sm, cm) = mount_yaw.sin_cos();
@@ -316,8 +316,8 @@ pub(crate) fn generate(
     hand: &Isometry3<f64>,
     out: &mut Vec<BasePose>,
 ) -> bool {
-    let index = planner.index;
-    let robot = planner.robot;
+    let index = planner.index();
+    let robot = planner.robot();
     out.clear();
     let z = planner.hand_height(hand);
     let r = hand.rotation.to_rotation_matrix().into_inner();

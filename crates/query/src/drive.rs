@@ -79,7 +79,7 @@ impl Drive {
 /// the margin of an obstacle in the base's height band.
 fn build_grid(planner: &Planner<'_>, task: &Task<'_>) -> DriveGrid {
     let scene = task.scene;
-    let robot = planner.robot;
+    let robot = planner.robot();
     let reach = planner
         .index
         .rings()

@@ -77,6 +77,8 @@ impl Error {
             Repr::Robot(RobotError::Invalid { path, .. }) => Some(path),
             Repr::Robot(RobotError::Description(e)) => e.path(),
             Repr::Index(IndexError::Read { path, .. })
+            | Repr::Index(IndexError::List { path, .. })
+            | Repr::Index(IndexError::NotFound { path, .. })
             | Repr::Index(IndexError::Decode { path, .. })
             | Repr::Index(IndexError::Unsupported { path, .. }) => Some(path),
             Repr::Plan(
@@ -195,6 +197,22 @@ pub(crate) enum RobotError {
 /// A table the query cannot index.
 #[derive(Debug, thiserror::Error)]
 pub(crate) enum IndexError {
+    /// A directory given for a table cannot be listed.
+    #[error("{}: cannot list the directory", path.display())]
+    List {
+        /// The directory.
+        path: PathBuf,
+        /// The cause.
+        source: std::io::Error,
+    },
+    /// A directory given for a table neither is one nor holds exactly one.
+    #[error("{}: {problem}", path.display())]
+    NotFound {
+        /// The directory.
+        path: PathBuf,
+        /// What it holds instead.
+        problem: String,
+    },
     /// The table directory failed the reader's checks. The reader's message names the file, and
     /// holds its cause, so it is shown rather than chained.
     #[error("{reader}")]

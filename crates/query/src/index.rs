@@ -24,6 +24,77 @@ use nalgebra::{Isometry3, Matrix3, Rotation3, Vector3};
 use crate::error::{Error, IndexError};
 use crate::geometry::rotation_distance;
 
+/// The table directory that `path` names: `path` itself when it holds table files (any name of
+/// `docs/table-format.md` §4: `grasps.parquet`, `manifest-2-of-4.json`, ...), else the one
+/// subdirectory of `path` that does. So a planner, like `base-pose --table`, may be pointed at a
+/// robot's folder of tables (`tables/mobile-ur5`) while it holds a single table. Only names are
+/// looked at: whether the table is complete and readable is [`TableIndex::load`]'s check.
+///
+/// ```
+/// # let repo = std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."));
+/// let dir = graspmap_query::find_table(repo.join("tables/reference/mobile-ur5"))?;
+/// assert!(dir.join("manifest.json").is_file());
+/// // A table directory names itself.
+/// assert_eq!(graspmap_query::find_table(&dir)?, dir);
+/// # Ok::<(), graspmap_query::Error>(())
+/// ```
+///
+/// # Errors
+///
+/// An [`Error`] of kind [`ErrorKind::Table`](crate::ErrorKind::Table) naming `path`: it cannot
+/// be listed (it does not exist, or is not a directory), or it holds no table files and no
+/// subdirectory with any, or several subdirectories hold tables (the message lists them).
+pub fn find_table(path: impl AsRef<Path>) -> Result<PathBuf, Error> {
+    let path = path.as_ref();
+    let holds_table = |dir: &Path| -> Result<bool, std::io::Error> {
+        for entry in std::fs::read_dir(dir)? {
+            let name = entry?.file_name();
+            let name = name.to_string_lossy();
+            // A malformed part name (`grasps-5-of-4.parquet`) is still a table's file: the
+            // reader reports it.
+            if !matches!(graspmap_table::layout::parse_name(&name), Ok(None)) {
+                return Ok(true);
+            }
+        }
+        Ok(false)
+    };
+    let list = |source| IndexError::List {
+        path: path.to_path_buf(),
+        source,
+    };
+    if holds_table(path).map_err(list)? {
+        return Ok(path.to_path_buf());
+    }
+    let mut tables = Vec::new();
+    for entry in std::fs::read_dir(path).map_err(list)? {
+        let sub = entry.map_err(list)?.path();
+        // Subdirectories that cannot be listed hold no table we could read.
+        if sub.is_dir() && holds_table(&sub).unwrap_or(false) {
+            tables.push(sub);
+        }
+    }
+    tables.sort();
+    let problem = match tables.len() {
+        1 => return Ok(tables.pop().expect("one table")),
+        0 => "not a table directory: it holds no table files (grasps*.parquet, nodes*.parquet, \
+              beta_ranges*.parquet, manifest*.json) and no subdirectory that does"
+            .to_string(),
+        n => format!(
+            "holds {n} tables ({}); name one of them",
+            tables
+                .iter()
+                .map(|t| t.file_name().unwrap_or_default().to_string_lossy())
+                .collect::<Vec<_>>()
+                .join(", ")
+        ),
+    };
+    Err(IndexError::NotFound {
+        path: path.to_path_buf(),
+        problem,
+    }
+    .into())
+}
+
 /// Whether the table may be turned about the arm base z axis (see the module doc).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Symmetry {

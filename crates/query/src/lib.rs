@@ -25,7 +25,7 @@ mod whole_body;
 
 pub use error::{Error, ErrorKind};
 pub use geometry::BasePose;
-pub use index::{Lookup, LookupTolerance, Symmetry, TableIndex};
+pub use index::{Lookup, LookupTolerance, Symmetry, TableIndex, find_table};
 pub use plan::{
     Alternative, Mode, Phase, Placement, Plan, Reason, Score, Stats, WholeBody, WholeBodyStop,
 };

@@ -31,6 +31,8 @@
 //! 5. **Modes** (`modes`): pick only; one common pose for pick and place with the same grasp; or
 //!    two poses with drives start → pick → place. Each returns a [`Plan`].
 
+use std::ops::Deref;
+use std::sync::Arc;
 use std::time::Instant;
 
 use nalgebra::Isometry3;
@@ -121,13 +123,47 @@ impl Default for QueryOptions {
     }
 }
 
-/// Selects base poses against one table for one robot. Immutable; one planner serves any number
-/// of scenes (each [`Planner::plan`] call owns its own search state). Creating one costs a few
-/// milliseconds with the `kinematics` feature (the arm's reach bounds).
+/// A table or a robot as a planner holds it: borrowed ([`Planner::new`]) or shared
+/// ([`Planner::shared`]).
+#[derive(Debug)]
+pub(crate) enum Held<'a, T> {
+    Borrowed(&'a T),
+    Shared(Arc<T>),
+}
+
+impl<T> Clone for Held<'_, T> {
+    fn clone(&self) -> Self {
+        match self {
+            Held::Borrowed(t) => Held::Borrowed(t),
+            Held::Shared(t) => Held::Shared(Arc::clone(t)),
+        }
+    }
+}
+
+impl<T> Deref for Held<'_, T> {
+    type Target = T;
+
+    fn deref(&self) -> &T {
+        match self {
+            Held::Borrowed(t) => t,
+            Held::Shared(t) => t,
+        }
+    }
+}
+
+/// Selects base poses against one table for one robot. Immutable, `Send + Sync`; one planner
+/// serves any number of scenes, from any number of threads (each [`Planner::plan`] call owns its
+/// own search state). Creating one costs a few milliseconds with the `kinematics` feature (the
+/// arm's reach bounds).
+///
+/// A planner either borrows its table and robot ([`Planner::new`], a `Planner<'a>` that lives in
+/// their scope) or shares them ([`Planner::shared`], a `Planner<'static>` that keeps them alive
+/// through [`Arc`]s: for a planner stored in a long-lived object, a server's state or a binding).
+/// Both plan alike.
 #[derive(Clone, Debug)]
 pub struct Planner<'a> {
-    pub(crate) index: &'a TableIndex,
-    pub(crate) robot: &'a MobileRobot,
+    pub(crate) index: Held<'a, TableIndex>,
+    pub(crate) robot: Held<'a, MobileRobot>,
     pub(crate) opts: QueryOptions,
     pub(crate) tol: LookupTolerance,
     /// Height window (m) of the rings that generate candidates.
@@ -145,12 +181,56 @@ impl<'a> Planner<'a> {
     /// [`ErrorKind::TableMismatch`](crate::ErrorKind::TableMismatch) when the table names another
     /// robot or (with the `kinematics` feature) its joints do not match the arm model or it was
     /// built from another URDF or `robot.toml` than the robot directory's (a stale table);
-    /// [`ErrorKind::InvalidOption`](crate::ErrorKind::InvalidOption) for a negative margin, a zero
-    /// `top_k`, a non-positive grid resolution or yaw step, or refinement asked for without the
-    /// `kinematics` feature.
+    /// [`ErrorKind::InvalidOption`](crate::ErrorKind::InvalidOption) for a negative or non-finite
+    /// margin or support tolerance, a non-finite weight, a look-up tolerance that is not positive
+    /// and finite, a negative or non-finite height tolerance, a zero `top_k`, `beam` or
+    /// `seeds_per_candidate`, a non-positive grid resolution or yaw step, or refinement asked for
+    /// without the `kinematics` feature.
     pub fn new(
         index: &'a TableIndex,
         robot: &'a MobileRobot,
+        opts: QueryOptions,
+    ) -> Result<Planner<'a>, Error> {
+        Planner::build(Held::Borrowed(index), Held::Borrowed(robot), opts)
+    }
+
+    /// A planner for `robot` on `index` that shares them rather than borrowing: it keeps them
+    /// alive for as long as it (or a clone of it) lives, and it can be stored anywhere a
+    /// `'static` value can. The checks, the errors and the plans are those of [`Planner::new`].
+    ///
+    /// ```
+    /// use std::sync::Arc;
+    /// use graspmap_query::{MobileRobot, Planner, QueryOptions, Scene, Symmetry, TableIndex};
+    /// # let repo = std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."));
+    /// let robot = Arc::new(MobileRobot::from_dir(repo.join("robots/mobile-ur5"))?);
+    /// let dir = graspmap_query::find_table(repo.join("tables/reference/mobile-ur5"))?;
+    /// let index = Arc::new(TableIndex::load(&dir, Symmetry::detect(&robot.kinematics.arm))?);
+    /// let opts = QueryOptions { refine: false, whole_body: false, ..QueryOptions::default() };
+    /// let planner: Planner<'static> = Planner::shared(index.clone(), robot.clone(), opts.clone())?;
+    /// let scene = Scene::from_file(repo.join("docs/examples/two-tables.toml"))?;
+    /// // A shared planner moves to another thread and plans as a borrowing one does.
+    /// let there = std::thread::spawn(move || planner.plan(&scene)).join().unwrap();
+    /// let here = Planner::new(&index, &robot, opts)?
+    ///     .plan(&Scene::from_file(repo.join("docs/examples/two-tables.toml"))?);
+    /// assert_eq!(there.mode, graspmap_query::Mode::Single);
+    /// assert_eq!(there.pick.unwrap().base, here.pick.unwrap().base);
+    /// # Ok::<(), graspmap_query::Error>(())
+    /// ```
+    ///
+    /// # Errors
+    ///
+    /// As [`Planner::new`].
+    pub fn shared(
+        index: Arc<TableIndex>,
+        robot: Arc<MobileRobot>,
+        opts: QueryOptions,
+    ) -> Result<Planner<'static>, Error> {
+        Planner::build(Held::Shared(index), Held::Shared(robot), opts)
+    }
+
+    fn build(
+        index: Held<'a, TableIndex>,
+        robot: Held<'a, MobileRobot>,
         opts: QueryOptions,
     ) -> Result<Planner<'a>, Error> {
         let table = index.dir().to_path_buf();
@@ -208,8 +288,41 @@ impl<'a> Planner<'a> {
         if !(opts.support_tolerance >= 0.0 && opts.support_tolerance.is_finite()) {
             return Err(bad("support_tolerance", "must be a finite number ≥ 0"));
         }
+        if !(opts.weights.distance.is_finite() && opts.weights.beta.is_finite()) {
+            let option = if opts.weights.distance.is_finite() {
+                "weights.beta"
+            } else {
+                "weights.distance"
+            };
+            return Err(bad(option, "must be a finite number"));
+        }
+        if let Some(t) = opts.tolerance {
+            if !(t.position > 0.0 && t.position.is_finite()) {
+                return Err(bad(
+                    "tolerance.position",
+                    "must be a positive finite number",
+                ));
+            }
+            if !(t.rotation > 0.0 && t.rotation.is_finite()) {
+                return Err(bad(
+                    "tolerance.rotation",
+                    "must be a positive finite number",
+                ));
+            }
+        }
+        if let Some(h) = opts.height_tolerance
+            && !(h >= 0.0 && h.is_finite())
+        {
+            return Err(bad("height_tolerance", "must be a finite number ≥ 0"));
+        }
         if opts.top_k == 0 {
             return Err(bad("top_k", "must be at least 1"));
+        }
+        if opts.beam == 0 {
+            return Err(bad("beam", "must be at least 1"));
+        }
+        if opts.seeds_per_candidate == 0 {
+            return Err(bad("seeds_per_candidate", "must be at least 1"));
         }
         if !(opts.grid_resolution > 0.0 && opts.grid_resolution.is_finite()) {
             return Err(bad("grid_resolution", "must be positive"));
@@ -228,6 +341,8 @@ impl<'a> Planner<'a> {
         let height_tol = opts
             .height_tolerance
             .unwrap_or(0.5 * g.r_step + 0.5 * g.r_max * g.tilt_step_deg.to_radians().sin());
+        #[cfg(feature = "kinematics")]
+        let reach = graspmap_kinematics::ReachBounds::new(&robot.kinematics.arm);
         Ok(Planner {
             index,
             robot,
@@ -235,8 +350,18 @@ impl<'a> Planner<'a> {
             tol,
             height_tol,
             #[cfg(feature = "kinematics")]
-            reach: graspmap_kinematics::ReachBounds::new(&robot.kinematics.arm),
+            reach,
         })
+    }
+
+    /// The table index the planner answers from.
+    pub fn index(&self) -> &TableIndex {
+        &self.index
+    }
+
+    /// The robot the planner places.
+    pub fn robot(&self) -> &MobileRobot {
+        &self.robot
     }
 
     /// The options in use.

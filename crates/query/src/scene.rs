@@ -286,6 +286,31 @@ struct GraspFile {
     step_deg: Option<f64>,
 }
 
+/// A JSON scene's deserialization error, its field path (`obstacles[0].size`) before the
+/// message.
+fn json_error(
+    e: serde_path_to_error::Error<serde_json::Error>,
+    path: Option<PathBuf>,
+) -> SceneError {
+    let field = e.path().to_string();
+    let inner = e.inner().to_string();
+    SceneError::Parse {
+        path,
+        message: if field == "." {
+            inner
+        } else {
+            format!("{field}: {inner}")
+        },
+    }
+}
+
+/// The largest coordinate or extent (m) a scene may hold. Far beyond any room, it keeps the
+/// drive grid's and the search's arithmetic finite.
+pub const MAX_LENGTH: f64 = 10_000.0;
+
+/// The smallest turn step (deg) of a free grasp: 3,600 concrete grasps per full turn.
+pub const MIN_STEP_DEG: f64 = 0.1;
+
 struct Check<'a> {
     path: &'a Option<PathBuf>,
 }
@@ -307,8 +332,21 @@ impl Check<'_> {
         }
     }
 
-    fn positive(&self, field: &str, v: &[f64]) -> Result<(), SceneError> {
+    /// Finite, and within [`MAX_LENGTH`] of 0: a position or an extent (m).
+    fn length(&self, field: &str, v: &[f64]) -> Result<(), SceneError> {
         self.finite(field, v)?;
+        if v.iter().all(|x| x.abs() <= MAX_LENGTH) {
+            Ok(())
+        } else {
+            Err(self.err(
+                field,
+                format!("must be within ±{MAX_LENGTH} m (a scene is at most a building)"),
+            ))
+        }
+    }
+
+    fn positive(&self, field: &str, v: &[f64]) -> Result<(), SceneError> {
+        self.length(field, v)?;
         if v.iter().all(|&x| x > 0.0) {
             Ok(())
         } else {
@@ -318,7 +356,8 @@ impl Check<'_> {
 }
 
 impl Scene {
-    /// Reads and checks a scene file.
+    /// Reads and checks a scene file: TOML, or JSON when the name ends in `.json` (the same
+    /// fields, [`Scene::from_json_str`]).
     ///
     /// # Errors
     ///
@@ -331,7 +370,14 @@ impl Scene {
             path: path.to_path_buf(),
             source,
         })?;
-        Ok(Scene::parse(&text, Some(path.to_path_buf()))?)
+        let json = path
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("json"));
+        Ok(if json {
+            Scene::parse_json(&text, Some(path.to_path_buf()))?
+        } else {
+            Scene::parse(&text, Some(path.to_path_buf()))?
+        })
     }
 
     /// Parses and checks a scene from TOML text (see [`Scene::from_file`]).
@@ -360,20 +406,92 @@ impl Scene {
         Ok(Scene::parse(text, None)?)
     }
 
+    /// Parses and checks a scene from JSON text: the fields, types and checks of the TOML form
+    /// (`docs/scene-format.md`), as a JSON object (`{"start": {"x": 0.0, "y": 0.0}, ...}`).
+    ///
+    /// ```
+    /// use graspmap_query::{ErrorKind, Scene};
+    /// let scene = Scene::from_json_str(r#"{
+    ///     "start": {"x": 0.0, "y": 0.0},
+    ///     "object": {"name": "block", "size": [0.05, 0.05, 0.12], "pick": {"xyz": [1.0, 0.0, 0.78]}},
+    ///     "grasps": [{"rpy": [3.14159265, 0.0, 0.0], "free_axis": [0.0, 0.0, 1.0], "step_deg": 30.0}]
+    /// }"#)?;
+    /// assert_eq!(scene.grasps.instances().len(), 12);
+    /// // A bad field is named by its path, as in a TOML scene.
+    /// let err = Scene::from_json_str(r#"{"start": {"x": 0.0}}"#).unwrap_err();
+    /// assert_eq!(err.kind(), ErrorKind::Scene);
+    /// assert_eq!(err.to_string(), "<scene>: start: missing field `y` at line 1 column 20");
+    /// # Ok::<(), graspmap_query::Error>(())
+    /// ```
+    ///
+    /// # Errors
+    ///
+    /// As [`Scene::from_file`], without a path: JSON syntax, a missing or unknown field or a
+    /// wrong type (naming the field's path, `obstacles[0].size`), a value out of its range.
+    pub fn from_json_str(text: &str) -> Result<Scene, Error> {
+        Ok(Scene::parse_json(text, None)?)
+    }
+
+    /// Checks a scene given as a JSON value (see [`Scene::from_json_str`]): what a program that
+    /// builds its scenes as data, or a binding that converts its own dictionaries, hands over.
+    ///
+    /// ```
+    /// use graspmap_query::Scene;
+    /// let value = serde_json::json!({
+    ///     "start": {"x": 0.0, "y": 0.0, "yaw": 0.5},
+    ///     "obstacles": [{"name": "table", "center": [1.0, 0.0, 0.36], "size": [0.8, 0.8, 0.72]}],
+    ///     "object": {"name": "block", "size": [0.05, 0.05, 0.12], "pick": {"xyz": [1.0, 0.0, 0.78]}},
+    ///     "grasps": [{"rpy": [3.14159265, 0.0, 0.0]}]
+    /// });
+    /// let scene = Scene::from_json_value(value.clone())?;
+    /// assert_eq!(scene.start.yaw, 0.5);
+    /// assert_eq!(scene.obstacles[0].name, "table");
+    /// let mut bad = value;
+    /// bad["obstacles"][0]["size"][1] = serde_json::json!(-0.8);
+    /// let err = Scene::from_json_value(bad).unwrap_err();
+    /// assert_eq!(err.field(), Some("obstacles[0].size"));
+    /// # Ok::<(), graspmap_query::Error>(())
+    /// ```
+    ///
+    /// # Errors
+    ///
+    /// As [`Scene::from_json_str`].
+    pub fn from_json_value(value: serde_json::Value) -> Result<Scene, Error> {
+        let file = serde_path_to_error::deserialize(value).map_err(|e| json_error(e, None))?;
+        Ok(Scene::check(file, None)?)
+    }
+
+    fn parse_json(text: &str, path: Option<PathBuf>) -> Result<Scene, SceneError> {
+        let mut de = serde_json::Deserializer::from_str(text);
+        let file =
+            serde_path_to_error::deserialize(&mut de).map_err(|e| json_error(e, path.clone()))?;
+        // Text after the object.
+        de.end().map_err(|e| SceneError::Parse {
+            path: path.clone(),
+            message: e.to_string(),
+        })?;
+        Scene::check(file, path)
+    }
+
     fn parse(text: &str, path: Option<PathBuf>) -> Result<Scene, SceneError> {
         let file: SceneFile = toml::from_str(text).map_err(|e| SceneError::Parse {
             path: path.clone(),
             message: e.to_string(),
         })?;
+        Scene::check(file, path)
+    }
+
+    fn check(file: SceneFile, path: Option<PathBuf>) -> Result<Scene, SceneError> {
         let c = Check { path: &path };
-        c.finite("start", &[file.start.x, file.start.y, file.start.yaw])?;
+        c.length("start", &[file.start.x, file.start.y])?;
+        c.finite("start.yaw", &[file.start.yaw])?;
         let mut obstacles = Vec::new();
         for (i, o) in file.obstacles.iter().enumerate() {
             let f = |name: &str| format!("obstacles[{i}].{name}");
             if o.name.trim().is_empty() {
                 return Err(c.err(f("name"), "must not be empty"));
             }
-            c.finite(&f("center"), &o.center)?;
+            c.length(&f("center"), &o.center)?;
             let shape = match o.shape.as_deref().unwrap_or("box") {
                 "box" => {
                     if o.radius.is_some() || o.height.is_some() {
@@ -435,10 +553,10 @@ impl Scene {
             return Err(c.err("object.name", "must not be empty"));
         }
         c.positive("object.size", &ob.size)?;
-        c.finite("object.pick.xyz", &ob.pick.xyz)?;
+        c.length("object.pick.xyz", &ob.pick.xyz)?;
         c.finite("object.pick.rpy", &ob.pick.rpy)?;
         if let Some(p) = &ob.place {
-            c.finite("object.place.xyz", &p.xyz)?;
+            c.length("object.place.xyz", &p.xyz)?;
             c.finite("object.place.rpy", &p.rpy)?;
         }
         if file.grasps.is_empty() {
@@ -450,7 +568,7 @@ impl Scene {
         let mut grasps = Vec::new();
         for (i, g) in file.grasps.iter().enumerate() {
             let f = |name: &str| format!("grasps[{i}].{name}");
-            c.finite(&f("xyz"), &g.xyz)?;
+            c.length(&f("xyz"), &g.xyz)?;
             c.finite(&f("rpy"), &g.rpy)?;
             let free = match (g.free_axis, g.step_deg) {
                 (None, None) => None,
@@ -464,8 +582,10 @@ impl Scene {
                         return Err(c.err(f("free_axis"), "must not be the zero vector"));
                     }
                     let step = step.unwrap_or(10.0);
-                    if !(step.is_finite() && step > 0.0 && step <= 360.0) {
-                        return Err(c.err(f("step_deg"), "must be in (0, 360]"));
+                    if !(step.is_finite() && (MIN_STEP_DEG..=360.0).contains(&step)) {
+                        return Err(
+                            c.err(f("step_deg"), format!("must be in [{MIN_STEP_DEG}, 360]"))
+                        );
                     }
                     Some((Unit::new_normalize(v), step.to_radians()))
                 }

@@ -48,7 +48,7 @@ pub(crate) struct Task<'s> {
 impl<'s> Task<'s> {
     /// The task of `scene` for `planner`'s robot and options.
     pub fn new(planner: &Planner<'_>, scene: &'s Scene) -> Task<'s> {
-        let robot = planner.robot;
+        let robot = planner.robot();
         let grasps = scene.grasps.instances();
         let mut phases = [PhaseTask::default(), PhaseTask::default()];
         for (phase, object_pose) in [

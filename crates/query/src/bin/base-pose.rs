@@ -13,10 +13,10 @@
 //! printed as `base-pose: error: ...` with their causes, naming the file and the field.
 
 use std::io::Write;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::ExitCode;
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Context, Result};
 use clap::Parser;
 use graspmap_query::{
     MobileRobot, Mode, Placement, Plan, Planner, QueryOptions, Scene, Symmetry, TableIndex, Weights,
@@ -93,36 +93,11 @@ fn main() -> ExitCode {
     }
 }
 
-/// The table directory: `dir` itself when it holds a manifest, else its only subdirectory that
-/// does.
-fn table_dir(dir: &Path) -> Result<PathBuf> {
-    if dir.join("manifest.json").is_file() {
-        return Ok(dir.to_path_buf());
-    }
-    let entries = std::fs::read_dir(dir).with_context(|| format!("--table {}", dir.display()))?;
-    let tables: Vec<PathBuf> = entries
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.join("manifest.json").is_file())
-        .collect();
-    match tables.as_slice() {
-        [one] => Ok(one.clone()),
-        [] => bail!(
-            "--table {}: not a table directory (no manifest.json)",
-            dir.display()
-        ),
-        _ => bail!(
-            "--table {}: holds {} tables; name one of them",
-            dir.display(),
-            tables.len()
-        ),
-    }
-}
-
 /// Loads the inputs and plans: the plan, or an input error.
 fn plan(args: &Args) -> Result<Plan> {
     let scene = Scene::from_file(&args.scene)?;
     let robot = MobileRobot::from_dir(&args.robot)?;
-    let dir = table_dir(&args.table)?;
+    let dir = graspmap_query::find_table(&args.table)?;
     let index = TableIndex::load(&dir, Symmetry::detect(&robot.kinematics.arm))?;
     let opts = QueryOptions {
         weights: Weights {

@@ -234,6 +234,8 @@ fn no_answer(planner: &Planner<'_>, task: &Task<'_>, tally: &Tally, phase: Phase
 
 #[cfg(all(test, feature = "kinematics"))]
 #[path = "../../tests/support/scenes.rs"]
+// The bench sets are the integration tests' and the bench's.
+#[allow(dead_code)]
 mod scenes;
 
 #[cfg(all(test, feature = "kinematics"))]

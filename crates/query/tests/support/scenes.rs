@@ -83,3 +83,58 @@ step_deg = {step}
         step = s.step_deg,
     )
 }
+
+/// The query bench's scene sets as TOML: 60 "single" scenes (seed 5: the tables side by side,
+/// the paper's first simulation) or 60 "two" scenes (seed 11: the tables 2.5–3.5 m apart, the
+/// second). Written to `crates/query/benches/scenes/` by the `bench_scenes` example, so that
+/// the Rust and the Python benches plan the same scenes.
+pub fn bench_set(far: bool) -> Vec<String> {
+    let mut rng = Lcg(if far { 11 } else { 5 });
+    (0..60)
+        .map(|_| {
+            let (tx, ty) = (rng.range(1.2, 2.0), rng.range(-1.0, 1.0));
+            let th = rng.range(0.5, 0.85);
+            let (dist, ang) = if far {
+                (rng.range(2.5, 3.5), rng.range(0.0, std::f64::consts::TAU))
+            } else {
+                (0.7, std::f64::consts::FRAC_PI_2)
+            };
+            let (px, py) = (tx + dist * ang.cos(), ty + dist * ang.sin());
+            let ph = if far { rng.range(0.5, 0.85) } else { th };
+            let start_yaw = rng.range(-3.0, 3.0);
+            let pick_table = Table {
+                xy: [tx, ty],
+                size: [0.8, 0.6],
+                height: th,
+                yaw: if far { rng.range(-0.5, 0.5) } else { 0.0 },
+            };
+            let pick = [
+                tx - 0.25 + rng.range(-0.05, 0.05),
+                ty + 0.15 + rng.range(-0.05, 0.05),
+            ];
+            let place = [
+                px - 0.25 + rng.range(-0.05, 0.05),
+                py - 0.15 + rng.range(-0.05, 0.05),
+            ];
+            two_tables(&TwoTables {
+                start_yaw,
+                pick_table,
+                place_table: Table {
+                    xy: [px, py],
+                    size: [0.8, 0.6],
+                    height: ph,
+                    yaw: 0.0,
+                },
+                pick,
+                place,
+                place_yaw: rng.range(-3.0, 3.0),
+                step_deg: 10.0,
+            })
+        })
+        .collect()
+}
+
+/// The file name of scene `i` of a bench set: `single-07.toml`, `two-59.toml`.
+pub fn bench_file_name(far: bool, i: usize) -> String {
+    format!("{}-{i:02}.toml", if far { "two" } else { "single" })
+}

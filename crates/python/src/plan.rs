@@ -1,0 +1,420 @@
+//! What a plan holds, as Python classes over the Rust values: each attribute is built when it is
+//! read, so a plan costs Python nothing beyond what a caller looks at.
+
+use std::sync::Arc;
+
+use graspmap_query as q;
+use numpy::{PyArray1, PyArray2};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use crate::convert::{json_to_py, matrix};
+use crate::joints;
+
+/// A base pose on the floor, world frame: x, y (m) and yaw (rad) of the base frame.
+#[pyclass(frozen, eq, module = "graspmap")]
+#[derive(Clone, PartialEq)]
+pub struct BasePose(pub q::BasePose);
+
+#[pymethods]
+impl BasePose {
+    #[new]
+    #[pyo3(signature = (x, y, yaw = 0.0))]
+    fn new(x: f64, y: f64, yaw: f64) -> BasePose {
+        BasePose(q::BasePose::new(x, y, yaw))
+    }
+
+    /// World x (m).
+    #[getter]
+    fn x(&self) -> f64 {
+        self.0.x
+    }
+
+    /// World y (m).
+    #[getter]
+    fn y(&self) -> f64 {
+        self.0.y
+    }
+
+    /// Heading about the world z axis (rad).
+    #[getter]
+    fn yaw(&self) -> f64 {
+        self.0.yaw
+    }
+
+    /// The base frame in the world: a 4 × 4 homogeneous matrix.
+    fn matrix<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        matrix(py, &self.0.isometry())
+    }
+
+    /// (x, y, yaw).
+    fn __iter__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        (self.0.x, self.0.y, self.0.yaw)
+            .into_pyobject(py)?
+            .into_any()
+            .try_iter()
+            .map(Bound::into_any)
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "BasePose(x={}, y={}, yaw={})",
+            self.0.x, self.0.y, self.0.yaw
+        )
+    }
+}
+
+/// The score of a base pose; lower is better: total = distance_weight * distance -
+/// beta_weight * beta_width.
+#[pyclass(frozen, module = "graspmap", get_all)]
+pub struct Score {
+    /// Distance term (m): the straight-line distance from the start while ranking; the drive
+    /// length once the path is known.
+    distance: f64,
+    /// Width (rad) of the feasible β range around the grasp; for a common pose the mean of the
+    /// pick's and the place's.
+    beta_width: f64,
+    /// The weighted total.
+    total: f64,
+}
+
+#[pymethods]
+impl Score {
+    fn __repr__(&self) -> String {
+        format!(
+            "Score(distance={}, beta_width={}, total={})",
+            self.distance, self.beta_width, self.total
+        )
+    }
+}
+
+/// A returned pose refined off the table's grid with the whole-body model, the hand held on the
+/// same grasp pose (docs/scene-format.md, "Whole-body refinement").
+#[pyclass(frozen, module = "graspmap")]
+pub struct WholeBody(q::WholeBody);
+
+#[pymethods]
+impl WholeBody {
+    /// The refined base pose (world frame).
+    #[getter]
+    fn base(&self) -> BasePose {
+        BasePose(self.0.base)
+    }
+
+    /// The arm base frame in the world at the refined base (4 × 4).
+    #[getter]
+    fn arm_base_in_world<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        matrix(py, &self.0.arm_base_in_world)
+    }
+
+    /// The hand (TCP) frame in the arm base frame at the refined base (4 × 4).
+    #[getter]
+    fn hand_in_arm_base<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        matrix(py, &self.0.hand_in_arm_base)
+    }
+
+    /// Arm joint values (rad) reaching the hand pose from the refined base.
+    #[getter]
+    fn q<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        joints(py, &self.0.q)
+    }
+
+    /// Position (m) and rotation (rad) residuals of q.
+    #[getter]
+    fn residual(&self) -> (f64, f64) {
+        self.0.residual
+    }
+
+    /// How much nearer (m) the refined base is to the ranking's goal than the table's pose.
+    #[getter]
+    fn gain(&self) -> f64 {
+        self.0.gain
+    }
+
+    /// Drive length (m) to the refined pose, or None.
+    #[getter]
+    fn path_length(&self) -> Option<f64> {
+        self.0.path_length
+    }
+
+    /// Descent steps taken.
+    #[getter]
+    fn steps(&self) -> usize {
+        self.0.steps
+    }
+
+    /// Why the descent stopped: "stationary", "joint_limit", "manipulability", "footprint",
+    /// "arm_collision", "hand_lost", "undrivable" or "step_budget".
+    #[getter]
+    fn stop(&self) -> &'static str {
+        self.0.stop.as_str()
+    }
+
+    /// The refinement as the CLI's JSON gives it (a dict).
+    fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        json_to_py(py, &self.0.to_json())
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "WholeBody(base={}, gain={}, stop={:?})",
+            BasePose(self.0.base).__repr__(),
+            self.0.gain,
+            self.0.stop.as_str()
+        )
+    }
+}
+
+/// One chosen base pose and how the arm serves it.
+#[pyclass(frozen, module = "graspmap")]
+pub struct Placement(q::Placement);
+
+#[pymethods]
+impl Placement {
+    /// "pick" or "place".
+    #[getter]
+    fn phase(&self) -> &'static str {
+        self.0.phase.as_str()
+    }
+
+    /// The base pose (world frame).
+    #[getter]
+    fn base(&self) -> BasePose {
+        BasePose(self.0.base)
+    }
+
+    /// The arm base frame in the world (4 × 4).
+    #[getter]
+    fn arm_base_in_world<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        matrix(py, &self.0.arm_base_in_world)
+    }
+
+    /// The hand (TCP) frame in the world (4 × 4).
+    #[getter]
+    fn hand_in_world<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        matrix(py, &self.0.hand_in_world)
+    }
+
+    /// The hand (TCP) frame in the arm base frame (4 × 4): the table's target.
+    #[getter]
+    fn hand_in_arm_base<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        matrix(py, &self.0.hand_in_arm_base)
+    }
+
+    /// The grasp: its index in the scene's grasp list and its turn (rad) about the free axis.
+    #[getter]
+    fn grasp(&self) -> (usize, f64) {
+        self.0.grasp
+    }
+
+    /// The answering table row: (node_id, orient_id).
+    #[getter]
+    fn table_row(&self) -> (u32, u32) {
+        (self.0.lookup.node_id, self.0.lookup.orient_id)
+    }
+
+    /// Distance (m) from the hand position to the answering node, and rotation (rad) from its
+    /// orientation sample to the hand's.
+    #[getter]
+    fn lookup_error(&self) -> (f64, f64) {
+        (self.0.lookup.position_error, self.0.lookup.rotation_error)
+    }
+
+    /// (β_min, β_max) in rad of the feasible β run at the answering node and α, or None.
+    #[getter]
+    fn beta_range(&self) -> Option<(f64, f64)> {
+        self.0.beta_range
+    }
+
+    /// The score terms.
+    #[getter]
+    fn score(&self) -> Score {
+        let s = self.0.score;
+        Score {
+            distance: s.distance,
+            beta_width: s.beta_width,
+            total: s.total,
+        }
+    }
+
+    /// Arm joint values (rad) reaching hand_in_arm_base, refined by RMRC from the table's q;
+    /// None without refinement.
+    #[getter]
+    fn q<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyArray1<f64>>> {
+        self.0.q.as_deref().map(|v| joints(py, v))
+    }
+
+    /// Position (m) and rotation (rad) residuals of q, or None.
+    #[getter]
+    fn residual(&self) -> Option<(f64, f64)> {
+        self.0.residual
+    }
+
+    /// Drive length (m) to this pose (from the start for the first pose, from the pick for the
+    /// place of a two-pose plan), or None.
+    #[getter]
+    fn path_length(&self) -> Option<f64> {
+        self.0.path_length
+    }
+
+    /// The whole-body refinement of this pose, or None.
+    #[getter]
+    fn whole_body(&self) -> Option<WholeBody> {
+        self.0.whole_body.clone().map(WholeBody)
+    }
+
+    /// The placement as the CLI's JSON gives it (a dict).
+    fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        json_to_py(py, &self.0.to_json())
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "Placement(phase={:?}, base={}, grasp={:?})",
+            self.0.phase.as_str(),
+            BasePose(self.0.base).__repr__(),
+            self.0.grasp
+        )
+    }
+}
+
+/// A ranked alternative answer: a pick pose, a place pose (None for pick-only scenes) and the
+/// pair's total score.
+#[pyclass(frozen, module = "graspmap")]
+pub struct Alternative(q::Alternative);
+
+#[pymethods]
+impl Alternative {
+    /// The pick pose.
+    #[getter]
+    fn pick(&self) -> Placement {
+        Placement(self.0.pick.clone())
+    }
+
+    /// The place pose, or None.
+    #[getter]
+    fn place(&self) -> Option<Placement> {
+        self.0.place.clone().map(Placement)
+    }
+
+    /// Total score of the pair.
+    #[getter]
+    fn total(&self) -> f64 {
+        self.0.total
+    }
+}
+
+/// The answer to a query (Planner.plan).
+///
+/// mode is "single" (one base pose for pick and place, or a pick-only answer), "two" (two poses
+/// with drives start -> pick -> place) or "none" (nothing feasible: see reason). to_dict() is
+/// exactly the JSON of `base-pose --json` for the same inputs.
+#[pyclass(frozen, module = "graspmap")]
+pub struct Plan(Arc<q::Plan>);
+
+impl Plan {
+    /// The Python plan of a Rust plan.
+    pub fn new(plan: q::Plan) -> Plan {
+        Plan(Arc::new(plan))
+    }
+}
+
+#[pymethods]
+impl Plan {
+    /// "single", "two" or "none".
+    #[getter]
+    fn mode(&self) -> &'static str {
+        self.0.mode.as_str()
+    }
+
+    /// Why nothing was found (mode "none"), or why one pose was not possible (mode "two");
+    /// else None.
+    #[getter]
+    fn reason(&self) -> Option<String> {
+        self.0.reason.as_ref().map(ToString::to_string)
+    }
+
+    /// The pick pose, or None.
+    #[getter]
+    fn pick(&self) -> Option<Placement> {
+        self.0.pick.clone().map(Placement)
+    }
+
+    /// The place pose, or None (pick-only scenes, no answer).
+    #[getter]
+    fn place(&self) -> Option<Placement> {
+        self.0.place.clone().map(Placement)
+    }
+
+    /// Further answers in rank order (top - 1 at most).
+    #[getter]
+    fn alternatives(&self) -> Vec<Alternative> {
+        self.0
+            .alternatives
+            .iter()
+            .cloned()
+            .map(Alternative)
+            .collect()
+    }
+
+    /// Wall time (ms) of the search in Rust, table loading excluded.
+    #[getter]
+    fn elapsed_ms(&self) -> f64 {
+        self.0.elapsed_ms
+    }
+
+    /// Search counters: grasps, candidates, feasible, footprint_rejected, arm_rejected,
+    /// refinements, out_of_reach.
+    #[getter]
+    fn stats<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let s = self.0.stats;
+        let d = PyDict::new(py);
+        d.set_item("grasps", s.grasps)?;
+        d.set_item("candidates", s.candidates)?;
+        d.set_item("feasible", s.feasible)?;
+        d.set_item("footprint_rejected", s.footprint_rejected)?;
+        d.set_item("arm_rejected", s.arm_rejected)?;
+        d.set_item("refinements", s.refinements)?;
+        d.set_item("out_of_reach", s.out_of_reach)?;
+        Ok(d)
+    }
+
+    /// The plan as a dict: exactly what `base-pose --json` prints for the same inputs (keys
+    /// mode, reason, elapsed_ms, pick, place, alternatives, stats; docs/scene-format.md).
+    fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        json_to_py(py, &self.0.to_json())
+    }
+
+    /// The plan as JSON text, as `base-pose --json` prints it.
+    fn to_json(&self) -> PyResult<String> {
+        serde_json::to_string_pretty(&self.0.to_json())
+            .map_err(|e| pyo3::exceptions::PyValueError::new_err(e.to_string()))
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "Plan(mode={:?}, pick={}, place={}, elapsed_ms={:.3})",
+            self.0.mode.as_str(),
+            self.0
+                .pick
+                .as_ref()
+                .map_or("None".to_owned(), |p| BasePose(p.base).__repr__()),
+            self.0
+                .place
+                .as_ref()
+                .map_or("None".to_owned(), |p| BasePose(p.base).__repr__()),
+            self.0.elapsed_ms
+        )
+    }
+}
+
+/// Adds the plan classes to the module.
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<BasePose>()?;
+    m.add_class::<Score>()?;
+    m.add_class::<WholeBody>()?;
+    m.add_class::<Placement>()?;
+    m.add_class::<Alternative>()?;
+    m.add_class::<Plan>()?;
+    Ok(())
+}
