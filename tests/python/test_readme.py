@@ -14,9 +14,11 @@ REPO = pathlib.Path(__file__).resolve().parents[2]
 # Commands not run by this test, and why.
 NOT_RUN = {
     "bash tests/run-all.sh": "the test command itself; CI runs it",
+    "pip install ./crates/python": "run-all.sh installs the package (maturin develop) before these tests",
     "cargo bench -p graspmap-kinematics --bench kinematics": "benchmarks are not tests",
     "cargo bench -p graspmap-table-gen --bench sweep": "benchmarks are not tests",
     "cargo bench -p graspmap-query --bench query": "benchmarks are not tests",
+    "python crates/python/benches/bench_planner.py": "benchmarks are not tests",
 }
 
 
