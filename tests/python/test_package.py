@@ -417,3 +417,80 @@ def test_the_example_runs():
                          capture_output=True, text=True)
     assert out.returncode == 0, out.stderr
     assert "mode: single" in out.stdout
+
+
+ODD_VALUES = [None, True, -1, 0, 2**70, -0.0, 1e300, -1e-300, float("nan"), float("inf"), "", "box",
+              "cylinder", [], [0.0], [1.0, 2.0, 3.0, 4.0], [-1.0, -1.0, -1.0], {}, {"xyz": [0, 0, 0]},
+              np.zeros(3), np.float32(0.5), np.int64(7), (0.1, 0.1, 0.1), [[1.0]]]
+
+
+def mutate(d, rng):
+    """`d` with one value somewhere replaced by an odd one, or one key removed or added."""
+    paths = []
+
+    def walk(v, path):
+        paths.append(path)
+        if isinstance(v, dict):
+            for k, x in v.items():
+                walk(x, path + [k])
+        elif isinstance(v, list):
+            for i, x in enumerate(v):
+                walk(x, path + [i])
+
+    walk(d, [])
+    path = paths[rng.integers(len(paths))]
+    if not path:
+        return d
+    parent = d
+    for k in path[:-1]:
+        parent = parent[k]
+    action = rng.integers(4)
+    if action == 0 and isinstance(parent, dict):
+        del parent[path[-1]]
+    elif action == 1 and isinstance(parent, dict):
+        parent["extra"] = 1.0
+    else:
+        parent[path[-1]] = ODD_VALUES[rng.integers(len(ODD_VALUES))]
+    return d
+
+
+def plain_scene():
+    d = json.loads(json.dumps({**scene_dict(), "object": {**scene_dict()["object"], "size": [0.05, 0.05, 0.12]},
+                               "grasps": [{"rpy": [np.pi, 0, 0], "free_axis": [0, 0, 1], "step_deg": 30.0}]}))
+    d["obstacles"].append({"name": "post", "shape": "cylinder", "center": [0.5, -1.0, 0.5], "radius": 0.1,
+                           "height": 1.0})
+    d["object"]["place"] = {"xyz": [1.3, 0.3, 0.78], "rpy": [0.0, 0.0, 1.0]}
+    return d
+
+
+def test_random_bad_inputs_raise_graspmap_errors_and_never_panic(robot, table):
+    """Seeded mutations of a valid scene (missing, extra and odd values anywhere): each either
+    raises a graspmap.Error or plans; nothing else escapes (a Rust panic would arrive as
+    pyo3_runtime.PanicException, a BaseException)."""
+    rng = np.random.default_rng(7)
+    fast = graspmap.Planner(table, robot, refine=False)
+    full = graspmap.Planner(table, robot)
+    outcomes = {"error": 0, "planned": 0}
+    for i in range(300):
+        d = plain_scene()
+        for _ in range(1 + rng.integers(3)):
+            d = mutate(d, rng)
+        try:
+            scene = graspmap.Scene.from_dict(d)
+        except graspmap.SceneError as e:
+            assert str(e).startswith("<scene>: "), str(e)
+            outcomes["error"] += 1
+            continue
+        except BaseException as e:  # noqa: B036 - a panic is a BaseException
+            pytest.fail(f"{type(e).__name__} for {d!r}: {e}")
+        plan = (full if i % 10 == 0 else fast).plan(scene)
+        assert plan.mode in ("single", "two", "none")
+        json.dumps(plan.to_dict())
+        outcomes["planned"] += 1
+    assert outcomes["error"] > 50 and outcomes["planned"] > 20, outcomes
+    # Deep nesting is refused, not followed down the stack.
+    deep = []
+    for _ in range(100_000):
+        deep = [deep]
+    with pytest.raises(graspmap.SceneError, match="nested deeper"):
+        graspmap.Scene.from_dict({"start": deep})

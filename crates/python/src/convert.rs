@@ -51,9 +51,25 @@ pub fn json_to_py<'py>(py: Python<'py>, v: &Value) -> PyResult<Bound<'py, PyAny>
 /// A Python value as JSON, for a scene given as a dict: `dict` with `str` keys, `list` or
 /// `tuple`, `str`, `int`, finite `float`, `bool`, `None`, and numpy arrays and scalars (through
 /// their `tolist()`). `at` is the field path so far (`obstacles[0].center`), for the error of a
-/// value JSON cannot hold: a [`errors::SceneError`] naming it.
+/// value JSON cannot hold: a [`errors::SceneError`] naming it. Nesting deeper than
+/// [`MAX_DEPTH`] is refused the same way (no scene field is deeper than 4).
 pub fn py_to_json(obj: &Bound<'_, PyAny>, at: &str) -> PyResult<Value> {
+    to_json(obj, at, 0)
+}
+
+/// The deepest nesting of dicts and lists [`py_to_json`] follows: serde_json's own recursion
+/// limit for text.
+pub const MAX_DEPTH: usize = 128;
+
+fn to_json(obj: &Bound<'_, PyAny>, at: &str, depth: usize) -> PyResult<Value> {
     let py = obj.py();
+    if depth > MAX_DEPTH {
+        return Err(errors::scene(
+            py,
+            at,
+            &format!("nested deeper than {MAX_DEPTH} levels"),
+        ));
+    }
     if obj.is_none() {
         return Ok(Value::Null);
     }
@@ -99,14 +115,14 @@ pub fn py_to_json(obj: &Bound<'_, PyAny>, at: &str) -> PyResult<Value> {
             } else {
                 format!("{at}.{key}")
             };
-            map.insert(key, py_to_json(&v, &field)?);
+            map.insert(key, to_json(&v, &field, depth + 1)?);
         }
         return Ok(Value::Object(map));
     }
     if obj.is_instance_of::<PyList>() || obj.is_instance_of::<PyTuple>() {
         let mut items = Vec::new();
         for (i, item) in obj.try_iter()?.enumerate() {
-            items.push(py_to_json(&item?, &format!("{at}[{i}]"))?);
+            items.push(to_json(&item?, &format!("{at}[{i}]"), depth + 1)?);
         }
         return Ok(Value::Array(items));
     }
@@ -114,7 +130,7 @@ pub fn py_to_json(obj: &Bound<'_, PyAny>, at: &str) -> PyResult<Value> {
     if obj.hasattr("tolist")? && obj.hasattr("dtype")? {
         let plain = obj.call_method0("tolist")?;
         if !plain.hasattr("dtype")? {
-            return py_to_json(&plain, at);
+            return to_json(&plain, at, depth + 1);
         }
     }
     Err(errors::scene(
