@@ -204,7 +204,7 @@ def test_bad_dict_scenes_name_the_field(robot):
         "object.pick.xyz[0]": lambda d: d["object"]["pick"].update(xyz=[float("nan"), 0.0, 0.78]),
         "grasps[0].free_axis": lambda d: d["grasps"][0].update(free_axis={1, 2, 3}),
         "start": lambda d: d["start"].pop("y"),
-        "obstacles[0]": lambda d: d["obstacles"][0].update(colour="red"),
+        "obstacles[0].colour": lambda d: d["obstacles"][0].update(colour="red"),
     }
     for field, edit in cases.items():
         d = scene_dict()

@@ -18,9 +18,9 @@ use convert::{matrix, vector};
 use plan::Plan;
 
 /// A mobile manipulator as the planner sees it, read from a robot directory (robot.toml with a
-/// [mobile] section, and the URDF it names; docs/robot-format.md).
+/// `[mobile]` section, and the URDF it names; docs/robot-format.md).
 ///
-/// Frames: the base frame is the [mobile] base link on the floor (x forward, z up); the arm
+/// Frames: the base frame is the `[mobile]` base link on the floor (x forward, z up); the arm
 /// base frame is placed in it by `mount`. Lengths in metres, angles in radians.
 #[pyclass(frozen, module = "graspmap")]
 pub struct Robot {
@@ -29,7 +29,7 @@ pub struct Robot {
 
 #[pymethods]
 impl Robot {
-    /// Reads and checks the robot directory `path` (robot.toml, the URDF, the [mobile] section).
+    /// Reads and checks the robot directory `path` (robot.toml, the URDF, the `[mobile]` section).
     /// Raises RobotError naming the file and the field.
     #[staticmethod]
     fn from_dir(py: Python<'_>, path: PathBuf) -> PyResult<Robot> {

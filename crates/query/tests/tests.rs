@@ -1198,7 +1198,7 @@ mod api {
                     v["grasps"][0]["rpy"] = serde_json::json!([1.0, 2.0]);
                     v
                 },
-                "grasps[0].rpy: invalid length 2",
+                "grasps[0].rpy: invalid length 2, expected an array of length 3",
             ),
             (
                 {
@@ -1206,7 +1206,7 @@ mod api {
                     v["obstacles"][0]["colour"] = serde_json::json!("red");
                     v
                 },
-                "obstacles[0]: unknown field `colour`",
+                "obstacles[0].colour: unknown field `colour`, expected one of `name`, `shape`, `center`, `size`, `yaw`, `radius`, `height`",
             ),
             (
                 {
