@@ -288,6 +288,14 @@ def test_the_cli_names_the_same_option_error(robot, table):
 def test_options_are_the_documented_defaults(robot, table):
     planner = graspmap.Planner(table, robot)
     o = planner.options
+    # The signature help() and inspect show holds the defaults a planner gets.
+    import inspect
+    params = inspect.signature(graspmap.Planner).parameters
+    assert list(params)[:2] == ["table", "robot"]
+    for name, p in list(params.items())[2:]:
+        assert p.kind == inspect.Parameter.KEYWORD_ONLY, name
+        expected = None if name in ("position_tolerance", "rotation_tolerance") else o[name]
+        assert p.default == expected, (name, p.default, expected)
     assert (o["distance_weight"], o["beta_weight"], o["top"], o["refine"], o["whole_body"]) == (1.0, 0.1, 1, True, True)
     assert (o["position_tolerance"], o["rotation_tolerance"]) == table.default_tolerance == planner.tolerance
     p = graspmap.Planner(table, robot, position_tolerance=0.2)

@@ -6,6 +6,7 @@ translation, last row [0, 0, 0, 1]).
 """
 
 import os
+import pathlib
 from typing import Any, Dict, Iterator, List, Optional, Sequence, Tuple, Union
 
 import numpy as np
@@ -49,7 +50,7 @@ class Robot:
     def name(self) -> str:
         """The robot's name (robot.toml `name`)."""
     @property
-    def dir(self) -> str:
+    def dir(self) -> pathlib.Path:
         """The robot directory."""
     @property
     def joint_names(self) -> List[str]:
@@ -74,7 +75,7 @@ class Table:
     def open(path: _Path, robot: Robot) -> "Table":
         """Opens a table directory, or a directory holding exactly one. Raises TableError."""
     @property
-    def dir(self) -> str:
+    def dir(self) -> pathlib.Path:
         """The table directory."""
     @property
     def table_id(self) -> str:
