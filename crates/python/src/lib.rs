@@ -433,11 +433,13 @@ impl Planner {
     #[new]
     // The defaults as literals for help() and inspect (the expressions below would show as
     // `...`); tests/python/test_package.py checks they are the options a default planner has.
-    #[pyo3(text_signature = "(table, robot, *, distance_weight=1.0, beta_weight=0.1, \
+    #[pyo3(
+        text_signature = "(table, robot, *, distance_weight=1.0, beta_weight=0.1, \
         footprint_margin=0.05, support_tolerance=0.01, position_tolerance=None, \
         rotation_tolerance=None, height_tolerance=None, top=1, refine=True, whole_body=True, \
         grid_resolution=0.05, uniform_yaw_step=0.17453292519943295, beam=6, max_checks=400, \
-        seeds_per_candidate=4)")]
+        seeds_per_candidate=4)"
+    )]
     #[pyo3(signature = (
         table,
         robot,
