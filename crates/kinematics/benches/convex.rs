@@ -19,16 +19,12 @@ use parry3d_f64::na::{Isometry3, Point3};
 use parry3d_f64::query;
 use parry3d_f64::shape::ConvexPolyhedron;
 
-fn cpu() -> String {
-    std::fs::read_to_string("/proc/cpuinfo")
-        .ok()
-        .and_then(|t| {
-            t.lines()
-                .find(|l| l.starts_with("model name"))
-                .map(|l| l.split(':').nth(1).unwrap_or("").trim().to_owned())
-        })
-        .unwrap_or_else(|| "unknown CPU".into())
-}
+// The machine figures every bench prints, from one file.
+#[path = "../../table-gen/benches/support/machine.rs"]
+#[allow(dead_code)] // not every figure is printed here
+mod machine;
+
+use machine::cpu_model as cpu;
 
 fn bench(c: &mut Criterion) {
     println!("CPU: {}", cpu());

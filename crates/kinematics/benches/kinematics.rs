@@ -32,16 +32,12 @@ fn robot_dirs() -> Vec<PathBuf> {
     }
 }
 
-fn cpu() -> String {
-    std::fs::read_to_string("/proc/cpuinfo")
-        .ok()
-        .and_then(|t| {
-            t.lines()
-                .find(|l| l.starts_with("model name"))
-                .map(|l| l.split(':').nth(1).unwrap_or("").trim().to_owned())
-        })
-        .unwrap_or_else(|| "unknown CPU".into())
-}
+// The machine figures every bench prints, from one file.
+#[path = "../../table-gen/benches/support/machine.rs"]
+#[allow(dead_code)] // not every figure is printed here
+mod machine;
+
+use machine::cpu_model as cpu;
 
 /// The mean time (ns) of `f` over `n` calls, best of 5 rounds.
 fn time_ns(n: usize, mut f: impl FnMut(usize)) -> f64 {

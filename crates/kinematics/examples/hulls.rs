@@ -19,6 +19,11 @@ use graspmap_kinematics::{
 };
 use graspmap_robot::Robot;
 
+// The machine figures every bench prints, from one file.
+#[path = "../../table-gen/benches/support/machine.rs"]
+#[allow(dead_code)] // not every figure is printed here
+mod machine;
+
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let dir = args
@@ -27,15 +32,7 @@ fn main() {
         .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../robots/ur5-ros"));
     let samples: usize = args.get(1).map_or(20_000, |s| s.parse().expect("samples"));
     let seed: u64 = args.get(2).map_or(1, |s| s.parse().expect("seed"));
-    let cpu = std::fs::read_to_string("/proc/cpuinfo")
-        .ok()
-        .and_then(|t| {
-            t.lines()
-                .find(|l| l.starts_with("model name"))
-                .map(|l| l.split(':').nth(1).unwrap_or("").trim().to_owned())
-        })
-        .unwrap_or_else(|| "unknown CPU".into());
-    println!("CPU: {cpu}");
+    println!("CPU: {}", machine::cpu_model());
     let start = Instant::now();
     let robot = Robot::from_dir(&dir).unwrap_or_else(|e| panic!("{}: {e}", dir.display()));
     println!(

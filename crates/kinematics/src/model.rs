@@ -669,6 +669,22 @@ struct Graph<'a> {
     children: HashMap<&'a str, Vec<&'a urdf_rs::Joint>>,
 }
 
+/// The joint's `<axis xyz>` as a unit vector in the joint frame; a non-finite or zero axis is an
+/// error naming the joint.
+fn unit_axis(j: &urdf_rs::Joint) -> Result<Vector3<f64>, UrdfError> {
+    let element = format!("joint `{}`", j.name);
+    let ax = j.axis.xyz.0;
+    for v in ax {
+        check_finite(&element, "axis xyz", v)?;
+    }
+    let axis = Vector3::new(ax[0], ax[1], ax[2]);
+    let norm = axis.norm();
+    if norm < 1e-12 {
+        return Err(UrdfError::ZeroAxis(j.name.clone()));
+    }
+    Ok(axis / norm)
+}
+
 fn check_finite(element: &str, field: &'static str, v: f64) -> Result<(), UrdfError> {
     if v.is_finite() {
         Ok(())
@@ -820,16 +836,7 @@ fn build(
                 });
             }
         };
-        let ax = j.axis.xyz.0;
-        for v in ax {
-            check_finite(&element, "axis xyz", v)?;
-        }
-        let axis = Vector3::new(ax[0], ax[1], ax[2]);
-        let norm = axis.norm();
-        if norm < 1e-12 {
-            return Err(UrdfError::ZeroAxis(j.name.clone()));
-        }
-        let axis = axis / norm;
+        let axis = unit_axis(j)?;
         let (lower, upper) = if kind == JointKind::Continuous {
             (f64::NEG_INFINITY, f64::INFINITY)
         } else {
@@ -1263,17 +1270,7 @@ fn branch_values<'a>(
 
 /// The motion of a moving joint held at `value`.
 fn branch_motion(j: &urdf_rs::Joint, value: f64) -> Result<Pose, UrdfError> {
-    let element = format!("joint `{}`", j.name);
-    let ax = j.axis.xyz.0;
-    for v in ax {
-        check_finite(&element, "axis xyz", v)?;
-    }
-    let axis = Vector3::new(ax[0], ax[1], ax[2]);
-    let norm = axis.norm();
-    if norm < 1e-12 {
-        return Err(UrdfError::ZeroAxis(j.name.clone()));
-    }
-    let axis = axis / norm;
+    let axis = unit_axis(j)?;
     Ok(if j.joint_type == urdf_rs::JointType::Prismatic {
         Pose::from_translation(axis * value)
     } else {

@@ -19,6 +19,11 @@ use std::path::{Path, PathBuf};
 use std::time::Duration;
 
 use criterion::{Criterion, criterion_group, criterion_main};
+
+// The machine figures every bench prints, from one file.
+#[path = "../../table-gen/benches/support/machine.rs"]
+#[allow(dead_code)] // not every figure is printed here
+mod machine;
 use graspmap_query::{MobileRobot, Mode, Planner, QueryOptions, Scene, Symmetry, TableIndex};
 
 fn repo() -> PathBuf {
@@ -84,6 +89,7 @@ fn bench(c: &mut Criterion) {
     });
     drop(g);
     let index = TableIndex::load(&table, symmetry).expect("load");
+    println!("CPU: {}", machine::cpu_model());
     println!(
         "table: {} ({} reachable rows)",
         table.display(),

@@ -27,14 +27,8 @@ fn repo() -> PathBuf {
 }
 
 fn reference_table() -> PathBuf {
-    let dir = repo().join("tables/reference/mobile-ur5");
-    let mut tables: Vec<PathBuf> = std::fs::read_dir(&dir)
-        .expect("tables/reference/mobile-ur5 exists")
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.join("manifest.json").is_file())
-        .collect();
-    assert_eq!(tables.len(), 1, "one reference table in {}", dir.display());
-    tables.pop().unwrap()
+    graspmap_query::find_table(repo().join("tables/reference/mobile-ur5"))
+        .expect("one reference table")
 }
 
 struct Fixture {
