@@ -51,34 +51,46 @@ fn rejected_by_a_bound(r: &GraspRow) -> bool {
         || (matches!(r.status, Status::FloorCollision | Status::SelfCollision) && r.steps == 0)
 }
 
+/// Generates the `--paper-only` table (the straight line from home, no ladder) of `robot` under
+/// `out` through the table-gen library; returns its directory.
+fn paper_only_table(
+    robot: graspmap_robot::Robot,
+    sampling: graspmap_table::Sampling,
+    out: &std::path::Path,
+) -> PathBuf {
+    use graspmap_table_gen::{Job, Outcome, SolverSettings, run};
+    let solver = SolverSettings {
+        ladder: false,
+        ..SolverSettings::for_model(&robot.arm)
+    };
+    let job = Job {
+        robot,
+        sampling,
+        solver,
+        out: out.to_path_buf(),
+        threads: 0,
+        shard: graspmap_table::Shard::UNSHARDED,
+        resume: false,
+        force: false,
+        wave_nodes: 32,
+        stop_after_waves: None,
+    };
+    let Outcome::Written(summary) = run(&job, &|_| {}).unwrap() else {
+        panic!("a fresh run writes a table");
+    };
+    summary.dir
+}
+
 fn known() -> &'static Known {
     static KNOWN: OnceLock<Known> = OnceLock::new();
     KNOWN.get_or_init(|| {
-        use graspmap_table_gen::{Job, Outcome, SolverSettings, presets, run};
+        use graspmap_table_gen::presets;
         let tmp = tempfile::tempdir().unwrap();
         let robot = graspmap_robot::Robot::from_dir(robot_dir()).unwrap();
         let sampling = presets::resolve(&robot, "coarse", &Default::default()).unwrap();
-        let solver = SolverSettings {
-            ladder: false,
-            ..SolverSettings::for_model(&robot.arm)
-        };
         let model = robot.arm.clone();
-        let job = Job {
-            robot,
-            sampling,
-            solver,
-            out: tmp.path().to_path_buf(),
-            threads: 0,
-            shard: graspmap_table::Shard::UNSHARDED,
-            resume: false,
-            force: false,
-            wave_nodes: 32,
-            stop_after_waves: None,
-        };
-        let Outcome::Written(summary) = run(&job, &|_| {}).unwrap() else {
-            panic!("a fresh run writes a table");
-        };
-        let rows = read_rows(&summary.dir);
+        let table = paper_only_table(robot, sampling, tmp.path());
+        let rows = read_rows(&table);
         // The enumeration: every branch of every unreached row, one 2π copy within the limits
         // (the copies place every body alike), FK within the tolerance, no collision.
         let ik = AnalyticIk::new(&model).expect("the UR5 has a closed form");
@@ -105,7 +117,7 @@ fn known() -> &'static Known {
         }
         Known {
             _tmp: tmp,
-            dir: summary.dir,
+            dir: table,
             rows,
             reachable,
         }
@@ -244,31 +256,13 @@ fn the_global_search_agrees_with_the_closed_form() {
 /// closed form is a setting error.
 #[test]
 fn an_arm_without_a_closed_form_gets_the_global_search() {
-    use graspmap_table_gen::{Job, Outcome, SolverSettings, presets, run};
+    use graspmap_table_gen::presets;
     let tmp = tempfile::tempdir().unwrap();
     let dir = robot_dir().join("../panda");
     let robot = graspmap_robot::Robot::from_dir(&dir).unwrap();
     let sampling = presets::resolve(&robot, "coarse", &Default::default()).unwrap();
-    let solver = SolverSettings {
-        ladder: false,
-        ..SolverSettings::for_model(&robot.arm)
-    };
     let model = robot.arm.clone();
-    let job = Job {
-        robot,
-        sampling: sampling.clone(),
-        solver,
-        out: tmp.path().to_path_buf(),
-        threads: 0,
-        shard: graspmap_table::Shard::UNSHARDED,
-        resume: false,
-        force: false,
-        wave_nodes: 32,
-        stop_after_waves: None,
-    };
-    let Outcome::Written(summary) = run(&job, &|_| {}).unwrap() else {
-        panic!("a fresh run writes a table");
-    };
+    let table = paper_only_table(robot, sampling.clone(), tmp.path());
     let options = Options {
         robot: Some(dir.clone()),
         fn_sample: 120,
@@ -276,7 +270,7 @@ fn an_arm_without_a_closed_form_gets_the_global_search() {
         fn_sample_rejected: 20,
         ..Options::default()
     };
-    let report = validate(&summary.dir, &options, &NoProgress).unwrap();
+    let report = validate(&table, &options, &NoProgress).unwrap();
     assert_eq!(report.verdict, Verdict::Pass, "{report}");
     let fnr = &report.false_negatives;
     let estimator = fnr.estimator.as_ref().unwrap();
@@ -304,7 +298,7 @@ fn an_arm_without_a_closed_form_gets_the_global_search() {
         fn_estimator: EstimatorChoice::Analytic,
         ..options
     };
-    match validate(&summary.dir, &forced, &NoProgress) {
+    match validate(&table, &forced, &NoProgress) {
         Err(graspmap_validator::Error::Options { setting, reason }) => {
             assert_eq!(setting, "fn_estimator");
             assert!(reason.contains("7 joints"), "{reason}");
