@@ -404,6 +404,12 @@ impl Scene {
 ///   distance_weight * drive distance - beta_weight * width of the feasible β range; lower
 ///   is better.
 /// - footprint_margin (m, 0.05): clearance kept between the footprint and every obstacle.
+/// - arm_margin (m, 0.02): clearance kept between the arm's links and every obstacle.
+/// - gripper_margin (m, 0.01): clearance kept between the gripper and every obstacle but the
+///   object's support (and the floor unless the object stands on it).
+/// - base_tolerance_xy (m, 0.03) and base_tolerance_yaw (rad, 3°): the base error a returned
+///   pose must tolerate, ± along and across the heading and ± in yaw; 0 and 0 turn it off.
+/// - max_tolerance (False): also report the largest base tolerance each pose holds.
 /// - support_tolerance (m, 0.01): how deep the gripper may touch the object's support.
 /// - position_tolerance (m) and rotation_tolerance (rad): how far a hand pose may be from the
 ///   table sample that answers it; None: the table's default_tolerance.
@@ -435,7 +441,9 @@ impl Planner {
     // `...`); tests/python/test_package.py checks they are the options a default planner has.
     #[pyo3(
         text_signature = "(table, robot, *, distance_weight=1.0, beta_weight=0.1, \
-        footprint_margin=0.05, support_tolerance=0.01, position_tolerance=None, \
+        footprint_margin=0.05, arm_margin=0.02, gripper_margin=0.01, base_tolerance_xy=0.03, \
+        base_tolerance_yaw=0.05235987755982988, max_tolerance=False, support_tolerance=0.01, \
+        position_tolerance=None, \
         rotation_tolerance=None, height_tolerance=None, top=1, refine=True, whole_body=True, \
         grid_resolution=0.05, uniform_yaw_step=0.17453292519943295, beam=6, max_checks=400, \
         seeds_per_candidate=4)"
@@ -447,6 +455,11 @@ impl Planner {
         distance_weight = q::Weights::default().distance,
         beta_weight = q::Weights::default().beta,
         footprint_margin = q::QueryOptions::default().footprint_margin,
+        arm_margin = q::QueryOptions::default().arm_margin,
+        gripper_margin = q::QueryOptions::default().gripper_margin,
+        base_tolerance_xy = q::QueryOptions::default().base_tolerance.xy,
+        base_tolerance_yaw = q::QueryOptions::default().base_tolerance.yaw,
+        max_tolerance = false,
         support_tolerance = q::QueryOptions::default().support_tolerance,
         position_tolerance = None,
         rotation_tolerance = None,
@@ -467,6 +480,11 @@ impl Planner {
         distance_weight: f64,
         beta_weight: f64,
         footprint_margin: f64,
+        arm_margin: f64,
+        gripper_margin: f64,
+        base_tolerance_xy: f64,
+        base_tolerance_yaw: f64,
+        max_tolerance: bool,
         support_tolerance: f64,
         position_tolerance: Option<f64>,
         rotation_tolerance: Option<f64>,
@@ -509,6 +527,13 @@ impl Planner {
                 beta: beta_weight,
             },
             footprint_margin,
+            arm_margin,
+            gripper_margin,
+            base_tolerance: q::BaseTolerance {
+                xy: base_tolerance_xy,
+                yaw: base_tolerance_yaw,
+            },
+            max_tolerance,
             support_tolerance,
             tolerance,
             height_tolerance,
@@ -553,6 +578,11 @@ impl Planner {
         d.set_item("distance_weight", o.weights.distance)?;
         d.set_item("beta_weight", o.weights.beta)?;
         d.set_item("footprint_margin", o.footprint_margin)?;
+        d.set_item("arm_margin", o.arm_margin)?;
+        d.set_item("gripper_margin", o.gripper_margin)?;
+        d.set_item("base_tolerance_xy", o.base_tolerance.xy)?;
+        d.set_item("base_tolerance_yaw", o.base_tolerance.yaw)?;
+        d.set_item("max_tolerance", o.max_tolerance)?;
         d.set_item("support_tolerance", o.support_tolerance)?;
         d.set_item("position_tolerance", t.position)?;
         d.set_item("rotation_tolerance", t.rotation)?;

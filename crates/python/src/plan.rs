@@ -144,10 +144,28 @@ impl WholeBody {
     }
 
     /// Why the descent stopped: "stationary", "joint_limit", "manipulability", "footprint",
-    /// "arm_collision", "hand_lost", "undrivable" or "step_budget".
+    /// "arm_collision", "hand_lost", "undrivable", "base_tolerance" or "step_budget".
     #[getter]
     fn stop(&self) -> &'static str {
         self.0.stop.as_str()
+    }
+
+    /// The smallest clearances (m) and what to: a dict {"arm", "gripper", "footprint"}, each
+    /// {"distance": m, "to": name} or None where there is nothing to measure.
+    #[getter]
+    fn clearance<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        json_to_py(py, &self.0.clearance.to_json())
+    }
+
+    /// The base tolerance this pose holds: a dict {"xy": m, "yaw_deg": deg, "max": {"xy",
+    /// "yaw_deg"} or None}, or None without refinement.
+    #[getter]
+    fn base_tolerance<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyAny>>> {
+        self.0
+            .tolerance
+            .as_ref()
+            .map(|t| json_to_py(py, &t.to_json()))
+            .transpose()
     }
 
     /// The refinement as the CLI's JSON gives it (a dict).
@@ -261,6 +279,24 @@ impl Placement {
     #[getter]
     fn whole_body(&self) -> Option<WholeBody> {
         self.0.whole_body.clone().map(WholeBody)
+    }
+
+    /// The smallest clearances (m) and what to: a dict {"arm", "gripper", "footprint"}, each
+    /// {"distance": m, "to": name} or None where there is nothing to measure.
+    #[getter]
+    fn clearance<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        json_to_py(py, &self.0.clearance.to_json())
+    }
+
+    /// The base tolerance this pose holds: a dict {"xy": m, "yaw_deg": deg, "max": {"xy",
+    /// "yaw_deg"} or None}, or None without refinement.
+    #[getter]
+    fn base_tolerance<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyAny>>> {
+        self.0
+            .tolerance
+            .as_ref()
+            .map(|t| json_to_py(py, &t.to_json()))
+            .transpose()
     }
 
     /// The placement as the CLI's JSON gives it (a dict).

@@ -6,8 +6,10 @@
 //! a vertical axis share across base poses, so [`Checks`] keeps them by target for the length of
 //! one query: a memo the stage owns, counted as one refinement per target solved.
 
+use nalgebra::Vector2;
+
 use crate::candidates::Candidate;
-use crate::plan::Phase;
+use crate::plan::{Clearance, Phase};
 use crate::planner::Planner;
 use crate::tally::{Rejection, Tally};
 use crate::task::Task;
@@ -20,6 +22,8 @@ pub(crate) struct Accepted {
     pub q: Option<Vec<f64>>,
     /// Position (m) and rotation (rad) residuals of `q`.
     pub residual: Option<(f64, f64)>,
+    /// The base tolerance `q` was checked to hold; `None` without refinement.
+    pub tolerance: Option<crate::BaseTolerance>,
 }
 
 /// The seeds' reached solutions of one target, in seed order: `(q, position residual, rotation
@@ -99,6 +103,7 @@ impl Checks {
             return Ok(Accepted {
                 q: None,
                 residual: None,
+                tolerance: None,
             });
         }
         let (result, solved) = self.refine(planner, task, c, phase);
@@ -110,8 +115,9 @@ impl Checks {
     }
 
     /// RMRC from the table's seeds to the exact hand pose, then the arm at each reached solution
-    /// against the obstacles; the first free one wins. The second value says whether RMRC ran (a
-    /// target not in the memo).
+    /// against the obstacles with the arm margin and across the base tolerance; the first
+    /// solution that passes both wins. The second value says whether RMRC ran (a target not in
+    /// the memo).
     #[cfg(feature = "kinematics")]
     fn refine(
         &mut self,
@@ -120,11 +126,9 @@ impl Checks {
         c: &Candidate,
         phase: Phase,
     ) -> (Result<Accepted, Rejection>, bool) {
-        use graspmap_kinematics::{
-            BoxObstacle, Pose, RmrcOptions, Stop, check_obstacles, forward_kinematics, rmrc,
-        };
+        use graspmap_kinematics::{RmrcOptions, Stop, check_obstacles, forward_kinematics, rmrc};
 
-        use crate::geometry::Obb;
+        use crate::tolerance::{arm_obstacles, holds, target_pose};
 
         let Some(look) = c.lookups[phase.index()] else {
             return (Err(Rejection::Refinement), false);
@@ -160,34 +164,35 @@ impl Checks {
         if solutions.is_empty() {
             return (Err(Rejection::Refinement), solved);
         }
-        let to_arm = |b: Obb| {
-            let placed = Obb::placed(&world_to_arm, &b);
-            BoxObstacle {
-                pose: Pose::new(placed.rot, placed.centre),
-                half: placed.half,
-                min_body: 1,
-            }
-        };
         // Body 0 is fixed to the base (the arm base link, and the URDF's mobile base body, which
         // hangs from it by a fixed joint): the footprint check covers it against the obstacles,
         // and RMRC's self-collision check covers the moving links against it.
-        let obstacles: Vec<BoxObstacle> = task
-            .scene
-            .obstacles
-            .iter()
-            .map(|o| to_arm(o.shape.bounding_box()))
-            .collect();
+        let obstacles = arm_obstacles(task, &world_to_arm);
+        let hand = task.hand(phase, c.grasp);
+        let tol = task.safety.tolerance;
+        let mut lost = false;
         for (q, pos_err, rot_err) in solutions.iter() {
             forward_kinematics(model, &mut data, q);
-            if check_obstacles(model, &data, &obstacles, 0.0).is_none() {
-                let accepted = Accepted {
-                    q: Some(q.clone()),
-                    residual: Some((*pos_err, *rot_err)),
-                };
-                return (Ok(accepted), solved);
+            if check_obstacles(model, &data, &obstacles, task.safety.arm).is_some() {
+                continue;
             }
+            if !holds(planner, task, &c.base, hand, q, phase == Phase::Pick, &tol) {
+                lost = true;
+                continue;
+            }
+            let accepted = Accepted {
+                q: Some(q.clone()),
+                residual: Some((*pos_err, *rot_err)),
+                tolerance: Some(tol),
+            };
+            return (Ok(accepted), solved);
         }
-        (Err(Rejection::Arm), solved)
+        let why = if lost {
+            Rejection::Tolerance
+        } else {
+            Rejection::Arm
+        };
+        (Err(why), solved)
     }
 
     #[cfg(not(feature = "kinematics"))]
@@ -222,7 +227,11 @@ fn precheck(
     {
         let opts = graspmap_kinematics::RmrcOptions::default();
         let hand = planner.arm_base_in_world(&c.base).inverse() * task.hand(phase, c.grasp);
-        if !reach.admits(&target_pose(&hand), opts.tol_pos, opts.tol_rot) {
+        if !reach.admits(
+            &crate::tolerance::target_pose(&hand),
+            opts.tol_pos,
+            opts.tol_rot,
+        ) {
             tally.out_of_reach();
             return Err(Rejection::Refinement);
         }
@@ -230,15 +239,6 @@ fn precheck(
     #[cfg(not(feature = "kinematics"))]
     let _ = tally;
     Ok(())
-}
-
-/// A hand pose in the arm base frame as the kinematics crate's pose.
-#[cfg(feature = "kinematics")]
-fn target_pose(hand: &nalgebra::Isometry3<f64>) -> graspmap_kinematics::Pose {
-    graspmap_kinematics::Pose::new(
-        hand.rotation.to_rotation_matrix().into_inner(),
-        hand.translation.vector,
-    )
 }
 
 /// Whether the footprint at the candidate's base, grown by the margin, meets an obstacle in the
@@ -260,9 +260,7 @@ pub(crate) fn footprint_hits_at(
     base: &crate::BasePose,
     with_object: bool,
 ) -> bool {
-    let poly = planner
-        .robot
-        .footprint_at(base, planner.opts.footprint_margin);
+    let poly = planner.robot.footprint_at(base, task.safety.footprint);
     task.base_obstacles
         .iter()
         .any(|s| s.plan_distance(&poly) <= 0.0)
@@ -270,6 +268,35 @@ pub(crate) fn footprint_hits_at(
             && task
                 .object_at_pick
                 .is_some_and(|s| s.plan_distance(&poly) <= 0.0))
+}
+
+/// The footprint's smallest clearance at `base` (without its margin) to the obstacles in the
+/// base's height band, and with `with_object` to the object at the pick.
+pub(crate) fn footprint_clearance(
+    planner: &Planner<'_>,
+    task: &Task<'_>,
+    base: &crate::BasePose,
+    with_object: bool,
+) -> Option<Clearance> {
+    let poly: Vec<Vector2<f64>> = planner.robot.footprint_at(base, 0.0);
+    let mut best: Option<Clearance> = None;
+    let mut keep = |d: f64, to: &str| {
+        if best.as_ref().is_none_or(|b| d < b.distance) {
+            best = Some(Clearance {
+                distance: d,
+                to: to.to_string(),
+            });
+        }
+    };
+    for o in &task.scene.obstacles {
+        if o.shape.z_range().0 < planner.robot.base_height {
+            keep(o.shape.plan_distance(&poly), &o.name);
+        }
+    }
+    if with_object && let Some(s) = &task.object_at_pick {
+        keep(s.plan_distance(&poly), "object");
+    }
+    best
 }
 
 /// A target pose in the arm base frame as a hash key: position to 0.1 µm, the canonical

@@ -13,8 +13,9 @@ use crate::path::DriveGrid;
 use crate::planner::Planner;
 use crate::task::Task;
 
-/// Where a pose joins the grid: the free cell, and the length (m) of the straight drive to it.
-pub(crate) type Joined = (usize, f64);
+/// Where a pose joins the grid: the free cell, the length (m) of the straight drive to it, and
+/// the pose's position (m, world x-y).
+pub(crate) type Joined = (usize, f64, Vector2<f64>);
 
 /// The drive stage of one query: the grid, built on first use, and where the start joins it.
 #[derive(Debug, Default)]
@@ -38,6 +39,7 @@ impl Drive {
         let scene = task.scene;
         self.grid(planner, task)
             .connect(pose, 2.0, |p| planner.footprint_free(scene, p))
+            .map(|(cell, len)| (cell, len, Vector2::new(pose.x, pose.y)))
     }
 
     /// Drive length (m) from the start to `base`; infinite when not drivable.
@@ -61,15 +63,18 @@ impl Drive {
         }
     }
 
-    /// Drive length (m) between two joined poses; infinite when there is no path.
+    /// Drive length (m) between two joined poses; infinite when there is no path. The path on
+    /// the grid runs between cell centres, which can make it up to a cell shorter than the
+    /// straight line between the poses; no drive is, so the straight line bounds it below.
     pub fn between(
         &mut self,
         planner: &Planner<'_>,
         task: &Task<'_>,
-        (from, len0): Joined,
-        (to, len1): Joined,
+        (from, len0, a): Joined,
+        (to, len1, b): Joined,
     ) -> f64 {
-        len0 + self.grid(planner, task).path_length(from, to) + len1
+        let on_grid = len0 + self.grid(planner, task).path_length(from, to) + len1;
+        on_grid.max((b - a).norm())
     }
 }
 
@@ -107,7 +112,7 @@ fn build_grid(planner: &Planner<'_>, task: &Task<'_>) -> DriveGrid {
     while ((hi.x - lo.x) / res) * ((hi.y - lo.y) / res) > 250_000.0 {
         res *= 1.5;
     }
-    let inflate = robot.circumscribed_radius() + planner.opts.footprint_margin;
+    let inflate = robot.circumscribed_radius() + task.safety.footprint;
     DriveGrid::new(lo, hi, res, inflate, task.base_obstacles.clone())
 }
 

@@ -248,6 +248,126 @@ impl Obb {
         }
         Some(depth)
     }
+
+    /// The box grown by `margin` (m) along each of its axes: it holds every point within
+    /// `margin` of the box.
+    pub fn grown(&self, margin: f64) -> Obb {
+        Obb {
+            half: self.half.add_scalar(margin),
+            ..*self
+        }
+    }
+
+    /// The eight corners, in the enclosing frame.
+    pub fn corners(&self) -> [Vector3<f64>; 8] {
+        std::array::from_fn(|k| {
+            let s = |bit: usize| if k & (1 << bit) == 0 { -1.0 } else { 1.0 };
+            self.centre
+                + self.rot
+                    * Vector3::new(s(0) * self.half.x, s(1) * self.half.y, s(2) * self.half.z)
+        })
+    }
+
+    /// The twelve edges as corner pairs (indices into [`Obb::corners`]).
+    const EDGES: [(usize, usize); 12] = [
+        (0, 1),
+        (2, 3),
+        (4, 5),
+        (6, 7),
+        (0, 2),
+        (1, 3),
+        (4, 6),
+        (5, 7),
+        (0, 4),
+        (1, 5),
+        (2, 6),
+        (3, 7),
+    ];
+
+    /// The distance (m) from point `p` (enclosing frame) to the box; 0 inside.
+    pub fn point_distance(&self, p: &Vector3<f64>) -> f64 {
+        let local = self.rot.transpose() * (p - self.centre);
+        let e = (local.abs() - self.half).map(|v| v.max(0.0));
+        e.norm()
+    }
+
+    /// The distance (m) between two boxes; 0 when they touch or overlap. Exact: two disjoint
+    /// convex polyhedra have a closest pair of points with a vertex of one of them, or one on an
+    /// edge of each, so the distance is the least of the 16 vertex-to-box and 144 edge-to-edge
+    /// distances.
+    pub fn distance(&self, other: &Obb) -> f64 {
+        if self.penetration(other).is_some() {
+            return 0.0;
+        }
+        let (ca, cb) = (self.corners(), other.corners());
+        let mut d = f64::INFINITY;
+        for p in &ca {
+            d = d.min(other.point_distance(p));
+        }
+        for p in &cb {
+            d = d.min(self.point_distance(p));
+        }
+        for &(i, j) in &Obb::EDGES {
+            for &(k, l) in &Obb::EDGES {
+                d = d.min(segment_distance(&ca[i], &ca[j], &cb[k], &cb[l]));
+            }
+        }
+        d
+    }
+
+    /// Whether the boxes are closer than `margin` (m): the grown-box overlap test first, which
+    /// answers most pairs, then the exact [`Obb::distance`].
+    pub fn within(&self, other: &Obb, margin: f64) -> bool {
+        if margin <= 0.0 {
+            return self.penetration(other).is_some();
+        }
+        self.grown(margin).penetration(other).is_some() && self.distance(other) < margin
+    }
+}
+
+/// The distance (m) between segments `p1..q1` and `p2..q2` in space (Ericson, *Real-Time
+/// Collision Detection*, 5.1.9), robust to degenerate segments.
+pub fn segment_distance(
+    p1: &Vector3<f64>,
+    q1: &Vector3<f64>,
+    p2: &Vector3<f64>,
+    q2: &Vector3<f64>,
+) -> f64 {
+    let d1 = q1 - p1;
+    let d2 = q2 - p2;
+    let r = p1 - p2;
+    let a = d1.norm_squared();
+    let e = d2.norm_squared();
+    let f = d2.dot(&r);
+    const EPS: f64 = 1e-18;
+    let (s, t) = if a <= EPS && e <= EPS {
+        (0.0, 0.0)
+    } else if a <= EPS {
+        (0.0, (f / e).clamp(0.0, 1.0))
+    } else {
+        let c = d1.dot(&r);
+        if e <= EPS {
+            ((-c / a).clamp(0.0, 1.0), 0.0)
+        } else {
+            let b = d1.dot(&d2);
+            let denom = a * e - b * b;
+            let mut s = if denom > EPS {
+                ((b * f - c * e) / denom).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
+            let mut t = (b * s + f) / e;
+            if t < 0.0 {
+                t = 0.0;
+                s = (-c / a).clamp(0.0, 1.0);
+            } else if t > 1.0 {
+                t = 1.0;
+                s = ((b - c) / a).clamp(0.0, 1.0);
+            }
+            (s, t)
+        }
+    };
+    ((p1 + d1 * s) - (p2 + d2 * t)).norm()
 }
 
 #[cfg(test)]

@@ -16,10 +16,13 @@ mod checks;
 mod drive;
 mod modes;
 mod rank;
+mod report;
 mod tally;
 mod task;
 #[cfg(all(test, feature = "kinematics"))]
 mod testing;
+#[cfg(feature = "kinematics")]
+mod tolerance;
 #[cfg(feature = "kinematics")]
 mod whole_body;
 
@@ -27,8 +30,9 @@ pub use error::{Error, ErrorKind};
 pub use geometry::BasePose;
 pub use index::{Lookup, LookupTolerance, Symmetry, TableIndex, find_table};
 pub use plan::{
-    Alternative, Mode, Phase, Placement, Plan, Reason, Score, Stats, WholeBody, WholeBodyStop,
+    Alternative, Clearance, Clearances, Mode, Phase, Placement, Plan, Reason, Score, Stats,
+    ToleranceReport, WholeBody, WholeBodyStop,
 };
-pub use planner::{Planner, QueryOptions, Weights};
+pub use planner::{BaseTolerance, Planner, QueryOptions, Weights};
 pub use robot::MobileRobot;
-pub use scene::{Grasp, GraspSet, Object, Obstacle, ObstacleShape, Scene};
+pub use scene::{Grasp, GraspSet, Object, Obstacle, ObstacleShape, Scene, SceneSafety};

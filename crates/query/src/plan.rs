@@ -92,6 +92,9 @@ pub enum Reason {
         refinement: usize,
         /// Candidates the base cannot drive to.
         unreachable: usize,
+        /// Candidates whose grasp is lost somewhere in the base tolerance's box
+        /// ([`QueryOptions::base_tolerance`](crate::QueryOptions)).
+        tolerance: usize,
     },
     /// Pick and place are farther apart than `R_max(pick) + R_max(place)`.
     TooFarForOnePose {
@@ -131,11 +134,21 @@ impl std::fmt::Display for Reason {
                 arm,
                 refinement,
                 unreachable,
-            } => write!(
-                f,
-                "{}: every candidate base pose is rejected ({footprint} footprint collisions, {arm} arm collisions, {refinement} failed refinements, {unreachable} not drivable from the start)",
-                phase.as_str()
-            ),
+                tolerance,
+            } => {
+                write!(
+                    f,
+                    "{}: every candidate base pose is rejected ({footprint} footprint collisions, {arm} arm collisions, {refinement} failed refinements, {unreachable} not drivable from the start, {tolerance} not holding the base tolerance)",
+                    phase.as_str()
+                )?;
+                if *tolerance > 0 {
+                    write!(
+                        f,
+                        "; a smaller base tolerance (--base-tolerance-xy, --base-tolerance-yaw) may admit them"
+                    )?;
+                }
+                Ok(())
+            }
             Reason::TooFarForOnePose { distance, limit } => write!(
                 f,
                 "pick and place are {distance:.3} m apart, more than R_max(pick) + R_max(place) = {limit:.3} m"
@@ -163,6 +176,69 @@ pub struct Score {
     pub beta_width: f64,
     /// The weighted total.
     pub total: f64,
+}
+
+/// The smallest distance from one part of the robot to the scene, and to what.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Clearance {
+    /// The distance (m); 0 when touching.
+    pub distance: f64,
+    /// The obstacle's name, `"floor"`, or `"object"` (the object at the pick, for the footprint).
+    pub to: String,
+}
+
+/// The smallest clearances of a returned pose, each measured with the shapes the query checks
+/// (the arm's collision shapes, the gripper's boxes, the footprint polygon) against the
+/// obstacles' boxes (a cylinder as its bounding box for the arm and the gripper): `None` where
+/// there is nothing to measure (no obstacle, no gripper, or no `q` without refinement).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Clearances {
+    /// The arm's links, from the arm base up, to the obstacles (kept ≥ the arm margin).
+    pub arm: Option<Clearance>,
+    /// The gripper's boxes to the obstacles but the object's support, and to the floor unless
+    /// the object stands on it (kept ≥ the gripper margin).
+    pub gripper: Option<Clearance>,
+    /// The footprint (without its margin) to the obstacles in the base's height band and to the
+    /// object at the pick (kept > the footprint margin).
+    pub footprint: Option<Clearance>,
+}
+
+impl Clearances {
+    /// The clearances as JSON: `{"arm": {"distance", "to"} | null, "gripper": ..., "footprint": ...}`.
+    pub fn to_json(&self) -> Value {
+        let one = |c: &Option<Clearance>| {
+            c.as_ref()
+                .map(|c| json!({ "distance": c.distance, "to": c.to }))
+        };
+        json!({
+            "arm": one(&self.arm),
+            "gripper": one(&self.gripper),
+            "footprint": one(&self.footprint),
+        })
+    }
+}
+
+/// The base error a returned pose was checked to tolerate.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ToleranceReport {
+    /// The box checked and held ([`QueryOptions::base_tolerance`](crate::QueryOptions), or the
+    /// scene's); [`BaseTolerance::NONE`](crate::BaseTolerance) when the check is off.
+    pub held: crate::BaseTolerance,
+    /// With [`QueryOptions::max_tolerance`](crate::QueryOptions): the largest multiple of the box
+    /// (of the default box when the check is off) that the pose holds, found by bisection to 1 %
+    /// of the box, at most 4 times it.
+    pub max: Option<crate::BaseTolerance>,
+}
+
+impl ToleranceReport {
+    /// The report as JSON: `{"xy": m, "yaw_deg": deg, "max": {"xy", "yaw_deg"} | null}`.
+    pub fn to_json(&self) -> Value {
+        json!({
+            "xy": self.held.xy,
+            "yaw_deg": self.held.yaw.to_degrees(),
+            "max": self.max.map(|m| json!({ "xy": m.xy, "yaw_deg": m.yaw.to_degrees() })),
+        })
+    }
 }
 
 /// One chosen base pose and how the arm serves it.
@@ -197,6 +273,10 @@ pub struct Placement {
     /// The pose refined with the whole-body model ([`QueryOptions::whole_body`](crate::QueryOptions));
     /// `None` when off, or when the robot has no whole-body model.
     pub whole_body: Option<WholeBody>,
+    /// The smallest clearances at this pose (with `q`).
+    pub clearance: Clearances,
+    /// The base tolerance this pose holds; `None` without refinement (no `q` to check it with).
+    pub tolerance: Option<ToleranceReport>,
 }
 
 /// Why the whole-body refinement of a pose stopped (see [`WholeBody`]). New reasons may be
@@ -213,19 +293,23 @@ pub enum WholeBodyStop {
     Manipulability,
     /// The next step would put the footprint (grown by the margin) into an obstacle.
     Footprint,
-    /// The next step would put the arm into an obstacle, the floor or itself.
+    /// The next step would bring the arm within its margin of an obstacle, or into the floor or
+    /// itself.
     ArmCollision,
     /// The hands could not be held on their poses along the next step.
     HandLost,
     /// The descent went on to a pose the base cannot drive to, and was walked back.
     Undrivable,
+    /// The descent went on to a pose that does not hold the base tolerance, and was walked back
+    /// to the last one that does.
+    BaseTolerance,
     /// The step budget ran out.
     StepBudget,
 }
 
 impl WholeBodyStop {
     /// `stationary`, `joint_limit`, `manipulability`, `footprint`, `arm_collision`,
-    /// `hand_lost`, `undrivable` or `step_budget`.
+    /// `hand_lost`, `undrivable`, `base_tolerance` or `step_budget`.
     pub fn as_str(self) -> &'static str {
         match self {
             WholeBodyStop::Stationary => "stationary",
@@ -235,6 +319,7 @@ impl WholeBodyStop {
             WholeBodyStop::ArmCollision => "arm_collision",
             WholeBodyStop::HandLost => "hand_lost",
             WholeBodyStop::Undrivable => "undrivable",
+            WholeBodyStop::BaseTolerance => "base_tolerance",
             WholeBodyStop::StepBudget => "step_budget",
         }
     }
@@ -266,6 +351,10 @@ pub struct WholeBody {
     pub steps: usize,
     /// Why the descent stopped.
     pub stop: WholeBodyStop,
+    /// The smallest clearances at the refined pose.
+    pub clearance: Clearances,
+    /// The base tolerance the refined pose holds (the descent keeps it).
+    pub tolerance: Option<ToleranceReport>,
 }
 
 impl WholeBody {
@@ -281,6 +370,8 @@ impl WholeBody {
             "path_length": self.path_length,
             "steps": self.steps,
             "stop": self.stop.as_str(),
+            "clearance": self.clearance.to_json(),
+            "base_tolerance": self.tolerance.as_ref().map(ToleranceReport::to_json),
         })
     }
 }
@@ -309,6 +400,8 @@ pub struct Stats {
     pub footprint_rejected: usize,
     /// Candidates rejected by the arm check or the refinement.
     pub arm_rejected: usize,
+    /// Candidates rejected because the grasp is lost somewhere in the base tolerance's box.
+    pub tolerance_rejected: usize,
     /// Refinements run: targets solved by RMRC (a target in the arm base frame that several
     /// candidates share is solved once per query).
     pub refinements: usize,
@@ -364,6 +457,8 @@ impl Placement {
             "q": self.q,
             "residual": self.residual.map(|(p, r)| json!({ "position": p, "rotation": r })),
             "path_length": self.path_length,
+            "clearance": self.clearance.to_json(),
+            "base_tolerance": self.tolerance.as_ref().map(ToleranceReport::to_json),
             "whole_body": self.whole_body.as_ref().map(WholeBody::to_json),
         })
     }
@@ -389,6 +484,7 @@ impl Plan {
                 "feasible": self.stats.feasible,
                 "footprint_rejected": self.stats.footprint_rejected,
                 "arm_rejected": self.stats.arm_rejected,
+                "tolerance_rejected": self.stats.tolerance_rejected,
                 "refinements": self.stats.refinements,
                 "out_of_reach": self.stats.out_of_reach,
             },

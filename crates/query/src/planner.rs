@@ -46,6 +46,13 @@ use crate::robot::MobileRobot;
 use crate::scene::Scene;
 use crate::task::Task;
 
+/// The largest margin (m) an option or a scene may ask for.
+pub const MAX_MARGIN: f64 = 1.0;
+/// The largest base tolerance along x and y (m) an option or a scene may ask for.
+pub const MAX_TOLERANCE_XY: f64 = 0.5;
+/// The largest base tolerance in yaw (deg) an option or a scene may ask for.
+pub const MAX_TOLERANCE_YAW_DEG: f64 = 45.0;
+
 /// Weights of the ranking: `score = distance · d − beta · w_β` (lower is better).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Weights {
@@ -65,13 +72,72 @@ impl Default for Weights {
     }
 }
 
+/// How far a real base may stop from the pose it was sent to: a box of ±`xy` metres along and
+/// across the base's heading and ±`yaw` radians about the vertical, centred on the returned base
+/// pose. A returned pose keeps the grasp feasible — an IK solution on the branch of the returned
+/// `q`, within the joint limits and the manipulability threshold, every collision check with its
+/// margin — at the box's centre, its 6 face centres and its 8 corners
+/// (`docs/scene-format.md`, "Margins and base tolerance"). [`BaseTolerance::NONE`] turns the
+/// check off.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BaseTolerance {
+    /// Half-width (m) of the box along and across the heading. Default 0.03.
+    pub xy: f64,
+    /// Half-width (rad) of the box about the vertical. Default 3°.
+    pub yaw: f64,
+}
+
+impl BaseTolerance {
+    /// No tolerance: the base is taken to stop exactly where it is sent.
+    pub const NONE: BaseTolerance = BaseTolerance { xy: 0.0, yaw: 0.0 };
+
+    /// Whether both half-widths are 0 (the check is off).
+    pub fn is_none(&self) -> bool {
+        self.xy == 0.0 && self.yaw == 0.0
+    }
+
+    /// The box scaled by `s`.
+    pub fn scaled(&self, s: f64) -> BaseTolerance {
+        BaseTolerance {
+            xy: self.xy * s,
+            yaw: self.yaw * s,
+        }
+    }
+}
+
+impl Default for BaseTolerance {
+    fn default() -> Self {
+        BaseTolerance {
+            xy: 0.03,
+            yaw: 3f64.to_radians(),
+        }
+    }
+}
+
 /// Options of a query. `Default` gives the documented defaults.
 #[derive(Clone, Debug, PartialEq)]
 pub struct QueryOptions {
     /// Ranking weights.
     pub weights: Weights,
-    /// Clearance (m) kept between the footprint and every obstacle. Default 0.05.
+    /// Clearance (m) kept between the footprint and every obstacle. Default 0.05. A scene's
+    /// `[margins]` overrides it.
     pub footprint_margin: f64,
+    /// Clearance (m) kept between the arm's links and every obstacle, at the returned `q`, along
+    /// the whole-body refinement and across the base tolerance (needs `refine`). Default 0.02.
+    /// A scene's `[margins]` overrides it.
+    pub arm_margin: f64,
+    /// Clearance (m) kept between the gripper's boxes and every obstacle but the object's support
+    /// (which the gripper may touch by `support_tolerance`), and the floor unless the object
+    /// stands on it. Default 0.01. A scene's `[margins]` overrides it.
+    pub gripper_margin: f64,
+    /// The base error a returned pose must tolerate (needs `refine`; [`BaseTolerance::NONE`]
+    /// turns it off). Default ±0.03 m, ±3°. A scene's `[base_tolerance]` overrides it.
+    pub base_tolerance: BaseTolerance,
+    /// Also find, for each returned pose, the largest multiple of the base tolerance's box (of
+    /// the default box when the tolerance is off) that it holds, by bisection to 1 % of it
+    /// ([`ToleranceReport::max`](crate::ToleranceReport)). Reported only, not ranked on. Default
+    /// false.
+    pub max_tolerance: bool,
     /// How deep (m) the gripper may touch the surface the object rests on, and how far (m) an
     /// obstacle's top may be from the object's bottom to count as that support. Default 0.01.
     pub support_tolerance: f64,
@@ -108,6 +174,10 @@ impl Default for QueryOptions {
         QueryOptions {
             weights: Weights::default(),
             footprint_margin: 0.05,
+            arm_margin: 0.02,
+            gripper_margin: 0.01,
+            base_tolerance: BaseTolerance::default(),
+            max_tolerance: false,
             support_tolerance: 0.01,
             tolerance: None,
             height_tolerance: None,
@@ -296,8 +366,30 @@ impl<'a> Planner<'a> {
             }
             .into()
         };
-        if !(opts.footprint_margin >= 0.0 && opts.footprint_margin.is_finite()) {
-            return Err(bad("footprint_margin", "must be a finite number ≥ 0"));
+        for (option, v) in [
+            ("footprint_margin", opts.footprint_margin),
+            ("arm_margin", opts.arm_margin),
+            ("gripper_margin", opts.gripper_margin),
+        ] {
+            if !(v >= 0.0 && v <= MAX_MARGIN) {
+                return Err(bad(
+                    option,
+                    &format!("must be a number in [0, {MAX_MARGIN}] m"),
+                ));
+            }
+        }
+        let t = opts.base_tolerance;
+        if !(t.xy >= 0.0 && t.xy <= MAX_TOLERANCE_XY) {
+            return Err(bad(
+                "base_tolerance.xy",
+                &format!("must be a number in [0, {MAX_TOLERANCE_XY}] m"),
+            ));
+        }
+        if !(t.yaw >= 0.0 && t.yaw <= MAX_TOLERANCE_YAW_DEG.to_radians()) {
+            return Err(bad(
+                "base_tolerance.yaw",
+                &format!("must be an angle in [0°, {MAX_TOLERANCE_YAW_DEG}°]"),
+            ));
         }
         if !(opts.support_tolerance >= 0.0 && opts.support_tolerance.is_finite()) {
             return Err(bad("support_tolerance", "must be a finite number ≥ 0"));
@@ -400,10 +492,11 @@ impl<'a> Planner<'a> {
         self.index.lookup(&hand, &self.tol)
     }
 
-    /// Whether the footprint at `base`, grown by the margin, keeps clear of every obstacle that
-    /// reaches into the base's height band.
+    /// Whether the footprint at `base`, grown by the footprint margin (the scene's, or the
+    /// option), keeps clear of every obstacle that reaches into the base's height band.
     pub fn footprint_free(&self, scene: &Scene, base: &BasePose) -> bool {
-        let poly = self.robot.footprint_at(base, self.opts.footprint_margin);
+        let margin = crate::task::Safety::of(&self.opts, scene).footprint;
+        let poly = self.robot.footprint_at(base, margin);
         scene
             .obstacles
             .iter()

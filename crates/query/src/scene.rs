@@ -23,6 +23,23 @@ pub struct Scene {
     pub object: Object,
     /// Where the hand may hold the object.
     pub grasps: GraspSet,
+    /// Margins and base tolerance this scene asks for, over the planner's options.
+    pub safety: SceneSafety,
+}
+
+/// The margins and the base tolerance a scene asks for (its `[margins]` and `[base_tolerance]`
+/// tables): each one given overrides the planner's option of the same name
+/// ([`QueryOptions`](crate::QueryOptions)) for this scene; `None` keeps the option.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct SceneSafety {
+    /// Clearance (m) of the footprint from the obstacles (`margins.footprint`).
+    pub footprint_margin: Option<f64>,
+    /// Clearance (m) of the arm's links from the obstacles (`margins.arm`).
+    pub arm_margin: Option<f64>,
+    /// Clearance (m) of the gripper from the obstacles but the support (`margins.gripper`).
+    pub gripper_margin: Option<f64>,
+    /// The base error to tolerate (`base_tolerance.xy` in m, `base_tolerance.yaw_deg` in degrees).
+    pub base_tolerance: Option<crate::BaseTolerance>,
 }
 
 /// A named obstacle.
@@ -227,6 +244,28 @@ struct SceneFile {
     obstacles: Vec<ObstacleFile>,
     object: ObjectFile,
     grasps: Vec<GraspFile>,
+    #[serde(default)]
+    margins: Option<MarginsFile>,
+    #[serde(default)]
+    base_tolerance: Option<ToleranceFile>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct MarginsFile {
+    #[serde(default)]
+    footprint: Option<f64>,
+    #[serde(default)]
+    arm: Option<f64>,
+    #[serde(default)]
+    gripper: Option<f64>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ToleranceFile {
+    xy: f64,
+    yaw_deg: f64,
 }
 
 #[derive(Deserialize)]
@@ -595,7 +634,49 @@ impl Scene {
                 free,
             });
         }
+        let mut safety = SceneSafety::default();
+        if let Some(m) = &file.margins {
+            for (field, v, out) in [
+                (
+                    "margins.footprint",
+                    m.footprint,
+                    &mut safety.footprint_margin,
+                ),
+                ("margins.arm", m.arm, &mut safety.arm_margin),
+                ("margins.gripper", m.gripper, &mut safety.gripper_margin),
+            ] {
+                if let Some(v) = v {
+                    if !(v >= 0.0 && v <= crate::planner::MAX_MARGIN) {
+                        return Err(c.err(
+                            field,
+                            format!("must be a number in [0, {}] m", crate::planner::MAX_MARGIN),
+                        ));
+                    }
+                    *out = Some(v);
+                }
+            }
+        }
+        if let Some(t) = &file.base_tolerance {
+            use crate::planner::{MAX_TOLERANCE_XY, MAX_TOLERANCE_YAW_DEG};
+            if !(t.xy >= 0.0 && t.xy <= MAX_TOLERANCE_XY) {
+                return Err(c.err(
+                    "base_tolerance.xy",
+                    format!("must be a number in [0, {MAX_TOLERANCE_XY}] m"),
+                ));
+            }
+            if !(t.yaw_deg >= 0.0 && t.yaw_deg <= MAX_TOLERANCE_YAW_DEG) {
+                return Err(c.err(
+                    "base_tolerance.yaw_deg",
+                    format!("must be a number in [0, {MAX_TOLERANCE_YAW_DEG}] degrees"),
+                ));
+            }
+            safety.base_tolerance = Some(crate::BaseTolerance {
+                xy: t.xy,
+                yaw: t.yaw_deg.to_radians(),
+            });
+        }
         Ok(Scene {
+            safety,
             start: BasePose::new(file.start.x, file.start.y, file.start.yaw),
             obstacles,
             object: Object {

@@ -16,6 +16,9 @@ pub(crate) enum Rejection {
     Refinement,
     /// The base cannot drive there from the start.
     Undrivable,
+    /// The grasp is lost somewhere in the base tolerance's box.
+    #[cfg_attr(not(feature = "kinematics"), allow(dead_code))]
+    Tolerance,
 }
 
 /// What one phase's candidates met.
@@ -29,6 +32,7 @@ pub(crate) struct PhaseTally {
     pub arm: usize,
     pub refinement: usize,
     pub undrivable: usize,
+    pub tolerance: usize,
 }
 
 impl PhaseTally {
@@ -38,6 +42,7 @@ impl PhaseTally {
             Rejection::Arm => self.arm += 1,
             Rejection::Refinement => self.refinement += 1,
             Rejection::Undrivable => self.undrivable += 1,
+            Rejection::Tolerance => self.tolerance += 1,
         }
     }
 
@@ -59,6 +64,7 @@ impl PhaseTally {
                 arm: self.arm,
                 refinement: self.refinement,
                 unreachable: self.undrivable,
+                tolerance: self.tolerance,
             }
         }
     }
@@ -110,6 +116,7 @@ impl Tally {
         match r {
             Rejection::Footprint => self.stats.footprint_rejected += 1,
             Rejection::Arm | Rejection::Refinement => self.stats.arm_rejected += 1,
+            Rejection::Tolerance => self.stats.tolerance_rejected += 1,
             Rejection::Undrivable => {}
         }
     }

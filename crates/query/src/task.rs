@@ -7,10 +7,34 @@
 
 use nalgebra::Isometry3;
 
+use crate::BaseTolerance;
 use crate::geometry::Obb;
-use crate::plan::Phase;
-use crate::planner::Planner;
+use crate::plan::{Clearance, Phase};
+use crate::planner::{Planner, QueryOptions};
 use crate::scene::{GraspInstance, ObstacleShape, Scene};
+
+/// The margins (m) and the base tolerance in force for one query: the scene's where it gives
+/// them, the planner's options otherwise.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Safety {
+    pub footprint: f64,
+    pub arm: f64,
+    pub gripper: f64,
+    pub tolerance: BaseTolerance,
+}
+
+impl Safety {
+    /// The scene's margins over the options'.
+    pub fn of(opts: &QueryOptions, scene: &Scene) -> Safety {
+        let s = &scene.safety;
+        Safety {
+            footprint: s.footprint_margin.unwrap_or(opts.footprint_margin),
+            arm: s.arm_margin.unwrap_or(opts.arm_margin),
+            gripper: s.gripper_margin.unwrap_or(opts.gripper_margin),
+            tolerance: s.base_tolerance.unwrap_or(opts.base_tolerance),
+        }
+    }
+}
 
 /// The hand poses of one phase and the gripper check at each.
 #[derive(Clone, Debug, Default)]
@@ -37,6 +61,10 @@ impl PhaseTask {
 /// Everything of one query that does not depend on the candidate.
 pub(crate) struct Task<'s> {
     pub scene: &'s Scene,
+    /// The margins and base tolerance in force.
+    pub safety: Safety,
+    /// Per phase, the obstacle the object rests on (`None`: the floor, or no such phase).
+    pub supports: [Option<usize>; 2],
     pub grasps: Vec<GraspInstance>,
     phases: [PhaseTask; 2],
     /// Obstacles that reach into the base's height band (below the mount height).
@@ -49,8 +77,10 @@ impl<'s> Task<'s> {
     /// The task of `scene` for `planner`'s robot and options.
     pub fn new(planner: &Planner<'_>, scene: &'s Scene) -> Task<'s> {
         let robot = planner.robot();
+        let safety = Safety::of(&planner.opts, scene);
         let grasps = scene.grasps.instances();
         let mut phases = [PhaseTask::default(), PhaseTask::default()];
+        let mut supports = [None, None];
         for (phase, object_pose) in [
             (Phase::Pick, Some(scene.object.pick)),
             (Phase::Place, scene.object.place),
@@ -61,8 +91,9 @@ impl<'s> Task<'s> {
             let out = &mut phases[phase.index()];
             out.hands = grasps.iter().map(|g| object_pose * g.pose).collect();
             let support = scene.support_of(&object_pose, planner.opts.support_tolerance);
+            supports[phase.index()] = support;
             for hand in &out.hands {
-                let hit = gripper_hit(planner, scene, hand, support);
+                let hit = gripper_hit(planner, scene, hand, support, safety.gripper);
                 if hit.is_none() {
                     out.gripper_free_count += 1;
                 } else if out.first_gripper_hit.is_none() {
@@ -88,6 +119,8 @@ impl<'s> Task<'s> {
         );
         Task {
             scene,
+            safety,
+            supports,
             grasps,
             phases,
             base_obstacles,
@@ -113,30 +146,66 @@ impl<'s> Task<'s> {
 
 /// The first obstacle the gripper hits at `hand` (world), ignoring the object and letting the
 /// gripper touch the support (obstacle index `support`, or the floor without one) by the support
-/// tolerance.
+/// tolerance; every other obstacle, and the floor when it is not the support, must keep `margin`
+/// (m) away.
 fn gripper_hit(
     planner: &Planner<'_>,
     scene: &Scene,
     hand: &Isometry3<f64>,
     support: Option<usize>,
+    margin: f64,
 ) -> Option<String> {
     let allow = planner.opts.support_tolerance;
     for b in &planner.robot.gripper {
         let obb = Obb::placed(hand, &b.obb);
-        let floor_allow = if support.is_none() { allow } else { 0.0 };
-        if obb.lowest_z() < -floor_allow {
+        let floor_clear = if support.is_none() { -allow } else { margin };
+        if obb.lowest_z() < floor_clear {
             return Some("floor".to_string());
         }
         for (i, o) in scene.obstacles.iter().enumerate() {
-            if let Some(depth) = obb.penetration(&o.shape.bounding_box()) {
-                let allowed = if Some(i) == support { allow } else { 0.0 };
-                if depth > allowed {
-                    return Some(o.name.clone());
-                }
+            let other = o.shape.bounding_box();
+            let hit = if Some(i) == support {
+                obb.penetration(&other).is_some_and(|depth| depth > allow)
+            } else {
+                obb.within(&other, margin)
+            };
+            if hit {
+                return Some(o.name.clone());
             }
         }
     }
     None
+}
+
+/// The gripper's smallest clearance at `hand` (world) to the obstacles but the support, and to
+/// the floor unless it is the support; `None` without gripper boxes or anything to measure.
+pub(crate) fn gripper_clearance(
+    planner: &Planner<'_>,
+    scene: &Scene,
+    hand: &Isometry3<f64>,
+    support: Option<usize>,
+) -> Option<Clearance> {
+    let mut best: Option<Clearance> = None;
+    let mut keep = |distance: f64, to: &str| {
+        if best.as_ref().is_none_or(|b| distance < b.distance) {
+            best = Some(Clearance {
+                distance,
+                to: to.to_string(),
+            });
+        }
+    };
+    for b in &planner.robot.gripper {
+        let obb = Obb::placed(hand, &b.obb);
+        if support.is_some() {
+            keep(obb.lowest_z().max(0.0), "floor");
+        }
+        for (i, o) in scene.obstacles.iter().enumerate() {
+            if Some(i) != support {
+                keep(obb.distance(&o.shape.bounding_box()), &o.name);
+            }
+        }
+    }
+    best
 }
 
 #[cfg(all(test, feature = "kinematics"))]

@@ -10,22 +10,29 @@
 //! for a common pose, which holds the pick and the place hand poses at once: 3 + 6 + 6). Each
 //! step moves along the score's gradient projected into the null space of the stacked hand
 //! Jacobian, `d = −(I − J⁺J) ∇s`, then restores the hand poses exactly by Gauss–Newton steps
-//! `J⁺ e`. The score is the ranking's distance term: the straight-line xy distance of the base
-//! from a goal (the start; for the place of a two-pose plan, the refined pick pose).
+//! `J⁺ e`. The score is the ranking's distance term — the straight-line xy distance of the base
+//! from a goal (the start; for the place of a two-pose plan, the refined pick pose) — plus a
+//! barrier that keeps each arm away from its singularities and the edge of its reach, where a
+//! small base error loses the grasp: `μ · ln(w_ref / w)` for an arm whose manipulability `w`
+//! is below `w_ref` ([`MANIPULABILITY_REF`], [`MANIPULABILITY_WEIGHT`] metres per unit of
+//! `ln`), 0 above it. The barrier acts with the base tolerance on; without it the score is the
+//! distance alone, the pose at the very edge of what is feasible.
 //!
 //! A step is taken only when, at its end, every arm is within its joint limits with its
-//! manipulability at or above the solver's singular threshold, the footprint grown by the margin
-//! keeps clear of the obstacles (and of the object at the pick), and the arm keeps clear of the
-//! obstacles, the floor and itself; otherwise the step is halved, and the descent stops when it
-//! is shorter than 1 mm, when the projected gradient vanishes, or after a step budget. The last
-//! pose must be drivable; if it is not, the descent is walked back to the last pose that is.
+//! manipulability at or above the solver's singular threshold, the footprint grown by its margin
+//! keeps clear of the obstacles (and of the object at the pick), and the arm keeps its margin
+//! from the obstacles and clear of the floor and itself; otherwise the step is halved, and the
+//! descent stops when it is shorter than 1 mm, when the projected gradient vanishes, or after a
+//! step budget. The last pose must be drivable and hold the base tolerance
+//! ([`crate::tolerance`]); if it does not, the descent is walked back (by bisection over its
+//! poses) to the last one that does.
 
 use nalgebra::{DMatrix, DVector, Isometry3, Matrix3, Vector2, Vector3};
 
 use graspmap_kinematics::spatial::log_so3;
 use graspmap_kinematics::{
     BoxObstacle, Contact, Model, Pose, RmrcOptions, check_collisions, check_obstacles,
-    forward_kinematics, jacobian, manipulability,
+    forward_kinematics, jacobian, manipulability, manipulability_gradient,
 };
 
 use crate::drive::Drive;
@@ -39,8 +46,16 @@ const MAX_STEP: f64 = 0.05;
 const MIN_STEP: f64 = 1e-3;
 /// Largest change of one arm joint in a step (rad).
 const MAX_JOINT_STEP: f64 = 0.2;
+/// Bisections of the last step when the descent is walked back: to 1/32 of it.
+const WALK_BACK_BISECTIONS: usize = 5;
 /// Descent steps at most.
 const MAX_STEPS: usize = 80;
+/// The manipulability below which the descent's barrier acts (units of `w`; a UR5 at its home
+/// has `w ≈ 0.07`, and the solver's singular threshold is `1e-4`).
+pub(crate) const MANIPULABILITY_REF: f64 = 1e-2;
+/// The barrier's weight (m per unit of `ln(w_ref / w)`): at `w = 1e-3` it is worth 4.6 cm of
+/// driving, at the singular threshold 9.2 cm.
+pub(crate) const MANIPULABILITY_WEIGHT: f64 = 0.02;
 /// How exactly the hand poses are held (m, rad).
 const HOLD_POS: f64 = 1e-7;
 const HOLD_ROT: f64 = 1e-6;
@@ -68,15 +83,19 @@ struct Problem<'a, 'p, 's> {
     model: &'a Model,
     arm: &'a Model,
     targets: Vec<Pose>,
+    hands: Vec<Isometry3<f64>>,
     obstacles: Vec<BoxObstacle>,
     goal: Vector2<f64>,
     singular: f64,
     with_object: bool,
+    /// Whether the manipulability barrier is in the score (with the base tolerance on).
+    barrier: bool,
 }
 
 /// Refines `base` holding every hand of `holds`, toward `goal` (world xy, m); `drivable` says
 /// whether the base can drive to a pose. `None` when the robot has no whole-body model or the
-/// starting pose does not pass the checks the descent keeps.
+/// starting pose does not pass the checks the descent keeps (its margins, the drive and the base
+/// tolerance).
 pub(crate) fn refine(
     planner: &Planner<'_>,
     task: &Task<'_>,
@@ -114,10 +133,12 @@ pub(crate) fn refine(
         model,
         arm,
         targets: holds.iter().map(|h| Pose::from_isometry(&h.hand)).collect(),
+        hands: holds.iter().map(|h| h.hand).collect(),
         obstacles,
         goal,
         singular: RmrcOptions::default().singular_threshold,
         with_object,
+        barrier: !task.safety.tolerance.is_none(),
     };
     let mut z = Vec::with_capacity(3 + dof * holds.len());
     z.extend([base.x, base.y, base.yaw]);
@@ -125,10 +146,12 @@ pub(crate) fn refine(
         z.extend_from_slice(h.q);
     }
     let mut data = model.new_data();
-    if !p.hold(&mut data, &mut z) || p.violation(&mut data, &z).is_some() {
+    // The table's pose is held by the arms alone: the descent starts at the table's base.
+    if !p.hold(&mut data, &mut z, true) || p.violation(&mut data, &z).is_some() {
         return None;
     }
     let mut history = vec![z.clone()];
+    let start_distance = p.distance(&z) + 1e-12;
     let mut step = MAX_STEP;
     let mut stop = WholeBodyStop::StepBudget;
     let mut last_violation = WholeBodyStop::Stationary;
@@ -151,9 +174,11 @@ pub(crate) fn refine(
                 f64::INFINITY
             });
             let mut trial: Vec<f64> = z.iter().zip(&d).map(|(a, b)| a + scale * b).collect();
-            if !p.hold(&mut data, &mut trial) {
+            if !p.hold(&mut data, &mut trial, false) {
                 last_violation = WholeBodyStop::HandLost;
-            } else if p.score(&trial) >= p.score(&z) - 1e-9 {
+            } else if p.score(&trial) >= p.score(&z) - 1e-9 || p.distance(&trial) > start_distance {
+                // No lower score, or (the barrier pushing the base off a table pose near a
+                // singularity) farther from the goal than the table's pose.
                 last_violation = WholeBodyStop::Stationary;
             } else if let Some(v) = p.violation(&mut data, &trial) {
                 last_violation = v;
@@ -171,20 +196,53 @@ pub(crate) fn refine(
         history.push(z.clone());
         step = (step * 2.0).min(MAX_STEP);
     }
-    // The last drivable pose of the descent; the table's pose was checked drivable.
+    // The last pose of the descent that is drivable and holds the base tolerance; the table's
+    // pose was checked for both.
+    let mut fails = |z: &[f64]| -> Option<WholeBodyStop> {
+        if !drivable(&p.base(z)) {
+            Some(WholeBodyStop::Undrivable)
+        } else if !p.tolerant(z) {
+            Some(WholeBodyStop::BaseTolerance)
+        } else {
+            None
+        }
+    };
     let mut chosen = history.len() - 1;
-    if !drivable(&p.base(&history[chosen])) {
-        stop = WholeBodyStop::Undrivable;
+    if let Some(why) = fails(&history[chosen]) {
+        stop = why;
         let (mut lo, mut hi) = (0, chosen);
         while hi - lo > 1 {
             let mid = (lo + hi) / 2;
-            if drivable(&p.base(&history[mid])) {
+            if fails(&history[mid]).is_none() {
                 lo = mid;
             } else {
                 hi = mid;
             }
         }
+        if lo == 0 && chosen > 0 && fails(&history[0]).is_some() {
+            return None;
+        }
         chosen = lo;
+        // Between the last pose that passes and the next, which does not: the longest part of
+        // that step that keeps every check, by bisection of its length.
+        if chosen + 1 < history.len() {
+            let (a, b) = (history[chosen].clone(), history[chosen + 1].clone());
+            let (mut lo_s, mut hi_s) = (0.0, 1.0);
+            for _ in 0..WALK_BACK_BISECTIONS {
+                let s = 0.5 * (lo_s + hi_s);
+                let mut trial: Vec<f64> = a.iter().zip(&b).map(|(x, y)| x + s * (y - x)).collect();
+                let ok = p.hold(&mut data, &mut trial, false)
+                    && p.distance(&trial) <= start_distance
+                    && p.violation(&mut data, &trial).is_none()
+                    && fails(&trial).is_none();
+                if ok {
+                    lo_s = s;
+                    history[chosen] = trial;
+                } else {
+                    hi_s = s;
+                }
+            }
+        }
     }
     let z = &history[chosen];
     let arms = (0..holds.len())
@@ -221,9 +279,44 @@ impl Problem<'_, '_, '_> {
         BasePose::new(z[0], z[1], wrap_angle(z[2]))
     }
 
-    /// The score: the base's xy distance from the goal (m).
+    /// The score (m): the base's xy distance from the goal, plus the manipulability barrier of
+    /// each arm (see the module doc).
     fn score(&self, z: &[f64]) -> f64 {
+        if !self.barrier {
+            return self.distance(z);
+        }
+        let mut data = self.arm.new_data();
+        let barrier: f64 = (0..self.hands())
+            .map(|i| {
+                let q = self.arm_q(z, i);
+                let w = manipulability(self.arm, &mut data, &q[3..]);
+                barrier(w)
+            })
+            .sum();
+        self.distance(z) + barrier
+    }
+
+    /// The base's xy distance (m) from the goal.
+    fn distance(&self, z: &[f64]) -> f64 {
         (Vector2::new(z[0], z[1]) - self.goal).norm()
+    }
+
+    /// Whether every hand's grasp holds the base tolerance from the base of `z`.
+    fn tolerant(&self, z: &[f64]) -> bool {
+        let base = self.base(z);
+        let tol = self.task.safety.tolerance;
+        (0..self.hands()).all(|i| {
+            let q = self.arm_q(z, i);
+            crate::tolerance::holds(
+                self.planner,
+                self.task,
+                &base,
+                &self.hands[i],
+                &q[3..],
+                self.with_object,
+                &tol,
+            )
+        })
     }
 
     /// The stacked hand Jacobian (6 rows per hand, world-aligned) and the hand errors
@@ -261,11 +354,15 @@ impl Problem<'_, '_, '_> {
         (jac, err)
     }
 
-    /// Gauss–Newton steps `z += J⁺ e` until every hand is within the hold tolerances; false
-    /// when they do not converge (a singular arm, or a target out of reach).
-    fn hold(&self, data: &mut graspmap_kinematics::Data, z: &mut [f64]) -> bool {
+    /// Gauss–Newton steps `z += J⁺ e` until every hand is within the hold tolerances, with the
+    /// base's joints held where `fix_base`; false when they do not converge (a singular arm, or
+    /// a target out of reach).
+    fn hold(&self, data: &mut graspmap_kinematics::Data, z: &mut [f64], fix_base: bool) -> bool {
         for _ in 0..10 {
-            let (jac, err) = self.linearise(data, z);
+            let (mut jac, err) = self.linearise(data, z);
+            if fix_base {
+                jac.columns_mut(0, 3).fill(0.0);
+            }
             let k = self.hands();
             let held = (0..k).all(|i| {
                 let e = err.rows(6 * i, 6);
@@ -287,15 +384,29 @@ impl Problem<'_, '_, '_> {
     /// The descent direction `−(I − J⁺J) ∇s`; `None` at a singular Jacobian.
     fn descent(&self, data: &mut graspmap_kinematics::Data, z: &[f64]) -> Option<DVector<f64>> {
         let (jac, _) = self.linearise(data, z);
-        let n = z.len();
-        let mut g = DVector::zeros(n);
         let to = Vector2::new(z[0], z[1]) - self.goal;
         let d = to.norm();
         if d < 1e-12 {
             return None;
         }
+        let n = z.len();
+        let mut g = DVector::zeros(n);
         g[0] = to.x / d;
         g[1] = to.y / d;
+        let dof = self.arm.dof();
+        let mut data_arm = self.arm.new_data();
+        let mut grad = vec![0.0; dof];
+        for i in (0..self.hands()).filter(|_| self.barrier) {
+            let q = self.arm_q(z, i);
+            let w = manipulability_gradient(self.arm, &mut data_arm, &q[3..], &mut grad);
+            if w < MANIPULABILITY_REF {
+                // d/dq of μ ln(w_ref / w) = −μ ∇w / w.
+                let k = -MANIPULABILITY_WEIGHT / w.max(1e-12);
+                for (c, gv) in grad.iter().enumerate() {
+                    g[3 + i * dof + c] = k * gv;
+                }
+            }
+        }
         let jg = &jac * &g;
         let back = pinv_apply(&jac, &jg)?;
         Some(-(g - back))
@@ -317,7 +428,7 @@ impl Problem<'_, '_, '_> {
                 return Some(WholeBodyStop::Manipulability);
             }
             forward_kinematics(self.model, data, &q);
-            if check_obstacles(self.model, data, &self.obstacles, 0.0).is_some() {
+            if check_obstacles(self.model, data, &self.obstacles, self.task.safety.arm).is_some() {
                 return Some(WholeBodyStop::ArmCollision);
             }
             if !matches!(check_collisions(self.model, data), Contact::Free) {
@@ -325,6 +436,15 @@ impl Problem<'_, '_, '_> {
             }
         }
         None
+    }
+}
+
+/// The manipulability barrier (m) of an arm at manipulability `w`.
+fn barrier(w: f64) -> f64 {
+    if w < MANIPULABILITY_REF {
+        MANIPULABILITY_WEIGHT * (MANIPULABILITY_REF / w.max(1e-12)).ln()
+    } else {
+        0.0
     }
 }
 
@@ -435,7 +555,18 @@ fn refine_placements(
     for (i, (p, (q, residual))) in placements.iter_mut().zip(r.arms).enumerate() {
         // The place of a common pose is served where the pick is: no drive in between.
         let path_length = if i == 0 { Some(path) } else { Some(0.0) };
+        let (clearance, tolerance) = crate::report::safety_at(
+            planner,
+            task,
+            p.phase,
+            &r.base,
+            &p.hand_in_world,
+            Some(&q),
+            Some(task.safety.tolerance),
+        );
         p.whole_body = Some(WholeBody {
+            clearance,
+            tolerance,
             base: r.base,
             arm_base_in_world,
             hand_in_arm_base: arm_base_in_world.inverse() * p.hand_in_world,

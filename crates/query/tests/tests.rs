@@ -483,7 +483,13 @@ fn a_walled_in_start_has_no_path() {
             ),
         );
     }
-    let plan = planner(QueryOptions::default()).plan(&Scene::from_toml_str(&text).unwrap());
+    // Without the base tolerance: the poses squeezed between the walls and the table do not
+    // hold it, and would be refused before their drive is tried.
+    let opts = QueryOptions {
+        base_tolerance: graspmap_query::BaseTolerance::NONE,
+        ..QueryOptions::default()
+    };
+    let plan = planner(opts).plan(&Scene::from_toml_str(&text).unwrap());
     assert_eq!(plan.mode, Mode::None);
     match plan.reason {
         Some(Reason::EveryCandidateRejected { unreachable, .. }) => assert!(unreachable > 0),
@@ -530,14 +536,20 @@ mod scenes;
 #[path = "support/brute.rs"]
 mod brute;
 
+mod safety;
+
 #[test]
 fn the_whole_body_answer_is_within_3_cm_of_a_brute_force_best() {
-    // Distance-only ranking, as the optimality gap is defined.
+    // Distance-only ranking, as the optimality gap is defined, and the brute force's checks:
+    // no arm or gripper margin, no base tolerance.
     let planner = planner(QueryOptions {
         weights: graspmap_query::Weights {
             distance: 1.0,
             beta: 0.0,
         },
+        arm_margin: 0.0,
+        gripper_margin: 0.0,
+        base_tolerance: graspmap_query::BaseTolerance::NONE,
         ..QueryOptions::default()
     });
     let f = fixture();

@@ -185,6 +185,12 @@ class WholeBody:
     @property
     def stop(self) -> str:
         """Why the descent stopped."""
+    @property
+    def clearance(self) -> Dict[str, Optional[Dict[str, Any]]]:
+        """Smallest clearances: {"arm", "gripper", "footprint"} -> {"distance": m, "to": name} or None."""
+    @property
+    def base_tolerance(self) -> Optional[Dict[str, Any]]:
+        """The base tolerance held: {"xy": m, "yaw_deg": deg, "max": {...} or None}, or None."""
     def to_dict(self) -> Dict[str, Any]: ...
 
 class Placement:
@@ -225,6 +231,12 @@ class Placement:
         """Drive length (m) to this pose, or None."""
     @property
     def whole_body(self) -> Optional[WholeBody]: ...
+    @property
+    def clearance(self) -> Dict[str, Optional[Dict[str, Any]]]:
+        """Smallest clearances: {"arm", "gripper", "footprint"} -> {"distance": m, "to": name} or None."""
+    @property
+    def base_tolerance(self) -> Optional[Dict[str, Any]]:
+        """The base tolerance held: {"xy": m, "yaw_deg": deg, "max": {...} or None}, or None."""
     def to_dict(self) -> Dict[str, Any]: ...
 
 class Alternative:
@@ -270,6 +282,11 @@ class Planner:
         distance_weight: float = 1.0,
         beta_weight: float = 0.1,
         footprint_margin: float = 0.05,
+        arm_margin: float = 0.02,
+        gripper_margin: float = 0.01,
+        base_tolerance_xy: float = 0.03,
+        base_tolerance_yaw: float = 0.05235987755982988,
+        max_tolerance: bool = False,
         support_tolerance: float = 0.01,
         position_tolerance: Optional[float] = None,
         rotation_tolerance: Optional[float] = None,

@@ -19,7 +19,8 @@ use std::process::ExitCode;
 use anyhow::{Context, Result};
 use clap::Parser;
 use graspmap_query::{
-    MobileRobot, Mode, Placement, Plan, Planner, QueryOptions, Scene, Symmetry, TableIndex, Weights,
+    BaseTolerance, Clearances, MobileRobot, Mode, Placement, Plan, Planner, QueryOptions, Scene,
+    Symmetry, TableIndex, ToleranceReport, Weights,
 };
 
 const EXIT_CODES: &str = "\
@@ -65,9 +66,30 @@ struct Args {
     /// Ranking weight of the feasible β width (per rad).
     #[arg(long, default_value_t = Weights::default().beta)]
     beta_weight: f64,
-    /// Clearance between the footprint and the obstacles (m).
+    /// Clearance between the footprint and the obstacles (m); a scene's [margins] overrides it.
     #[arg(long, default_value_t = QueryOptions::default().footprint_margin)]
     footprint_margin: f64,
+    /// Clearance between the arm's links and the obstacles (m); a scene's [margins] overrides it.
+    #[arg(long, default_value_t = QueryOptions::default().arm_margin)]
+    arm_margin: f64,
+    /// Clearance between the gripper and the obstacles other than the object's support (m); a
+    /// scene's [margins] overrides it.
+    #[arg(long, default_value_t = QueryOptions::default().gripper_margin)]
+    gripper_margin: f64,
+    /// Base error to tolerate along and across the heading (± m); a scene's [base_tolerance]
+    /// overrides it.
+    #[arg(long, default_value_t = QueryOptions::default().base_tolerance.xy)]
+    base_tolerance_xy: f64,
+    /// Base error to tolerate in yaw (± degrees); a scene's [base_tolerance] overrides it.
+    #[arg(long, default_value_t = QueryOptions::default().base_tolerance.yaw.to_degrees())]
+    base_tolerance_yaw: f64,
+    /// Take the base to stop exactly where it is sent: no base tolerance (the same as
+    /// --base-tolerance-xy 0 --base-tolerance-yaw 0).
+    #[arg(long, conflicts_with_all = ["base_tolerance_xy", "base_tolerance_yaw"])]
+    no_base_tolerance: bool,
+    /// Also report the largest base tolerance each returned pose holds (bisection).
+    #[arg(long)]
+    max_tolerance: bool,
 }
 
 /// Why a run failed: its input (exit code 2) or while running (3).
@@ -105,6 +127,17 @@ fn plan(args: &Args) -> Result<Plan> {
             beta: args.beta_weight,
         },
         footprint_margin: args.footprint_margin,
+        arm_margin: args.arm_margin,
+        gripper_margin: args.gripper_margin,
+        base_tolerance: if args.no_base_tolerance {
+            BaseTolerance::NONE
+        } else {
+            BaseTolerance {
+                xy: args.base_tolerance_xy,
+                yaw: args.base_tolerance_yaw.to_radians(),
+            }
+        },
+        max_tolerance: args.max_tolerance,
         top_k: args.top,
         refine: !args.no_refine,
         whole_body: !(args.no_refine || args.no_whole_body),
@@ -136,6 +169,36 @@ fn run(args: &Args) -> Result<bool, Failure> {
             anyhow::Error::new(e).context("cannot write the plan to stdout"),
         )),
     }
+}
+
+/// One line of clearances and the base tolerance held.
+fn write_safety(
+    out: &mut dyn Write,
+    c: &Clearances,
+    t: Option<&ToleranceReport>,
+) -> std::io::Result<()> {
+    write!(out, "        clearance")?;
+    for (what, c) in [
+        ("arm", &c.arm),
+        ("gripper", &c.gripper),
+        ("footprint", &c.footprint),
+    ] {
+        if let Some(c) = c {
+            write!(out, "  {what} {:.3} m ({})", c.distance, c.to)?;
+        }
+    }
+    if let Some(t) = t {
+        write!(
+            out,
+            "  holds ±{:.3} m ±{:.1}°",
+            t.held.xy,
+            t.held.yaw.to_degrees()
+        )?;
+        if let Some(m) = t.max {
+            write!(out, " (at most ±{:.3} m ±{:.1}°)", m.xy, m.yaw.to_degrees())?;
+        }
+    }
+    writeln!(out)
 }
 
 fn write_text(out: &mut impl Write, plan: &Plan) -> std::io::Result<()> {
@@ -171,6 +234,7 @@ fn write_text(out: &mut impl Write, plan: &Plan) -> std::io::Result<()> {
             let q: Vec<String> = q.iter().map(|v| format!("{v:.4}")).collect();
             writeln!(out, "        q [{}]", q.join(", "))?;
         }
+        write_safety(out, &p.clearance, p.tolerance.as_ref())?;
         if let Some(w) = &p.whole_body {
             let b = w.base;
             writeln!(
@@ -184,6 +248,7 @@ fn write_text(out: &mut impl Write, plan: &Plan) -> std::io::Result<()> {
             )?;
             let q: Vec<String> = w.q.iter().map(|v| format!("{v:.4}")).collect();
             writeln!(out, "        q [{}]", q.join(", "))?;
+            write_safety(out, &w.clearance, w.tolerance.as_ref())?;
         }
         Ok(())
     };

@@ -159,6 +159,15 @@ fn placement(
     let g = &task.grasps[c.grasp];
     let beta_width = lookup.beta_width(planner.index.beta_step());
     let w = planner.opts.weights;
+    let (clearance, tolerance) = crate::report::safety_at(
+        planner,
+        task,
+        phase,
+        &c.base,
+        &hand_in_world,
+        accepted.q.as_deref(),
+        accepted.tolerance,
+    );
     Placement {
         phase,
         base: c.base,
@@ -177,6 +186,8 @@ fn placement(
         residual: accepted.residual,
         path_length: None,
         whole_body: None,
+        clearance,
+        tolerance,
     }
 }
 

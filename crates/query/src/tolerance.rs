@@ -1,0 +1,195 @@
+//! Margins and the base tolerance (feature `kinematics`): whether a grasp stays feasible when the
+//! base stops a little off the pose it was sent to, and the clearances of a returned pose.
+//!
+//! A real base ends its drive within a few centimetres and degrees of its goal. For a returned
+//! base pose, its hand pose in the world and its arm configuration `q`, [`holds`] moves the base
+//! to the points of the tolerance box — a box of ±`xy` along and across the heading and ±`yaw`
+//! about the vertical, centred on the pose: its 8 corners first (where a grasp is lost first),
+//! then its 6 face centres; the centre is the pose itself, checked already — and at each one
+//! solves the arm for the same hand pose in the world by RMRC from `q` without the
+//! manipulability recovery (so the solution stays on `q`'s branch: the motion a controller
+//! makes from `q` to correct the error), and requires what a returned pose passes: RMRC reaches
+//! the hand (within the joint limits, never below the singular threshold on its way, clear of
+//! the floor and of itself), the manipulability at the solution is at least the singular
+//! threshold, the arm keeps its margin from the obstacles, and the footprint its margin.
+
+use nalgebra::Isometry3;
+
+use graspmap_kinematics::{
+    BoxObstacle, Geometry, Pose, RmrcOptions, Shape, Stop, check_obstacles, forward_kinematics,
+    manipulability, rmrc, shape_distance,
+};
+
+use crate::BaseTolerance;
+use crate::geometry::{BasePose, Obb};
+use crate::plan::Clearance;
+use crate::planner::Planner;
+use crate::task::Task;
+
+/// The points of the tolerance box in units of its half-widths (along the heading, across it,
+/// yaw): the 8 corners, then the 6 face centres.
+const BOX_POINTS: [[f64; 3]; 14] = [
+    [1.0, 1.0, 1.0],
+    [1.0, 1.0, -1.0],
+    [1.0, -1.0, 1.0],
+    [1.0, -1.0, -1.0],
+    [-1.0, 1.0, 1.0],
+    [-1.0, 1.0, -1.0],
+    [-1.0, -1.0, 1.0],
+    [-1.0, -1.0, -1.0],
+    [1.0, 0.0, 0.0],
+    [-1.0, 0.0, 0.0],
+    [0.0, 1.0, 0.0],
+    [0.0, -1.0, 0.0],
+    [0.0, 0.0, 1.0],
+    [0.0, 0.0, -1.0],
+];
+
+/// The largest multiple of the box [`max_tolerance`] tries.
+const MAX_SCALE: f64 = 4.0;
+
+/// `base` moved by `u` (units of the half-widths of `tol`, along and across its heading, yaw).
+pub(crate) fn perturbed(base: &BasePose, u: [f64; 3], tol: &BaseTolerance) -> BasePose {
+    let (s, c) = base.yaw.sin_cos();
+    let (dx, dy) = (u[0] * tol.xy, u[1] * tol.xy);
+    BasePose::new(
+        base.x + c * dx - s * dy,
+        base.y + s * dx + c * dy,
+        base.yaw + u[2] * tol.yaw,
+    )
+}
+
+/// The RMRC settings of the re-solve: the query's, without the recovery that would jump to
+/// another branch.
+fn resolve_options() -> RmrcOptions {
+    RmrcOptions {
+        recovery: false,
+        ..RmrcOptions::default()
+    }
+}
+
+/// The scene's obstacles as boxes in the arm base frame (`world_to_arm`), checked against the
+/// bodies from index 1 up (body 0, the arm base link and what hangs from it by fixed joints,
+/// stands on the base, whose footprint check covers it).
+pub(crate) fn arm_obstacles(task: &Task<'_>, world_to_arm: &Isometry3<f64>) -> Vec<BoxObstacle> {
+    task.scene
+        .obstacles
+        .iter()
+        .map(|o| {
+            let placed = Obb::placed(world_to_arm, &o.shape.bounding_box());
+            BoxObstacle {
+                pose: Pose::new(placed.rot, placed.centre),
+                half: placed.half,
+                min_body: 1,
+            }
+        })
+        .collect()
+}
+
+/// A hand pose in the arm base frame as the kinematics crate's pose.
+pub(crate) fn target_pose(hand: &Isometry3<f64>) -> Pose {
+    Pose::new(
+        hand.rotation.to_rotation_matrix().into_inner(),
+        hand.translation.vector,
+    )
+}
+
+/// Whether the grasp at `hand` (world) that `q` reaches from `base` stays feasible across the
+/// box `tol` (see the module doc); `with_object`: the footprint keeps clear of the object at the
+/// pick too. Always true for [`BaseTolerance::NONE`].
+pub(crate) fn holds(
+    planner: &Planner<'_>,
+    task: &Task<'_>,
+    base: &BasePose,
+    hand: &Isometry3<f64>,
+    q: &[f64],
+    with_object: bool,
+    tol: &BaseTolerance,
+) -> bool {
+    if tol.is_none() {
+        return true;
+    }
+    let model = &planner.robot.kinematics.arm;
+    let mut data = model.new_data();
+    let opts = resolve_options();
+    BOX_POINTS.iter().all(|&u| {
+        let b = perturbed(base, u, tol);
+        if crate::checks::footprint_hits_at(planner, task, &b, with_object) {
+            return false;
+        }
+        let world_to_arm = planner.arm_base_in_world(&b).inverse();
+        let target = target_pose(&(world_to_arm * hand));
+        if let Some(reach) = &planner.reach
+            && !reach.admits(&target, opts.tol_pos, opts.tol_rot)
+        {
+            return false;
+        }
+        let out = rmrc(model, &mut data, q, &target, &opts);
+        if out.stop != Stop::Reached
+            || manipulability(model, &mut data, &out.q) < opts.singular_threshold
+        {
+            return false;
+        }
+        forward_kinematics(model, &mut data, &out.q);
+        let obstacles = arm_obstacles(task, &world_to_arm);
+        check_obstacles(model, &data, &obstacles, task.safety.arm).is_none()
+    })
+}
+
+/// The largest multiple of `unit` (at most 4 times it, to 1 % of it) that the pose holds
+/// ([`holds`]), given that it holds `known` times it (0 when nothing is known).
+pub(crate) fn max_tolerance(
+    planner: &Planner<'_>,
+    task: &Task<'_>,
+    base: &BasePose,
+    hand: &Isometry3<f64>,
+    q: &[f64],
+    with_object: bool,
+    unit: &BaseTolerance,
+    known: f64,
+) -> BaseTolerance {
+    let ok = |s: f64| holds(planner, task, base, hand, q, with_object, &unit.scaled(s));
+    if ok(MAX_SCALE) {
+        return unit.scaled(MAX_SCALE);
+    }
+    let (mut lo, mut hi) = (known, MAX_SCALE);
+    while hi - lo > 0.01 {
+        let mid = 0.5 * (lo + hi);
+        if ok(mid) {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    unit.scaled(lo)
+}
+
+/// The arm's smallest clearance at `q` from `base` to the scene's obstacles (bodies from index
+/// 1 up, as checked), by GJK on the collision shapes and the obstacles' boxes; `None` without
+/// obstacles or shapes.
+pub(crate) fn arm_clearance(
+    planner: &Planner<'_>,
+    task: &Task<'_>,
+    base: &BasePose,
+    q: &[f64],
+) -> Option<Clearance> {
+    let model = &planner.robot.kinematics.arm;
+    let mut data = model.new_data();
+    forward_kinematics(model, &mut data, q);
+    let world_to_arm = planner.arm_base_in_world(base).inverse();
+    let obstacles = arm_obstacles(task, &world_to_arm);
+    let mut best: Option<Clearance> = None;
+    for (ob, o) in obstacles.iter().zip(&task.scene.obstacles) {
+        let boxed = Shape::new_detached(Geometry::Box { half: ob.half }, Pose::IDENTITY);
+        for s in model.shapes().iter().filter(|s| s.body >= ob.min_body) {
+            let d = shape_distance(s, data.body(s.body), &boxed, &ob.pose);
+            if best.as_ref().is_none_or(|b| d < b.distance) {
+                best = Some(Clearance {
+                    distance: d,
+                    to: o.name.clone(),
+                });
+            }
+        }
+    }
+    best
+}
