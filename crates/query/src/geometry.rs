@@ -374,6 +374,80 @@ pub fn segment_distance(
 mod unit {
     use super::*;
 
+    fn cube(centre: [f64; 3], rot: nalgebra::Rotation3<f64>) -> Obb {
+        Obb {
+            centre: Vector3::from(centre),
+            rot: rot.into_inner(),
+            half: Vector3::repeat(0.5),
+        }
+    }
+
+    #[test]
+    fn box_distances_are_the_analytic_ones() {
+        let id = nalgebra::Rotation3::identity();
+        // Face to face, 0.3 m apart.
+        let a = cube([0.0, 0.0, 0.0], id);
+        assert!((a.distance(&cube([1.3, 0.0, 0.0], id)) - 0.3).abs() < 1e-12);
+        // Corner to corner.
+        let d = a.distance(&cube([1.3, 1.4, 1.5], id));
+        assert!((d - (0.09f64 + 0.16 + 0.25).sqrt()).abs() < 1e-12, "{d}");
+        // Edge to edge, crossed: a cube turned 45° about x has its top edge along x at
+        // z = √2/2, one turned 45° about y at height 2 its bottom edge along y at 2 − √2/2; no
+        // vertex is nearest.
+        let about_x =
+            nalgebra::Rotation3::from_axis_angle(&Vector3::x_axis(), std::f64::consts::FRAC_PI_4);
+        let about_y =
+            nalgebra::Rotation3::from_axis_angle(&Vector3::y_axis(), std::f64::consts::FRAC_PI_4);
+        let (lo, hi) = (
+            cube([0.0, 0.0, 0.0], about_x),
+            cube([0.0, 0.0, 2.0], about_y),
+        );
+        let d = lo.distance(&hi);
+        assert!((d - (2.0 - std::f64::consts::SQRT_2)).abs() < 1e-12, "{d}");
+        assert!(lo.within(&hi, d + 1e-6) && !lo.within(&hi, d - 1e-6));
+        // Overlapping boxes touch.
+        assert_eq!(a.distance(&cube([0.9, 0.2, 0.0], about_x)), 0.0);
+        assert!(a.within(&cube([0.9, 0.2, 0.0], about_x), 0.0));
+        // A point's distance to a box.
+        assert!((a.point_distance(&Vector3::new(0.5, 0.9, 0.0)) - 0.4).abs() < 1e-12);
+    }
+
+    #[test]
+    fn segment_distances_are_the_analytic_ones() {
+        let v = |x: f64, y: f64, z: f64| Vector3::new(x, y, z);
+        // Crossed segments 1 m apart, parallel ones, and a degenerate one (a point).
+        assert!(
+            (segment_distance(
+                &v(-1.0, 0.0, 0.0),
+                &v(1.0, 0.0, 0.0),
+                &v(0.0, -1.0, 1.0),
+                &v(0.0, 1.0, 1.0)
+            ) - 1.0)
+                .abs()
+                < 1e-12
+        );
+        assert!(
+            (segment_distance(
+                &v(0.0, 0.0, 0.0),
+                &v(1.0, 0.0, 0.0),
+                &v(2.0, 0.5, 0.0),
+                &v(3.0, 0.5, 0.0)
+            ) - 1.25f64.sqrt())
+            .abs()
+                < 1e-12
+        );
+        assert!(
+            (segment_distance(
+                &v(0.0, 2.0, 0.0),
+                &v(0.0, 2.0, 0.0),
+                &v(-1.0, 0.0, 0.0),
+                &v(1.0, 0.0, 0.0)
+            ) - 2.0)
+                .abs()
+                < 1e-12
+        );
+    }
+
     fn square(cx: f64, cy: f64, h: f64) -> Vec<Vector2<f64>> {
         vec![
             Vector2::new(cx - h, cy - h),

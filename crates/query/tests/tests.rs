@@ -679,6 +679,42 @@ mod cli {
     }
 
     #[test]
+    fn margin_and_tolerance_flags_reach_the_answer_and_bad_ones_exit_2() {
+        let table = reference_table();
+        let run = |extra: &[&str]| {
+            let mut args = vec![
+                "--table",
+                table.to_str().unwrap(),
+                "--robot",
+                "robots/mobile-ur5",
+                "--scene",
+                "docs/examples/two-tables.toml",
+                "--json",
+            ];
+            args.extend_from_slice(extra);
+            base_pose(&args)
+        };
+        let o = run(&["--max-tolerance", "--arm-margin", "0.05"]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        let t = &v["pick"]["base_tolerance"];
+        assert_eq!(t["xy"].as_f64(), Some(0.03));
+        assert!(t["max"]["xy"].as_f64().unwrap() >= 0.03, "{t}");
+        let arm = v["pick"]["whole_body"]["clearance"]["arm"]["distance"].as_f64().unwrap();
+        assert!(arm >= 0.05 - 1e-9, "{arm}");
+        let o = run(&["--no-base-tolerance"]);
+        assert!(o.status.success());
+        let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        assert_eq!(v["pick"]["base_tolerance"]["xy"].as_f64(), Some(0.0));
+        assert!(v["pick"]["base_tolerance"]["max"].is_null());
+        let o = run(&["--gripper-margin=-0.01"]);
+        assert_eq!(o.status.code(), Some(2));
+        assert!(String::from_utf8_lossy(&o.stderr).contains("gripper_margin"));
+        let o = run(&["--no-base-tolerance", "--base-tolerance-xy", "0.05"]);
+        assert_eq!(o.status.code(), Some(2), "the two contradict each other");
+    }
+
+    #[test]
     fn json_output_has_the_documented_fields() {
         let table = reference_table();
         let o = base_pose(&[
