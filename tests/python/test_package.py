@@ -269,6 +269,8 @@ def table_dir_files():
     ("uniform_yaw_step", -1.0, "uniform_yaw_step"), ("distance_weight", float("inf"), "weights.distance"),
     ("beta_weight", float("nan"), "weights.beta"), ("position_tolerance", 0.0, "tolerance.position"),
     ("rotation_tolerance", -0.1, "tolerance.rotation"), ("height_tolerance", -0.01, "height_tolerance"),
+    ("arm_margin", -0.1, "arm_margin"), ("gripper_margin", float("nan"), "gripper_margin"),
+    ("base_tolerance_xy", 1.0, "base_tolerance.xy"), ("base_tolerance_yaw", -0.1, "base_tolerance.yaw"),
 ])
 def test_invalid_options_raise_invalid_option_error(robot, table, option, value, field):
     with pytest.raises(graspmap.InvalidOptionError) as e:
@@ -300,6 +302,22 @@ def test_options_are_the_documented_defaults(robot, table):
     assert (o["position_tolerance"], o["rotation_tolerance"]) == table.default_tolerance == planner.tolerance
     p = graspmap.Planner(table, robot, position_tolerance=0.2)
     assert p.tolerance == (0.2, table.default_tolerance[1])
+
+
+def test_margins_and_tolerance_reach_the_plan(robot, table):
+    scene = graspmap.Scene.from_file(REPO / "docs/examples/two-tables.toml")
+    plan = graspmap.Planner(table, robot, arm_margin=0.05, max_tolerance=True).plan(scene)
+    pick = plan.pick
+    d = pick.to_dict()
+    assert pick.clearance == d["clearance"] and pick.base_tolerance == d["base_tolerance"]
+    assert pick.base_tolerance["xy"] == 0.03 and pick.base_tolerance["max"]["xy"] >= 0.03
+    wb = pick.whole_body
+    assert wb.clearance["arm"]["distance"] >= 0.05 - 1e-9
+    assert wb.base_tolerance == d["whole_body"]["base_tolerance"]
+    off = graspmap.Planner(table, robot, base_tolerance_xy=0.0, base_tolerance_yaw=0.0).plan(scene)
+    assert off.pick.base_tolerance["xy"] == 0.0 and off.pick.base_tolerance["max"] is None
+    unrefined = graspmap.Planner(table, robot, refine=False).plan(scene)
+    assert unrefined.pick.base_tolerance is None and unrefined.pick.clearance["arm"] is None
 
 
 @pytest.fixture(scope="module")

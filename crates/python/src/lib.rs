@@ -442,7 +442,7 @@ impl Planner {
     #[pyo3(
         text_signature = "(table, robot, *, distance_weight=1.0, beta_weight=0.1, \
         footprint_margin=0.05, arm_margin=0.02, gripper_margin=0.01, base_tolerance_xy=0.03, \
-        base_tolerance_yaw=0.05235987755982988, max_tolerance=False, support_tolerance=0.01, \
+        base_tolerance_yaw=0.05235987755982989, max_tolerance=False, support_tolerance=0.01, \
         position_tolerance=None, \
         rotation_tolerance=None, height_tolerance=None, top=1, refine=True, whole_body=True, \
         grid_resolution=0.05, uniform_yaw_step=0.17453292519943295, beam=6, max_checks=400, \

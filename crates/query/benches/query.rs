@@ -24,7 +24,9 @@ use criterion::{Criterion, criterion_group, criterion_main};
 #[path = "../../table-gen/benches/support/machine.rs"]
 #[allow(dead_code)] // not every figure is printed here
 mod machine;
-use graspmap_query::{MobileRobot, Mode, Planner, QueryOptions, Scene, Symmetry, TableIndex};
+use graspmap_query::{
+    BaseTolerance, MobileRobot, Mode, Plan, Planner, QueryOptions, Scene, Symmetry, TableIndex,
+};
 
 fn repo() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
@@ -99,18 +101,30 @@ fn bench(c: &mut Criterion) {
     g.sample_size(60).measurement_time(Duration::from_secs(8));
     for name in ["single", "two"] {
         let set = scenes(name);
-        for (config, refine, whole_body) in [
-            ("whole_body", true, true),
-            ("refined", true, false),
-            ("table_only", false, false),
+        // The whole-body answers without margins and base tolerance (0.4.0's checks), to which
+        // the default answers' drives are compared.
+        let mut exact: Option<Vec<Plan>> = None;
+        for (config, refine, whole_body, safe) in [
+            ("whole_body_no_tolerance", true, true, false),
+            ("whole_body", true, true, true),
+            ("refined", true, false, true),
+            ("table_only", false, false, true),
         ] {
+            let defaults = QueryOptions::default();
             let planner = Planner::new(
                 &index,
                 &robot,
                 QueryOptions {
                     refine,
                     whole_body,
-                    ..QueryOptions::default()
+                    arm_margin: if safe { defaults.arm_margin } else { 0.0 },
+                    gripper_margin: if safe { defaults.gripper_margin } else { 0.0 },
+                    base_tolerance: if safe {
+                        defaults.base_tolerance
+                    } else {
+                        BaseTolerance::NONE
+                    },
+                    ..defaults.clone()
                 },
             )
             .expect("planner");
@@ -162,6 +176,38 @@ fn bench(c: &mut Criterion) {
                 count(Mode::None),
                 set.len()
             );
+            if config == "whole_body_no_tolerance" {
+                exact = Some(plans[..set.len()].to_vec());
+            } else if let (Some(exact), "whole_body") = (&exact, config) {
+                // The drive of a plan: its refined poses' path lengths, start → pick → place.
+                let drive = |p: &Plan| -> Option<f64> {
+                    p.pick
+                        .iter()
+                        .chain(&p.place)
+                        .map(|x| x.whole_body.as_ref().and_then(|w| w.path_length))
+                        .sum()
+                };
+                let mut extra: Vec<f64> = exact
+                    .iter()
+                    .zip(&plans[..set.len()])
+                    .filter_map(|(a, b)| Some(drive(b)? - drive(a)?))
+                    .collect();
+                extra.sort_by(f64::total_cmp);
+                let lost = exact
+                    .iter()
+                    .zip(&plans[..set.len()])
+                    .filter(|(a, b)| a.mode != Mode::None && b.mode == Mode::None)
+                    .count();
+                if !extra.is_empty() {
+                    println!(
+                        "{name} scenes, {config}: extra drive against whole_body_no_tolerance median {:.3} m, p90 {:.3} m, max {:.3} m ({} plans compared, {lost} plans lost)",
+                        extra[extra.len() / 2],
+                        extra[extra.len() * 9 / 10],
+                        extra[extra.len() - 1],
+                        extra.len()
+                    );
+                }
+            }
             if whole_body {
                 let mut gains: Vec<f64> = plans[..set.len()]
                     .iter()

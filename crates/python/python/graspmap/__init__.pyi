@@ -285,7 +285,7 @@ class Planner:
         arm_margin: float = 0.02,
         gripper_margin: float = 0.01,
         base_tolerance_xy: float = 0.03,
-        base_tolerance_yaw: float = 0.05235987755982988,
+        base_tolerance_yaw: float = 0.05235987755982989,
         max_tolerance: bool = False,
         support_tolerance: float = 0.01,
         position_tolerance: Optional[float] = None,
