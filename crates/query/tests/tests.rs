@@ -700,7 +700,9 @@ mod cli {
         let t = &v["pick"]["base_tolerance"];
         assert_eq!(t["xy"].as_f64(), Some(0.03));
         assert!(t["max"]["xy"].as_f64().unwrap() >= 0.03, "{t}");
-        let arm = v["pick"]["whole_body"]["clearance"]["arm"]["distance"].as_f64().unwrap();
+        let arm = v["pick"]["whole_body"]["clearance"]["arm"]["distance"]
+            .as_f64()
+            .unwrap();
         assert!(arm >= 0.05 - 1e-9, "{arm}");
         let o = run(&["--no-base-tolerance"]);
         assert!(o.status.success());
