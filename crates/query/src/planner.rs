@@ -371,7 +371,7 @@ impl<'a> Planner<'a> {
             ("arm_margin", opts.arm_margin),
             ("gripper_margin", opts.gripper_margin),
         ] {
-            if !(v >= 0.0 && v <= MAX_MARGIN) {
+            if !(0.0..=MAX_MARGIN).contains(&v) {
                 return Err(bad(
                     option,
                     &format!("must be a number in [0, {MAX_MARGIN}] m"),
@@ -379,13 +379,13 @@ impl<'a> Planner<'a> {
             }
         }
         let t = opts.base_tolerance;
-        if !(t.xy >= 0.0 && t.xy <= MAX_TOLERANCE_XY) {
+        if !(0.0..=MAX_TOLERANCE_XY).contains(&t.xy) {
             return Err(bad(
                 "base_tolerance.xy",
                 &format!("must be a number in [0, {MAX_TOLERANCE_XY}] m"),
             ));
         }
-        if !(t.yaw >= 0.0 && t.yaw <= MAX_TOLERANCE_YAW_DEG.to_radians()) {
+        if !(0.0..=MAX_TOLERANCE_YAW_DEG.to_radians()).contains(&t.yaw) {
             return Err(bad(
                 "base_tolerance.yaw",
                 &format!("must be an angle in [0°, {MAX_TOLERANCE_YAW_DEG}°]"),

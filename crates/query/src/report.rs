@@ -3,7 +3,6 @@
 
 use nalgebra::Isometry3;
 
-use crate::BaseTolerance;
 use crate::geometry::BasePose;
 use crate::plan::{Clearances, Phase, ToleranceReport};
 use crate::planner::Planner;
@@ -19,7 +18,7 @@ pub(crate) fn safety_at(
     base: &BasePose,
     hand: &Isometry3<f64>,
     q: Option<&[f64]>,
-    held: Option<BaseTolerance>,
+    held: Option<crate::BaseTolerance>,
 ) -> (Clearances, Option<ToleranceReport>) {
     let with_object = phase == Phase::Pick;
     let support = task.supports[phase.index()];
@@ -35,7 +34,7 @@ pub(crate) fn safety_at(
         tolerance = held.map(|held| {
             let max = planner.opts.max_tolerance.then(|| {
                 let (unit, known) = if held.is_none() {
-                    (BaseTolerance::default(), 0.0)
+                    (crate::BaseTolerance::default(), 0.0)
                 } else {
                     (held, 1.0)
                 };

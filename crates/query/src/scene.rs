@@ -646,7 +646,7 @@ impl Scene {
                 ("margins.gripper", m.gripper, &mut safety.gripper_margin),
             ] {
                 if let Some(v) = v {
-                    if !(v >= 0.0 && v <= crate::planner::MAX_MARGIN) {
+                    if !(0.0..=crate::planner::MAX_MARGIN).contains(&v) {
                         return Err(c.err(
                             field,
                             format!("must be a number in [0, {}] m", crate::planner::MAX_MARGIN),
@@ -658,13 +658,13 @@ impl Scene {
         }
         if let Some(t) = &file.base_tolerance {
             use crate::planner::{MAX_TOLERANCE_XY, MAX_TOLERANCE_YAW_DEG};
-            if !(t.xy >= 0.0 && t.xy <= MAX_TOLERANCE_XY) {
+            if !(0.0..=MAX_TOLERANCE_XY).contains(&t.xy) {
                 return Err(c.err(
                     "base_tolerance.xy",
                     format!("must be a number in [0, {MAX_TOLERANCE_XY}] m"),
                 ));
             }
-            if !(t.yaw_deg >= 0.0 && t.yaw_deg <= MAX_TOLERANCE_YAW_DEG) {
+            if !(0.0..=MAX_TOLERANCE_YAW_DEG).contains(&t.yaw_deg) {
                 return Err(c.err(
                     "base_tolerance.yaw_deg",
                     format!("must be a number in [0, {MAX_TOLERANCE_YAW_DEG}] degrees"),

@@ -16,6 +16,7 @@ use crate::scene::{GraspInstance, ObstacleShape, Scene};
 /// The margins (m) and the base tolerance in force for one query: the scene's where it gives
 /// them, the planner's options otherwise.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(not(feature = "kinematics"), allow(dead_code))]
 pub(crate) struct Safety {
     pub footprint: f64,
     pub arm: f64,

@@ -249,8 +249,8 @@ fn check_plan(scene: &Scene, plan: &Plan, opts: &QueryOptions, rng: &mut Lcg) ->
                 let u = if k < 8 {
                     [
                         (k & 1) as f64 * 2.0 - 1.0,
-                        (k >> 1 & 1) as f64 * 2.0 - 1.0,
-                        (k >> 2 & 1) as f64 * 2.0 - 1.0,
+                        ((k >> 1) & 1) as f64 * 2.0 - 1.0,
+                        ((k >> 2) & 1) as f64 * 2.0 - 1.0,
                     ]
                 } else {
                     [
