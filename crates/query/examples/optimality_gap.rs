@@ -39,11 +39,15 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let planner = Planner::new(
         &index,
         &robot,
+        // The brute force's checks: no arm or gripper margin, no base tolerance.
         QueryOptions {
             weights: Weights {
                 distance: 1.0,
                 beta: 0.0,
             },
+            arm_margin: 0.0,
+            gripper_margin: 0.0,
+            base_tolerance: graspmap_query::BaseTolerance::NONE,
             ..QueryOptions::default()
         },
     )?;
