@@ -66,21 +66,21 @@ struct Args {
     /// Ranking weight of the feasible β width (per rad).
     #[arg(long, default_value_t = Weights::default().beta)]
     beta_weight: f64,
-    /// Clearance between the footprint and the obstacles (m); a scene's [margins] overrides it.
+    /// Clearance between the footprint and the obstacles (m); the scene's `[margins]` table overrides it.
     #[arg(long, default_value_t = QueryOptions::default().footprint_margin)]
     footprint_margin: f64,
-    /// Clearance between the arm's links and the obstacles (m); a scene's [margins] overrides it.
+    /// Clearance between the arm's links and the obstacles (m); the scene's `[margins]` table overrides it.
     #[arg(long, default_value_t = QueryOptions::default().arm_margin)]
     arm_margin: f64,
     /// Clearance between the gripper and the obstacles other than the object's support (m); a
-    /// scene's [margins] overrides it.
+    /// scene's `[margins]` table overrides it.
     #[arg(long, default_value_t = QueryOptions::default().gripper_margin)]
     gripper_margin: f64,
-    /// Base error to tolerate along and across the heading (± m); a scene's [base_tolerance]
+    /// Base error to tolerate along and across the heading (± m); the scene's `[base_tolerance]` table
     /// overrides it.
     #[arg(long, default_value_t = QueryOptions::default().base_tolerance.xy)]
     base_tolerance_xy: f64,
-    /// Base error to tolerate in yaw (± degrees); a scene's [base_tolerance] overrides it.
+    /// Base error to tolerate in yaw (± degrees); the scene's `[base_tolerance]` table overrides it.
     #[arg(long, default_value_t = QueryOptions::default().base_tolerance.yaw.to_degrees())]
     base_tolerance_yaw: f64,
     /// Take the base to stop exactly where it is sent: no base tolerance (the same as
