@@ -235,6 +235,11 @@ fn precheck(
             tally.out_of_reach();
             return Err(Rejection::Refinement);
         }
+        let hand = task.hand(phase, c.grasp);
+        let tol = task.safety.tolerance;
+        if !crate::tolerance::may_hold(planner, task, &c.base, hand, phase == Phase::Pick, &tol) {
+            return Err(Rejection::Tolerance);
+        }
     }
     #[cfg(not(feature = "kinematics"))]
     let _ = tally;

@@ -94,6 +94,34 @@ pub(crate) fn target_pose(hand: &Isometry3<f64>) -> Pose {
     )
 }
 
+/// The checks of [`holds`] that need no `q` and no solve: at every point of the box the footprint
+/// keeps its margin and the hand pose lies within the arm's reach bounds. A candidate that fails
+/// them fails [`holds`] on every branch, and is refused before its refinement.
+pub(crate) fn may_hold(
+    planner: &Planner<'_>,
+    task: &Task<'_>,
+    base: &BasePose,
+    hand: &Isometry3<f64>,
+    with_object: bool,
+    tol: &BaseTolerance,
+) -> bool {
+    if tol.is_none() {
+        return true;
+    }
+    let opts = resolve_options();
+    BOX_POINTS.iter().all(|&u| {
+        let b = perturbed(base, u, tol);
+        if crate::checks::footprint_hits_at(planner, task, &b, with_object) {
+            return false;
+        }
+        let target = target_pose(&(planner.arm_base_in_world(&b).inverse() * hand));
+        planner
+            .reach
+            .as_ref()
+            .is_none_or(|reach| reach.admits(&target, opts.tol_pos, opts.tol_rot))
+    })
+}
+
 /// Whether the grasp at `hand` (world) that `q` reaches from `base` stays feasible across the
 /// box `tol` (see the module doc); `with_object`: the footprint keeps clear of the object at the
 /// pick too. Always true for [`BaseTolerance::NONE`].
