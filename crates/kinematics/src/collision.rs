@@ -941,8 +941,8 @@ pub struct BoxObstacle {
 /// forward kinematics call. Returns the first `(shape, obstacle)` pair (indices
 /// into [`Model::shapes`] and `obstacles`) closer than `margin`, if any.
 ///
-/// Each shape is tested through its bounding capsule against the exact box
-/// (`segment_box_distance_squared`): exact for spheres and capsules,
+/// Each shape is tested through its bounding sphere, then its bounding capsule against the
+/// exact box (`segment_box_distance_squared`): exact for spheres and capsules,
 /// conservative for cylinders and box-shaped links (see the module doc). A
 /// hull is tested by GJK against the box, after their bounding spheres.
 pub fn check_obstacles(
@@ -958,6 +958,12 @@ pub fn check_obstacles(
                 continue;
             }
             let to_box = inv.mul(&data.bodies[s.body]);
+            // The bounding sphere first: most shapes are far from most boxes.
+            let c = to_box.transform_point(&s.center);
+            let r = s.bound + margin.max(0.0) + HULL_SLACK;
+            if point_box_distance_squared(&c, &ob.half) >= r * r {
+                continue;
+            }
             if let Some(h) = s.hull() {
                 // The bounding capsule first.
                 let p = to_box.transform_point(&s.seg_a);

@@ -237,7 +237,8 @@ fn precheck(
         }
         let hand = task.hand(phase, c.grasp);
         let tol = task.safety.tolerance;
-        if !crate::tolerance::may_hold(planner, task, &c.base, hand, phase == Phase::Pick, &tol) {
+        if !crate::tolerance::may_hold(planner, task, &c.base, &[hand], phase == Phase::Pick, &tol)
+        {
             return Err(Rejection::Tolerance);
         }
     }
@@ -265,7 +266,19 @@ pub(crate) fn footprint_hits_at(
     base: &crate::BasePose,
     with_object: bool,
 ) -> bool {
-    let poly = planner.robot.footprint_at(base, task.safety.footprint);
+    footprint_hits_within(planner, task, base, with_object, task.safety.footprint)
+}
+
+/// Whether the footprint at `base`, grown by `margin` (m), meets an obstacle in the base's
+/// height band, or with `with_object` the object at the pick.
+pub(crate) fn footprint_hits_within(
+    planner: &Planner<'_>,
+    task: &Task<'_>,
+    base: &crate::BasePose,
+    with_object: bool,
+    margin: f64,
+) -> bool {
+    let poly = planner.robot.footprint_at(base, margin);
     task.base_obstacles
         .iter()
         .any(|s| s.plan_distance(&poly) <= 0.0)

@@ -76,7 +76,7 @@ impl Default for Weights {
 /// across the base's heading and ±`yaw` radians about the vertical, centred on the returned base
 /// pose. A returned pose keeps the grasp feasible — an IK solution on the branch of the returned
 /// `q`, within the joint limits and the manipulability threshold, every collision check with its
-/// margin — at the box's centre, its 6 face centres and its 8 corners
+/// margin — at the box's centre and its 8 corners
 /// (`docs/scene-format.md`, "Margins and base tolerance"). [`BaseTolerance::NONE`] turns the
 /// check off.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -3,15 +3,19 @@
 //!
 //! A real base ends its drive within a few centimetres and degrees of its goal. For a returned
 //! base pose, its hand pose in the world and its arm configuration `q`, [`holds`] moves the base
-//! to the points of the tolerance box — a box of ±`xy` along and across the heading and ±`yaw`
-//! about the vertical, centred on the pose: its 8 corners first (where a grasp is lost first),
-//! then its 6 face centres; the centre is the pose itself, checked already — and at each one
+//! to the corners of the tolerance box — a box of ±`xy` along and across the heading and ±`yaw`
+//! about the vertical, centred on the pose; its centre is the pose itself, checked already — the
+//! ones that put the hand farthest from the arm base first, and at each one
 //! solves the arm for the same hand pose in the world by RMRC from `q` without the
 //! manipulability recovery (so the solution stays on `q`'s branch: the motion a controller
 //! makes from `q` to correct the error), and requires what a returned pose passes: RMRC reaches
 //! the hand (within the joint limits, never below the singular threshold on its way, clear of
 //! the floor and of itself), the manipulability at the solution is at least the singular
 //! threshold, the arm keeps its margin from the obstacles, and the footprint its margin.
+//!
+//! [`may_hold`] runs the part of these checks that needs no solve — the reach bounds and the
+//! footprint at every corner — before a candidate's refinement and at every step of the
+//! whole-body descent.
 
 use nalgebra::Isometry3;
 
@@ -27,8 +31,8 @@ use crate::planner::Planner;
 use crate::task::Task;
 
 /// The points of the tolerance box in units of its half-widths (along the heading, across it,
-/// yaw): the 8 corners, then the 6 face centres.
-const BOX_POINTS: [[f64; 3]; 14] = [
+/// yaw): its 8 corners (its centre is the pose itself).
+const BOX_POINTS: [[f64; 3]; 8] = [
     [1.0, 1.0, 1.0],
     [1.0, 1.0, -1.0],
     [1.0, -1.0, 1.0],
@@ -37,13 +41,12 @@ const BOX_POINTS: [[f64; 3]; 14] = [
     [-1.0, 1.0, -1.0],
     [-1.0, -1.0, 1.0],
     [-1.0, -1.0, -1.0],
-    [1.0, 0.0, 0.0],
-    [-1.0, 0.0, 0.0],
-    [0.0, 1.0, 0.0],
-    [0.0, -1.0, 0.0],
-    [0.0, 0.0, 1.0],
-    [0.0, 0.0, -1.0],
 ];
+
+/// The iteration budget of a re-solve. The box's points lie a few centimetres and degrees from
+/// the solved pose, two or three waypoints of RMRC's; a target just beyond the reach would
+/// otherwise take the query's whole budget (120) to be given up.
+const RESOLVE_STEPS: u32 = 20;
 
 /// The largest multiple of the box [`max_tolerance`] tries.
 const MAX_SCALE: f64 = 4.0;
@@ -64,6 +67,7 @@ pub(crate) fn perturbed(base: &BasePose, u: [f64; 3], tol: &BaseTolerance) -> Ba
 fn resolve_options() -> RmrcOptions {
     RmrcOptions {
         recovery: false,
+        max_steps: RESOLVE_STEPS,
         ..RmrcOptions::default()
     }
 }
@@ -94,14 +98,15 @@ pub(crate) fn target_pose(hand: &Isometry3<f64>) -> Pose {
     )
 }
 
-/// The checks of [`holds`] that need no `q` and no solve: at every point of the box the footprint
-/// keeps its margin and the hand pose lies within the arm's reach bounds. A candidate that fails
-/// them fails [`holds`] on every branch, and is refused before its refinement.
+/// The checks of [`holds`] that need no `q` and no solve, for the hands `hands` (world) held
+/// from one base: at every point of the box each hand pose lies within the arm's reach bounds and
+/// the footprint keeps its margin. A candidate that fails them fails [`holds`] on every branch,
+/// and is refused before its refinement.
 pub(crate) fn may_hold(
     planner: &Planner<'_>,
     task: &Task<'_>,
     base: &BasePose,
-    hand: &Isometry3<f64>,
+    hands: &[&Isometry3<f64>],
     with_object: bool,
     tol: &BaseTolerance,
 ) -> bool {
@@ -109,17 +114,30 @@ pub(crate) fn may_hold(
         return true;
     }
     let opts = resolve_options();
-    BOX_POINTS.iter().all(|&u| {
-        let b = perturbed(base, u, tol);
-        if crate::checks::footprint_hits_at(planner, task, &b, with_object) {
-            return false;
-        }
-        let target = target_pose(&(planner.arm_base_in_world(&b).inverse() * hand));
-        planner
-            .reach
-            .as_ref()
-            .is_none_or(|reach| reach.admits(&target, opts.tol_pos, opts.tol_rot))
-    })
+    let reached = BOX_POINTS.iter().all(|&u| {
+        let world_to_arm = planner
+            .arm_base_in_world(&perturbed(base, u, tol))
+            .inverse();
+        hands.iter().all(|hand| {
+            let target = target_pose(&(world_to_arm * *hand));
+            planner
+                .reach
+                .as_ref()
+                .is_none_or(|reach| reach.admits(&target, opts.tol_pos, opts.tol_rot))
+        })
+    });
+    if !reached {
+        return false;
+    }
+    // The footprints across the box lie within `xy·√2 + yaw·r` of the footprint at its centre
+    // (r: the footprint's circumscribed radius): one check of the footprint grown by that much
+    // clears them all, and most candidates stand far from every obstacle.
+    let sweep = tol.xy * std::f64::consts::SQRT_2 + tol.yaw * planner.robot.circumscribed_radius();
+    let grown = task.safety.footprint + sweep;
+    !crate::checks::footprint_hits_within(planner, task, base, with_object, grown)
+        || BOX_POINTS.iter().all(|&u| {
+            !crate::checks::footprint_hits_at(planner, task, &perturbed(base, u, tol), with_object)
+        })
 }
 
 /// Whether the grasp at `hand` (world) that `q` reaches from `base` stays feasible across the
@@ -140,12 +158,19 @@ pub(crate) fn holds(
     let model = &planner.robot.kinematics.arm;
     let mut data = model.new_data();
     let opts = resolve_options();
-    BOX_POINTS.iter().all(|&u| {
+    // The box's bases, those that put the hand farthest from the arm base first: where the
+    // grasp is lost, it is lost there, and the check ends at its first failure.
+    let mut points: [(f64, BasePose, Isometry3<f64>); 8] = BOX_POINTS.map(|u| {
         let b = perturbed(base, u, tol);
-        if crate::checks::footprint_hits_at(planner, task, &b, with_object) {
+        let world_to_arm = planner.arm_base_in_world(&b).inverse();
+        let reach = (world_to_arm * hand).translation.vector.norm();
+        (reach, b, world_to_arm)
+    });
+    points.sort_by(|a, b| b.0.total_cmp(&a.0));
+    points.iter().all(|(_, b, world_to_arm)| {
+        if crate::checks::footprint_hits_at(planner, task, b, with_object) {
             return false;
         }
-        let world_to_arm = planner.arm_base_in_world(&b).inverse();
         let target = target_pose(&(world_to_arm * hand));
         if let Some(reach) = &planner.reach
             && !reach.admits(&target, opts.tol_pos, opts.tol_rot)
@@ -159,7 +184,7 @@ pub(crate) fn holds(
             return false;
         }
         forward_kinematics(model, &mut data, &out.q);
-        let obstacles = arm_obstacles(task, &world_to_arm);
+        let obstacles = arm_obstacles(task, world_to_arm);
         check_obstacles(model, &data, &obstacles, task.safety.arm).is_none()
     })
 }

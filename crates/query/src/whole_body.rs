@@ -46,8 +46,8 @@ const MAX_STEP: f64 = 0.05;
 const MIN_STEP: f64 = 1e-3;
 /// Largest change of one arm joint in a step (rad).
 const MAX_JOINT_STEP: f64 = 0.2;
-/// Bisections of the last step when the descent is walked back: to 1/32 of it.
-const WALK_BACK_BISECTIONS: usize = 5;
+/// Bisections of the last step when the descent is walked back: to 1/8 of it.
+const WALK_BACK_BISECTIONS: usize = 3;
 /// Descent steps at most.
 const MAX_STEPS: usize = 80;
 /// The manipulability below which the descent's barrier acts (units of `w`; a UR5 at its home
@@ -434,6 +434,21 @@ impl Problem<'_, '_, '_> {
             if !matches!(check_collisions(self.model, data), Contact::Free) {
                 return Some(WholeBodyStop::ArmCollision);
             }
+        }
+        // The base tolerance's checks that need no solve (the footprint's margin and the reach
+        // bounds across the box), at every step: the descent stops at them, and the full check
+        // with its solves runs once at the end.
+        let tol = self.task.safety.tolerance;
+        let hands: Vec<&Isometry3<f64>> = self.hands.iter().collect();
+        if !crate::tolerance::may_hold(
+            self.planner,
+            self.task,
+            &base,
+            &hands,
+            self.with_object,
+            &tol,
+        ) {
+            return Some(WholeBodyStop::BaseTolerance);
         }
         None
     }
