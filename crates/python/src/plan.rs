@@ -400,7 +400,7 @@ impl Plan {
     }
 
     /// Search counters: grasps, candidates, feasible, footprint_rejected, arm_rejected,
-    /// refinements, out_of_reach.
+    /// tolerance_rejected, refinements, out_of_reach.
     #[getter]
     fn stats<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let s = self.0.stats;
@@ -410,6 +410,7 @@ impl Plan {
         d.set_item("feasible", s.feasible)?;
         d.set_item("footprint_rejected", s.footprint_rejected)?;
         d.set_item("arm_rejected", s.arm_rejected)?;
+        d.set_item("tolerance_rejected", s.tolerance_rejected)?;
         d.set_item("refinements", s.refinements)?;
         d.set_item("out_of_reach", s.out_of_reach)?;
         Ok(d)

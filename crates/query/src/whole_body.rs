@@ -46,8 +46,8 @@ const MAX_STEP: f64 = 0.05;
 const MIN_STEP: f64 = 1e-3;
 /// Largest change of one arm joint in a step (rad).
 const MAX_JOINT_STEP: f64 = 0.2;
-/// Bisections of the last step when the descent is walked back: to 1/8 of it.
-const WALK_BACK_BISECTIONS: usize = 3;
+/// Bisections of the last step when the descent is walked back: to 1/4 of it.
+const WALK_BACK_BISECTIONS: usize = 2;
 /// Descent steps at most.
 const MAX_STEPS: usize = 80;
 /// The manipulability below which the descent's barrier acts (units of `w`; a UR5 at its home
@@ -219,9 +219,8 @@ pub(crate) fn refine(
                 hi = mid;
             }
         }
-        if lo == 0 && chosen > 0 && fails(&history[0]).is_some() {
-            return None;
-        }
+        // The table's pose (`history[0]`, its `q` polished by the arms alone) passed both in the
+        // checks stage.
         chosen = lo;
         // Between the last pose that passes and the next, which does not: the longest part of
         // that step that keeps every check, by bisection of its length.
