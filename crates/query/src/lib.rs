@@ -4,6 +4,7 @@
 pub mod error;
 pub mod geometry;
 pub mod index;
+pub mod options;
 pub mod path;
 pub mod plan;
 pub mod planner;

@@ -646,10 +646,10 @@ impl Scene {
                 ("margins.gripper", m.gripper, &mut safety.gripper_margin),
             ] {
                 if let Some(v) = v {
-                    if !(0.0..=crate::planner::MAX_MARGIN).contains(&v) {
+                    if !(0.0..=crate::options::MAX_MARGIN).contains(&v) {
                         return Err(c.err(
                             field,
-                            format!("must be a number in [0, {}] m", crate::planner::MAX_MARGIN),
+                            format!("must be a number in [0, {}] m", crate::options::MAX_MARGIN),
                         ));
                     }
                     *out = Some(v);
@@ -657,7 +657,7 @@ impl Scene {
             }
         }
         if let Some(t) = &file.base_tolerance {
-            use crate::planner::{MAX_TOLERANCE_XY, MAX_TOLERANCE_YAW_DEG};
+            use crate::options::{MAX_TOLERANCE_XY, MAX_TOLERANCE_YAW_DEG};
             if !(0.0..=MAX_TOLERANCE_XY).contains(&t.xy) {
                 return Err(c.err(
                     "base_tolerance.xy",
