@@ -88,6 +88,19 @@ impl Score {
     }
 }
 
+/// The clearances as the CLI's JSON gives them (a dict).
+fn clearance_dict<'py>(py: Python<'py>, c: &q::Clearances) -> PyResult<Bound<'py, PyAny>> {
+    json_to_py(py, &c.to_json())
+}
+
+/// The base tolerance held as the CLI's JSON gives it (a dict), or None.
+fn tolerance_dict<'py>(
+    py: Python<'py>,
+    t: Option<&q::ToleranceReport>,
+) -> PyResult<Option<Bound<'py, PyAny>>> {
+    t.map(|t| json_to_py(py, &t.to_json())).transpose()
+}
+
 /// A returned pose refined off the table's grid with the whole-body model, the hand held on the
 /// same grasp pose (docs/scene-format.md, "Whole-body refinement").
 #[pyclass(frozen, module = "graspmap")]
@@ -154,18 +167,14 @@ impl WholeBody {
     /// {"distance": m, "to": name} or None where there is nothing to measure.
     #[getter]
     fn clearance<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        json_to_py(py, &self.0.clearance.to_json())
+        clearance_dict(py, &self.0.clearance)
     }
 
     /// The base tolerance this pose holds: a dict {"xy": m, "yaw_deg": deg, "max": {"xy",
     /// "yaw_deg"} or None}, or None without refinement.
     #[getter]
     fn base_tolerance<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyAny>>> {
-        self.0
-            .tolerance
-            .as_ref()
-            .map(|t| json_to_py(py, &t.to_json()))
-            .transpose()
+        tolerance_dict(py, self.0.tolerance.as_ref())
     }
 
     /// The refinement as the CLI's JSON gives it (a dict).
@@ -285,18 +294,14 @@ impl Placement {
     /// {"distance": m, "to": name} or None where there is nothing to measure.
     #[getter]
     fn clearance<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        json_to_py(py, &self.0.clearance.to_json())
+        clearance_dict(py, &self.0.clearance)
     }
 
     /// The base tolerance this pose holds: a dict {"xy": m, "yaw_deg": deg, "max": {"xy",
     /// "yaw_deg"} or None}, or None without refinement.
     #[getter]
     fn base_tolerance<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyAny>>> {
-        self.0
-            .tolerance
-            .as_ref()
-            .map(|t| json_to_py(py, &t.to_json()))
-            .transpose()
+        tolerance_dict(py, self.0.tolerance.as_ref())
     }
 
     /// The placement as the CLI's JSON gives it (a dict).

@@ -11,7 +11,7 @@
 
 use std::path::{Path, PathBuf};
 
-use graspmap_query::{MobileRobot, Planner, QueryOptions, Scene, Symmetry, TableIndex, Weights};
+use graspmap_query::{MobileRobot, Planner, Scene, Symmetry, TableIndex};
 
 // Shared with the tests, which use all of both.
 #[allow(dead_code)]
@@ -36,21 +36,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             .ok_or("no reference table")?,
     };
     let index = TableIndex::load(&table, Symmetry::detect(&robot.kinematics.arm))?;
-    let planner = Planner::new(
-        &index,
-        &robot,
-        // The brute force's checks: no arm or gripper margin, no base tolerance.
-        QueryOptions {
-            weights: Weights {
-                distance: 1.0,
-                beta: 0.0,
-            },
-            arm_margin: 0.0,
-            gripper_margin: 0.0,
-            base_tolerance: graspmap_query::BaseTolerance::NONE,
-            ..QueryOptions::default()
-        },
-    )?;
+    let planner = Planner::new(&index, &robot, brute::brute_force_options())?;
     let mut rng = scenes::Lcg(17);
     let (mut table_gaps, mut gaps) = (Vec::new(), Vec::new());
     for k in 0..n {

@@ -237,8 +237,14 @@ fn precheck(
         }
         let hand = task.hand(phase, c.grasp);
         let tol = task.safety.tolerance;
-        if !crate::tolerance::may_hold(planner, task, &c.base, &[hand], phase == Phase::Pick, &tol)
-        {
+        if !crate::tolerance::may_hold(
+            planner,
+            task,
+            &c.base,
+            std::slice::from_ref(hand),
+            phase == Phase::Pick,
+            &tol,
+        ) {
             return Err(Rejection::Tolerance);
         }
     }

@@ -106,7 +106,7 @@ pub(crate) fn may_hold(
     planner: &Planner<'_>,
     task: &Task<'_>,
     base: &BasePose,
-    hands: &[&Isometry3<f64>],
+    hands: &[Isometry3<f64>],
     with_object: bool,
     tol: &BaseTolerance,
 ) -> bool {
@@ -119,7 +119,7 @@ pub(crate) fn may_hold(
             .arm_base_in_world(&perturbed(base, u, tol))
             .inverse();
         hands.iter().all(|hand| {
-            let target = target_pose(&(world_to_arm * *hand));
+            let target = target_pose(&(world_to_arm * hand));
             planner
                 .reach
                 .as_ref()

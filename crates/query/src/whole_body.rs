@@ -167,6 +167,7 @@ pub(crate) fn refine(
             break;
         }
         let mut accepted = false;
+        let current = p.score(&z);
         while step >= MIN_STEP {
             let scale = (step / d_xy).min(if d_joint > 0.0 {
                 MAX_JOINT_STEP / d_joint
@@ -176,7 +177,7 @@ pub(crate) fn refine(
             let mut trial: Vec<f64> = z.iter().zip(&d).map(|(a, b)| a + scale * b).collect();
             if !p.hold(&mut data, &mut trial, false) {
                 last_violation = WholeBodyStop::HandLost;
-            } else if p.score(&trial) >= p.score(&z) - 1e-9 || p.distance(&trial) > start_distance {
+            } else if p.score(&trial) >= current - 1e-9 || p.distance(&trial) > start_distance {
                 // No lower score, or (the barrier pushing the base off a table pose near a
                 // singularity) farther from the goal than the table's pose.
                 last_violation = WholeBodyStop::Stationary;
@@ -438,12 +439,11 @@ impl Problem<'_, '_, '_> {
         // bounds across the box), at every step: the descent stops at them, and the full check
         // with its solves runs once at the end.
         let tol = self.task.safety.tolerance;
-        let hands: Vec<&Isometry3<f64>> = self.hands.iter().collect();
         if !crate::tolerance::may_hold(
             self.planner,
             self.task,
             &base,
-            &hands,
+            &self.hands,
             self.with_object,
             &tol,
         ) {

@@ -39,18 +39,7 @@ fn without_the_whole_body_the_table_poses_are_unchanged() {
 
 #[test]
 fn the_whole_body_answer_is_within_3_cm_of_a_brute_force_best() {
-    // Distance-only ranking, as the optimality gap is defined, and the brute force's checks:
-    // no arm or gripper margin, no base tolerance.
-    let planner = planner(QueryOptions {
-        weights: graspmap_query::Weights {
-            distance: 1.0,
-            beta: 0.0,
-        },
-        arm_margin: 0.0,
-        gripper_margin: 0.0,
-        base_tolerance: graspmap_query::BaseTolerance::NONE,
-        ..QueryOptions::default()
-    });
+    let planner = planner(brute::brute_force_options());
     let f = fixture();
     for (name, scene) in [
         (

@@ -23,6 +23,22 @@ use graspmap_kinematics::{
     check_obstacles, forward_kinematics, levenberg_marquardt, manipulability,
 };
 use graspmap_query::{BasePose, MobileRobot, Planner, Scene};
+
+/// The query's options whose answers the brute force measures: distance-only ranking (the
+/// optimality gap's definition) and the brute force's own checks, so no arm or gripper margin and
+/// no base tolerance.
+pub fn brute_force_options() -> graspmap_query::QueryOptions {
+    graspmap_query::QueryOptions {
+        weights: graspmap_query::Weights {
+            distance: 1.0,
+            beta: 0.0,
+        },
+        arm_margin: 0.0,
+        gripper_margin: 0.0,
+        base_tolerance: graspmap_query::BaseTolerance::NONE,
+        ..graspmap_query::QueryOptions::default()
+    }
+}
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector2, Vector3};
 
 /// The best base pose found and its distance from the start (m).
