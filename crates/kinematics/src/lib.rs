@@ -5,13 +5,9 @@ mod algorithm;
 pub mod analytic;
 pub mod collision;
 mod data;
-pub mod decompose;
 pub mod exact;
-mod gjk;
 pub mod global;
-pub mod hull;
 pub mod ik;
-pub mod mesh;
 mod model;
 pub mod newton;
 pub mod pairs;
@@ -19,10 +15,12 @@ mod reach;
 pub mod resolve;
 pub mod rmrc;
 pub mod sample;
-pub mod spatial;
 pub mod srdf;
 mod trig;
-mod xml;
+
+// The geometry below the chain, from `graspmap-geometry`, under the paths
+// this crate has always given it.
+pub use graspmap_geometry::{decompose, hull, mesh, spatial};
 
 pub use algorithm::{
     Frame, JacobianView, forward_kinematics, jacobian, jacobian_in, link_placement, manipulability,
@@ -34,7 +32,7 @@ pub use collision::{
     check_obstacles, check_self, check_self_at_tcp, shape_distance,
 };
 pub use data::{Data, JointVec};
-pub use decompose::{DecomposeOptions, decompose};
+pub use decompose::DecomposeOptions;
 pub use exact::{check_floor_exact, check_self_exact};
 pub use hull::ConvexHull;
 pub use ik::{LmOptions, levenberg_marquardt};

@@ -9,12 +9,12 @@ use nalgebra::{Matrix3, Vector3};
 use crate::collision::{Geometry, Shape};
 use crate::data::Data;
 use crate::decompose::{DecomposeOptions, decompose};
-use crate::exact::MeshBvh;
 use crate::hull::ConvexHull;
 use crate::mesh::{MeshError, TriMesh};
 use crate::resolve::{PackageResolver, ResolveError};
 use crate::spatial::{Pose, axis_angle_matrix, skew};
 use crate::srdf::Srdf;
+use graspmap_geometry::MeshBvh;
 
 /// The largest number of moving joints a [`Model`] may have.
 ///
@@ -447,6 +447,14 @@ pub struct CollisionMesh {
     /// Vertices of each piece's hull, in the order of `shapes`.
     pub hull_vertices: Vec<usize>,
     pub(crate) bvh: Arc<MeshBvh>,
+}
+
+impl CollisionMesh {
+    /// The mesh and its bounding-box tree, for the exact tests of
+    /// [`graspmap_geometry::bvh`].
+    pub fn tree(&self) -> (&TriMesh, &MeshBvh) {
+        (&self.mesh, &self.bvh)
+    }
 }
 
 /// The immutable model of a serial chain: joints, limits, fixed transforms
@@ -1137,8 +1145,8 @@ fn build(
     {
         let on_axis = |p: &Vector3<f64>| p.cross(&j0.axis).norm() <= 1e-12;
         for s in shapes.iter_mut().filter(|s| s.body == 1) {
-            if s.box_half.is_none() && s.hull().is_none() && on_axis(&s.seg_a) && on_axis(&s.seg_b)
-            {
+            let (seg_a, seg_b, _) = s.capsule();
+            if s.box_half().is_none() && s.hull().is_none() && on_axis(&seg_a) && on_axis(&seg_b) {
                 s.fixed = Some(j0.origin);
             }
         }

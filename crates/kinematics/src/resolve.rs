@@ -281,7 +281,7 @@ fn decode(s: &str) -> String {
 /// The `<name>` of `dir/package.xml`, if that file exists and has one.
 pub(crate) fn package_name(dir: &Path) -> Option<String> {
     let text = std::fs::read_to_string(dir.join("package.xml")).ok()?;
-    let root = crate::xml::parse(&text).ok()?;
+    let root = graspmap_geometry::xml::parse(&text).ok()?;
     (root.name == "package")
         .then(|| root.child("name").map(|n| n.text.trim().to_owned()))
         .flatten()

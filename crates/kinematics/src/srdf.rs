@@ -10,7 +10,7 @@
 
 use std::path::{Path, PathBuf};
 
-use crate::xml;
+use graspmap_geometry::xml;
 
 /// One `<disable_collisions>` element.
 #[derive(Clone, Debug, PartialEq, Eq)]

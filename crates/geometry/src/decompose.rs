@@ -179,7 +179,7 @@ fn find_best(p: &mut Piece, opts: &DecomposeOptions) {
 /// A convex mesh, or one no plane improves by `min_gain`, gives one hull.
 ///
 /// ```
-/// use graspmap_kinematics::{decompose, DecomposeOptions, ConvexHull, TriMesh};
+/// use graspmap_geometry::{decompose, DecomposeOptions, ConvexHull, TriMesh};
 /// use nalgebra::Vector3;
 /// // Two unit cubes 3 m apart, as one mesh: two pieces, not one long hull.
 /// let mut mesh = TriMesh::default();
@@ -234,7 +234,7 @@ pub fn decompose(mesh: &TriMesh, opts: &DecomposeOptions) -> Vec<ConvexHull> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::sample::SplitMix64;
+    use crate::rng::SplitMix64;
 
     /// A closed U: a base slab and two arms.
     fn u_shape() -> TriMesh {

@@ -34,6 +34,7 @@ impl Pose {
     };
 
     /// A pose from a rotation matrix and a translation (metres).
+    #[inline]
     pub fn new(rot: Matrix3<f64>, pos: Vector3<f64>) -> Self {
         Self { rot, pos }
     }
@@ -42,7 +43,7 @@ impl Pose {
     /// `R = Rz(yaw) · Ry(pitch) · Rx(roll)`.
     ///
     /// ```
-    /// use graspmap_kinematics::Pose;
+    /// use graspmap_geometry::Pose;
     /// let p = Pose::from_xyz_rpy([1.0, 0.0, 0.0], [0.0, 0.0, std::f64::consts::FRAC_PI_2]);
     /// let x = p.transform_point(&nalgebra::Vector3::new(1.0, 0.0, 0.0));
     /// assert!((x - nalgebra::Vector3::new(1.0, 1.0, 0.0)).norm() < 1e-12);
@@ -55,6 +56,7 @@ impl Pose {
     }
 
     /// A pure translation (metres).
+    #[inline]
     pub fn from_translation(pos: Vector3<f64>) -> Self {
         Self {
             rot: Matrix3::identity(),
@@ -125,6 +127,7 @@ impl Pose {
 }
 
 /// `Rz(yaw) · Ry(pitch) · Rx(roll)`, the URDF `rpy` convention.
+#[inline]
 pub fn rpy_matrix(roll: f64, pitch: f64, yaw: f64) -> Matrix3<f64> {
     let (sr, cr) = roll.sin_cos();
     let (sp, cp) = pitch.sin_cos();
@@ -149,6 +152,7 @@ pub fn skew(v: &Vector3<f64>) -> Matrix3<f64> {
 }
 
 /// Rotation about a unit axis by `angle` radians (Rodrigues).
+#[inline]
 pub fn axis_angle_matrix(axis: &Vector3<f64>, angle: f64) -> Matrix3<f64> {
     let (s, c) = angle.sin_cos();
     let k = skew(axis);
@@ -164,7 +168,7 @@ pub fn axis_angle_matrix(axis: &Vector3<f64>, angle: f64) -> Matrix3<f64> {
 /// near π.
 ///
 /// ```
-/// use graspmap_kinematics::spatial::{axis_angle_matrix, log_so3};
+/// use graspmap_geometry::spatial::{axis_angle_matrix, log_so3};
 /// use nalgebra::Vector3;
 /// let axis = Vector3::new(1.0, 2.0, 3.0).normalize();
 /// for angle in [1e-9, 1e-4, 0.5, 3.0, std::f64::consts::PI - 1e-7] {
@@ -172,6 +176,7 @@ pub fn axis_angle_matrix(axis: &Vector3<f64>, angle: f64) -> Matrix3<f64> {
 ///     assert!((w - axis * angle).norm() <= 1e-9 * angle.max(1e-6));
 /// }
 /// ```
+#[inline]
 pub fn log_so3(r: &Matrix3<f64>) -> Vector3<f64> {
     // 2 sin(θ) · axis = vee(R - Rᵀ), 2 cos(θ) + 1 = tr(R).
     let v = Vector3::new(
@@ -225,6 +230,7 @@ pub fn log_so3(r: &Matrix3<f64>) -> Vector3<f64> {
 }
 
 /// The rotation exponential: the matrix of rotation vector `w` (radians).
+#[inline]
 pub fn exp_so3(w: &Vector3<f64>) -> Matrix3<f64> {
     let theta = w.norm();
     if theta < 1e-12 {
@@ -237,7 +243,7 @@ pub fn exp_so3(w: &Vector3<f64>) -> Matrix3<f64> {
 /// rotation `R_d`, in base-frame axes (m, rad): what resolved-rate and Newton-type solvers drive
 /// to zero.
 #[inline]
-pub(crate) fn pose_error(
+pub fn pose_error(
     desired_pos: &Vector3<f64>,
     desired_rot: &Matrix3<f64>,
     at: &Pose,
@@ -253,7 +259,7 @@ mod tests {
 
     #[test]
     fn the_small_angle_series_matches_atan2() {
-        let mut rng = crate::sample::SplitMix64::new(3);
+        let mut rng = crate::rng::SplitMix64::new(3);
         for _ in 0..20_000 {
             let axis = Vector3::new(
                 rng.uniform(-1.0, 1.0),

@@ -56,7 +56,7 @@ impl ConvexHull {
     /// vertices are the extreme points (no faces, so no volume).
     ///
     /// ```
-    /// use graspmap_kinematics::ConvexHull;
+    /// use graspmap_geometry::ConvexHull;
     /// use nalgebra::Vector3;
     /// // A cube's corners and its centre: the centre is not a hull vertex.
     /// let mut pts: Vec<_> = (0..8)
@@ -145,6 +145,7 @@ impl ConvexHull {
     }
 
     /// The hull's vertices (m, in the frame of the input points).
+    #[inline]
     pub fn vertices(&self) -> &[Vector3<f64>] {
         &self.vertices
     }
@@ -163,11 +164,13 @@ impl ConvexHull {
     }
 
     /// Centre of a sphere that contains the hull (m).
+    #[inline]
     pub fn center(&self) -> Vector3<f64> {
         self.center
     }
 
     /// Radius of that sphere (m).
+    #[inline]
     pub fn radius(&self) -> f64 {
         self.radius
     }
@@ -175,6 +178,7 @@ impl ConvexHull {
     /// A capsule that contains the hull: the ends of its segment (along the
     /// principal axis of the vertices) and its radius (m). The broad phase
     /// of the checks, tighter than the sphere for a long link.
+    #[inline]
     pub fn capsule(&self) -> (Vector3<f64>, Vector3<f64>, f64) {
         self.capsule
     }
@@ -182,6 +186,7 @@ impl ConvexHull {
     /// A point inside the hull and its depth (m, the distance to the
     /// nearest face plane; `-inf` for a flat hull): the hull scaled by
     /// `1 - e / depth` about this point lies inside the hull eroded by `e`.
+    #[inline]
     pub fn inner(&self) -> (Vector3<f64>, f64) {
         self.inner
     }
@@ -684,7 +689,7 @@ fn link_all(faces: &mut [Face]) {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::sample::SplitMix64;
+    use crate::rng::SplitMix64;
 
     fn cloud(seed: u64, n: usize) -> Vec<Vector3<f64>> {
         let mut r = SplitMix64::new(seed);

@@ -229,7 +229,7 @@ fn tetrahedron(s: &mut [V; 4]) -> (V, usize) {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::sample::SplitMix64;
+    use crate::rng::SplitMix64;
 
     fn support_of(pts: &[V]) -> impl Fn(&V) -> V + '_ {
         move |d: &V| {

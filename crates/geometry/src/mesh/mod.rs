@@ -179,7 +179,7 @@ impl TriMesh {
     /// Reads a mesh file; the format comes from its extension.
     ///
     /// ```
-    /// use graspmap_kinematics::mesh::TriMesh;
+    /// use graspmap_geometry::mesh::TriMesh;
     /// let dir = std::env::temp_dir().join(format!("graspmap-doc-mesh-{}", std::process::id()));
     /// std::fs::create_dir_all(&dir).unwrap();
     /// let path = dir.join("tri.obj");

@@ -1,6 +1,6 @@
-//! A small element tree over quick-xml's pull parser, for the XML files the
-//! loader reads besides the URDF itself: Collada meshes, SRDFs and ROS
-//! `package.xml` files.
+//! A small element tree over quick-xml's pull parser, for the XML files a
+//! robot loader reads besides the URDF itself: Collada meshes (here), SRDFs
+//! and ROS `package.xml` files (in `graspmap-kinematics`).
 //!
 //! quick-xml is already in the dependency tree (urdf-rs reads URDFs with
 //! it), so this costs no new crate; the tree keeps local names (namespace
@@ -11,10 +11,14 @@ use quick_xml::events::{BytesStart, Event};
 
 /// One element: local name, attributes, children and its own text.
 #[derive(Debug, Default)]
-pub(crate) struct Element {
+pub struct Element {
+    /// The local name (namespace prefix dropped).
     pub name: String,
+    /// The attributes in document order, local names.
     pub attrs: Vec<(String, String)>,
+    /// The child elements in document order.
     pub children: Vec<Element>,
+    /// The text directly inside the element.
     pub text: String,
     /// 1-based line of the start tag.
     pub line: usize,
@@ -53,8 +57,10 @@ impl Element {
 
 /// A document that is not well-formed XML: the line and the parser's message.
 #[derive(Debug)]
-pub(crate) struct XmlError {
+pub struct XmlError {
+    /// 1-based line of the fault.
     pub line: usize,
+    /// The parser's message.
     pub message: String,
 }
 
@@ -97,7 +103,7 @@ fn element(e: &BytesStart<'_>, line: usize) -> Result<Element, XmlError> {
 }
 
 /// Parses `text` into its root element.
-pub(crate) fn parse(text: &str) -> Result<Element, XmlError> {
+pub fn parse(text: &str) -> Result<Element, XmlError> {
     let mut reader = quick_xml::Reader::from_str(text);
     let mut stack: Vec<Element> = Vec::new();
     let mut root: Option<Element> = None;
