@@ -521,7 +521,7 @@ mod tests {
 #[cfg(test)]
 mod fast_path_tests {
     use super::*;
-    use crate::model::ChainSpec;
+    use crate::urdf::ChainSpec;
 
     /// A chain with every axis kind: ±x, ±y, ±z, a skew axis, prismatic
     /// joints, origins in multiples of π/2 and general ones.

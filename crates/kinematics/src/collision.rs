@@ -8,7 +8,7 @@
 //! scene. The exact checks of the meshes themselves are in
 //! [`exact`](crate::exact).
 //!
-//! A [`Shape`] is a [`Collider`] of `graspmap-geometry` attached to a body of
+//! A [`Shape`] is a [`Collider`](graspmap_geometry::Collider) of `graspmap-geometry` attached to a body of
 //! the chain (it dereferences to it, so its shape, bounds and pair tests are
 //! the geometry crate's): the pair tests, their specialised primitives and
 //! why they are not a general library are documented in
@@ -40,11 +40,7 @@
 //! [`ChainSpec`](crate::ChainSpec), by name or through an SRDF
 //! ([`Srdf`](crate::Srdf)).
 
-use std::ops::Deref;
-
-use graspmap_geometry::{
-    Collider, box_within, hull_pair_within, hulls_surely_within, primitives_within,
-};
+use graspmap_geometry::{box_within, hull_pair_within, hulls_surely_within, primitives_within};
 use nalgebra::Vector3;
 
 pub use graspmap_geometry::distance::{
@@ -52,64 +48,11 @@ pub use graspmap_geometry::distance::{
 };
 pub use graspmap_geometry::{Geometry, HULL_SLACK, shape_distance, shapes_within};
 
+pub use crate::model::Shape;
+
 use crate::data::Data;
 use crate::model::Model;
 use crate::spatial::Pose;
-
-/// A collision shape attached to a body of the chain: a [`Collider`] in the
-/// body's frame, with the link and body it belongs to.
-///
-/// It dereferences to its [`Collider`], so `shape.local`, `shape.geometry`,
-/// [`Collider::lowest_z`] and the pair tests ([`shapes_within`],
-/// [`shape_distance`]) take it as they are.
-#[derive(Clone, Debug)]
-pub struct Shape {
-    /// Index of the link it belongs to in [`Model::links`].
-    pub link: usize,
-    /// The body the link moves with.
-    pub body: usize,
-    collider: Collider,
-    // The body pose when the shape's place does not depend on `q` (the base
-    // body's shapes, and those of the first body that lie on its rotation
-    // axis); set by the model.
-    pub(crate) fixed: Option<Pose>,
-}
-
-impl Deref for Shape {
-    type Target = Collider;
-
-    #[inline]
-    fn deref(&self) -> &Collider {
-        &self.collider
-    }
-}
-
-impl Shape {
-    /// A shape on no body of a model (link 0, body 0), for
-    /// [`shape_distance`] and tests. `local` is the shape's frame in its
-    /// body frame (for a hull: the hull's vertices are mapped by it).
-    pub fn new_detached(geometry: Geometry, local: Pose) -> Shape {
-        Shape::attached(0, 0, Collider::new(geometry, local))
-    }
-
-    pub(crate) fn new(link: usize, body: usize, local: Pose, geometry: Geometry) -> Self {
-        Shape::attached(link, body, Collider::placed(local, geometry))
-    }
-
-    fn attached(link: usize, body: usize, collider: Collider) -> Self {
-        Shape {
-            link,
-            body,
-            collider,
-            fixed: (body == 0).then_some(Pose::IDENTITY),
-        }
-    }
-
-    /// The placed shape.
-    pub fn collider(&self) -> &Collider {
-        &self.collider
-    }
-}
 
 /// What a collision check found.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -86,3 +86,10 @@ impl Data {
         &self.bodies[i]
     }
 }
+
+impl Model {
+    /// A fresh per-thread workspace for this model.
+    pub fn new_data(&self) -> Data {
+        Data::new(self)
+    }
+}

@@ -17,6 +17,7 @@ pub mod rmrc;
 pub mod sample;
 pub mod srdf;
 mod trig;
+mod urdf;
 
 // The geometry below the chain, from `graspmap-geometry`, under the paths
 // this crate has always given it.
@@ -37,13 +38,11 @@ pub use exact::{check_floor_exact, check_self_exact};
 pub use hull::ConvexHull;
 pub use ik::{LmOptions, levenberg_marquardt};
 pub use mesh::{MeshError, MeshFormat, TriMesh};
-pub use model::{
-    ChainSpec, CollisionMesh, Decompose, Joint, JointKind, Link, MAX_DOF, MeshOptions, Model,
-    UrdfError, Warning,
-};
+pub use model::{CollisionMesh, Joint, JointKind, Link, MAX_DOF, Model};
 pub use pairs::always_in_contact;
 pub use reach::{ReachBounds, WristCircle};
 pub use resolve::{PackageResolver, ResolveError};
 pub use rmrc::{Outcome, RmrcOptions, RmrcStart, Stop, maximize_manipulability, rmrc, rmrc_from};
 pub use spatial::Pose;
 pub use srdf::{DisabledPair, Srdf, SrdfError, write_srdf};
+pub use urdf::{ChainSpec, Decompose, MeshOptions, UrdfError, Warning};
