@@ -10,9 +10,10 @@
 
 use nalgebra::Vector6;
 
-use crate::algorithm::{Chol6, fill_jacobian, forward_kinematics, gram};
+use crate::algorithm::{fill_jacobian, forward_kinematics, gram};
 use crate::collision::{Contact, check_floor, check_self};
 use crate::data::{Data, JointVec};
+use crate::dls;
 use crate::model::{MAX_DOF, Model};
 use crate::rmrc::{Outcome, Stop, clamp_into_limits};
 use crate::spatial::{Pose, pose_error};
@@ -60,43 +61,22 @@ impl Default for LmOptions {
     }
 }
 
-/// The damped step `Δq = Jᵀ (J Jᵀ + μ I)⁻¹ e` (n ≥ 6) or
-/// `(Jᵀ J + μ I)⁻¹ Jᵀ e` (n < 6) for the Gram matrix `g` of the columns not
-/// in the bit set `held`, which get no motion; `None` when the damped matrix
-/// is not positive definite.
+/// The damped step of [`crate::dls`] with damping `μ` for the Gram matrix `g` of the
+/// columns not in the bit set `held`, which get no motion; `None` when the damped matrix is
+/// not positive definite.
 #[inline]
 fn damped_step(
     model: &Model,
     data: &Data,
-    mut g: nalgebra::Matrix6<f64>,
+    g: nalgebra::Matrix6<f64>,
     mu: f64,
     e: &Vector6<f64>,
     held: u32,
 ) -> Option<[f64; MAX_DOF]> {
     let n = model.dof();
-    for i in 0..n.min(6) {
-        g[(i, i)] += mu;
-    }
-    let ch = Chol6::new(&g)?;
+    let ch = dls::damped_factor(g, n, mu)?;
     let mut dq = [0.0; MAX_DOF];
-    let j = &data.jac;
-    if n >= 6 {
-        let y = ch.solve(e);
-        for k in 0..n {
-            if held & (1 << k) == 0 {
-                dq[k] = j.fixed_view::<6, 1>(0, k).dot(&y);
-            }
-        }
-    } else {
-        let mut jte = Vector6::zeros();
-        for k in 0..n {
-            if held & (1 << k) == 0 {
-                jte[k] = j.fixed_view::<6, 1>(0, k).dot(e);
-            }
-        }
-        let x = ch.solve(&jte);
-        dq[..n].copy_from_slice(&x.as_slice()[..n]);
-    }
+    dls::damped_step(data, n, &ch, e, held, &mut dq[..n]);
     Some(dq)
 }
 
@@ -207,12 +187,7 @@ pub fn levenberg_marquardt(
                 dq = d;
             }
         }
-        let big = dq[..n].iter().fold(0.0f64, |m, v| m.max(v.abs()));
-        let s = if big > opts.max_joint_step {
-            opts.max_joint_step / big
-        } else {
-            1.0
-        };
+        let s = dls::step_scale(&dq[..n], opts.max_joint_step);
         for k in 0..n {
             trial[k] = q[k] + dq[k] * s;
         }

@@ -5,6 +5,7 @@ mod algorithm;
 pub mod analytic;
 pub mod collision;
 mod data;
+mod dls;
 pub mod exact;
 pub mod global;
 pub mod ik;

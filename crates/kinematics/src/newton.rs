@@ -26,6 +26,7 @@ use nalgebra::Vector6;
 use crate::algorithm::{Chol6, fill_jacobian, forward_kinematics, gram};
 use crate::collision::{Contact, check_floor, check_self};
 use crate::data::{Data, JointVec};
+use crate::dls;
 use crate::model::{MAX_DOF, Model};
 use crate::rmrc::{Outcome, Stop};
 use crate::sample::SplitMix64;
@@ -201,24 +202,12 @@ fn converge(
         }
         *steps += 1;
         fill_jacobian(model, data);
-        let mut g = gram(model, data);
-        for i in 0..6 {
-            g[(i, i)] += opts.damping;
-        }
-        let Some(ch) = Chol6::new(&g) else {
+        let Some(ch) = dls::damped_factor(gram(model, data), n, opts.damping) else {
             return false;
         };
-        let y = ch.solve(&e);
         let mut dq = [0.0; MAX_DOF];
-        for k in 0..n {
-            dq[k] = data.jac.fixed_view::<6, 1>(0, k).dot(&y);
-        }
-        let big = dq[..n].iter().fold(0.0f64, |m, v| m.max(v.abs()));
-        let mut scale = if big > opts.max_joint_step {
-            opts.max_joint_step / big
-        } else {
-            1.0
-        };
+        dls::damped_step(data, n, &ch, &e, 0, &mut dq[..n]);
+        let mut scale = dls::step_scale(&dq[..n], opts.max_joint_step);
         let mut accepted = false;
         let mut trial = *q;
         while scale > 1.0 / 64.0 {
@@ -276,11 +265,7 @@ fn repair(
         }
         forward_kinematics(model, data, q);
         fill_jacobian(model, data);
-        let mut g = gram(model, data);
-        for i in 0..6 {
-            g[(i, i)] += opts.damping;
-        }
-        let Some(ch) = Chol6::new(&g) else {
+        let Some(ch) = dls::damped_factor(gram(model, data), n, opts.damping) else {
             return false;
         };
         project_out(model, data, &ch, &mut h);
@@ -288,7 +273,7 @@ fn repair(
         if big < 1e-9 {
             return false;
         }
-        let scale = (opts.max_joint_step / big).min(1.0);
+        let scale = dls::step_scale(&h[..n], opts.max_joint_step);
         for k in 0..n {
             q[k] += scale * h[k];
         }
@@ -327,16 +312,18 @@ fn nearest_copy(j: &crate::model::Joint, v: f64) -> f64 {
 }
 
 /// `h` minus its component in the row space of the Jacobian in `data` (whose damped Gram
-/// matrix `ch` factors): `h − Jᵀ (J Jᵀ + λ² I)⁻¹ J h`, its projection onto the null space.
+/// matrix `ch` factors): `h − J⁺_λ J h` (the damped step of [`crate::dls`] for the task
+/// motion `J h`), its projection onto the null space.
 fn project_out(model: &Model, data: &Data, ch: &Chol6, h: &mut [f64; MAX_DOF]) {
     let n = model.dof();
     let mut jh = Vector6::zeros();
     for k in 0..n {
         jh += data.jac.fixed_view::<6, 1>(0, k) * h[k];
     }
-    let y = ch.solve(&jh);
+    let mut along = [0.0; MAX_DOF];
+    dls::damped_step(data, n, ch, &jh, 0, &mut along[..n]);
     for k in 0..n {
-        h[k] -= data.jac.fixed_view::<6, 1>(0, k).dot(&y);
+        h[k] -= along[k];
     }
 }
 
@@ -352,11 +339,7 @@ fn null_step(
     let n = model.dof();
     forward_kinematics(model, data, q);
     fill_jacobian(model, data);
-    let mut g = gram(model, data);
-    for i in 0..6 {
-        g[(i, i)] += opts.damping;
-    }
-    let ch = Chol6::new(&g)?;
+    let ch = dls::damped_factor(gram(model, data), n, opts.damping)?;
     let mut h = [0.0; MAX_DOF];
     h[..n].copy_from_slice(&along[..n]);
     project_out(model, data, &ch, &mut h);

@@ -25,10 +25,11 @@
 use nalgebra::Vector6;
 
 use crate::algorithm::{
-    Chol6, fill_jacobian, forward_kinematics, gram, manipulability_gradient, manipulability_of,
+    fill_jacobian, forward_kinematics, gram, manipulability_gradient, manipulability_of,
 };
 use crate::collision::{Contact, check_floor, check_self};
 use crate::data::{Data, JointVec};
+use crate::dls;
 use crate::model::{MAX_DOF, Model};
 use crate::spatial::{Pose, exp_so3, log_so3, pose_error};
 
@@ -411,41 +412,20 @@ fn dls_step(
     } else {
         0.0
     };
-    let j = &data.jac;
     // Reuse the undamped factor when no damping is needed.
     let ch = match ch {
         Some(ch) if lambda2 == 0.0 => ch,
-        _ => {
-            let mut gd = g;
-            let pad = if n >= 6 { 6 } else { n };
-            for i in 0..pad {
-                gd[(i, i)] += lambda2 + 1e-12;
+        _ => match dls::damped_factor(g, n, lambda2 + 1e-12) {
+            Some(c) => c,
+            None => {
+                dq.fill(0.0);
+                return w;
             }
-            match Chol6::new(&gd) {
-                Some(c) => c,
-                None => {
-                    dq.fill(0.0);
-                    return w;
-                }
-            }
-        }
+        },
     };
-    if n >= 6 {
-        let y = ch.solve(e);
-        for c in 0..n {
-            dq[c] = j.fixed_view::<6, 1>(0, c).dot(&y);
-        }
-    } else {
-        let mut jte = Vector6::zeros();
-        for c in 0..n {
-            jte[c] = j.fixed_view::<6, 1>(0, c).dot(e);
-        }
-        let x = ch.solve(&jte);
-        dq[..n].copy_from_slice(&x.as_slice()[..n]);
-    }
-    let big = dq[..n].iter().fold(0.0f64, |m, v| m.max(v.abs()));
-    if big > opts.max_joint_step {
-        let s = opts.max_joint_step / big;
+    dls::damped_step(data, n, &ch, e, 0, dq);
+    let s = dls::step_scale(&dq[..n], opts.max_joint_step);
+    if s < 1.0 {
         dq[..n].iter_mut().for_each(|v| *v *= s);
     }
     w

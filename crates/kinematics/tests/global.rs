@@ -175,3 +175,31 @@ fn the_bank_returns_the_nearest_poses_in_order() {
         assert_eq!(out, expected);
     }
 }
+
+/// An arm of fewer than six joints steps by `(Jᵀ J + λ² I)⁻¹ Jᵀ e`: from 0.1 rad away it
+/// converges onto poses it can reach (the truncated UR5's own FK), as the six-joint UR5 does.
+#[test]
+fn newton_converges_on_a_five_joint_arm() {
+    let model = &crate::common::ur5_five_dof();
+    let mut data = model.new_data();
+    let mut rng = SplitMix64::new(27);
+    let opts = NewtonOptions::default();
+    let (mut tried, mut reached) = (0, 0);
+    while tried < 100 {
+        let mut q = random_configuration(model, &mut rng, 1.0);
+        let at = *forward_kinematics(model, &mut data, &q);
+        if check_collisions(model, &data) != Contact::Free {
+            continue;
+        }
+        tried += 1;
+        for v in q.iter_mut() {
+            *v += rng.uniform(-0.1, 0.1);
+        }
+        let out = newton(model, &mut data, &q, &at, &opts, &mut rng);
+        if out.stop == Stop::Reached {
+            assert_valid(model, &out.q, &at, &opts);
+            reached += 1;
+        }
+    }
+    assert!(reached >= 95, "{reached}");
+}
