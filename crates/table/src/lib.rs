@@ -1,7 +1,9 @@
 #![doc = include_str!("../README.md")]
 #![warn(missing_docs)]
 
+mod atomic;
 pub mod beta;
+pub mod codec;
 pub mod grid;
 mod json;
 pub mod layout;

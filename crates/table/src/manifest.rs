@@ -9,11 +9,11 @@
 
 use std::path::{Path, PathBuf};
 
+use crate::atomic::{WriteError, write_atomic};
 use crate::layout::{LayoutError, MANIFEST_FILE, PartFile, Shard, scan_dir};
 use crate::meta::{RobotFile, TableMeta};
 use crate::sampling::Sampling;
 use crate::version::FormatVersion;
-use crate::write::{WriteError, write_atomic};
 
 /// Kind of a joint, as in the URDF.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]

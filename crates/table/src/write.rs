@@ -13,30 +13,26 @@
 //! `BYTE_STREAM_SPLIT` without dictionary for the high-cardinality float columns.
 
 use std::fs::File;
-use std::io::Write;
 use std::ops::Range;
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
-use std::sync::atomic::{AtomicU64, Ordering};
 
-use arrow_array::builder::{
-    BooleanBuilder, FixedSizeListBuilder, Float64Builder, StringBuilder, UInt32Builder,
-};
-use arrow_array::{ArrayRef, RecordBatch};
-use arrow_schema::ArrowError;
+use arrow_array::RecordBatch;
 use parquet::arrow::{ArrowSchemaConverter, ArrowWriter};
 use parquet::basic::{Compression, Encoding, ZstdLevel};
 use parquet::errors::ParquetError;
 use parquet::file::metadata::KeyValue;
 use parquet::file::properties::WriterProperties;
 
+use crate::atomic::TempPath;
+pub use crate::atomic::{WriteError, write_atomic};
 use crate::beta::node_beta_ranges;
-use crate::layout::{PartFile, Shard, ShardError, file_name};
+use crate::layout::{PartFile, Shard, file_name};
 use crate::manifest::{Manifest, PartInfo, RunInfo};
 use crate::meta::TableMeta;
-use crate::rows::{BetaRangeRow, GraspRow, NodeRow, NodeSummary, RowError};
-use crate::sampling::SamplingError;
-use crate::schema::{FileKind, SchemaError, col};
+use crate::rows::{BetaRangeRow, GraspRow, NodeRow, NodeSummary};
+use crate::schema::{FileKind, col};
+
+pub use crate::codec::{beta_ranges_batch, grasps_batch, nodes_batch};
 
 /// Tuning of the writers. The defaults follow spec §5.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -97,91 +93,6 @@ fn writer_properties(
         }
     }
     Ok(props.build())
-}
-
-static TEMP_COUNTER: AtomicU64 = AtomicU64::new(0);
-
-/// A hidden temporary file beside its final path; removed on drop unless committed.
-#[derive(Debug)]
-struct TempPath {
-    temp: PathBuf,
-    target: PathBuf,
-    armed: bool,
-}
-
-impl TempPath {
-    /// Creates `.<name>.<pid>-<n>.tmp` next to `target` (spec §4).
-    fn create(target: &Path) -> Result<(TempPath, File), WriteError> {
-        let io = |source| WriteError::Io {
-            path: target.to_path_buf(),
-            source,
-        };
-        let name = target
-            .file_name()
-            .and_then(|n| n.to_str())
-            .ok_or_else(|| io(std::io::Error::other("target has no UTF-8 file name")))?;
-        let dir = target.parent().unwrap_or(Path::new("."));
-        loop {
-            let n = TEMP_COUNTER.fetch_add(1, Ordering::Relaxed);
-            let temp = dir.join(format!(".{name}.{}-{n}.tmp", std::process::id()));
-            match File::options().write(true).create_new(true).open(&temp) {
-                Ok(file) => {
-                    return Ok((
-                        TempPath {
-                            temp,
-                            target: target.to_path_buf(),
-                            armed: true,
-                        },
-                        file,
-                    ));
-                }
-                Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => continue,
-                Err(e) => return Err(io(e)),
-            }
-        }
-    }
-
-    /// Renames the temporary file to its target (replacing an existing file).
-    fn commit(mut self) -> Result<PathBuf, WriteError> {
-        std::fs::rename(&self.temp, &self.target).map_err(|source| WriteError::Io {
-            path: self.target.clone(),
-            source,
-        })?;
-        self.armed = false;
-        if let Some(dir) = self.target.parent() {
-            // Make the rename durable where the platform allows opening a directory.
-            if let Ok(d) = File::open(dir) {
-                let _ = d.sync_all();
-            }
-        }
-        Ok(self.target.clone())
-    }
-}
-
-impl Drop for TempPath {
-    fn drop(&mut self) {
-        if self.armed {
-            let _ = std::fs::remove_file(&self.temp);
-        }
-    }
-}
-
-/// Writes `bytes` to `path` atomically: a hidden temporary file in the same directory, synced,
-/// then renamed over `path`.
-///
-/// # Errors
-///
-/// [`WriteError::Io`] with the path.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), WriteError> {
-    let (temp, mut file) = TempPath::create(path)?;
-    let io = |source| WriteError::Io {
-        path: path.to_path_buf(),
-        source,
-    };
-    file.write_all(bytes).map_err(io)?;
-    file.sync_all().map_err(io)?;
-    drop(file);
-    temp.commit().map(|_| ())
 }
 
 /// One Parquet file being written under a temporary name (spec §4, §5).
@@ -339,163 +250,6 @@ impl StagedFile {
     pub fn commit(self) -> Result<PathBuf, WriteError> {
         self.temp.commit()
     }
-}
-
-/// Encodes `grasps` rows as a record batch of the spec §7.1 schema. Rows are not checked here.
-///
-/// # Errors
-///
-/// [`ArrowError`] when a `q` has another length than `n_joints`.
-pub fn grasps_batch(rows: &[GraspRow], n_joints: usize) -> Result<RecordBatch, ArrowError> {
-    let n = rows.len();
-    let u32s = |f: fn(&GraspRow) -> u32| -> ArrayRef {
-        let mut b = UInt32Builder::with_capacity(n);
-        rows.iter().for_each(|r| b.append_value(f(r)));
-        Arc::new(b.finish())
-    };
-    let f64s = |f: fn(&GraspRow) -> f64| -> ArrayRef {
-        let mut b = Float64Builder::with_capacity(n);
-        rows.iter().for_each(|r| b.append_value(f(r)));
-        Arc::new(b.finish())
-    };
-    let opt_f64s = |f: fn(&GraspRow) -> Option<f64>| -> ArrayRef {
-        let mut b = Float64Builder::with_capacity(n);
-        rows.iter().for_each(|r| b.append_option(f(r)));
-        Arc::new(b.finish())
-    };
-    let bools = |f: fn(&GraspRow) -> bool| -> ArrayRef {
-        let mut b = BooleanBuilder::with_capacity(n);
-        rows.iter().for_each(|r| b.append_value(f(r)));
-        Arc::new(b.finish())
-    };
-    let mut status = StringBuilder::with_capacity(n, n * 8);
-    let mut strategy = StringBuilder::with_capacity(n, n * 8);
-    for r in rows {
-        status.append_value(r.status.as_str());
-        strategy.append_option(r.strategy.as_deref());
-    }
-    let schema = FileKind::Grasps.schema(n_joints);
-    let element = match schema
-        .field_with_name(col::Q)
-        .map(|f| f.data_type().clone())
-    {
-        Ok(arrow_schema::DataType::FixedSizeList(element, _)) => element,
-        _ => unreachable!("the grasps schema has a fixed-size list q"),
-    };
-    let len = i32::try_from(n_joints)
-        .map_err(|_| ArrowError::InvalidArgumentError(format!("{n_joints} joints")))?;
-    let mut q =
-        FixedSizeListBuilder::with_capacity(Float64Builder::with_capacity(n * n_joints), len, n)
-            .with_field(element);
-    for r in rows {
-        match &r.q {
-            Some(values) if values.len() == n_joints => {
-                q.values().append_slice(values);
-                q.append(true);
-            }
-            Some(values) => {
-                return Err(ArrowError::InvalidArgumentError(format!(
-                    "row ({}, {}): q has {} values, expected {n_joints}",
-                    r.node_id,
-                    r.orient_id,
-                    values.len()
-                )));
-            }
-            None => {
-                for _ in 0..n_joints {
-                    q.values().append_null();
-                }
-                q.append(false);
-            }
-        }
-    }
-    let columns: Vec<ArrayRef> = vec![
-        u32s(|r| r.node_id),
-        u32s(|r| r.orient_id),
-        f64s(|r| r.position[0]),
-        f64s(|r| r.position[1]),
-        f64s(|r| r.position[2]),
-        f64s(|r| r.r),
-        f64s(|r| r.pan),
-        f64s(|r| r.tilt),
-        opt_f64s(|r| r.alpha),
-        opt_f64s(|r| r.beta),
-        f64s(|r| r.rotation.x),
-        f64s(|r| r.rotation.y),
-        f64s(|r| r.rotation.z),
-        f64s(|r| r.rotation.w),
-        bools(GraspRow::reachable),
-        Arc::new(status.finish()),
-        Arc::new(strategy.finish()),
-        Arc::new(q.finish()),
-        opt_f64s(|r| r.manipulability),
-        opt_f64s(|r| r.pos_err),
-        opt_f64s(|r| r.rot_err),
-        u32s(|r| r.steps),
-        bools(|r| r.recovered),
-    ];
-    RecordBatch::try_new(schema, columns)
-}
-
-/// Encodes `nodes` rows as a record batch of the spec §7.2 schema.
-pub fn nodes_batch(rows: &[NodeRow]) -> RecordBatch {
-    let u32s = |f: fn(&NodeRow) -> u32| -> ArrayRef {
-        Arc::new(rows.iter().map(f).collect::<arrow_array::UInt32Array>())
-    };
-    let f64s = |f: fn(&NodeRow) -> f64| -> ArrayRef {
-        Arc::new(rows.iter().map(f).collect::<arrow_array::Float64Array>())
-    };
-    let columns: Vec<ArrayRef> = vec![
-        u32s(|r| r.node_id),
-        f64s(|r| r.position[0]),
-        f64s(|r| r.position[1]),
-        f64s(|r| r.position[2]),
-        f64s(|r| r.r),
-        f64s(|r| r.pan),
-        f64s(|r| r.tilt),
-        u32s(|r| r.orientations_tried),
-        u32s(|r| r.reachable_count),
-        f64s(|r| r.reachability_index),
-        Arc::new(
-            rows.iter()
-                .map(|r| r.max_manipulability)
-                .collect::<arrow_array::Float64Array>(),
-        ),
-        Arc::new(
-            rows.iter()
-                .map(|r| Some(r.skipped_unreachable))
-                .collect::<arrow_array::BooleanArray>(),
-        ),
-    ];
-    RecordBatch::try_new(FileKind::Nodes.schema(0), columns)
-        .expect("nodes columns match the nodes schema")
-}
-
-/// Encodes `beta_ranges` rows as a record batch of the spec §7.3 schema.
-pub fn beta_ranges_batch(rows: &[BetaRangeRow]) -> RecordBatch {
-    let f64s = |f: fn(&BetaRangeRow) -> f64| -> ArrayRef {
-        Arc::new(rows.iter().map(f).collect::<arrow_array::Float64Array>())
-    };
-    let columns: Vec<ArrayRef> = vec![
-        Arc::new(
-            rows.iter()
-                .map(|r| r.node_id)
-                .collect::<arrow_array::UInt32Array>(),
-        ),
-        f64s(|r| r.position[0]),
-        f64s(|r| r.position[1]),
-        f64s(|r| r.position[2]),
-        f64s(|r| r.alpha),
-        f64s(|r| r.beta_min),
-        f64s(|r| r.beta_max),
-        Arc::new(
-            rows.iter()
-                .map(|r| r.run_length)
-                .collect::<arrow_array::UInt32Array>(),
-        ),
-    ];
-    RecordBatch::try_new(FileKind::BetaRanges.schema(0), columns)
-        .expect("beta_ranges columns match the beta_ranges schema")
 }
 
 /// Writes one run of a table: `grasps`, `nodes`, `beta_ranges` and the manifest (spec §4).
@@ -661,7 +415,7 @@ impl TableWriter {
             self.meta.n_joints(),
         )
         .map_err(WriteError::Schema)?;
-        let rows = crate::read::decode_grasps(batch, self.meta.n_joints())
+        let rows = crate::codec::decode_grasps(batch, self.meta.n_joints())
             .map_err(|e| WriteError::Decode(e.to_string()))?;
         for row in rows {
             self.push(row)?;
@@ -769,84 +523,4 @@ impl TableWriter {
     pub fn shard(&self) -> Shard {
         self.meta.shard
     }
-}
-
-/// Why writing a table failed.
-#[derive(Debug, thiserror::Error)]
-#[non_exhaustive]
-pub enum WriteError {
-    /// A file operation failed.
-    #[error("I/O error on {}: {source}", path.display())]
-    Io {
-        /// The final path of the file concerned.
-        path: PathBuf,
-        /// The I/O error.
-        source: std::io::Error,
-    },
-    /// The Parquet writer failed.
-    #[error("Parquet error writing {}: {source}", path.display())]
-    Parquet {
-        /// The final path of the file concerned.
-        path: PathBuf,
-        /// The Parquet error.
-        source: ParquetError,
-    },
-    /// Arrow arrays could not be built from the rows.
-    #[error("Arrow error encoding {}: {source}", path.display())]
-    Arrow {
-        /// The final path of the file concerned.
-        path: PathBuf,
-        /// The Arrow error.
-        source: ArrowError,
-    },
-    /// A record batch's schema is not the file's.
-    #[error("batch for {} has fields {found}, expected {expected}", path.display())]
-    BatchSchema {
-        /// The final path of the file concerned.
-        path: PathBuf,
-        /// The file's fields.
-        expected: String,
-        /// The batch's fields.
-        found: String,
-    },
-    /// A pushed batch does not match the `grasps` schema.
-    #[error("pushed batch does not match the grasps schema: {0}")]
-    Schema(SchemaError),
-    /// A pushed batch holds values that do not decode (e.g. an unknown status).
-    #[error("pushed batch does not decode: {0}")]
-    Decode(String),
-    /// A row breaks a rule of spec §7.1.
-    #[error(transparent)]
-    Row(RowError),
-    /// A row is not the next target of the run.
-    #[error("row (node {}, orientation {}) pushed out of order; expected {}", found.0, found.1,
-        match expected { Some((n, o)) => format!("(node {n}, orientation {o})"), None => "no more rows".to_owned() })]
-    OutOfOrder {
-        /// The expected `(node_id, orient_id)`, `None` when the run was already complete.
-        expected: Option<(u32, u32)>,
-        /// The pushed row's `(node_id, orient_id)`.
-        found: (u32, u32),
-    },
-    /// `finish` was called before every target of the run was pushed.
-    #[error("run incomplete: next expected row is (node {}, orientation {}), nodes end at {node_end}", next.0, next.1)]
-    Incomplete {
-        /// The next `(node_id, orient_id)` expected.
-        next: (u32, u32),
-        /// One past the run's last node id.
-        node_end: u32,
-    },
-    /// The manifest's joints do not match the metadata's joint names.
-    #[error("run joints {found:?} do not match the table's joint names {expected:?}")]
-    JointsMismatch {
-        /// The metadata's joint names.
-        expected: Vec<String>,
-        /// The names in the run info.
-        found: Vec<String>,
-    },
-    /// The sampling settings are invalid.
-    #[error("invalid sampling settings: {0}")]
-    Sampling(SamplingError),
-    /// The metadata's shard is not a valid `K/N`.
-    #[error("invalid shard: {0}")]
-    Shard(ShardError),
 }
