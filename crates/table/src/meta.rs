@@ -10,6 +10,7 @@ use std::collections::HashMap;
 
 use crate::layout::{Shard, ShardError};
 use crate::sampling::{Sampling, SamplingError};
+pub use crate::table_id::{RobotFile, RobotFileRole, canonical_robot_files, robot_files_json};
 use crate::table_id::{TableIdInputs, sha256_hex, table_id};
 use crate::version::{FormatVersion, VersionError};
 
@@ -69,60 +70,6 @@ pub mod keys {
     pub fn of(version: crate::FormatVersion) -> &'static [&'static str] {
         if version.major >= 2 { &ALL } else { &V1 }
     }
-}
-
-/// What a file beside the URDF and `robot.toml` is to the robot (spec §6).
-#[derive(
-    Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, serde::Serialize, serde::Deserialize,
-)]
-#[serde(rename_all = "snake_case")]
-pub enum RobotFileRole {
-    /// A collision mesh named by a URDF `<collision>` element.
-    Mesh,
-    /// The MoveIt SRDF whose pairs are never checked.
-    Srdf,
-}
-
-/// A file of the robot other than the URDF and `robot.toml` whose bytes shape the table (spec §6):
-/// its role, the path as the URDF or the settings write it, and the digest of its bytes.
-#[derive(
-    Clone, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, serde::Serialize, serde::Deserialize,
-)]
-#[serde(deny_unknown_fields)]
-pub struct RobotFile {
-    /// Mesh or SRDF. Sorts first, so the canonical order is by role, then path.
-    pub role: RobotFileRole,
-    /// The path as written: a URDF's `filename` (`package://ur_description/meshes/base.stl`), or
-    /// the SRDF path of `robot.toml` or of the command line.
-    pub path: String,
-    /// Lowercase hex SHA-256 of the file's bytes.
-    pub sha256: String,
-}
-
-impl RobotFile {
-    /// The file `path` (as written) with the digest of `bytes`.
-    pub fn new(role: RobotFileRole, path: impl Into<String>, bytes: &[u8]) -> RobotFile {
-        RobotFile {
-            role,
-            path: path.into(),
-            sha256: sha256_hex(bytes),
-        }
-    }
-}
-
-/// `files` in canonical order (role, then path) without repeats: the value of
-/// `graspmap.robot_files` and an input of the table id.
-pub fn canonical_robot_files(files: &[RobotFile]) -> Vec<RobotFile> {
-    let mut out = files.to_vec();
-    out.sort();
-    out.dedup();
-    out
-}
-
-/// The canonical JSON of canonically ordered `files` (spec §6, §9).
-pub fn robot_files_json(files: &[RobotFile]) -> String {
-    let value = serde_json::to_value(canonical_robot_files(files)).expect("robot files serialize");
-    crate::json::canonical_json(&value)
 }
 
 /// The `graspmap.*` metadata of a run (spec §6); the same in each of the run's files.

@@ -52,7 +52,7 @@ pub struct TableIdInputs<'a> {
     /// Generator name and version, e.g. `table-gen 0.1.0`.
     pub generator_version: &'a str,
     /// The robot's other files (spec §6), in canonical order; an input from version 2.0 on.
-    pub robot_files: &'a [crate::meta::RobotFile],
+    pub robot_files: &'a [RobotFile],
 }
 
 /// The table id of `inputs` (spec §9), e.g. `v1-0123456789abcdef`. Deterministic; any change of an
@@ -61,7 +61,7 @@ pub fn table_id(inputs: &TableIdInputs<'_>) -> String {
     let version = inputs.format_version.to_string();
     let sampling = inputs.sampling.canonical_json();
     let solver = crate::json::canonical_json(inputs.solver);
-    let robot_files = crate::meta::robot_files_json(inputs.robot_files);
+    let robot_files = robot_files_json(inputs.robot_files);
     let mut fields = vec![
         DOMAIN,
         &version,
@@ -92,7 +92,7 @@ pub fn table_id_from_files(
     sampling: &Sampling,
     solver: &serde_json::Value,
     generator_version: &str,
-    robot_files: &[crate::meta::RobotFile],
+    robot_files: &[RobotFile],
 ) -> String {
     table_id(&TableIdInputs {
         format_version,
@@ -101,8 +101,62 @@ pub fn table_id_from_files(
         sampling,
         solver,
         generator_version,
-        robot_files: &crate::meta::canonical_robot_files(robot_files),
+        robot_files: &canonical_robot_files(robot_files),
     })
+}
+
+/// What a file beside the URDF and `robot.toml` is to the robot (spec §6).
+#[derive(
+    Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, serde::Serialize, serde::Deserialize,
+)]
+#[serde(rename_all = "snake_case")]
+pub enum RobotFileRole {
+    /// A collision mesh named by a URDF `<collision>` element.
+    Mesh,
+    /// The MoveIt SRDF whose pairs are never checked.
+    Srdf,
+}
+
+/// A file of the robot other than the URDF and `robot.toml` whose bytes shape the table (spec §6):
+/// its role, the path as the URDF or the settings write it, and the digest of its bytes.
+#[derive(
+    Clone, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, serde::Serialize, serde::Deserialize,
+)]
+#[serde(deny_unknown_fields)]
+pub struct RobotFile {
+    /// Mesh or SRDF. Sorts first, so the canonical order is by role, then path.
+    pub role: RobotFileRole,
+    /// The path as written: a URDF's `filename` (`package://ur_description/meshes/base.stl`), or
+    /// the SRDF path of `robot.toml` or of the command line.
+    pub path: String,
+    /// Lowercase hex SHA-256 of the file's bytes.
+    pub sha256: String,
+}
+
+impl RobotFile {
+    /// The file `path` (as written) with the digest of `bytes`.
+    pub fn new(role: RobotFileRole, path: impl Into<String>, bytes: &[u8]) -> RobotFile {
+        RobotFile {
+            role,
+            path: path.into(),
+            sha256: sha256_hex(bytes),
+        }
+    }
+}
+
+/// `files` in canonical order (role, then path) without repeats: the value of
+/// `graspmap.robot_files` and an input of the table id.
+pub fn canonical_robot_files(files: &[RobotFile]) -> Vec<RobotFile> {
+    let mut out = files.to_vec();
+    out.sort();
+    out.dedup();
+    out
+}
+
+/// The canonical JSON of canonically ordered `files` (spec §6, §9).
+pub fn robot_files_json(files: &[RobotFile]) -> String {
+    let value = serde_json::to_value(canonical_robot_files(files)).expect("robot files serialize");
+    crate::json::canonical_json(&value)
 }
 
 #[cfg(test)]
