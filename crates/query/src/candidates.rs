@@ -64,8 +64,12 @@ impl RankKey {
     /// The key of `base` with β width `beta` (rad).
     #[inline]
     pub fn of(&self, w: &Weights, base: &BasePose, beta: f64) -> f64 {
-        let d = self.from.map_or(0.0, |f| w.distance * f.distance(base));
-        d - w.beta * (self.beta_scale * beta + self.beta_offset)
+        let beta = self.beta_scale * beta + self.beta_offset;
+        match self.from {
+            Some(f) => w.score(f.distance(base), beta),
+            // The score's β term alone.
+            None => 0.0 - w.beta * beta,
+        }
     }
 }
 
@@ -206,8 +210,10 @@ pub(crate) fn gather(
                 let d = ((from.x - g.x).powi(2) + (from.y - g.y).powi(2)).sqrt();
                 let w = &planner.opts.weights;
                 out.groups.push(RingGroup {
-                    bound: w.distance * (d - radius).abs()
-                        - w.beta * (key.beta_scale * beta_max + key.beta_offset),
+                    bound: w.score(
+                        (d - radius).abs(),
+                        key.beta_scale * beta_max + key.beta_offset,
+                    ),
                     fan: fan_index,
                     ring: *ring,
                     phase,

@@ -22,6 +22,24 @@ pub struct Weights {
     pub beta: f64,
 }
 
+impl Weights {
+    /// The ranking score (lower is better) of a base `distance` metres from the pose it is
+    /// measured from (the start, or the pick's base for a place) whose feasible β range is
+    /// `beta` radians wide: `distance · d − beta · w_β`. Every ranking of the query is by this
+    /// score.
+    ///
+    /// ```
+    /// use graspmap_query::Weights;
+    /// let w = Weights::default();
+    /// // A full 180° range is worth 0.31 m of driving.
+    /// assert!((w.score(1.0, std::f64::consts::PI) - (1.0 - 0.1 * std::f64::consts::PI)).abs() < 1e-12);
+    /// ```
+    #[inline]
+    pub fn score(&self, distance: f64, beta: f64) -> f64 {
+        self.distance * distance - self.beta * beta
+    }
+}
+
 impl Default for Weights {
     fn default() -> Self {
         Weights {

@@ -301,7 +301,7 @@ impl<'a> Planner<'a> {
 
     /// The ranking score of `base` with β width `beta` (rad), distance from `from`.
     pub(crate) fn score(&self, from: &BasePose, base: &BasePose, beta: f64) -> f64 {
-        self.opts.weights.distance * from.distance(base) - self.opts.weights.beta * beta
+        self.opts.weights.score(from.distance(base), beta)
     }
 
     /// The height (m) of a world hand pose in the arm base frame.

@@ -64,7 +64,7 @@ pub(crate) fn common_pose(
             let mut b = placement(planner, task, c, Phase::Place, place, 0.0);
             a.path_length = Some(f.drive);
             b.path_length = Some(0.0);
-            let total = w.distance * f.drive - w.beta * c.beta_width;
+            let total = w.score(f.drive, c.beta_width);
             Alternative {
                 pick: a,
                 place: Some(b),

@@ -180,7 +180,7 @@ fn placement(
         score: Score {
             distance,
             beta_width,
-            total: w.distance * distance - w.beta * beta_width,
+            total: w.score(distance, beta_width),
         },
         q: accepted.q,
         residual: accepted.residual,

@@ -140,8 +140,7 @@ pub(crate) fn two_poses(
             let mut a = placement(planner, task, pc, Phase::Pick, pick_accepted, pick.drive);
             a.path_length = Some(pick.drive);
             let b = placement(planner, task, &qc, Phase::Place, place_accepted, leg);
-            let total =
-                w.distance * (pick.drive + leg) - w.beta * 0.5 * (pc.beta_width + qc.beta_width);
+            let total = w.score(pick.drive + leg, 0.5 * (pc.beta_width + qc.beta_width));
             pairs.push(Alternative {
                 pick: a,
                 place: Some(b),
