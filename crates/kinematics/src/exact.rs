@@ -6,7 +6,7 @@
 //! [`check_floor`](crate::check_floor), but test the collision meshes
 //! triangle by triangle, by the tests of [`graspmap_geometry::bvh`]: two
 //! meshes by [`meshes_within`], a primitive against a mesh by
-//! [`collider_mesh_within`](graspmap_geometry::collider_mesh_within), two primitives as
+//! [`collider_mesh_within`], two primitives as
 //! [`check_self`](crate::check_self) does. The floor test of a mesh is its
 //! lowest vertex.
 //!

@@ -364,7 +364,7 @@ impl Model {
     }
 
     /// This model with more link pairs never checked against each other
-    /// (`floor` names the floor plane), as [`ChainSpec::allowed_pairs`] does
+    /// (`floor` names the floor plane), as [`ChainSpec::allowed_pairs`](crate::ChainSpec::allowed_pairs) does
     /// at load time. Names that are not links of the chain are ignored.
     pub fn with_allowed_pairs(&self, pairs: &[(String, String)]) -> Model {
         let mut m = self.clone();

@@ -57,11 +57,9 @@ impl Robot {
     #[getter]
     fn joint_names(&self) -> Vec<String> {
         self.inner
-            .kinematics
-            .arm
-            .joints()
-            .iter()
-            .map(|j| j.name.clone())
+            .joint_names()
+            .into_iter()
+            .map(str::to_owned)
             .collect()
     }
 
@@ -69,9 +67,9 @@ impl Robot {
     /// continuous joint).
     #[getter]
     fn joint_limits<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let joints = self.inner.kinematics.arm.joints();
-        let flat: Vec<f64> = joints.iter().flat_map(|j| [j.lower, j.upper]).collect();
-        numpy::PyArrayMethods::reshape(&PyArray1::from_vec(py, flat), [joints.len(), 2])
+        let limits = self.inner.joint_limits();
+        let flat: Vec<f64> = limits.iter().flat_map(|&(lo, hi)| [lo, hi]).collect();
+        numpy::PyArrayMethods::reshape(&PyArray1::from_vec(py, flat), [limits.len(), 2])
     }
 
     /// The base footprint: an (n, 2) array of the vertices of a convex polygon in the base
@@ -108,7 +106,7 @@ impl Robot {
             "Robot(name={:?}, dir={:?}, dof={})",
             self.inner.name,
             self.inner.dir.display().to_string(),
-            self.inner.kinematics.arm.dof()
+            self.inner.dof()
         )
     }
 }
@@ -195,7 +193,7 @@ impl Table {
     /// turn about it). Raises TableError.
     #[staticmethod]
     fn open(py: Python<'_>, path: PathBuf, robot: &Robot) -> PyResult<Table> {
-        let arm_symmetry = q::Symmetry::detect(&robot.inner.kinematics.arm);
+        let arm_symmetry = robot.inner.symmetry();
         let index = py
             .detach(|| {
                 let dir = q::find_table(&path)?;
@@ -215,20 +213,20 @@ impl Table {
 
     /// The table id (graspmap.table_id).
     #[getter]
-    fn table_id(&self) -> &str {
-        &self.inner.meta().table_id
+    fn table_id(&self) -> String {
+        self.inner.info().table_id
     }
 
     /// The robot the table was made for (graspmap.robot).
     #[getter]
-    fn robot_name(&self) -> &str {
-        &self.inner.meta().robot
+    fn robot_name(&self) -> String {
+        self.inner.info().robot
     }
 
     /// The arm's joint names, in the order of the table's q.
     #[getter]
     fn joint_names(&self) -> Vec<String> {
-        self.inner.meta().joint_names.clone()
+        self.inner.info().joint_names
     }
 
     /// Rows of the table marked reachable.
@@ -272,10 +270,11 @@ impl Table {
     }
 
     fn __repr__(&self) -> String {
+        let info = self.inner.info();
         format!(
             "Table(table_id={:?}, robot={:?}, reachable_rows={})",
-            self.inner.meta().table_id,
-            self.inner.meta().robot,
+            info.table_id,
+            info.robot,
             self.inner.reachable_rows()
         )
     }
@@ -610,7 +609,7 @@ impl Planner {
     fn __repr__(&self) -> String {
         format!(
             "Planner(table={:?}, robot={:?})",
-            self.inner.index().meta().table_id,
+            self.inner.index().info().table_id,
             self.inner.robot().name
         )
     }

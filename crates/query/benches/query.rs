@@ -25,7 +25,7 @@ use criterion::{Criterion, criterion_group, criterion_main};
 #[allow(dead_code)] // not every figure is printed here
 mod machine;
 use graspmap_query::{
-    BaseTolerance, MobileRobot, Mode, Plan, Planner, QueryOptions, Scene, Symmetry, TableIndex,
+    BaseTolerance, MobileRobot, Mode, Plan, Planner, QueryOptions, Scene, TableIndex,
 };
 
 fn repo() -> PathBuf {
@@ -83,7 +83,7 @@ fn scenes(set: &str) -> Vec<Scene> {
 fn bench(c: &mut Criterion) {
     let table = paper_table();
     let robot = MobileRobot::from_dir(repo().join("robots/mobile-ur5")).expect("robot");
-    let symmetry = Symmetry::detect(&robot.kinematics.arm);
+    let symmetry = robot.symmetry();
     let mut g = c.benchmark_group("query");
     g.sample_size(10).measurement_time(Duration::from_secs(10));
     g.bench_function("table_load_paper", |b| {

@@ -11,7 +11,7 @@
 
 use std::path::{Path, PathBuf};
 
-use graspmap_query::{MobileRobot, Planner, Scene, Symmetry, TableIndex};
+use graspmap_query::{MobileRobot, Planner, Scene, TableIndex};
 
 // Shared with the tests, which use all of both.
 #[allow(dead_code)]
@@ -35,7 +35,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             .find(|p| p.join("manifest.json").is_file())
             .ok_or("no reference table")?,
     };
-    let index = TableIndex::load(&table, Symmetry::detect(&robot.kinematics.arm))?;
+    let index = TableIndex::load(&table, robot.symmetry())?;
     let planner = Planner::new(&index, &robot, brute::brute_force_options())?;
     let mut rng = scenes::Lcg(17);
     let (mut table_gaps, mut gaps) = (Vec::new(), Vec::new());

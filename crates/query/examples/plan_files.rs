@@ -9,7 +9,7 @@
 
 use std::time::Instant;
 
-use graspmap_query::{MobileRobot, Planner, QueryOptions, Scene, Symmetry, TableIndex, find_table};
+use graspmap_query::{MobileRobot, Planner, QueryOptions, Scene, TableIndex, find_table};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -19,7 +19,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let (rounds, loads): (usize, usize) = (rounds.parse()?, loads.parse()?);
     let robot = MobileRobot::from_dir(robot)?;
     let dir = find_table(table)?;
-    let symmetry = Symmetry::detect(&robot.kinematics.arm);
+    let symmetry = robot.symmetry();
     let mut load_s = Vec::new();
     let mut index = None;
     for _ in 0..loads.max(1) {

@@ -1,7 +1,7 @@
 //! A planner's use of the library: load once, then ask per scene.
 //!
 //! `cargo run -p graspmap-query --example planner -- TABLE_DIR [SCENE.toml]`
-use graspmap_query::{MobileRobot, Mode, Planner, QueryOptions, Scene, Symmetry, TableIndex};
+use graspmap_query::{MobileRobot, Mode, Planner, QueryOptions, Scene, TableIndex};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut args = std::env::args().skip(1);
@@ -11,7 +11,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .unwrap_or("docs/examples/two-tables.toml".into());
 
     let robot = MobileRobot::from_dir("robots/mobile-ur5")?;
-    let index = TableIndex::load(&table, Symmetry::detect(&robot.kinematics.arm))?;
+    let index = TableIndex::load(&table, robot.symmetry())?;
     let planner = Planner::new(&index, &robot, QueryOptions::default())?;
 
     let plan = planner.plan(&Scene::from_file(&scene)?);

@@ -2,10 +2,10 @@
 #![warn(missing_docs)]
 
 pub mod error;
-pub mod geometry;
+mod geometry;
 pub mod index;
 pub mod options;
-pub mod path;
+mod path;
 pub mod plan;
 pub mod planner;
 pub mod robot;
@@ -28,8 +28,8 @@ mod tolerance;
 mod whole_body;
 
 pub use error::{Error, ErrorKind};
-pub use geometry::BasePose;
-pub use index::{Lookup, LookupTolerance, Symmetry, TableIndex, find_table};
+pub use geometry::{BasePose, Obb};
+pub use index::{Lookup, LookupTolerance, Symmetry, TableIndex, TableInfo, find_table};
 pub use plan::{
     Alternative, Clearance, Clearances, Mode, Phase, Placement, Plan, Reason, Score, Stats,
     ToleranceReport, WholeBody, WholeBodyStop,

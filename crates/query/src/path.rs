@@ -76,16 +76,6 @@ impl DriveGrid {
         }
     }
 
-    /// Cell size (m).
-    pub fn resolution(&self) -> f64 {
-        self.resolution
-    }
-
-    /// Cells along x and y.
-    pub fn shape(&self) -> (usize, usize) {
-        (self.nx, self.ny)
-    }
-
     /// The cell holding world point `p`, if inside the grid.
     pub fn cell(&self, p: Vector2<f64>) -> Option<usize> {
         let d = (p - self.origin) / self.resolution;

@@ -131,7 +131,7 @@ impl<'a> Planner<'a> {
     /// # let repo = std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."));
     /// let robot = Arc::new(MobileRobot::from_dir(repo.join("robots/mobile-ur5"))?);
     /// let dir = graspmap_query::find_table(repo.join("tables/reference/mobile-ur5"))?;
-    /// let index = Arc::new(TableIndex::load(&dir, Symmetry::detect(&robot.kinematics.arm))?);
+    /// let index = Arc::new(TableIndex::load(&dir, robot.symmetry())?);
     /// let opts = QueryOptions { refine: false, whole_body: false, ..QueryOptions::default() };
     /// let planner: Planner<'static> = Planner::shared(index.clone(), robot.clone(), opts.clone())?;
     /// let scene = Scene::from_file(repo.join("docs/examples/two-tables.toml"))?;
@@ -280,7 +280,7 @@ impl<'a> Planner<'a> {
     }
 
     /// Drive length (m) from `from` to `to` in `scene` on the occupancy grid the search uses
-    /// (see [`crate::path`]); `None` when the base cannot drive there. Builds the grid: a check
+    /// (`docs/scene-format.md`, the drive check); `None` when the base cannot drive there. Builds the grid: a check
     /// for re-verifying a returned pose, not for a loop.
     pub fn drive_length(&self, scene: &Scene, from: &BasePose, to: &BasePose) -> Option<f64> {
         let task = Task::new(self, scene);

@@ -34,9 +34,9 @@ pub struct MobileRobot {
     pub base_height: f64,
     /// The gripper's boxes in the TCP frame; empty when `robot.toml` has no `[gripper]`.
     pub gripper: Vec<GripperBox>,
-    /// The arm model and robot files (the `kinematics` feature).
+    /// The arm model and robot files (the `kinematics` feature): [`MobileRobot::kinematics`].
     #[cfg(feature = "kinematics")]
-    pub kinematics: graspmap_robot::Robot,
+    pub(crate) kinematics: graspmap_robot::Robot,
 }
 
 impl MobileRobot {
@@ -93,6 +93,58 @@ impl MobileRobot {
             kinematics: graspmap_robot::Robot::from_description(description)?,
         };
         Ok(robot)
+    }
+
+    /// The arm's joint names in the order of `q`: the URDF's names (the `kinematics` feature).
+    #[cfg(feature = "kinematics")]
+    pub fn joint_names(&self) -> Vec<&str> {
+        self.kinematics
+            .arm
+            .joints()
+            .iter()
+            .map(|j| j.name.as_str())
+            .collect()
+    }
+
+    /// The arm's joint limits `(lower, upper)` in the order of `q` (rad or m; ±∞ for a
+    /// continuous joint; the `kinematics` feature).
+    #[cfg(feature = "kinematics")]
+    pub fn joint_limits(&self) -> Vec<(f64, f64)> {
+        self.kinematics
+            .arm
+            .joints()
+            .iter()
+            .map(|j| (j.lower, j.upper))
+            .collect()
+    }
+
+    /// The number of the arm's joints, the length of every `q` (the `kinematics` feature).
+    #[cfg(feature = "kinematics")]
+    pub fn dof(&self) -> usize {
+        self.kinematics.arm.dof()
+    }
+
+    /// The arm's rotational symmetry, to load its table with ([`TableIndex::load`]): a first
+    /// joint revolute or continuous about the arm base z axis (within 1e-9) over at least 2π
+    /// gives [`Symmetry::FirstJointAboutZ`], anything else [`Symmetry::None`] (the `kinematics`
+    /// feature).
+    ///
+    /// [`TableIndex::load`]: crate::TableIndex::load
+    /// [`Symmetry::FirstJointAboutZ`]: crate::Symmetry::FirstJointAboutZ
+    /// [`Symmetry::None`]: crate::Symmetry::None
+    #[cfg(feature = "kinematics")]
+    pub fn symmetry(&self) -> crate::Symmetry {
+        crate::Symmetry::detect(&self.kinematics.arm)
+    }
+
+    /// The arm model and the robot's files as `graspmap-robot` loaded them (the `kinematics`
+    /// feature), exposed on purpose for tools that check answers independently (forward
+    /// kinematics of a returned `q`, collision checks of their own). Planning needs none of it;
+    /// its types are those of `graspmap-robot` and `graspmap-kinematics`, which may change
+    /// between releases where this crate's own API does not.
+    #[cfg(feature = "kinematics")]
+    pub fn kinematics(&self) -> &graspmap_robot::Robot {
+        &self.kinematics
     }
 
     /// The arm base height above the floor (m).

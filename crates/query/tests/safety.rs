@@ -36,7 +36,7 @@ fn obstacle_box(o: &ObstacleShape) -> (Shape, Pose) {
 /// The arm's smallest distance (m) to the scene's obstacles at `q` from the arm base frame
 /// `arm_in_world`, over the bodies the query checks (from 1 up), and the obstacle.
 fn arm_distance(scene: &Scene, arm_in_world: &Isometry3<f64>, q: &[f64]) -> (f64, String) {
-    let model = &fixture().robot.kinematics.arm;
+    let model = &fixture().robot.kinematics().arm;
     let mut data = model.new_data();
     forward_kinematics(model, &mut data, q);
     let to_world = Pose::from_isometry(arm_in_world);
@@ -167,7 +167,7 @@ fn placements(plan: &Plan) -> Vec<&Placement> {
 /// What fails at one perturbed base, if anything.
 fn failure_at(scene: &Scene, c: &Checked, base: &BasePose, opts: &QueryOptions) -> Option<String> {
     let f = fixture();
-    let model = &f.robot.kinematics.arm;
+    let model = &f.robot.kinematics().arm;
     let ik = AnalyticIk::new(model).expect("the UR5 has a closed form");
     let arm = arm_in_world(base);
     let target = Pose::from_isometry(&(arm.inverse() * c.hand));

@@ -16,7 +16,7 @@ use graspmap_kinematics::{
 };
 use graspmap_query::{
     BasePose, MobileRobot, Mode, ObstacleShape, Placement, Plan, Planner, QueryOptions, Reason,
-    Scene, Symmetry, TableIndex, WholeBody,
+    Scene, TableIndex, WholeBody,
 };
 use graspmap_robot::Robot;
 use graspmap_table::{GraspRow, TableReader};
@@ -42,8 +42,7 @@ fn fixture() -> &'static Fixture {
     F.get_or_init(|| {
         let robot = MobileRobot::from_dir(repo().join("robots/mobile-ur5")).expect("robot loads");
         let table = reference_table();
-        let index = TableIndex::load(&table, Symmetry::detect(&robot.kinematics.arm))
-            .expect("reference table loads");
+        let index = TableIndex::load(&table, robot.symmetry()).expect("reference table loads");
         let rows = TableReader::open(&table)
             .unwrap()
             .grasps()
@@ -190,7 +189,7 @@ fn verify_whole_body(
     assert_footprint_clear(scene, planner, &w.base);
     // The arm at the refined q against the obstacles (in the arm base frame), the floor and
     // itself.
-    let model = &f.robot.kinematics.arm;
+    let model = &f.robot.kinematics().arm;
     let mut data = model.new_data();
     forward_kinematics(model, &mut data, &w.q);
     let to_arm = w.arm_base_in_world.inverse();
@@ -245,7 +244,7 @@ fn assert_reaches(qv: &[f64], hand: &Isometry3<f64>) {
     let f = fixture();
     let h = hand.translation.vector;
     {
-        let model = &f.robot.kinematics.arm;
+        let model = &f.robot.kinematics().arm;
         assert!(
             model.within_limits(qv, 1e-9),
             "q outside the limits: {qv:?}"

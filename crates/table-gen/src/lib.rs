@@ -2,18 +2,18 @@
 //!
 //! [`run`] samples the hand poses of a [`graspmap_table::Sampling`] (the paper's spherical grid
 //! and α/β orientations, or a uniform SO(3) grid), solves each with the strategy ladder of
-//! [`sweep`] on a rayon pool (each node solved on its own, so the rows are the same for any thread
+//! `sweep.rs` ([`Sweeper`]) on a rayon pool (each node solved on its own, so the rows are the same for any thread
 //! count and shard layout), checkpoints every wave of nodes to disk, and writes a versioned table
 //! directory with `graspmap-table` (`docs/table-format.md`): `OUT/ROBOT/TABLE_ID/`.
 //!
-//! A run has three stages, each in its own module:
+//! A run has three stages, each in its own (private) module:
 //!
-//! 1. **the plan** ([`plan`]): the node range of the shard cut into waves, and for each wave
+//! 1. **the plan** (`plan.rs`): the node range of the shard cut into waves, and for each wave
 //!    whether a checkpoint of an interrupted run can be reused or its nodes must be solved;
-//! 2. **the sweep** ([`pool`]): the pool's threads take the nodes to solve one at a time, in id
+//! 2. **the sweep** (`pool.rs`): the pool's threads take the nodes to solve one at a time, in id
 //!    order, from a shared counter (no thread waits at the end of a wave for another's last node),
 //!    and the calling thread puts their rows back in node order, wave by wave;
-//! 3. **the output** ([`output`]): one object owns the run's files — the staging directory
+//! 3. **the output** (`output.rs`): one object owns the run's files — the staging directory
 //!    `OUT/ROBOT/.TABLE_ID.partial/K-of-N/`, the wave checkpoints in it, the table being written in
 //!    its `table/` by a writer thread while the pool computes the next nodes, and the final move
 //!    into `OUT/ROBOT/TABLE_ID/` (renamed whole for an unsharded run; for a shard, its part files
@@ -25,11 +25,11 @@
 
 #![warn(missing_docs)]
 
-pub mod output;
-pub mod plan;
-pub mod pool;
+mod output;
+mod plan;
+mod pool;
 pub mod presets;
-pub mod sweep;
+mod sweep;
 
 use std::collections::BTreeMap;
 use std::path::PathBuf;

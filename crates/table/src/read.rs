@@ -10,7 +10,7 @@
 //! [`open_file`] does the same checks for a single file.
 //!
 //! A reader that needs only some columns asks for a *projection*: [`TableReader::projected`]
-//! streams batches that hold just the named columns (names from [`col`]), after the same checks
+//! streams batches that hold just the named columns (names from [`col`](crate::schema::col)), after the same checks
 //! of every file as a full read, and [`GraspColumns`] gives typed access to a `grasps` batch,
 //! projected or not. Every codec of spec §5 is decoded (Zstd, Snappy, gzip, LZ4, none), so a table
 //! rewritten by pyarrow or pandas stays readable; any other codec is refused with
@@ -70,7 +70,7 @@ pub fn open_file(path: &Path, kind: FileKind) -> Result<OpenFile, ReadError> {
     open_file_projected(path, kind, None)
 }
 
-/// [`open_file`] reading only `columns` (names of [`col`]; every one must be a column of `kind`,
+/// [`open_file`] reading only `columns` (names of [`col`](crate::schema::col); every one must be a column of `kind`,
 /// spec §7), or every column for `None`. The whole file is checked all the same.
 ///
 /// # Errors
@@ -290,7 +290,7 @@ impl TableReader {
         }
     }
 
-    /// Like [`TableReader::batches`], but each batch holds only `columns` (names from [`col`], in
+    /// Like [`TableReader::batches`], but each batch holds only `columns` (names from [`col`](crate::schema::col), in
     /// the file's column order whatever their order here): the columns a reader needs, without
     /// decoding the others. Each file is checked in full when reached, as by a full read.
     ///

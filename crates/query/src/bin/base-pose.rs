@@ -20,7 +20,7 @@ use anyhow::{Context, Result};
 use clap::Parser;
 use graspmap_query::{
     BaseTolerance, Clearances, MobileRobot, Mode, Placement, Plan, Planner, QueryOptions, Scene,
-    Symmetry, TableIndex, ToleranceReport, Weights,
+    TableIndex, ToleranceReport, Weights,
 };
 
 const EXIT_CODES: &str = "\
@@ -120,7 +120,7 @@ fn plan(args: &Args) -> Result<Plan> {
     let scene = Scene::from_file(&args.scene)?;
     let robot = MobileRobot::from_dir(&args.robot)?;
     let dir = graspmap_query::find_table(&args.table)?;
-    let index = TableIndex::load(&dir, Symmetry::detect(&robot.kinematics.arm))?;
+    let index = TableIndex::load(&dir, robot.symmetry())?;
     let opts = QueryOptions {
         weights: Weights {
             distance: args.distance_weight,

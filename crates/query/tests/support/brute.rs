@@ -97,7 +97,7 @@ pub fn nearest_base(
     hands: &[Isometry3<f64>],
     radius: f64,
 ) -> Option<BruteForce> {
-    let model = &robot.kinematics.arm;
+    let model = &robot.kinematics().arm;
     let mount = robot.mount;
     let mount_xy = mount.translation.vector.xy();
     let h = hands[0].translation.vector.xy();

@@ -114,7 +114,7 @@ pub fn grasps_batch(rows: &[GraspRow], n_joints: usize) -> Result<RecordBatch, A
 }
 
 /// Typed access to the columns of a `grasps` record batch (spec §7.1), full or projected
-/// ([`TableReader::projected`]): each accessor finds its column by name and type, and fails with a
+/// ([`TableReader::projected`](crate::TableReader::projected)): each accessor finds its column by name and type, and fails with a
 /// [`DecodeError`] naming the column when the batch lacks it.
 #[derive(Clone, Copy, Debug)]
 pub struct GraspColumns<'a> {
