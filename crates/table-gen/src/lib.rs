@@ -36,7 +36,7 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use graspmap_kinematics::{
-    Contact, JointKind as KinJointKind, check_collisions, forward_kinematics,
+    Contact, JointKind as KinJointKind, check_collisions, forward_kinematics, write_srdf,
 };
 use graspmap_robot::Robot;
 use graspmap_table::manifest::JointKind;
@@ -274,6 +274,51 @@ pub fn origin(robot: &Robot) -> String {
         graspmap_table::RobotSource::Dir { dir } => dir.display().to_string(),
         graspmap_table::RobotSource::Urdf { urdf, .. } => urdf.display().to_string(),
     }
+}
+
+/// The SRDF of the pairs `robot`'s models do not check beyond same and adjacent bodies: those of
+/// robot.toml (`User`), of its SRDF (their reasons) and the ones in contact everywhere (`Always`),
+/// each pair once; the links allowed to touch the floor, which an SRDF cannot say, in its comment.
+/// What `table-gen --write-srdf` writes, for review.
+pub fn unchecked_pairs_srdf(robot: &Robot) -> String {
+    let mut pairs: Vec<(String, String, String)> = Vec::new();
+    let mut floor = Vec::new();
+    let robot_pairs = robot
+        .config
+        .collision
+        .allowed
+        .iter()
+        .map(|[a, b]| (a.clone(), b.clone(), "User".to_owned()));
+    let srdf_pairs = robot.srdf.iter().flat_map(|s| {
+        s.pairs
+            .iter()
+            .map(|p| (p.link1.clone(), p.link2.clone(), p.reason.clone()))
+    });
+    let auto = robot
+        .auto_disabled
+        .iter()
+        .map(|(a, b)| (a.clone(), b.clone(), "Always".to_owned()));
+    for (a, b, reason) in robot_pairs.chain(srdf_pairs).chain(auto) {
+        if a == "floor" || b == "floor" {
+            floor.push(if a == "floor" { b } else { a });
+        } else if !pairs
+            .iter()
+            .any(|(x, y, _)| (x, y) == (&a, &b) || (x, y) == (&b, &a))
+        {
+            pairs.push((a, b, reason));
+        }
+    }
+    let mut comment = format!(
+        "Pairs not checked by table-gen for {} (same and adjacent bodies aside).",
+        origin(robot)
+    );
+    if !floor.is_empty() {
+        comment.push_str(&format!(
+            " Links allowed to touch the floor (not expressible in an SRDF): {}.",
+            floor.join(", ")
+        ));
+    }
+    write_srdf(&robot.config.name, &pairs, &comment)
 }
 
 fn joint_infos(robot: &Robot) -> Vec<JointInfo> {

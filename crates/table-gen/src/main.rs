@@ -15,11 +15,12 @@ use std::process::ExitCode;
 
 use anyhow::Context;
 use clap::Parser;
-use graspmap_kinematics::{PackageResolver, write_srdf};
+use graspmap_kinematics::PackageResolver;
 use graspmap_robot::Robot;
 use graspmap_table::{RobotSource, Shard};
 use graspmap_table_gen::{
     GenError, Job, Outcome, Overrides, Progress, SolverSettings, origin, presets, run,
+    unchecked_pairs_srdf,
 };
 use indicatif::{ProgressBar, ProgressStyle};
 
@@ -210,56 +211,61 @@ fn load_robot(args: &Args) -> Result<Robot, Failure> {
     Robot::from_source_with(&source, &resolver).map_err(|e| input(GenError::Robot(e)))
 }
 
-/// The SRDF of the pairs `robot`'s models do not check beyond same and adjacent bodies: those of
-/// robot.toml (`User`), of its SRDF (their reasons) and the ones in contact everywhere (`Always`).
-fn srdf_text(robot: &Robot) -> String {
-    let mut pairs: Vec<(String, String, String)> = Vec::new();
-    let mut floor = Vec::new();
-    let robot_pairs = robot
-        .config
-        .collision
-        .allowed
-        .iter()
-        .map(|[a, b]| (a.clone(), b.clone(), "User".to_owned()));
-    let srdf_pairs = robot.srdf.iter().flat_map(|s| {
-        s.pairs
-            .iter()
-            .map(|p| (p.link1.clone(), p.link2.clone(), p.reason.clone()))
-    });
-    let auto = robot
-        .auto_disabled
-        .iter()
-        .map(|(a, b)| (a.clone(), b.clone(), "Always".to_owned()));
-    for (a, b, reason) in robot_pairs.chain(srdf_pairs).chain(auto) {
-        if a == "floor" || b == "floor" {
-            floor.push(if a == "floor" { b } else { a });
-        } else if !pairs
-            .iter()
-            .any(|(x, y, _)| (x, y) == (&a, &b) || (x, y) == (&b, &a))
-        {
-            pairs.push((a, b, reason));
+fn real_main(args: Args) -> Result<(), Failure> {
+    let robot = load_robot(&args)?;
+    report_robot(&robot, args.quiet);
+    let job = job_of(&args, robot)?;
+    job.check()?;
+    // The input is good: from here on, files are written.
+    if let Some(path) = &args.write_srdf {
+        graspmap_table::write::write_atomic(path, unchecked_pairs_srdf(&job.robot).as_bytes())
+            .with_context(|| format!("--write-srdf {}", path.display()))
+            .map_err(Failure::Run)?;
+    }
+    let range = job.shard.node_range(job.sampling.node_count() as u32);
+    let total = u64::from(range.end - range.start) * job.sampling.orientation_count();
+    if !args.quiet {
+        eprintln!(
+            "table-gen: {} — preset {}, {} nodes × {} orientations = {} poses{}",
+            job.robot.config.name,
+            args.preset,
+            job.sampling.node_count(),
+            job.sampling.orientation_count(),
+            job.sampling.pose_count(),
+            if job.shard.is_unsharded() {
+                String::new()
+            } else {
+                format!(", shard {}: {total} poses", job.shard)
+            }
+        );
+    }
+    let bar = progress_bar(args.quiet, total);
+    let report = |p: Progress| {
+        bar.set_position(p.done);
+        if p.done > 0 {
+            bar.set_message(format!(
+                "{:.1}% reachable",
+                100.0 * p.reachable as f64 / p.done as f64
+            ));
         }
-    }
-    let mut comment = format!(
-        "Pairs not checked by table-gen for {} (same and adjacent bodies aside).",
-        origin(robot)
-    );
-    if !floor.is_empty() {
-        comment.push_str(&format!(
-            " Links allowed to touch the floor (not expressible in an SRDF): {}.",
-            floor.join(", ")
-        ));
-    }
-    write_srdf(&robot.config.name, &pairs, &comment)
+    };
+    let outcome = run(&job, &report)?;
+    bar.finish_and_clear();
+    let text = summary(&outcome, job.shard);
+    let mut stdout = std::io::stdout().lock();
+    stdout
+        .write_all(text.as_bytes())
+        .and_then(|()| stdout.flush())
+        .context("cannot write the summary to stdout")
+        .map_err(Failure::Run)
 }
 
-fn real_main(args: Args) -> Result<(), Failure> {
-    use std::fmt::Write as _;
-    let robot = load_robot(&args)?;
+/// The loader's warnings, and the pairs left unchecked for being in contact everywhere.
+fn report_robot(robot: &Robot, quiet: bool) {
     for w in robot.arm.warnings() {
-        eprintln!("table-gen: warning: {}: {w}", origin(&robot));
+        eprintln!("table-gen: warning: {}: {w}", origin(robot));
     }
-    if !robot.auto_disabled.is_empty() && !args.quiet {
+    if !robot.auto_disabled.is_empty() && !quiet {
         let pairs: Vec<String> = robot
             .auto_disabled
             .iter()
@@ -271,6 +277,11 @@ fn real_main(args: Args) -> Result<(), Failure> {
             pairs.join(", ")
         );
     }
+}
+
+/// The job the arguments describe for `robot`: its shard, sampling (the preset with the
+/// overrides) and solver settings.
+fn job_of(args: &Args, robot: Robot) -> Result<Job, Failure> {
     let shard: Shard = args
         .shard
         .parse()
@@ -291,7 +302,7 @@ fn real_main(args: Args) -> Result<(), Failure> {
         reach_shell: !args.no_reach_shell,
         ..SolverSettings::for_model(&robot.arm)
     };
-    let job = Job {
+    Ok(Job {
         robot,
         sampling,
         solver,
@@ -302,52 +313,26 @@ fn real_main(args: Args) -> Result<(), Failure> {
         force: args.force,
         wave_nodes: args.wave_nodes,
         stop_after_waves: args.stop_after_waves,
-    };
-    job.check()?;
-    // The input is good: from here on, files are written.
-    if let Some(path) = &args.write_srdf {
-        graspmap_table::write::write_atomic(path, srdf_text(&job.robot).as_bytes())
-            .with_context(|| format!("--write-srdf {}", path.display()))
-            .map_err(Failure::Run)?;
+    })
+}
+
+/// The progress bar of `total` poses (hidden when quiet).
+fn progress_bar(quiet: bool, total: u64) -> ProgressBar {
+    if quiet {
+        return ProgressBar::hidden();
     }
-    let range = job.shard.node_range(job.sampling.node_count() as u32);
-    let total = u64::from(range.end - range.start) * job.sampling.orientation_count();
-    if !args.quiet {
-        eprintln!(
-            "table-gen: {} — preset {}, {} nodes × {} orientations = {} poses{}",
-            job.robot.config.name,
-            args.preset,
-            job.sampling.node_count(),
-            job.sampling.orientation_count(),
-            job.sampling.pose_count(),
-            if shard.is_unsharded() {
-                String::new()
-            } else {
-                format!(", shard {shard}: {total} poses")
-            }
-        );
-    }
-    let bar = if args.quiet {
-        ProgressBar::hidden()
-    } else {
-        let bar = ProgressBar::new(total);
-        bar.set_style(
-            ProgressStyle::with_template("{bar:40} {pos}/{len} poses  {per_sec}  {msg}  ETA {eta}")
-                .expect("template"),
-        );
-        bar
-    };
-    let report = |p: Progress| {
-        bar.set_position(p.done);
-        if p.done > 0 {
-            bar.set_message(format!(
-                "{:.1}% reachable",
-                100.0 * p.reachable as f64 / p.done as f64
-            ));
-        }
-    };
-    let outcome = run(&job, &report)?;
-    bar.finish_and_clear();
+    let bar = ProgressBar::new(total);
+    bar.set_style(
+        ProgressStyle::with_template("{bar:40} {pos}/{len} poses  {per_sec}  {msg}  ETA {eta}")
+            .expect("template"),
+    );
+    bar
+}
+
+/// What a run printed on stdout: the table written (rows, reachable share, speed, strategies,
+/// statuses), kept, or interrupted.
+fn summary(outcome: &Outcome, shard: Shard) -> String {
+    use std::fmt::Write as _;
     let mut text = String::new();
     match outcome {
         Outcome::Kept { dir } => {
@@ -407,15 +392,10 @@ fn real_main(args: Args) -> Result<(), Failure> {
                 let _ = writeln!(
                     text,
                     "  shard {} written; the table is complete when all shards are",
-                    job.shard
+                    shard
                 );
             }
         }
     }
-    let mut stdout = std::io::stdout().lock();
-    stdout
-        .write_all(text.as_bytes())
-        .and_then(|()| stdout.flush())
-        .context("cannot write the summary to stdout")
-        .map_err(Failure::Run)
+    text
 }
