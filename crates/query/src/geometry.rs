@@ -325,49 +325,16 @@ impl Obb {
     }
 }
 
-/// The distance (m) between segments `p1..q1` and `p2..q2` in space (Ericson, *Real-Time
-/// Collision Detection*, 5.1.9), robust to degenerate segments.
+/// The distance (m) between segments `p1..q1` and `p2..q2` in space: the square root of
+/// [`graspmap_geometry::distance::segment_distance_squared`] (Ericson, *Real-Time Collision
+/// Detection*, 5.1.9), robust to degenerate segments.
 pub fn segment_distance(
     p1: &Vector3<f64>,
     q1: &Vector3<f64>,
     p2: &Vector3<f64>,
     q2: &Vector3<f64>,
 ) -> f64 {
-    let d1 = q1 - p1;
-    let d2 = q2 - p2;
-    let r = p1 - p2;
-    let a = d1.norm_squared();
-    let e = d2.norm_squared();
-    let f = d2.dot(&r);
-    const EPS: f64 = 1e-18;
-    let (s, t) = if a <= EPS && e <= EPS {
-        (0.0, 0.0)
-    } else if a <= EPS {
-        (0.0, (f / e).clamp(0.0, 1.0))
-    } else {
-        let c = d1.dot(&r);
-        if e <= EPS {
-            ((-c / a).clamp(0.0, 1.0), 0.0)
-        } else {
-            let b = d1.dot(&d2);
-            let denom = a * e - b * b;
-            let mut s = if denom > EPS {
-                ((b * f - c * e) / denom).clamp(0.0, 1.0)
-            } else {
-                0.0
-            };
-            let mut t = (b * s + f) / e;
-            if t < 0.0 {
-                t = 0.0;
-                s = (-c / a).clamp(0.0, 1.0);
-            } else if t > 1.0 {
-                t = 1.0;
-                s = ((b - c) / a).clamp(0.0, 1.0);
-            }
-            (s, t)
-        }
-    };
-    ((p1 + d1 * s) - (p2 + d2 * t)).norm()
+    graspmap_geometry::distance::segment_distance_squared(p1, q1, p2, q2).sqrt()
 }
 
 #[cfg(test)]
