@@ -1,7 +1,7 @@
 //! Stage 2 of a query: candidate base poses for one grasp and phase, and their exact scores.
 //!
 //! [`gather`] puts the hand on the table's rings of nodes near its height at the approach
-//! directions of the table's α samples (see the [planner](crate::planner) module doc), into a
+//! directions of the table's α samples (see the [cx](crate::cx) module doc), into a
 //! [`CandidatePool`] for the [ranker](crate::rank). With a rotationally symmetric table in the
 //! paper scheme (the *fast path*) the hand lands exactly on a ring and an α sample, so one bit
 //! test and a precomputed β run answer each candidate; a ring then waits as one [`RingGroup`]
@@ -11,11 +11,12 @@
 
 use nalgebra::{Isometry3, Vector2};
 
+use crate::context::Context;
 use crate::geometry::{BasePose, wrap_angle};
 use crate::index::{Lookup, Ring};
+use crate::options::Weights;
 use crate::plan::Phase;
-use crate::planner::{Planner, Weights};
-use crate::rank::Expand;
+use crate::rank::{Bounded, Expand, Keyed, Scored};
 use crate::tally::Tally;
 use crate::task::Task;
 
@@ -127,7 +128,7 @@ pub(crate) struct CandidatePool {
 /// is exact for the base centres (they lie on a circle about the hand) and bounds the β term by
 /// the ring's widest run at that β; without it the rings are expanded at once.
 pub(crate) fn gather(
-    planner: &Planner<'_>,
+    cx: &Context<'_>,
     task: &Task<'_>,
     phase: Phase,
     grasp: usize,
@@ -135,21 +136,21 @@ pub(crate) fn gather(
     tally: &mut Tally,
     out: &mut CandidatePool,
 ) {
-    let index = planner.index();
+    let index = cx.index;
     let hand = *task.hand(phase, grasp);
-    let z = planner.hand_height(&hand);
+    let z = cx.hand_height(&hand);
     let r = hand.rotation.to_rotation_matrix().into_inner();
     let Some(sampler) = index.ring_sampler(&r) else {
         let mut bases = Vec::new();
-        tally.rings(phase, generate(planner, &hand, &mut bases));
+        tally.rings(phase, generate(cx, &hand, &mut bases));
         for base in &bases {
             tally.generated(1);
-            let look = planner.lookup(base, &hand);
+            let look = cx.lookup(base, &hand);
             if look.feasible {
                 tally.feasible(phase);
                 let beta = look.beta_width(index.beta_step());
                 out.unscored.push(Unscored {
-                    key: key.of(&planner.opts.weights, base, beta),
+                    key: key.of(&cx.opts.weights, base, beta),
                     base: *base,
                     grasp,
                 });
@@ -157,15 +158,15 @@ pub(crate) fn gather(
         }
         return;
     };
-    let mut rings = index.rings_near(z, planner.height_tol).peekable();
+    let mut rings = index.rings_near(z, cx.height_tol).peekable();
     tally.rings(phase, rings.peek().is_some());
-    if sampler.rotation_error > planner.tol.rotation {
+    if sampler.rotation_error > cx.tol.rotation {
         return;
     }
     let da = index
         .alpha_step()
         .expect("the fast path is the paper scheme");
-    let robot = planner.robot();
+    let robot = cx.robot;
     let mount = robot.mount.translation.vector.xy();
     let mount_yaw = robot.mount_yaw();
     let (sm, cm) = mount_yaw.sin_cos();
@@ -200,7 +201,7 @@ pub(crate) fn gather(
             continue;
         };
         let beta_max = index.ring_beta_max(ring, sampler.i_beta);
-        if pos_err > planner.tol.position || beta_max == 0.0 {
+        if pos_err > cx.tol.position || beta_max == 0.0 {
             tally.generated(fan.approaches.len());
             continue;
         }
@@ -208,7 +209,7 @@ pub(crate) fn gather(
             Some(from) => {
                 let radius = (Vector2::new(ring.rho, 0.0) + offset).norm();
                 let d = ((from.x - g.x).powi(2) + (from.y - g.y).powi(2)).sqrt();
-                let w = &planner.opts.weights;
+                let w = &cx.opts.weights;
                 out.groups.push(RingGroup {
                     bound: w.score(
                         (d - radius).abs(),
@@ -222,16 +223,7 @@ pub(crate) fn gather(
                 });
                 grouped = true;
             }
-            None => expand_ring(
-                planner,
-                &fan,
-                ring,
-                phase,
-                grasp,
-                key,
-                tally,
-                &mut out.unscored,
-            ),
+            None => expand_ring(cx, &fan, ring, phase, grasp, key, tally, &mut out.unscored),
         }
     }
     if grouped {
@@ -241,7 +233,7 @@ pub(crate) fn gather(
 
 /// The candidates of one ring of a fan (fast path), into `out`.
 pub(crate) fn expand_ring(
-    planner: &Planner<'_>,
+    cx: &Context<'_>,
     fan: &ApproachFan,
     ring: &Ring,
     phase: Phase,
@@ -250,11 +242,11 @@ pub(crate) fn expand_ring(
     tally: &mut Tally,
     out: &mut Vec<Unscored>,
 ) {
-    let w = &planner.opts.weights;
+    let w = &cx.opts.weights;
     let g = fan.hand_xy;
     for (i_a, dir) in fan.approaches.iter().enumerate() {
         tally.generated(1);
-        let Some(beta) = planner.index.ring_sample(ring, i_a as u32, fan.i_beta) else {
+        let Some(beta) = cx.index.ring_sample(ring, i_a as u32, fan.i_beta) else {
             continue;
         };
         tally.feasible(phase);
@@ -274,14 +266,14 @@ pub(crate) fn expand_ring(
 
 /// The candidates of a group, expanded (see [`expand_ring`]).
 pub(crate) fn expand_group(
-    planner: &Planner<'_>,
+    cx: &Context<'_>,
     fans: &[ApproachFan],
     group: &RingGroup,
     tally: &mut Tally,
 ) -> Vec<Unscored> {
     let mut out = Vec::new();
     expand_ring(
-        planner,
+        cx,
         &fans[group.fan],
         &group.ring,
         group.phase,
@@ -296,7 +288,7 @@ pub(crate) fn expand_group(
 /// The candidate stage as the ranker sees it: it expands ring groups from their fans and scores
 /// candidates exactly for `phases`, distance from `from`, counting in `tally`.
 pub(crate) struct Scorer<'x, 'p, 's> {
-    pub planner: &'x Planner<'p>,
+    pub cx: &'x Context<'p>,
     pub task: &'x Task<'s>,
     pub fans: &'x [ApproachFan],
     pub phases: &'x [Phase],
@@ -304,28 +296,42 @@ pub(crate) struct Scorer<'x, 'p, 's> {
     pub tally: &'x mut Tally,
 }
 
-impl Expand<RingGroup> for Scorer<'_, '_, '_> {
+impl Bounded for RingGroup {
+    fn bound(&self) -> f64 {
+        self.bound
+    }
+}
+
+impl Keyed for Unscored {
+    fn key(&self) -> f64 {
+        self.key
+    }
+}
+
+impl Scored for Candidate {
+    fn score(&self) -> f64 {
+        self.score
+    }
+}
+
+impl Expand<Unscored, RingGroup, Candidate> for Scorer<'_, '_, '_> {
     fn expand(&mut self, group: &RingGroup) -> Vec<Unscored> {
-        expand_group(self.planner, self.fans, group, self.tally)
+        expand_group(self.cx, self.fans, group, self.tally)
     }
 
     fn score(&mut self, item: &Unscored) -> Option<Candidate> {
-        score_exactly(self.planner, self.task, item, self.phases, &self.from)
+        score_exactly(self.cx, self.task, item, self.phases, &self.from)
     }
 }
 
 /// Base poses that put the hand `hand` (world) on the rings near its height, at the approach
 /// directions of the table's α samples, or in the uniform scheme at fixed steps (the general
 /// path). Returns whether any ring lies near that height.
-pub(crate) fn generate(
-    planner: &Planner<'_>,
-    hand: &Isometry3<f64>,
-    out: &mut Vec<BasePose>,
-) -> bool {
-    let index = planner.index();
-    let robot = planner.robot();
+pub(crate) fn generate(cx: &Context<'_>, hand: &Isometry3<f64>, out: &mut Vec<BasePose>) -> bool {
+    let index = cx.index;
+    let robot = cx.robot;
     out.clear();
-    let z = planner.hand_height(hand);
+    let z = cx.hand_height(hand);
     let r = hand.rotation.to_rotation_matrix().into_inner();
     let gamma = if r[(0, 0)].hypot(r[(1, 0)]) > 1e-6 {
         r[(1, 0)].atan2(r[(0, 0)])
@@ -338,7 +344,7 @@ pub(crate) fn generate(
             (0..n).map(|i| gamma - i as f64 * da).collect()
         }
         None => {
-            let step = planner.opts.uniform_yaw_step;
+            let step = cx.opts.uniform_yaw_step;
             let n = (std::f64::consts::TAU / step - 1e-9).ceil() as usize;
             (0..n).map(|i| i as f64 * step).collect()
         }
@@ -351,7 +357,7 @@ pub(crate) fn generate(
     let mount_yaw = robot.mount_yaw();
     let g = Vector2::new(hand.translation.x, hand.translation.y);
     let mut any = false;
-    for ring in index.rings_near(z, planner.height_tol) {
+    for ring in index.rings_near(z, cx.height_tol) {
         any = true;
         for &phi in &phis {
             let a = g - Vector2::new(phi.cos(), phi.sin()) * ring.rho;
@@ -370,20 +376,16 @@ pub(crate) fn generate(
 }
 
 /// Whether any ring with a feasible orientation lies at the height of `hand` (world).
-pub(crate) fn rings_at(planner: &Planner<'_>, hand: &Isometry3<f64>) -> bool {
-    let z = planner.hand_height(hand);
-    planner
-        .index
-        .rings_near(z, planner.height_tol)
-        .next()
-        .is_some()
+pub(crate) fn rings_at(cx: &Context<'_>, hand: &Isometry3<f64>) -> bool {
+    let z = cx.hand_height(hand);
+    cx.index.rings_near(z, cx.height_tol).next().is_some()
 }
 
 /// The exact candidate of `item` for `phases`: their full look-ups (all feasible) and the score
 /// `w_d · distance − w_β · mean β width`, distance from `from`; `None` when a look-up is
 /// infeasible.
 pub(crate) fn score_exactly(
-    planner: &Planner<'_>,
+    cx: &Context<'_>,
     task: &Task<'_>,
     item: &Unscored,
     phases: &[Phase],
@@ -392,11 +394,11 @@ pub(crate) fn score_exactly(
     let mut lookups = [None, None];
     let mut beta = 0.0;
     for &phase in phases {
-        let look = planner.lookup(&item.base, task.hand(phase, item.grasp));
+        let look = cx.lookup(&item.base, task.hand(phase, item.grasp));
         if !look.feasible {
             return None;
         }
-        beta += look.beta_width(planner.index.beta_step());
+        beta += look.beta_width(cx.index.beta_step());
         lookups[phase.index()] = Some(look);
     }
     beta /= phases.len() as f64;
@@ -405,7 +407,7 @@ pub(crate) fn score_exactly(
         base: item.base,
         lookups,
         beta_width: beta,
-        score: planner.score(from, &item.base, beta),
+        score: cx.score(from, &item.base, beta),
     })
 }
 
@@ -420,13 +422,14 @@ mod unit {
     fn fast_path_candidates_put_the_hand_on_their_ring_at_a_table_sample() {
         let f = fixture();
         let planner = f.planner(QueryOptions::default());
+        let cx = planner.context();
         let scene = Scene::from_toml_str(BLOCK_ON_TABLE).unwrap();
-        let task = Task::new(&planner, &scene);
+        let task = Task::new(&cx, &scene);
         let mut tally = Tally::new(task.grasps.len());
         let mut pool = CandidatePool::default();
         for grasp in 0..task.grasps.len() {
             gather(
-                &planner,
+                &cx,
                 &task,
                 Phase::Pick,
                 grasp,
@@ -455,7 +458,7 @@ mod unit {
                 .any(|r| (r.rho - rho).abs() < 1e-9);
             assert!(on_a_ring, "ρ {rho} is no ring's radius");
             // The key is the exact score's β term: a full look-up agrees.
-            let exact = score_exactly(&planner, &task, item, &[Phase::Pick], &scene.start).unwrap();
+            let exact = score_exactly(&cx, &task, item, &[Phase::Pick], &scene.start).unwrap();
             let w = planner.opts.weights;
             assert!(
                 (item.key + w.distance * scene.start.distance(&item.base) - exact.score).abs()
@@ -470,14 +473,15 @@ mod unit {
         // candidate of the fast path.
         let f = fixture();
         let planner = f.planner(QueryOptions::default());
+        let cx = planner.context();
         let scene = Scene::from_toml_str(BLOCK_ON_TABLE).unwrap();
-        let task = Task::new(&planner, &scene);
+        let task = Task::new(&cx, &scene);
         let mut tally = Tally::new(task.grasps.len());
         let mut bases = Vec::new();
         for grasp in [0, 7, 20] {
             let mut pool = CandidatePool::default();
             gather(
-                &planner,
+                &cx,
                 &task,
                 Phase::Pick,
                 grasp,
@@ -486,7 +490,7 @@ mod unit {
                 &mut pool,
             );
             let hand = task.hand(Phase::Pick, grasp);
-            assert!(generate(&planner, hand, &mut bases));
+            assert!(generate(&cx, hand, &mut bases));
             for item in &pool.unscored {
                 let near = bases.iter().any(|b| {
                     b.distance(&item.base) < 1e-9 && wrap_angle(b.yaw - item.base.yaw).abs() < 1e-9

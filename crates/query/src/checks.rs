@@ -6,11 +6,9 @@
 //! a vertical axis share across base poses, so [`Checks`] keeps them by target for the length of
 //! one query: a memo the stage owns, counted as one refinement per target solved.
 
-use nalgebra::Vector2;
-
 use crate::candidates::Candidate;
-use crate::plan::{Clearance, Phase};
-use crate::planner::Planner;
+use crate::context::Context;
+use crate::plan::Phase;
 use crate::tally::{Rejection, Tally};
 use crate::task::Task;
 
@@ -51,21 +49,21 @@ impl Checks {
     /// refinement of its pick.
     pub fn check(
         &mut self,
-        planner: &Planner<'_>,
+        cx: &Context<'_>,
         task: &Task<'_>,
         c: &Candidate,
         phases: &[Phase],
         tally: &mut Tally,
     ) -> Option<Vec<Accepted>> {
         for &phase in phases {
-            if let Err(r) = precheck(planner, task, c, phase, tally) {
+            if let Err(r) = precheck(cx, task, c, phase, tally) {
                 tally.reject(phase, r);
                 return None;
             }
         }
         let mut out = Vec::with_capacity(phases.len());
         for &phase in phases {
-            match self.solve(planner, task, c, phase, tally) {
+            match self.solve(cx, task, c, phase, tally) {
                 Ok(x) => out.push(x),
                 Err(r) => {
                     tally.reject(phase, r);
@@ -80,33 +78,33 @@ impl Checks {
     /// the arm. A rejection is returned, not counted.
     pub fn check_phase(
         &mut self,
-        planner: &Planner<'_>,
+        cx: &Context<'_>,
         task: &Task<'_>,
         c: &Candidate,
         phase: Phase,
         tally: &mut Tally,
     ) -> Result<Accepted, Rejection> {
-        precheck(planner, task, c, phase, tally)?;
-        self.solve(planner, task, c, phase, tally)
+        precheck(cx, task, c, phase, tally)?;
+        self.solve(cx, task, c, phase, tally)
     }
 
     /// Refinement and the arm check of one phase whose precheck passed.
     fn solve(
         &mut self,
-        planner: &Planner<'_>,
+        cx: &Context<'_>,
         task: &Task<'_>,
         c: &Candidate,
         phase: Phase,
         tally: &mut Tally,
     ) -> Result<Accepted, Rejection> {
-        if !planner.opts.refine {
+        if !cx.opts.refine {
             return Ok(Accepted {
                 q: None,
                 residual: None,
                 tolerance: None,
             });
         }
-        let (result, solved) = self.refine(planner, task, c, phase);
+        let (result, solved) = self.refine(cx, task, c, phase);
         if solved {
             tally.refinement();
             self.refinements[phase.index()] += 1;
@@ -121,7 +119,7 @@ impl Checks {
     #[cfg(feature = "kinematics")]
     fn refine(
         &mut self,
-        planner: &Planner<'_>,
+        cx: &Context<'_>,
         task: &Task<'_>,
         c: &Candidate,
         phase: Phase,
@@ -133,9 +131,9 @@ impl Checks {
         let Some(look) = c.lookups[phase.index()] else {
             return (Err(Rejection::Refinement), false);
         };
-        let world_to_arm = planner.arm_base_in_world(&c.base).inverse();
+        let world_to_arm = cx.arm_base_in_world(&c.base).inverse();
         let hand_in_arm = world_to_arm * task.hand(phase, c.grasp);
-        let model = &planner.robot.kinematics.arm;
+        let model = &cx.robot.kinematics.arm;
         let mut data = model.new_data();
         let key = target_key(&hand_in_arm);
         let solved = !self.solutions.contains_key(&key);
@@ -144,13 +142,13 @@ impl Checks {
             let opts = RmrcOptions::default();
             let mut tried: Vec<Vec<f64>> = Vec::new();
             let mut reached = Vec::new();
-            for seed in planner.index.seeds(&look) {
+            for seed in cx.index.seeds(&look) {
                 // Seeds within 0.2 rad of one already tried lead to the same solution.
                 let near = |t: &Vec<f64>| t.iter().zip(&seed).all(|(a, b)| (a - b).abs() < 0.2);
                 if tried.iter().any(near) {
                     continue;
                 }
-                if tried.len() >= planner.opts.seeds_per_candidate {
+                if tried.len() >= cx.opts.seeds_per_candidate {
                     break;
                 }
                 let out = rmrc(model, &mut data, &seed, &target, &opts);
@@ -176,7 +174,7 @@ impl Checks {
             if check_obstacles(model, &data, &obstacles, task.safety.arm).is_some() {
                 continue;
             }
-            if !holds(planner, task, &c.base, hand, q, phase == Phase::Pick, &tol) {
+            if !holds(cx, task, &c.base, hand, q, phase == Phase::Pick, &tol) {
                 lost = true;
                 continue;
             }
@@ -198,7 +196,7 @@ impl Checks {
     #[cfg(not(feature = "kinematics"))]
     fn refine(
         &mut self,
-        _planner: &Planner<'_>,
+        _cx: &Context<'_>,
         _task: &Task<'_>,
         _c: &Candidate,
         _phase: Phase,
@@ -212,21 +210,21 @@ impl Checks {
 /// beyond the reach where the table's node is within it — at the edge of the workspace, which the
 /// distance ranking reaches first — and RMRC would spend its whole budget on such a target.
 fn precheck(
-    planner: &Planner<'_>,
+    cx: &Context<'_>,
     task: &Task<'_>,
     c: &Candidate,
     phase: Phase,
     tally: &mut Tally,
 ) -> Result<(), Rejection> {
-    if footprint_hits(planner, task, c, phase) {
+    if footprint_hits(cx, task, c, phase) {
         return Err(Rejection::Footprint);
     }
     #[cfg(feature = "kinematics")]
-    if planner.opts.refine
-        && let Some(reach) = &planner.reach
+    if cx.opts.refine
+        && let Some(reach) = &cx.reach
     {
         let opts = graspmap_kinematics::RmrcOptions::default();
-        let hand = planner.arm_base_in_world(&c.base).inverse() * task.hand(phase, c.grasp);
+        let hand = cx.arm_base_in_world(&c.base).inverse() * task.hand(phase, c.grasp);
         if !reach.admits(
             &crate::tolerance::target_pose(&hand),
             opts.tol_pos,
@@ -238,7 +236,7 @@ fn precheck(
         let hand = task.hand(phase, c.grasp);
         let tol = task.safety.tolerance;
         if !crate::tolerance::may_hold(
-            planner,
+            cx,
             task,
             &c.base,
             std::slice::from_ref(hand),
@@ -256,71 +254,12 @@ fn precheck(
 /// Whether the footprint at the candidate's base, grown by the margin, meets an obstacle in the
 /// base's height band (or, at the pick, the object itself where it reaches into that band).
 pub(crate) fn footprint_hits(
-    planner: &Planner<'_>,
+    cx: &Context<'_>,
     task: &Task<'_>,
     c: &Candidate,
     phase: Phase,
 ) -> bool {
-    footprint_hits_at(planner, task, &c.base, phase == Phase::Pick)
-}
-
-/// Whether the footprint at `base`, grown by the margin, meets an obstacle in the base's height
-/// band, or with `with_object` the object at the pick.
-pub(crate) fn footprint_hits_at(
-    planner: &Planner<'_>,
-    task: &Task<'_>,
-    base: &crate::BasePose,
-    with_object: bool,
-) -> bool {
-    footprint_hits_within(planner, task, base, with_object, task.safety.footprint)
-}
-
-/// Whether the footprint at `base`, grown by `margin` (m), meets an obstacle in the base's
-/// height band, or with `with_object` the object at the pick.
-pub(crate) fn footprint_hits_within(
-    planner: &Planner<'_>,
-    task: &Task<'_>,
-    base: &crate::BasePose,
-    with_object: bool,
-    margin: f64,
-) -> bool {
-    let poly = planner.robot.footprint_at(base, margin);
-    task.base_obstacles
-        .iter()
-        .any(|s| s.plan_distance(&poly) <= 0.0)
-        || (with_object
-            && task
-                .object_at_pick
-                .is_some_and(|s| s.plan_distance(&poly) <= 0.0))
-}
-
-/// The footprint's smallest clearance at `base` (without its margin) to the obstacles in the
-/// base's height band, and with `with_object` to the object at the pick.
-pub(crate) fn footprint_clearance(
-    planner: &Planner<'_>,
-    task: &Task<'_>,
-    base: &crate::BasePose,
-    with_object: bool,
-) -> Option<Clearance> {
-    let poly: Vec<Vector2<f64>> = planner.robot.footprint_at(base, 0.0);
-    let mut best: Option<Clearance> = None;
-    let mut keep = |d: f64, to: &str| {
-        if best.as_ref().is_none_or(|b| d < b.distance) {
-            best = Some(Clearance {
-                distance: d,
-                to: to.to_string(),
-            });
-        }
-    };
-    for o in &task.scene.obstacles {
-        if o.shape.z_range().0 < planner.robot.base_height {
-            keep(o.shape.plan_distance(&poly), &o.name);
-        }
-    }
-    if with_object && let Some(s) = &task.object_at_pick {
-        keep(s.plan_distance(&poly), "object");
-    }
-    best
+    !task.footprint_clear(cx, &c.base, task.safety.footprint, phase == Phase::Pick)
 }
 
 /// A target pose in the arm base frame as a hash key: position to 0.1 µm, the canonical
@@ -352,12 +291,12 @@ mod unit {
     use crate::testing::{BLOCK_ON_TABLE, fixture};
 
     /// The first few exact pick candidates of the block-on-table scene.
-    fn candidates(planner: &Planner<'_>, task: &Task<'_>) -> Vec<Candidate> {
+    fn candidates(cx: &Context<'_>, task: &Task<'_>) -> Vec<Candidate> {
         let mut tally = Tally::new(task.grasps.len());
         let mut pool = CandidatePool::default();
         for grasp in 0..task.grasps.len() {
             gather(
-                planner,
+                cx,
                 task,
                 Phase::Pick,
                 grasp,
@@ -368,7 +307,7 @@ mod unit {
         }
         pool.unscored
             .iter()
-            .filter_map(|it| score_exactly(planner, task, it, &[Phase::Pick], &task.scene.start))
+            .filter_map(|it| score_exactly(cx, task, it, &[Phase::Pick], &task.scene.start))
             .collect()
     }
 
@@ -376,16 +315,17 @@ mod unit {
     fn a_refined_solution_reaches_the_hand_and_a_repeated_target_is_not_solved_again() {
         let f = fixture();
         let planner = f.planner(QueryOptions::default());
+        let cx = planner.context();
         let scene = Scene::from_toml_str(BLOCK_ON_TABLE).unwrap();
-        let task = Task::new(&planner, &scene);
+        let task = Task::new(&cx, &scene);
         let mut checks = Checks::default();
         let mut tally = Tally::new(task.grasps.len());
         let model = &f.robot.kinematics.arm;
         let mut data = model.new_data();
         let mut accepted = 0;
-        for c in candidates(&planner, &task).iter().take(40) {
+        for c in candidates(&cx, &task).iter().take(40) {
             let before = tally.stats.refinements;
-            let result = checks.check_phase(&planner, &task, c, Phase::Pick, &mut tally);
+            let result = checks.check_phase(&cx, &task, c, Phase::Pick, &mut tally);
             // Candidates share targets (grasps turned about the vertical): at most one solve.
             assert!(tally.stats.refinements <= before + 1);
             let Ok(a) = result else {
@@ -401,7 +341,7 @@ mod unit {
             let tcp = *graspmap_kinematics::forward_kinematics(model, &mut data, q);
             assert!((tcp.pos - hand.translation.vector).norm() < 1e-4);
             // The same candidate again comes from the memo.
-            let again = checks.check_phase(&planner, &task, c, Phase::Pick, &mut tally);
+            let again = checks.check_phase(&cx, &task, c, Phase::Pick, &mut tally);
             assert_eq!(again, Ok(a));
             assert_eq!(
                 tally.stats.refinements, solved,
@@ -416,14 +356,15 @@ mod unit {
     fn a_base_inside_the_table_is_a_footprint_rejection() {
         let f = fixture();
         let planner = f.planner(QueryOptions::default());
+        let cx = planner.context();
         let scene = Scene::from_toml_str(BLOCK_ON_TABLE).unwrap();
-        let task = Task::new(&planner, &scene);
-        let mut c = candidates(&planner, &task)[0];
+        let task = Task::new(&cx, &scene);
+        let mut c = candidates(&cx, &task)[0];
         // The table is centred at (1.5, 0); a base there overlaps it.
         c.base = crate::BasePose::new(1.5, 0.0, 0.0);
-        assert!(footprint_hits(&planner, &task, &c, Phase::Pick));
+        assert!(footprint_hits(&cx, &task, &c, Phase::Pick));
         let mut tally = Tally::new(task.grasps.len());
-        let r = Checks::default().check(&planner, &task, &c, &[Phase::Pick], &mut tally);
+        let r = Checks::default().check(&cx, &task, &c, &[Phase::Pick], &mut tally);
         assert!(r.is_none());
         assert_eq!(tally.stats.footprint_rejected, 1);
         assert_eq!(
@@ -432,6 +373,6 @@ mod unit {
         );
         // Far from the table (and from the start) nothing is hit.
         c.base = crate::BasePose::new(-3.0, 2.0, 0.4);
-        assert!(!footprint_hits(&planner, &task, &c, Phase::Pick));
+        assert!(!footprint_hits(&cx, &task, &c, Phase::Pick));
     }
 }

@@ -14,6 +14,7 @@ pub mod search;
 
 mod candidates;
 mod checks;
+mod context;
 mod drive;
 mod modes;
 mod rank;

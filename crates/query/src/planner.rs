@@ -37,6 +37,7 @@ use std::time::Instant;
 
 use nalgebra::Isometry3;
 
+use crate::context::Context;
 use crate::error::{Error, PlanError};
 use crate::geometry::BasePose;
 use crate::index::{Lookup, LookupTolerance, TableIndex};
@@ -255,57 +256,57 @@ impl<'a> Planner<'a> {
         self.tol
     }
 
+    /// The stages' read-only view of this planner for one query.
+    pub(crate) fn context(&self) -> Context<'_> {
+        Context {
+            index: &self.index,
+            robot: &self.robot,
+            opts: &self.opts,
+            tol: self.tol,
+            height_tol: self.height_tol,
+            #[cfg(feature = "kinematics")]
+            reach: self.reach.as_ref(),
+        }
+    }
+
     /// The arm base frame in the world for base pose `base`.
     pub fn arm_base_in_world(&self, base: &BasePose) -> Isometry3<f64> {
-        base.isometry() * self.robot.mount
+        self.context().arm_base_in_world(base)
     }
 
     /// Looks up, for base pose `base`, the hand pose `hand_in_world`: the check a planner (or a
     /// test) runs to re-verify a returned pose against the table.
     pub fn lookup(&self, base: &BasePose, hand_in_world: &Isometry3<f64>) -> Lookup {
-        let hand = self.arm_base_in_world(base).inverse() * hand_in_world;
-        self.index.lookup(&hand, &self.tol)
+        self.context().lookup(base, hand_in_world)
     }
 
     /// Whether the footprint at `base`, grown by the footprint margin (the scene's, or the
-    /// option), keeps clear of every obstacle that reaches into the base's height band.
+    /// option), keeps clear of every obstacle that reaches into the base's height band: the rule
+    /// the drive check applies along a drive (the object at the pick is an obstacle of a pick
+    /// pose's footprint, not of the drive). Works out the scene's task first: a check for
+    /// re-verifying a returned pose, not for a loop.
     pub fn footprint_free(&self, scene: &Scene, base: &BasePose) -> bool {
-        let margin = crate::task::Safety::of(&self.opts, scene).footprint;
-        let poly = self.robot.footprint_at(base, margin);
-        scene
-            .obstacles
-            .iter()
-            .filter(|o| o.shape.z_range().0 < self.robot.base_height)
-            .all(|o| o.shape.plan_distance(&poly) > 0.0)
+        let cx = self.context();
+        let task = Task::new(&cx, scene);
+        task.footprint_clear(&cx, base, task.safety.footprint, false)
     }
 
     /// Drive length (m) from `from` to `to` in `scene` on the occupancy grid the search uses
-    /// (`docs/scene-format.md`, the drive check); `None` when the base cannot drive there. Builds the grid: a check
-    /// for re-verifying a returned pose, not for a loop.
+    /// (`docs/scene-format.md`, the drive check); `None` when the base cannot drive there. Builds
+    /// the grid: a check for re-verifying a returned pose, not for a loop.
     pub fn drive_length(&self, scene: &Scene, from: &BasePose, to: &BasePose) -> Option<f64> {
-        let task = Task::new(self, scene);
-        let mut drive = crate::drive::Drive::default();
-        let a = drive.connect(self, &task, from)?;
-        let b = drive.connect(self, &task, to)?;
-        Some(drive.between(self, &task, a, b)).filter(|d| d.is_finite())
+        let cx = self.context();
+        let task = Task::new(&cx, scene);
+        Some(crate::drive::Drive::default().length(&cx, &task, from, to)).filter(|d| d.is_finite())
     }
 
     /// Plans the scene: pick only when the object has no place pose, else pick and place.
     pub fn plan(&self, scene: &Scene) -> Plan {
         let t0 = Instant::now();
-        let task = Task::new(self, scene);
-        let mut plan = modes::plan(self, &task);
+        let cx = self.context();
+        let task = Task::new(&cx, scene);
+        let mut plan = modes::plan(&cx, &task);
         plan.elapsed_ms = t0.elapsed().as_secs_f64() * 1e3;
         plan
-    }
-
-    /// The ranking score of `base` with β width `beta` (rad), distance from `from`.
-    pub(crate) fn score(&self, from: &BasePose, base: &BasePose, beta: f64) -> f64 {
-        self.opts.weights.score(from.distance(base), beta)
-    }
-
-    /// The height (m) of a world hand pose in the arm base frame.
-    pub(crate) fn hand_height(&self, hand: &Isometry3<f64>) -> f64 {
-        hand.translation.z - self.robot.arm_base_height()
     }
 }

@@ -11,15 +11,14 @@
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
 
-use crate::candidates::{Candidate, Unscored};
-
-/// What the ranker asks of the stage that made its entries.
-pub(crate) trait Expand<G> {
+/// What the ranker asks of the stage that made its entries: unscored items `U`, groups `G` of
+/// them and scored candidates `C`.
+pub(crate) trait Expand<U, G, C> {
     /// The members of `group`, each keyed no lower than the group's bound.
-    fn expand(&mut self, group: &G) -> Vec<Unscored>;
+    fn expand(&mut self, group: &G) -> Vec<U>;
     /// The exact candidate of `item`, scored no lower than its key; `None` when it turns out
     /// infeasible.
-    fn score(&mut self, item: &Unscored) -> Option<Candidate>;
+    fn score(&mut self, item: &U) -> Option<C>;
 }
 
 /// A group the ranker can hold: a bound of its members' keys.
@@ -28,10 +27,16 @@ pub(crate) trait Bounded {
     fn bound(&self) -> f64;
 }
 
-impl Bounded for crate::candidates::RingGroup {
-    fn bound(&self) -> f64 {
-        self.bound
-    }
+/// An unscored item: a lower bound of its exact score.
+pub(crate) trait Keyed {
+    /// The item's key.
+    fn key(&self) -> f64;
+}
+
+/// A scored candidate: its exact score.
+pub(crate) trait Scored {
+    /// The candidate's exact score.
+    fn score(&self) -> f64;
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
@@ -68,21 +73,21 @@ impl PartialOrd for Entry {
 }
 
 /// Best-first order over lower-bounded entries (see the module doc).
-pub(crate) struct Ranker<G> {
+pub(crate) struct Ranker<U, G, C> {
     groups: Vec<G>,
-    unscored: Vec<Unscored>,
+    unscored: Vec<U>,
     /// Keys of unscored candidates and bounds of groups not yet taken.
     pending: BinaryHeap<Entry>,
     /// Exact scores of scored candidates not yet returned, indexing `scored`.
     ready: BinaryHeap<Entry>,
-    scored: Vec<(usize, Candidate)>,
+    scored: Vec<(usize, C)>,
 }
 
-impl<G: Bounded + Copy> Ranker<G> {
+impl<U: Keyed, G: Bounded + Copy, C: Scored + Copy> Ranker<U, G, C> {
     /// A ranker over `unscored` candidates and `groups`.
-    pub fn new(unscored: Vec<Unscored>, groups: Vec<G>) -> Ranker<G> {
+    pub fn new(unscored: Vec<U>, groups: Vec<G>) -> Ranker<U, G, C> {
         let keys: Vec<Entry> = (unscored.iter().enumerate().map(|(i, it)| Entry {
-            key: it.key,
+            key: it.key(),
             kind: EntryKind::Unscored,
             index: i,
         }))
@@ -104,7 +109,7 @@ impl<G: Bounded + Copy> Ranker<G> {
     /// The next candidate in exact score order, with the index of its unscored entry (stable for
     /// the ranker's life: the first entries are those given to [`Ranker::new`], in order, then
     /// group members in the order they were expanded); `None` when none is left.
-    pub fn next(&mut self, source: &mut impl Expand<G>) -> Option<(usize, Candidate)> {
+    pub fn next(&mut self, source: &mut impl Expand<U, G, C>) -> Option<(usize, C)> {
         loop {
             let bound = self.pending.peek().map_or(f64::INFINITY, |e| e.key);
             if let Some(&best) = self.ready.peek()
@@ -118,7 +123,7 @@ impl<G: Bounded + Copy> Ranker<G> {
                 EntryKind::Unscored => {
                     if let Some(c) = source.score(&self.unscored[entry.index]) {
                         self.ready.push(Entry {
-                            key: c.score,
+                            key: c.score(),
                             kind: EntryKind::Unscored,
                             index: self.scored.len(),
                         });
@@ -129,7 +134,7 @@ impl<G: Bounded + Copy> Ranker<G> {
                     let group = self.groups[entry.index];
                     for it in source.expand(&group) {
                         self.pending.push(Entry {
-                            key: it.key,
+                            key: it.key(),
                             kind: EntryKind::Unscored,
                             index: self.unscored.len(),
                         });
@@ -144,6 +149,7 @@ impl<G: Bounded + Copy> Ranker<G> {
 #[cfg(test)]
 mod unit {
     use super::*;
+    use crate::candidates::{Candidate, Unscored};
     use crate::geometry::BasePose;
 
     /// A seeded generator (64-bit LCG, Knuth's constants).
@@ -178,7 +184,7 @@ mod unit {
         exact: Vec<Option<f64>>,
     }
 
-    impl Expand<Group> for Synthetic {
+    impl Expand<Unscored, Group, Candidate> for Synthetic {
         fn expand(&mut self, group: &Group) -> Vec<Unscored> {
             std::mem::take(&mut self.members[group.id])
         }
@@ -262,7 +268,7 @@ mod unit {
         // The first answer of a ranker over one group and many loose candidates scores only
         // candidates whose key is below the best score.
         struct Counting(usize);
-        impl Expand<Group> for Counting {
+        impl Expand<Unscored, Group, Candidate> for Counting {
             fn expand(&mut self, _: &Group) -> Vec<Unscored> {
                 panic!("the group's bound is above the best score")
             }

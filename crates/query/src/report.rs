@@ -3,16 +3,16 @@
 
 use nalgebra::Isometry3;
 
+use crate::context::Context;
 use crate::geometry::BasePose;
 use crate::plan::{Clearances, Phase, ToleranceReport};
-use crate::planner::Planner;
 use crate::task::Task;
 
 /// The clearances of the pose `base` serving `phase` with the hand at `hand` (world) and the
 /// arm at `q`, and the report of the base tolerance it was checked to hold (`held`; with
 /// [`QueryOptions::max_tolerance`](crate::QueryOptions), the largest one too).
 pub(crate) fn safety_at(
-    planner: &Planner<'_>,
+    cx: &Context<'_>,
     task: &Task<'_>,
     phase: Phase,
     base: &BasePose,
@@ -24,30 +24,21 @@ pub(crate) fn safety_at(
     let support = task.supports[phase.index()];
     let mut clearance = Clearances {
         arm: None,
-        gripper: crate::task::gripper_clearance(planner, task.scene, hand, support),
-        footprint: crate::checks::footprint_clearance(planner, task, base, with_object),
+        gripper: crate::task::gripper_clearance(cx, task.scene, hand, support),
+        footprint: task.footprint_clearance(cx, base, with_object),
     };
     let mut tolerance = None;
     #[cfg(feature = "kinematics")]
     if let Some(q) = q {
-        clearance.arm = crate::tolerance::arm_clearance(planner, task, base, q);
+        clearance.arm = crate::tolerance::arm_clearance(cx, task, base, q);
         tolerance = held.map(|held| {
-            let max = planner.opts.max_tolerance.then(|| {
+            let max = cx.opts.max_tolerance.then(|| {
                 let (unit, known) = if held.is_none() {
                     (crate::BaseTolerance::default(), 0.0)
                 } else {
                     (held, 1.0)
                 };
-                crate::tolerance::max_tolerance(
-                    planner,
-                    task,
-                    base,
-                    hand,
-                    q,
-                    with_object,
-                    &unit,
-                    known,
-                )
+                crate::tolerance::max_tolerance(cx, task, base, hand, q, with_object, &unit, known)
             });
             ToleranceReport { held, max }
         });

@@ -8,13 +8,14 @@
 use nalgebra::Isometry3;
 
 use crate::BaseTolerance;
-use crate::geometry::Obb;
+use crate::context::Context;
+use crate::geometry::{BasePose, Obb};
+use crate::options::QueryOptions;
 use crate::plan::{Clearance, Phase};
-use crate::planner::{Planner, QueryOptions};
 use crate::scene::{GraspInstance, ObstacleShape, Scene};
 
 /// The margins (m) and the base tolerance in force for one query: the scene's where it gives
-/// them, the planner's options otherwise.
+/// them, the cx's options otherwise.
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(not(feature = "kinematics"), allow(dead_code))]
 pub(crate) struct Safety {
@@ -52,10 +53,8 @@ pub(crate) struct PhaseTask {
 
 impl PhaseTask {
     /// The hand height (m) of the first grasp in the arm base frame; NaN without grasps.
-    pub fn first_hand_height(&self, planner: &Planner<'_>) -> f64 {
-        self.hands
-            .first()
-            .map_or(f64::NAN, |h| planner.hand_height(h))
+    pub fn first_hand_height(&self, cx: &Context<'_>) -> f64 {
+        self.hands.first().map_or(f64::NAN, |h| cx.hand_height(h))
     }
 }
 
@@ -70,15 +69,17 @@ pub(crate) struct Task<'s> {
     phases: [PhaseTask; 2],
     /// Obstacles that reach into the base's height band (below the mount height).
     pub base_obstacles: Vec<ObstacleShape>,
+    /// The names of `base_obstacles`, in their order.
+    base_obstacle_names: Vec<&'s str>,
     /// The object at the pick as a cylinder, when it reaches into the base's height band.
     pub object_at_pick: Option<ObstacleShape>,
 }
 
 impl<'s> Task<'s> {
-    /// The task of `scene` for `planner`'s robot and options.
-    pub fn new(planner: &Planner<'_>, scene: &'s Scene) -> Task<'s> {
-        let robot = planner.robot();
-        let safety = Safety::of(&planner.opts, scene);
+    /// The task of `scene` for `cx`'s robot and options.
+    pub fn new(cx: &Context<'_>, scene: &'s Scene) -> Task<'s> {
+        let robot = cx.robot;
+        let safety = Safety::of(cx.opts, scene);
         let grasps = scene.grasps.instances();
         let mut phases = [PhaseTask::default(), PhaseTask::default()];
         let mut supports = [None, None];
@@ -91,10 +92,10 @@ impl<'s> Task<'s> {
             };
             let out = &mut phases[phase.index()];
             out.hands = grasps.iter().map(|g| object_pose * g.pose).collect();
-            let support = scene.support_of(&object_pose, planner.opts.support_tolerance);
+            let support = scene.support_of(&object_pose, cx.opts.support_tolerance);
             supports[phase.index()] = support;
             for hand in &out.hands {
-                let hit = gripper_hit(planner, scene, hand, support, safety.gripper);
+                let hit = gripper_hit(cx, scene, hand, support, safety.gripper);
                 if hit.is_none() {
                     out.gripper_free_count += 1;
                 } else if out.first_gripper_hit.is_none() {
@@ -103,12 +104,12 @@ impl<'s> Task<'s> {
                 out.gripper_free.push(hit.is_none());
             }
         }
-        let base_obstacles = scene
+        let (base_obstacles, base_obstacle_names) = scene
             .obstacles
             .iter()
-            .map(|o| o.shape)
-            .filter(|s| s.z_range().0 < robot.base_height)
-            .collect();
+            .filter(|o| o.shape.z_range().0 < robot.base_height)
+            .map(|o| (o.shape, o.name.as_str()))
+            .unzip();
         let t = scene.object.pick.translation.vector;
         let s = scene.object.size;
         let object_at_pick = (t.z - 0.5 * s[2].max(s[0]).max(s[1]) < robot.base_height).then_some(
@@ -125,8 +126,54 @@ impl<'s> Task<'s> {
             grasps,
             phases,
             base_obstacles,
+            base_obstacle_names,
             object_at_pick,
         }
+    }
+
+    /// Whether the footprint at `base`, grown by `margin` (m), keeps clear of every obstacle in
+    /// the base's height band and, with `with_object`, of the object at the pick: the one
+    /// footprint rule of a query (the checks, the base tolerance, the whole-body refinement and
+    /// the drive all apply it). Touching counts as a hit.
+    pub fn footprint_clear(
+        &self,
+        cx: &Context<'_>,
+        base: &BasePose,
+        margin: f64,
+        with_object: bool,
+    ) -> bool {
+        let poly = cx.robot.footprint_at(base, margin);
+        self.base_obstacles
+            .iter()
+            .chain(self.object_at_pick.iter().filter(|_| with_object))
+            .all(|s| s.plan_distance(&poly) > 0.0)
+    }
+
+    /// The footprint's smallest clearance at `base` (without its margin) to what
+    /// [`Task::footprint_clear`] checks it against; `None` when there is nothing.
+    pub fn footprint_clearance(
+        &self,
+        cx: &Context<'_>,
+        base: &BasePose,
+        with_object: bool,
+    ) -> Option<Clearance> {
+        let poly = cx.robot.footprint_at(base, 0.0);
+        let object = self.object_at_pick.iter().filter(|_| with_object);
+        self.base_obstacles
+            .iter()
+            .zip(self.base_obstacle_names.iter().copied())
+            .chain(object.map(|s| (s, "object")))
+            .map(|(s, to)| (s.plan_distance(&poly), to))
+            .fold(None, |best: Option<Clearance>, (distance, to)| {
+                if best.as_ref().is_none_or(|b| distance < b.distance) {
+                    Some(Clearance {
+                        distance,
+                        to: to.to_string(),
+                    })
+                } else {
+                    best
+                }
+            })
     }
 
     /// The hand poses and gripper checks of `phase`.
@@ -150,14 +197,14 @@ impl<'s> Task<'s> {
 /// tolerance; every other obstacle, and the floor when it is not the support, must keep `margin`
 /// (m) away.
 fn gripper_hit(
-    planner: &Planner<'_>,
+    cx: &Context<'_>,
     scene: &Scene,
     hand: &Isometry3<f64>,
     support: Option<usize>,
     margin: f64,
 ) -> Option<String> {
-    let allow = planner.opts.support_tolerance;
-    for b in &planner.robot.gripper {
+    let allow = cx.opts.support_tolerance;
+    for b in &cx.robot.gripper {
         let obb = Obb::placed(hand, &b.obb);
         let floor_clear = if support.is_none() { -allow } else { margin };
         if obb.lowest_z() < floor_clear {
@@ -181,7 +228,7 @@ fn gripper_hit(
 /// The gripper's smallest clearance at `hand` (world) to the obstacles but the support, and to
 /// the floor unless it is the support; `None` without gripper boxes or anything to measure.
 pub(crate) fn gripper_clearance(
-    planner: &Planner<'_>,
+    cx: &Context<'_>,
     scene: &Scene,
     hand: &Isometry3<f64>,
     support: Option<usize>,
@@ -195,7 +242,7 @@ pub(crate) fn gripper_clearance(
             });
         }
     };
-    for b in &planner.robot.gripper {
+    for b in &cx.robot.gripper {
         let obb = Obb::placed(hand, &b.obb);
         if support.is_some() {
             keep(obb.lowest_z().max(0.0), "floor");
@@ -219,8 +266,9 @@ mod unit {
     fn hand_poses_compose_the_object_pose_and_the_grasp() {
         let f = fixture();
         let planner = f.planner(QueryOptions::default());
+        let cx = planner.context();
         let scene = Scene::from_toml_str(BLOCK_ON_TABLE).unwrap();
-        let task = Task::new(&planner, &scene);
+        let task = Task::new(&cx, &scene);
         assert_eq!(task.grasps.len(), 36);
         assert!(task.phase(Phase::Place).hands.is_empty());
         for (g, hand) in task.grasps.iter().zip(&task.phase(Phase::Pick).hands) {
@@ -248,12 +296,13 @@ mod unit {
     fn a_lid_over_the_object_is_the_first_gripper_hit() {
         let f = fixture();
         let planner = f.planner(QueryOptions::default());
+        let cx = planner.context();
         let text = BLOCK_ON_TABLE.replace(
             "[object]",
             "[[obstacles]]\nname = \"lid\"\ncenter = [1.2, 0.0, 0.9]\nsize = [0.4, 0.4, 0.05]\n[object]",
         );
         let scene = Scene::from_toml_str(&text).unwrap();
-        let task = Task::new(&planner, &scene);
+        let task = Task::new(&cx, &scene);
         let pick = task.phase(Phase::Pick);
         assert_eq!(pick.gripper_free_count, 0);
         assert!(pick.gripper_free.iter().all(|free| !free));

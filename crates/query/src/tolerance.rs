@@ -25,9 +25,9 @@ use graspmap_kinematics::{
 };
 
 use crate::BaseTolerance;
+use crate::context::Context;
 use crate::geometry::{BasePose, Obb};
 use crate::plan::Clearance;
-use crate::planner::Planner;
 use crate::task::Task;
 
 /// The points of the tolerance box in units of its half-widths (along the heading, across it,
@@ -103,7 +103,7 @@ pub(crate) fn target_pose(hand: &Isometry3<f64>) -> Pose {
 /// the footprint keeps its margin. A candidate that fails them fails [`holds`] on every branch,
 /// and is refused before its refinement.
 pub(crate) fn may_hold(
-    planner: &Planner<'_>,
+    cx: &Context<'_>,
     task: &Task<'_>,
     base: &BasePose,
     hands: &[Isometry3<f64>],
@@ -115,13 +115,10 @@ pub(crate) fn may_hold(
     }
     let opts = resolve_options();
     let reached = BOX_POINTS.iter().all(|&u| {
-        let world_to_arm = planner
-            .arm_base_in_world(&perturbed(base, u, tol))
-            .inverse();
+        let world_to_arm = cx.arm_base_in_world(&perturbed(base, u, tol)).inverse();
         hands.iter().all(|hand| {
             let target = target_pose(&(world_to_arm * hand));
-            planner
-                .reach
+            cx.reach
                 .as_ref()
                 .is_none_or(|reach| reach.admits(&target, opts.tol_pos, opts.tol_rot))
         })
@@ -132,11 +129,16 @@ pub(crate) fn may_hold(
     // The footprints across the box lie within `xy·√2 + yaw·r` of the footprint at its centre
     // (r: the footprint's circumscribed radius): one check of the footprint grown by that much
     // clears them all, and most candidates stand far from every obstacle.
-    let sweep = tol.xy * std::f64::consts::SQRT_2 + tol.yaw * planner.robot.circumscribed_radius();
+    let sweep = tol.xy * std::f64::consts::SQRT_2 + tol.yaw * cx.robot.circumscribed_radius();
     let grown = task.safety.footprint + sweep;
-    !crate::checks::footprint_hits_within(planner, task, base, with_object, grown)
+    task.footprint_clear(cx, base, grown, with_object)
         || BOX_POINTS.iter().all(|&u| {
-            !crate::checks::footprint_hits_at(planner, task, &perturbed(base, u, tol), with_object)
+            task.footprint_clear(
+                cx,
+                &perturbed(base, u, tol),
+                task.safety.footprint,
+                with_object,
+            )
         })
 }
 
@@ -144,7 +146,7 @@ pub(crate) fn may_hold(
 /// box `tol` (see the module doc); `with_object`: the footprint keeps clear of the object at the
 /// pick too. Always true for [`BaseTolerance::NONE`].
 pub(crate) fn holds(
-    planner: &Planner<'_>,
+    cx: &Context<'_>,
     task: &Task<'_>,
     base: &BasePose,
     hand: &Isometry3<f64>,
@@ -155,24 +157,24 @@ pub(crate) fn holds(
     if tol.is_none() {
         return true;
     }
-    let model = &planner.robot.kinematics.arm;
+    let model = &cx.robot.kinematics.arm;
     let mut data = model.new_data();
     let opts = resolve_options();
     // The box's bases, those that put the hand farthest from the arm base first: where the
     // grasp is lost, it is lost there, and the check ends at its first failure.
     let mut points: [(f64, BasePose, Isometry3<f64>); 8] = BOX_POINTS.map(|u| {
         let b = perturbed(base, u, tol);
-        let world_to_arm = planner.arm_base_in_world(&b).inverse();
+        let world_to_arm = cx.arm_base_in_world(&b).inverse();
         let reach = (world_to_arm * hand).translation.vector.norm();
         (reach, b, world_to_arm)
     });
     points.sort_by(|a, b| b.0.total_cmp(&a.0));
     points.iter().all(|(_, b, world_to_arm)| {
-        if crate::checks::footprint_hits_at(planner, task, b, with_object) {
+        if !task.footprint_clear(cx, b, task.safety.footprint, with_object) {
             return false;
         }
         let target = target_pose(&(world_to_arm * hand));
-        if let Some(reach) = &planner.reach
+        if let Some(reach) = &cx.reach
             && !reach.admits(&target, opts.tol_pos, opts.tol_rot)
         {
             return false;
@@ -192,7 +194,7 @@ pub(crate) fn holds(
 /// The largest multiple of `unit` (at most 4 times it, to 1 % of it) that the pose holds
 /// ([`holds`]), given that it holds `known` times it (0 when nothing is known).
 pub(crate) fn max_tolerance(
-    planner: &Planner<'_>,
+    cx: &Context<'_>,
     task: &Task<'_>,
     base: &BasePose,
     hand: &Isometry3<f64>,
@@ -201,7 +203,7 @@ pub(crate) fn max_tolerance(
     unit: &BaseTolerance,
     known: f64,
 ) -> BaseTolerance {
-    let ok = |s: f64| holds(planner, task, base, hand, q, with_object, &unit.scaled(s));
+    let ok = |s: f64| holds(cx, task, base, hand, q, with_object, &unit.scaled(s));
     if ok(MAX_SCALE) {
         return unit.scaled(MAX_SCALE);
     }
@@ -221,15 +223,15 @@ pub(crate) fn max_tolerance(
 /// 1 up, as checked), by GJK on the collision shapes and the obstacles' boxes; `None` without
 /// obstacles or shapes.
 pub(crate) fn arm_clearance(
-    planner: &Planner<'_>,
+    cx: &Context<'_>,
     task: &Task<'_>,
     base: &BasePose,
     q: &[f64],
 ) -> Option<Clearance> {
-    let model = &planner.robot.kinematics.arm;
+    let model = &cx.robot.kinematics.arm;
     let mut data = model.new_data();
     forward_kinematics(model, &mut data, q);
-    let world_to_arm = planner.arm_base_in_world(base).inverse();
+    let world_to_arm = cx.arm_base_in_world(base).inverse();
     let obstacles = arm_obstacles(task, &world_to_arm);
     let mut best: Option<Clearance> = None;
     for (ob, o) in obstacles.iter().zip(&task.scene.obstacles) {

@@ -35,10 +35,10 @@ use graspmap_kinematics::{
     forward_kinematics, jacobian, manipulability, manipulability_gradient,
 };
 
+use crate::context::Context;
 use crate::drive::Drive;
 use crate::geometry::{BasePose, wrap_angle};
 use crate::plan::{Mode, Phase, Placement, Plan, WholeBody, WholeBodyStop};
-use crate::planner::Planner;
 use crate::task::Task;
 
 /// Longest base step (m) of the descent, and the shortest before it stops.
@@ -78,7 +78,7 @@ pub(crate) struct Refinement {
 
 /// The descent's fixed data.
 struct Problem<'a, 'p, 's> {
-    planner: &'a Planner<'p>,
+    cx: &'a Context<'p>,
     task: &'a Task<'s>,
     model: &'a Model,
     arm: &'a Model,
@@ -97,7 +97,7 @@ struct Problem<'a, 'p, 's> {
 /// starting pose does not pass the checks the descent keeps (its margins, the drive and the base
 /// tolerance).
 pub(crate) fn refine(
-    planner: &Planner<'_>,
+    cx: &Context<'_>,
     task: &Task<'_>,
     base: BasePose,
     holds: &[Hold<'_>],
@@ -105,9 +105,9 @@ pub(crate) fn refine(
     with_object: bool,
     mut drivable: impl FnMut(&BasePose) -> bool,
 ) -> Option<Refinement> {
-    let mobile = planner.robot.kinematics.mobile.as_ref()?;
+    let mobile = cx.robot.kinematics.mobile.as_ref()?;
     let model = &mobile.model;
-    let arm = &planner.robot.kinematics.arm;
+    let arm = &cx.robot.kinematics.arm;
     let dof = arm.dof();
     if model.dof() != dof + 3 || holds.iter().any(|h| h.q.len() != dof) {
         return None;
@@ -128,7 +128,7 @@ pub(crate) fn refine(
         })
         .collect();
     let p = Problem {
-        planner,
+        cx,
         task,
         model,
         arm,
@@ -308,7 +308,7 @@ impl Problem<'_, '_, '_> {
         (0..self.hands()).all(|i| {
             let q = self.arm_q(z, i);
             crate::tolerance::holds(
-                self.planner,
+                self.cx,
                 self.task,
                 &base,
                 &self.hands[i],
@@ -415,7 +415,10 @@ impl Problem<'_, '_, '_> {
     /// The first check the pose `z` fails, if any.
     fn violation(&self, data: &mut graspmap_kinematics::Data, z: &[f64]) -> Option<WholeBodyStop> {
         let base = self.base(z);
-        if crate::checks::footprint_hits_at(self.planner, self.task, &base, self.with_object) {
+        if !self
+            .task
+            .footprint_clear(self.cx, &base, self.task.safety.footprint, self.with_object)
+        {
             return Some(WholeBodyStop::Footprint);
         }
         let mut arm_data = self.arm.new_data();
@@ -440,7 +443,7 @@ impl Problem<'_, '_, '_> {
         // with its solves runs once at the end.
         let tol = self.task.safety.tolerance;
         if !crate::tolerance::may_hold(
-            self.planner,
+            self.cx,
             self.task,
             &base,
             &self.hands,
@@ -479,23 +482,18 @@ enum DriveFrom {
 /// Refines every answer of `plan` in place (see the module doc): a pick-only answer and a common
 /// pose toward the start, a two-pose answer's pick toward the start and its place toward the
 /// refined pick.
-pub(crate) fn refine_plan(
-    planner: &Planner<'_>,
-    task: &Task<'_>,
-    drive: &mut Drive,
-    plan: &mut Plan,
-) {
+pub(crate) fn refine_plan(cx: &Context<'_>, task: &Task<'_>, drive: &mut Drive, plan: &mut Plan) {
     let mode = plan.mode;
     if let Some(pick) = plan.pick.as_mut() {
-        refine_answer(planner, task, drive, mode, pick, plan.place.as_mut());
+        refine_answer(cx, task, drive, mode, pick, plan.place.as_mut());
     }
     for a in &mut plan.alternatives {
-        refine_answer(planner, task, drive, mode, &mut a.pick, a.place.as_mut());
+        refine_answer(cx, task, drive, mode, &mut a.pick, a.place.as_mut());
     }
 }
 
 fn refine_answer(
-    planner: &Planner<'_>,
+    cx: &Context<'_>,
     task: &Task<'_>,
     drive: &mut Drive,
     mode: Mode,
@@ -504,15 +502,15 @@ fn refine_answer(
 ) {
     match place {
         None => {
-            refine_placements(planner, task, drive, &mut [pick], DriveFrom::Start);
+            refine_placements(cx, task, drive, &mut [pick], DriveFrom::Start);
         }
         Some(place) if mode == Mode::Single => {
-            refine_placements(planner, task, drive, &mut [pick, place], DriveFrom::Start);
+            refine_placements(cx, task, drive, &mut [pick, place], DriveFrom::Start);
         }
         Some(place) => {
-            refine_placements(planner, task, drive, &mut [&mut *pick], DriveFrom::Start);
+            refine_placements(cx, task, drive, &mut [&mut *pick], DriveFrom::Start);
             let from = pick.whole_body.as_ref().map_or(pick.base, |w| w.base);
-            refine_placements(planner, task, drive, &mut [place], DriveFrom::Pose(from));
+            refine_placements(cx, task, drive, &mut [place], DriveFrom::Pose(from));
         }
     }
 }
@@ -520,7 +518,7 @@ fn refine_answer(
 /// Refines the placements of one base pose together (one, or the pick and place of a common
 /// pose), writing each one's [`WholeBody`]; the refined base, if any.
 fn refine_placements(
-    planner: &Planner<'_>,
+    cx: &Context<'_>,
     task: &Task<'_>,
     drive: &mut Drive,
     placements: &mut [&mut Placement],
@@ -542,35 +540,18 @@ fn refine_placements(
         })
         .collect::<Option<_>>()?;
     let with_object = placements.iter().any(|p| p.phase == Phase::Pick);
-    let length = |drive: &mut Drive, b: &BasePose| -> f64 {
-        match from {
-            DriveFrom::Start => drive.length_from_start(planner, task, b),
-            DriveFrom::Pose(p) => match (
-                drive.connect(planner, task, &p),
-                drive.connect(planner, task, b),
-            ) {
-                (Some(a), Some(c)) => drive.between(planner, task, a, c),
-                _ => f64::INFINITY,
-            },
-        }
-    };
-    let r = refine(
-        planner,
-        task,
-        table_base,
-        &holds,
-        goal_xy,
-        with_object,
-        |b| length(drive, b).is_finite(),
-    )?;
+    let length = |drive: &mut Drive, b: &BasePose| drive.length(cx, task, &goal, b);
+    let r = refine(cx, task, table_base, &holds, goal_xy, with_object, |b| {
+        length(drive, b).is_finite()
+    })?;
     let path = length(drive, &r.base);
     let gain = goal.distance(&table_base) - goal.distance(&r.base);
-    let arm_base_in_world = planner.arm_base_in_world(&r.base);
+    let arm_base_in_world = cx.arm_base_in_world(&r.base);
     for (i, (p, (q, residual))) in placements.iter_mut().zip(r.arms).enumerate() {
         // The place of a common pose is served where the pick is: no drive in between.
         let path_length = if i == 0 { Some(path) } else { Some(0.0) };
         let (clearance, tolerance) = crate::report::safety_at(
-            planner,
+            cx,
             task,
             p.phase,
             &r.base,

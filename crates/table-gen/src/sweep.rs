@@ -255,141 +255,120 @@ impl<'a> Sweeper<'a> {
                 Pose::from_quaternion([q.x, q.y, q.z, q.w], pose.position())
             })
             .collect();
-        // Targets whose last bodies would be below the floor or in a shape no
-        // joint moves are infeasible for every q: no solver runs (status
-        // floor_collision or self_collision, steps 0, the residuals of the
-        // home configuration).
+        let mut state = NodeState::new(n);
+        self.first_passes(data, &targets, &mut state);
+        if self.settings.ladder {
+            self.neighbour_passes(data, &targets, &mut state);
+            if self.settings.node_seeds > 0 {
+                self.node_seed_pass(data, &targets, &mut state);
+            }
+        }
+        let mut rows = state.into_rows(&poses);
+        for (row, target) in rows.iter_mut().zip(&targets) {
+            self.round_row(data, target, row);
+        }
+        rows
+    }
+
+    /// The first step of the ladder at every orientation, after the rejections that need no
+    /// solver: outside the reach shell, or colliding for every q (targets whose last bodies would
+    /// be below the floor or in a shape no joint moves: status floor_collision or
+    /// self_collision, steps 0, the residuals of the home configuration).
+    fn first_passes(&self, data: &mut Data, targets: &[Pose], state: &mut NodeState) {
         let home_tcp = *forward_kinematics(self.model, data, &self.home);
-        let mut solved: Vec<Option<Solved>> = (0..n).map(|_| None).collect();
-        let mut misses: Vec<(Outcome, u32)> = Vec::with_capacity(n);
-        // Rejected before solving: outside the reach shell, or colliding.
-        let mut skipped = vec![false; n];
-        // Per orientation, which of its neighbours' solutions were tried as seeds.
-        let mut tried = vec![0u64; n];
-        let mut outside = vec![false; n];
-        for o in 0..n {
+        let (tol_pos, tol_rot) = (self.rmrc.tol_pos, self.rmrc.tol_rot);
+        for (o, target) in targets.iter().enumerate() {
             if let Some(shell) = &self.shell
-                && !shell.admits(&targets[o], self.rmrc.tol_pos, self.rmrc.tol_rot)
+                && !shell.admits(target, tol_pos, tol_rot)
             {
-                skipped[o] = true;
-                outside[o] = true;
-                // A placeholder: the row becomes `GraspRow::out_of_reach` below.
-                misses.push((floor_miss(&self.home, 0.0, 0.0), 0));
+                state.skipped[o] = true;
+                state.outside[o] = true;
+                // A placeholder: the row becomes `GraspRow::out_of_reach`.
+                state.misses.push((floor_miss(&self.home, 0.0, 0.0), 0));
                 continue;
             }
-            // Colliding for every q with a TCP within tolerance of the target.
-            let (tol_pos, tol_rot) = (self.rmrc.tol_pos, self.rmrc.tol_rot);
-            let stop = if check_floor_at_tcp(self.model, &targets[o], tol_pos, tol_rot)
-                != Contact::Free
+            let stop = if check_floor_at_tcp(self.model, target, tol_pos, tol_rot) != Contact::Free
             {
                 Some(Stop::FloorCollision)
-            } else if check_self_at_tcp(self.model, &targets[o], tol_pos, tol_rot) != Contact::Free
-            {
+            } else if check_self_at_tcp(self.model, target, tol_pos, tol_rot) != Contact::Free {
                 Some(Stop::SelfCollision)
             } else {
                 None
             };
             if let Some(stop) = stop {
-                skipped[o] = true;
-                let (pos_err, rot_err) = home_tcp.distance(&targets[o]);
+                state.skipped[o] = true;
+                let (pos_err, rot_err) = home_tcp.distance(target);
                 let miss = Outcome {
                     stop,
                     ..floor_miss(&self.home, pos_err, rot_err)
                 };
-                misses.push((miss, 0));
+                state.misses.push((miss, 0));
                 continue;
             }
-            let (s, miss) = self.first_pass(data, &targets[o], o, &solved, &mut tried[o]);
-            solved[o] = s;
-            misses.push(miss);
+            let (s, miss) = self.first_pass(data, target, o, &state.solved, &mut state.tried[o]);
+            state.solved[o] = s;
+            state.misses.push(miss);
         }
-        if self.settings.ladder {
-            for _ in 0..self.settings.neighbour_passes {
-                let mut changed = false;
-                for o in 0..n {
-                    if solved[o].is_some() || skipped[o] {
-                        continue;
-                    }
-                    let (s, spent) = self.seeded_by_neighbours(
-                        data,
-                        &targets[o],
-                        o,
-                        &solved,
-                        usize::MAX,
-                        &mut tried[o],
-                    );
-                    misses[o].1 += spent;
-                    if let Some(s) = s {
-                        solved[o] = Some(Solved {
-                            steps: misses[o].1,
-                            ..s
-                        });
-                        changed = true;
-                    }
+    }
+
+    /// The neighbour step of the ladder, repeated while it solves something (at most
+    /// `neighbour_passes` times): each unsolved orientation seeded by its neighbours' solutions.
+    fn neighbour_passes(&self, data: &mut Data, targets: &[Pose], state: &mut NodeState) {
+        for _ in 0..self.settings.neighbour_passes {
+            let mut changed = false;
+            for (o, target) in targets.iter().enumerate() {
+                if state.solved[o].is_some() || state.skipped[o] {
+                    continue;
                 }
-                if !changed {
+                let (s, spent) = self.seeded_by_neighbours(
+                    data,
+                    target,
+                    o,
+                    &state.solved,
+                    usize::MAX,
+                    &mut state.tried[o],
+                );
+                state.misses[o].1 += spent;
+                if let Some(s) = s {
+                    state.solved[o] = Some(Solved {
+                        steps: state.misses[o].1,
+                        ..s
+                    });
+                    changed = true;
+                }
+            }
+            if !changed {
+                break;
+            }
+        }
+    }
+
+    /// The node-seed step of the ladder: Levenberg–Marquardt from a spread of the node's
+    /// solutions to each orientation still unsolved.
+    fn node_seed_pass(&self, data: &mut Data, targets: &[Pose], state: &mut NodeState) {
+        let seeds = spread(self.model, &state.solved, self.settings.node_seeds as usize);
+        for (o, target) in targets.iter().enumerate() {
+            if state.solved[o].is_some() || state.skipped[o] {
+                continue;
+            }
+            for &k in &seeds {
+                let seed = &state.solved[k]
+                    .as_ref()
+                    .expect("a solved orientation")
+                    .out
+                    .q;
+                let out = levenberg_marquardt(self.model, data, seed, target, &self.lm);
+                state.misses[o].1 += out.steps;
+                if out.converged {
+                    state.solved[o] = Some(Solved {
+                        out,
+                        strategy: strategy::NODE_SEED,
+                        steps: state.misses[o].1,
+                    });
                     break;
                 }
             }
         }
-        if self.settings.ladder && self.settings.node_seeds > 0 {
-            let seeds = spread(self.model, &solved, self.settings.node_seeds as usize);
-            for o in 0..n {
-                if solved[o].is_some() || skipped[o] {
-                    continue;
-                }
-                for &k in &seeds {
-                    let seed = &solved[k].as_ref().expect("a solved orientation").out.q;
-                    let out = levenberg_marquardt(self.model, data, seed, &targets[o], &self.lm);
-                    misses[o].1 += out.steps;
-                    if out.converged {
-                        solved[o] = Some(Solved {
-                            out,
-                            strategy: strategy::NODE_SEED,
-                            steps: misses[o].1,
-                        });
-                        break;
-                    }
-                }
-            }
-        }
-        let mut rows: Vec<GraspRow> = poses
-            .iter()
-            .zip(solved)
-            .zip(misses)
-            .zip(outside)
-            .map(|(((pose, s), (miss, miss_steps)), outside)| {
-                let base = GraspRow::out_of_reach(pose);
-                if outside {
-                    return base;
-                }
-                match s {
-                    Some(s) => GraspRow {
-                        status: Status::Reached,
-                        strategy: Some(s.strategy.to_owned()),
-                        q: Some(s.out.q.to_vec()),
-                        manipulability: Some(s.out.manipulability),
-                        pos_err: Some(s.out.pos_err),
-                        rot_err: Some(s.out.rot_err),
-                        steps: s.steps,
-                        recovered: s.out.recovered,
-                        ..base
-                    },
-                    None => GraspRow {
-                        status: status_of(miss.stop),
-                        pos_err: Some(miss.pos_err),
-                        rot_err: Some(miss.rot_err.min(std::f64::consts::PI)),
-                        steps: miss_steps,
-                        recovered: miss.recovered,
-                        ..base
-                    },
-                }
-            })
-            .collect();
-        for (row, target) in rows.iter_mut().zip(&targets) {
-            self.round_row(data, target, row);
-        }
-        rows
     }
 
     /// Rounds a row's floats to the precision the table stores
@@ -566,6 +545,69 @@ pub fn round_mantissa(x: f64, bits: u32) -> f64 {
     // power of two, into the exponent) exactly as rounding to nearest does.
     let r = (b + (1u64 << (drop - 1))) & !((1u64 << drop) - 1);
     f64::from_bits(r)
+}
+
+/// The ladder's progress over the orientations of one node.
+struct NodeState {
+    /// Per orientation, its solution once found.
+    solved: Vec<Option<Solved>>,
+    /// Per orientation, the last miss and the steps spent on it so far.
+    misses: Vec<(Outcome, u32)>,
+    /// Rejected before solving: outside the reach shell, or colliding.
+    skipped: Vec<bool>,
+    /// Per orientation, which of its neighbours' solutions were tried as seeds.
+    tried: Vec<u64>,
+    /// Outside the reach shell.
+    outside: Vec<bool>,
+}
+
+impl NodeState {
+    fn new(n: usize) -> NodeState {
+        NodeState {
+            solved: (0..n).map(|_| None).collect(),
+            misses: Vec::with_capacity(n),
+            skipped: vec![false; n],
+            tried: vec![0u64; n],
+            outside: vec![false; n],
+        }
+    }
+
+    /// The node's rows (before rounding), one per pose in order.
+    fn into_rows(self, poses: &[graspmap_table::Pose]) -> Vec<GraspRow> {
+        poses
+            .iter()
+            .zip(self.solved)
+            .zip(self.misses)
+            .zip(self.outside)
+            .map(|(((pose, s), (miss, miss_steps)), outside)| {
+                let base = GraspRow::out_of_reach(pose);
+                if outside {
+                    return base;
+                }
+                match s {
+                    Some(s) => GraspRow {
+                        status: Status::Reached,
+                        strategy: Some(s.strategy.to_owned()),
+                        q: Some(s.out.q.to_vec()),
+                        manipulability: Some(s.out.manipulability),
+                        pos_err: Some(s.out.pos_err),
+                        rot_err: Some(s.out.rot_err),
+                        steps: s.steps,
+                        recovered: s.out.recovered,
+                        ..base
+                    },
+                    None => GraspRow {
+                        status: status_of(miss.stop),
+                        pos_err: Some(miss.pos_err),
+                        rot_err: Some(miss.rot_err.min(std::f64::consts::PI)),
+                        steps: miss_steps,
+                        recovered: miss.recovered,
+                        ..base
+                    },
+                }
+            })
+            .collect()
+    }
 }
 
 /// The outcome recorded for a target rejected by the floor check at the TCP.

@@ -7,7 +7,7 @@
 //! without allocating.
 
 use crate::rotation::Mat3;
-use crate::sampling::SamplingError;
+use crate::sampling::error::SamplingError;
 
 /// Tolerance, relative to the step, absorbed when counting the samples of an axis (spec §2.1).
 pub const AXIS_EPS: f64 = 1e-9;

@@ -25,7 +25,7 @@ pub use manifest::{
     JointInfo, JointKind, Manifest, ManifestError, RobotSource, RunInfo, finalize_sharded,
     merge_manifests,
 };
-pub use meta::{MetaError, RobotFile, RobotFileRole, RunInputs, TableMeta};
+pub use meta::{Identity, MetaError, RobotFile, RobotFileRole, RunInputs, TableMeta};
 pub use orient::{OrientationScheme, target_rotation};
 pub use read::{GraspColumns, JointColumn, ReadError, TableReader};
 pub use rotation::Quat;

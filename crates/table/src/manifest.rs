@@ -11,7 +11,7 @@ use std::path::{Path, PathBuf};
 
 use crate::atomic::{WriteError, write_atomic};
 use crate::layout::{LayoutError, MANIFEST_FILE, PartFile, Shard, scan_dir};
-use crate::meta::{RobotFile, TableMeta};
+use crate::meta::{Identity, RobotFile, TableMeta};
 use crate::sampling::Sampling;
 use crate::version::FormatVersion;
 
@@ -174,6 +174,22 @@ pub struct RunInfo {
 }
 
 impl Manifest {
+    /// The fields that say which table the manifest belongs to.
+    pub fn identity(&self) -> Identity<'_> {
+        Identity {
+            format_version: self.format_version,
+            table_id: &self.table_id,
+            robot: &self.robot,
+            urdf_sha256: &self.urdf_sha256,
+            robot_toml_sha256: &self.robot_toml_sha256,
+            generator_version: &self.generator_version,
+            sampling: &self.sampling,
+            solver: &self.solver,
+            joint_names: self.joints.iter().map(|j| j.name.as_str()).collect(),
+            robot_files: &self.robot_files,
+        }
+    }
+
     /// The manifest of one run (one part) with metadata `meta`.
     pub fn for_part(meta: &TableMeta, run: RunInfo, part: PartInfo) -> Manifest {
         Manifest {
@@ -267,30 +283,22 @@ pub fn merge_manifests(parts: &[Manifest]) -> Result<Manifest, ManifestError> {
     merged.wall_time_s = 0.0;
     merged.threads = 0;
     for m in parts {
-        let differs = [
-            ("format_version", m.format_version != first.format_version),
-            ("table_id", m.table_id != first.table_id),
-            ("robot", m.robot != first.robot),
-            ("urdf_sha256", m.urdf_sha256 != first.urdf_sha256),
-            (
-                "robot_toml_sha256",
-                m.robot_toml_sha256 != first.robot_toml_sha256,
-            ),
-            (
-                "generator_version",
-                m.generator_version != first.generator_version,
-            ),
-            ("sampling", m.sampling != first.sampling),
-            ("solver", m.solver != first.solver),
+        let identity = first.identity().differences(&m.identity());
+        let rest = [
+            // The limits and kinds too, beyond the names the identity compares.
             ("joints", m.joints != first.joints),
-            ("robot_files", m.robot_files != first.robot_files),
             (
                 "auto_disabled_pairs",
                 m.auto_disabled_pairs != first.auto_disabled_pairs,
             ),
             ("shards.count", m.shards.count != first.shards.count),
         ];
-        if let Some((field, _)) = differs.iter().find(|(_, d)| *d) {
+        let field = identity.first().copied().or_else(|| {
+            rest.iter()
+                .find(|(_, differs)| *differs)
+                .map(|(field, _)| *field)
+        });
+        if let Some(field) = field {
             return Err(ManifestError::Mismatch {
                 field,
                 first: first.table_id.clone(),

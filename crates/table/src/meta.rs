@@ -122,7 +122,96 @@ pub struct RunInputs<'a> {
     pub robot_files: Vec<RobotFile>,
 }
 
+/// The fields that say which table a file or a manifest belongs to (spec §8, §9): every file's
+/// metadata and every part's manifest of one table agree on them. [`TableMeta::identity`] and
+/// [`Manifest::identity`](crate::Manifest::identity) give them, and [`Identity::differences`]
+/// is the one comparison the shard merge and the validator run.
+///
+/// ```
+/// # let meta = graspmap_table::TableMeta::new(graspmap_table::RunInputs {
+/// #     robot: "arm", urdf: b"<robot/>", robot_toml: b"", generator_version: "table-gen 0",
+/// #     sampling: serde_json::from_str(r#"{"grid": {"r_min": 0.2, "r_max": 0.4, "r_step": 0.1,
+/// #         "pan_step_deg": 90, "tilt_min_deg": 0, "tilt_max_deg": 0, "tilt_step_deg": 10}}"#).unwrap(),
+/// #     solver: serde_json::json!({}), joint_names: vec!["j1".into()],
+/// #     shard: graspmap_table::Shard::UNSHARDED, robot_files: Vec::new(),
+/// # }).unwrap();
+/// let mut other = meta.clone();
+/// assert!(meta.identity().differences(&other.identity()).is_empty());
+/// other.robot_toml_sha256 = "0".repeat(64);
+/// assert_eq!(meta.identity().differences(&other.identity()), ["robot_toml_sha256"]);
+/// ```
+#[derive(Clone, Debug, PartialEq)]
+pub struct Identity<'a> {
+    /// Format version.
+    pub format_version: FormatVersion,
+    /// Table id.
+    pub table_id: &'a str,
+    /// Robot name.
+    pub robot: &'a str,
+    /// SHA-256 of the URDF.
+    pub urdf_sha256: &'a str,
+    /// SHA-256 of `robot.toml`.
+    pub robot_toml_sha256: &'a str,
+    /// Generator name and version.
+    pub generator_version: &'a str,
+    /// Sampling settings.
+    pub sampling: &'a Sampling,
+    /// Solver settings.
+    pub solver: &'a serde_json::Value,
+    /// Joint names in `q` order.
+    pub joint_names: Vec<&'a str>,
+    /// The robot's other files.
+    pub robot_files: &'a [RobotFile],
+}
+
+impl Identity<'_> {
+    /// The names of the fields (as the manifest spells them) in which `self` and `other`
+    /// differ, in the manifest's order; empty when they name the same table.
+    pub fn differences(&self, other: &Identity<'_>) -> Vec<&'static str> {
+        [
+            (
+                "format_version",
+                self.format_version != other.format_version,
+            ),
+            ("table_id", self.table_id != other.table_id),
+            ("robot", self.robot != other.robot),
+            ("urdf_sha256", self.urdf_sha256 != other.urdf_sha256),
+            (
+                "robot_toml_sha256",
+                self.robot_toml_sha256 != other.robot_toml_sha256,
+            ),
+            (
+                "generator_version",
+                self.generator_version != other.generator_version,
+            ),
+            ("sampling", self.sampling != other.sampling),
+            ("solver", self.solver != other.solver),
+            ("joints", self.joint_names != other.joint_names),
+            ("robot_files", self.robot_files != other.robot_files),
+        ]
+        .into_iter()
+        .filter_map(|(field, differs)| differs.then_some(field))
+        .collect()
+    }
+}
+
 impl TableMeta {
+    /// The fields that say which table the file belongs to.
+    pub fn identity(&self) -> Identity<'_> {
+        Identity {
+            format_version: self.format_version,
+            table_id: &self.table_id,
+            robot: &self.robot,
+            urdf_sha256: &self.urdf_sha256,
+            robot_toml_sha256: &self.robot_toml_sha256,
+            generator_version: &self.generator_version,
+            sampling: &self.sampling,
+            solver: &self.solver,
+            joint_names: self.joint_names.iter().map(String::as_str).collect(),
+            robot_files: &self.robot_files,
+        }
+    }
+
     /// The metadata of a run of the current format version: hashes the URDF and `robot.toml`
     /// bytes and derives the table id (spec §9).
     ///

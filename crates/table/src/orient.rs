@@ -13,7 +13,7 @@ use std::f64::consts::TAU;
 
 use crate::grid::{Node, count_half_open};
 use crate::rotation::Quat;
-use crate::sampling::SamplingError;
+use crate::sampling::error::SamplingError;
 
 /// The second super-Fibonacci constant ψ, the real root of `ψ⁴ = ψ + 4` (spec §2.3).
 pub const SUPER_FIBONACCI_PSI: f64 = 1.533_751_168_755_204_3;

@@ -409,8 +409,20 @@ fn opt_m(v: Option<f64>) -> String {
 
 impl fmt::Display for Report {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        self.write_header(f)?;
+        self.write_integrity(f)?;
+        self.write_coverage(f)?;
+        self.write_fk(f)?;
+        self.write_false_negatives(f)?;
+        self.write_verdict(f)
+    }
+}
+
+/// The text report, one section per function, in the order [`Report`]'s `Display` writes them.
+impl Report {
+    /// The table, the robot and the tolerance in use.
+    fn write_header(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         let t = &self.table;
-        let c = &self.coverage;
         writeln!(f, "Grasp table validation ({})", self.validator)?;
         writeln!(f, "table      {}", t.dir)?;
         writeln!(
@@ -469,7 +481,11 @@ impl fmt::Display for Report {
             "tolerance  {:.1e} m, {:.1e} rad ({}); seed {}",
             self.tolerance.pos, self.tolerance.rot, self.tolerance.source, self.seed
         )?;
+        Ok(())
+    }
 
+    /// The integrity checks and the issues they found.
+    fn write_integrity(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         writeln!(f, "\n== Integrity")?;
         for check in &self.checks {
             let mark = match check.status {
@@ -492,7 +508,12 @@ impl fmt::Display for Report {
                 )?;
             }
         }
+        Ok(())
+    }
 
+    /// Coverage: poses and nodes reached, the index histogram, shells, height slices, holes and β widths.
+    fn write_coverage(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let c = &self.coverage;
         writeln!(f, "\n== Coverage")?;
         writeln!(
             f,
@@ -543,6 +564,13 @@ impl fmt::Display for Report {
                 pct(s.share)
             )?;
         }
+        self.write_slices(f)?;
+        self.write_beta_widths(f)
+    }
+
+    /// Coverage by height slice, the holes and the worst nodes.
+    fn write_slices(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let c = &self.coverage;
         writeln!(
             f,
             "  by height slice ({:.3} m thick; ρ = horizontal distance from the base z axis):",
@@ -594,6 +622,12 @@ impl fmt::Display for Report {
                 writeln!(f, "    {}", node_line(n))?;
             }
         }
+        Ok(())
+    }
+
+    /// The β widths of the runs, with their histogram.
+    fn write_beta_widths(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let c = &self.coverage;
         let w = &c.beta_widths;
         match w.beta_step_deg {
             None => writeln!(f, "  β ranges               none (uniform scheme)")?,
@@ -620,7 +654,11 @@ impl fmt::Display for Report {
                 }
             }
         }
+        Ok(())
+    }
 
+    /// The forward kinematics check of the stored joint values.
+    fn write_fk(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         writeln!(f, "\n== Forward kinematics of the stored q")?;
         match &self.fk.skipped {
             Some(reason) => writeln!(f, "  skipped: {reason}")?,
@@ -638,7 +676,11 @@ impl fmt::Display for Report {
                 self.fk.max_rot_err
             )?,
         }
+        Ok(())
+    }
 
+    /// The false-negative estimate.
+    fn write_false_negatives(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         let fnr = &self.false_negatives;
         writeln!(f, "\n== False negatives")?;
         match (&fnr.skipped, &fnr.estimate) {
@@ -729,7 +771,11 @@ impl fmt::Display for Report {
                 writeln!(f, "  took {:.1} s", fnr.elapsed_s)?;
             }
         }
+        Ok(())
+    }
 
+    /// The thresholds and the verdict.
+    fn write_verdict(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         writeln!(f, "\n== Verdict")?;
         let mut thresholds = String::new();
         for (name, t, cmp) in [

@@ -15,6 +15,7 @@ use graspmap_table::{
 };
 use rayon::prelude::*;
 
+use crate::bits::{bit, set_bit};
 use crate::checks::error_chain;
 use crate::checks::fk::{FkStats, check_fk};
 use crate::checks::rows::{Decoded, RowContext, check_row, decode_lenient};
@@ -69,16 +70,6 @@ pub(crate) struct Scan {
     pub fk_sample: Option<Reservoir<GraspRow>>,
     /// The false-negative samples, when the estimate runs.
     pub samples: Option<Samples>,
-}
-
-/// Whether bit `i` is set.
-pub(crate) fn bit(bits: &[u64], i: usize) -> bool {
-    bits[i / 64] >> (i % 64) & 1 == 1
-}
-
-/// Sets bit `i`.
-fn set_bit(bits: &mut [u64], i: usize) {
-    bits[i / 64] |= 1 << (i % 64);
 }
 
 impl Scan {

@@ -57,7 +57,13 @@ pub fn validate(dir: &Path, options: &Options, progress: &dyn Progress) -> Resul
     progress.start("rows", sampling.pose_count());
     scan.grasps(&table.reader, &ctx, options, progress, &mut findings);
     progress.finish();
-    findings.extend(rows::check_orientation_counts(&scan));
+    if scan.complete {
+        findings.extend(rows::check_orientation_counts(
+            &scan.seen,
+            scan.node_count,
+            scan.n_orient,
+        ));
+    }
     let rows_complete = scan.complete && !findings.any(&ROW_SHAPE_KINDS);
     if let (Some(sample), Some(model)) = (scan.fk_sample.take(), model) {
         let issues = fk::check_sample(model, sample.into_items(), &tolerance, &mut scan.fk);

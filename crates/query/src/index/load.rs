@@ -3,6 +3,7 @@
 
 use std::path::{Path, PathBuf};
 
+use graspmap_table::beta::beta_runs;
 use graspmap_table::read::GraspColumns;
 use graspmap_table::schema::col;
 use graspmap_table::{FileKind, OrientationScheme, TableReader, orient::super_fibonacci};
@@ -105,10 +106,11 @@ impl TableIndex {
     }
 
     fn read(dir: &Path, symmetry: Symmetry) -> Result<TableIndex, IndexError> {
-        let reader = TableReader::open(dir).map_err(|reader| IndexError::Read {
+        let read_err = |reader| IndexError::Read {
             path: dir.to_path_buf(),
             reader,
-        })?;
+        };
+        let reader = TableReader::open(dir).map_err(read_err)?;
         let meta = reader.meta().clone();
         let grid = meta.sampling.grid.clone();
         let scheme = meta.sampling.orientations.clone();
@@ -136,98 +138,7 @@ impl TableIndex {
             grid.tilt_count() as u32,
             grid.pan_count() as u32,
         );
-        let n_nodes = grid.node_count() as usize;
         let n_orient = scheme.count() as u32;
-        let dof = meta.n_joints();
-        let words = (n_orient as usize).div_ceil(64);
-        let mut node_bits = vec![0u64; n_nodes * words];
-        let mut q = vec![f32::NAN; n_nodes * n_orient as usize * dof];
-        let mut reachable_rows = 0u64;
-        let columns = [col::NODE_ID, col::ORIENT_ID, col::REACHABLE, col::Q];
-        let batches = reader
-            .projected(FileKind::Grasps, &columns)
-            .map_err(|reader| IndexError::Read {
-                path: dir.to_path_buf(),
-                reader,
-            })?;
-        // Rows before the current batch, for messages: row numbers count from the table's start.
-        let mut first_row = 0usize;
-        for batch in batches {
-            let batch = batch.map_err(|reader| IndexError::Read {
-                path: dir.to_path_buf(),
-                reader,
-            })?;
-            let c = GraspColumns::new(&batch, dof);
-            let undecodable = |e: graspmap_table::read::DecodeError| IndexError::Decode {
-                path: dir.to_path_buf(),
-                message: e.to_string(),
-            };
-            let (node_id, orient_id) = (
-                c.node_id().map_err(undecodable)?,
-                c.orient_id().map_err(undecodable)?,
-            );
-            let (reachable, q_rows) = (
-                c.reachable().map_err(undecodable)?,
-                c.q().map_err(undecodable)?,
-            );
-            for i in 0..c.len() {
-                if !reachable.value(i) {
-                    continue;
-                }
-                let (n, o) = (node_id[i] as usize, orient_id[i]);
-                if n >= n_nodes || o >= n_orient {
-                    return Err(decode_err(
-                        dir,
-                        format!(
-                            "grasps row {}: node_id {n} or orient_id {o} out of the grid",
-                            first_row + i
-                        ),
-                    ));
-                }
-                let Some(joints) = q_rows.get(i) else {
-                    return Err(decode_err(
-                        dir,
-                        format!("grasps row {}: reachable without q", first_row + i),
-                    ));
-                };
-                node_bits[n * words + (o as usize >> 6)] |= 1u64 << (o & 63);
-                let dst = (n * n_orient as usize + o as usize) * dof;
-                for (slot, &v) in q[dst..dst + dof].iter_mut().zip(joints) {
-                    *slot = v as f32;
-                }
-                reachable_rows += 1;
-            }
-            first_row += c.len();
-        }
-        let n_rings = (n_r * n_tilt) as usize;
-        let mut ring_bits = vec![0u64; n_rings * words];
-        for ring in 0..n_rings {
-            for p in 0..n_pan as usize {
-                let node = ring * n_pan as usize + p;
-                for w in 0..words {
-                    ring_bits[ring * words + w] |= node_bits[node * words + w];
-                }
-            }
-        }
-        let mut rings = Vec::with_capacity(n_rings);
-        for i_r in 0..n_r {
-            for i_tilt in 0..n_tilt {
-                let r = grid.r_min + f64::from(i_r) * grid.r_step;
-                let tilt =
-                    (grid.tilt_min_deg + f64::from(i_tilt) * grid.tilt_step_deg).to_radians();
-                let ring = (i_r * n_tilt + i_tilt) as usize;
-                rings.push(Ring {
-                    i_r,
-                    i_tilt,
-                    z: grid.centre[2] + r * tilt.sin(),
-                    rho: r * tilt.cos(),
-                    any_feasible: ring_bits[ring * words..(ring + 1) * words]
-                        .iter()
-                        .any(|&w| w != 0),
-                });
-            }
-        }
-        rings.sort_by(|a, b| a.z.total_cmp(&b.z));
         let (n_alpha, n_beta) = (scheme.alpha_count(), scheme.beta_count());
         if n_beta > 256 {
             return Err(IndexError::Unsupported {
@@ -235,6 +146,20 @@ impl TableIndex {
                 problem: format!("{n_beta} β samples per α; the index holds at most 256"),
             });
         }
+        let shape = Shape {
+            n_nodes: grid.node_count() as usize,
+            n_orient,
+            dof: meta.n_joints(),
+            words: (n_orient as usize).div_ceil(64),
+        };
+        let Reached {
+            node_bits,
+            q,
+            reachable_rows,
+        } = read_reached(dir, &reader, &shape)?;
+        let n_rings = (n_r * n_tilt) as usize;
+        let ring_bits = ring_bits(&node_bits, n_rings, n_pan as usize, shape.words);
+        let rings = rings(&grid, n_r, n_tilt, &ring_bits, shape.words);
         let uniform = match scheme {
             OrientationScheme::Uniform { count } => {
                 (0..count).map(|i| super_fibonacci(i, count)).collect()
@@ -243,48 +168,17 @@ impl TableIndex {
         };
         let symmetric = matches!(symmetry, Symmetry::FirstJointAboutZ { .. });
         let answer_bits = if symmetric { &ring_bits } else { &node_bits };
-        let mut runs = Vec::new();
-        if let OrientationScheme::Paper { .. } = scheme {
-            let rows = answer_bits.len() / words.max(1);
-            runs = vec![(0u8, 0u8); rows * n_orient as usize];
-            let bit = |row: usize, o: u32| Self::bit(answer_bits, words, row, o);
-            for row in 0..rows {
-                for i_a in 0..n_alpha {
-                    let mut j = 0;
-                    while j < n_beta {
-                        if !bit(row, i_a * n_beta + j) {
-                            j += 1;
-                            continue;
-                        }
-                        let lo = j;
-                        while j + 1 < n_beta && bit(row, i_a * n_beta + j + 1) {
-                            j += 1;
-                        }
-                        for b in lo..=j {
-                            runs[row * n_orient as usize + (i_a * n_beta + b) as usize] =
-                                (lo as u8, j as u8);
-                        }
-                        j += 1;
-                    }
-                }
+        let runs = match scheme {
+            OrientationScheme::Paper { .. } => {
+                run_of_each_beta(answer_bits, shape.words, n_alpha, n_beta)
             }
-        }
-        let mut ring_beta_max = Vec::new();
-        if symmetric && !runs.is_empty() {
-            ring_beta_max = vec![0u8; n_rings * n_beta as usize];
-            for ring in 0..n_rings {
-                for i_a in 0..n_alpha {
-                    for j in 0..n_beta {
-                        let o = i_a * n_beta + j;
-                        if Self::bit(&ring_bits, words, ring, o) {
-                            let (lo, hi) = runs[ring * n_orient as usize + o as usize];
-                            let m = &mut ring_beta_max[ring * n_beta as usize + j as usize];
-                            *m = (*m).max(hi - lo + 1);
-                        }
-                    }
-                }
-            }
-        }
+            OrientationScheme::Uniform { .. } => Vec::new(),
+        };
+        let ring_beta_max = if symmetric && !runs.is_empty() {
+            widest_run_per_beta(&ring_bits, &runs, shape.words, n_alpha, n_beta)
+        } else {
+            Vec::new()
+        };
         let full_turn = (f64::from(n_pan) * grid.pan_step_deg - 360.0).abs() < 1e-6
             && grid.pan_max_deg - grid.pan_min_deg >= 360.0 - 1e-9;
         Ok(TableIndex {
@@ -300,8 +194,8 @@ impl TableIndex {
             n_alpha,
             n_beta,
             full_turn,
-            dof,
-            words,
+            dof: shape.dof,
+            words: shape.words,
             node_bits,
             ring_bits,
             q,
@@ -313,4 +207,185 @@ impl TableIndex {
             reachable_rows,
         })
     }
+}
+
+/// The sizes of the index's arrays.
+struct Shape {
+    n_nodes: usize,
+    n_orient: u32,
+    dof: usize,
+    /// `u64` words of feasibility bits per node or ring.
+    words: usize,
+}
+
+/// What the `grasps` rows give the index: per node, a bit per reachable orientation and the
+/// stored `q` of each (NaN where unreachable), and the count of reachable rows.
+struct Reached {
+    node_bits: Vec<u64>,
+    q: Vec<f32>,
+    reachable_rows: u64,
+}
+
+/// Reads the `node_id`, `orient_id`, `reachable` and `q` columns of every `grasps` part.
+fn read_reached(dir: &Path, reader: &TableReader, shape: &Shape) -> Result<Reached, IndexError> {
+    let &Shape {
+        n_nodes,
+        n_orient,
+        dof,
+        words,
+    } = shape;
+    let read_err = |reader| IndexError::Read {
+        path: dir.to_path_buf(),
+        reader,
+    };
+    let mut out = Reached {
+        node_bits: vec![0u64; n_nodes * words],
+        q: vec![f32::NAN; n_nodes * n_orient as usize * dof],
+        reachable_rows: 0,
+    };
+    let columns = [col::NODE_ID, col::ORIENT_ID, col::REACHABLE, col::Q];
+    let batches = reader
+        .projected(FileKind::Grasps, &columns)
+        .map_err(read_err)?;
+    // Rows before the current batch, for messages: row numbers count from the table's start.
+    let mut first_row = 0usize;
+    for batch in batches {
+        let batch = batch.map_err(read_err)?;
+        let c = GraspColumns::new(&batch, dof);
+        let undecodable = |e: graspmap_table::read::DecodeError| decode_err(dir, e.to_string());
+        let (node_id, orient_id) = (
+            c.node_id().map_err(undecodable)?,
+            c.orient_id().map_err(undecodable)?,
+        );
+        let (reachable, q_rows) = (
+            c.reachable().map_err(undecodable)?,
+            c.q().map_err(undecodable)?,
+        );
+        for i in 0..c.len() {
+            if !reachable.value(i) {
+                continue;
+            }
+            let (n, o) = (node_id[i] as usize, orient_id[i]);
+            if n >= n_nodes || o >= n_orient {
+                return Err(decode_err(
+                    dir,
+                    format!(
+                        "grasps row {}: node_id {n} or orient_id {o} out of the grid",
+                        first_row + i
+                    ),
+                ));
+            }
+            let Some(joints) = q_rows.get(i) else {
+                return Err(decode_err(
+                    dir,
+                    format!("grasps row {}: reachable without q", first_row + i),
+                ));
+            };
+            out.node_bits[n * words + (o as usize >> 6)] |= 1u64 << (o & 63);
+            let dst = (n * n_orient as usize + o as usize) * dof;
+            for (slot, &v) in out.q[dst..dst + dof].iter_mut().zip(joints) {
+                *slot = v as f32;
+            }
+            out.reachable_rows += 1;
+        }
+        first_row += c.len();
+    }
+    Ok(out)
+}
+
+/// Per ring (one `(r, tilt)`, all pans), the union of its nodes' bits.
+fn ring_bits(node_bits: &[u64], n_rings: usize, n_pan: usize, words: usize) -> Vec<u64> {
+    let mut ring_bits = vec![0u64; n_rings * words];
+    for ring in 0..n_rings {
+        for p in 0..n_pan {
+            let node = ring * n_pan + p;
+            for w in 0..words {
+                ring_bits[ring * words + w] |= node_bits[node * words + w];
+            }
+        }
+    }
+    ring_bits
+}
+
+/// The rings of the grid (height and horizontal radius in the arm base frame), sorted by height.
+fn rings(
+    grid: &graspmap_table::NodeGrid,
+    n_r: u32,
+    n_tilt: u32,
+    ring_bits: &[u64],
+    words: usize,
+) -> Vec<Ring> {
+    let mut rings = Vec::with_capacity((n_r * n_tilt) as usize);
+    for i_r in 0..n_r {
+        for i_tilt in 0..n_tilt {
+            let r = grid.r_min + f64::from(i_r) * grid.r_step;
+            let tilt = (grid.tilt_min_deg + f64::from(i_tilt) * grid.tilt_step_deg).to_radians();
+            let ring = (i_r * n_tilt + i_tilt) as usize;
+            rings.push(Ring {
+                i_r,
+                i_tilt,
+                z: grid.centre[2] + r * tilt.sin(),
+                rho: r * tilt.cos(),
+                any_feasible: ring_bits[ring * words..(ring + 1) * words]
+                    .iter()
+                    .any(|&w| w != 0),
+            });
+        }
+    }
+    rings.sort_by(|a, b| a.z.total_cmp(&b.z));
+    rings
+}
+
+/// For every row of `bits` (a node or a ring) and every feasible orientation of the paper
+/// scheme, the β run (first and last β index) that holds it: the table's
+/// [`beta_runs`](graspmap_table::beta::beta_runs) of each α's β flags.
+fn run_of_each_beta(bits: &[u64], words: usize, n_alpha: u32, n_beta: u32) -> Vec<(u8, u8)> {
+    let n_orient = (n_alpha * n_beta) as usize;
+    let rows = bits.len() / words.max(1);
+    let mut runs = vec![(0u8, 0u8); rows * n_orient];
+    let mut flags = vec![false; n_beta as usize];
+    for row in 0..rows {
+        if bits[row * words..(row + 1) * words].iter().all(|&w| w == 0) {
+            continue;
+        }
+        for i_a in 0..n_alpha {
+            let first = i_a * n_beta;
+            for (j, flag) in (0..n_beta).zip(flags.iter_mut()) {
+                *flag = TableIndex::bit(bits, words, row, first + j);
+            }
+            for run in beta_runs(&flags) {
+                let slots = row * n_orient + (first as usize + run.start)
+                    ..=row * n_orient + (first as usize + run.end);
+                runs[slots].fill((run.start as u8, run.end as u8));
+            }
+        }
+    }
+    runs
+}
+
+/// Per ring and β index, the widest β run (in samples) of any α there: the bound the ranking of
+/// a ring's candidates uses.
+fn widest_run_per_beta(
+    ring_bits: &[u64],
+    runs: &[(u8, u8)],
+    words: usize,
+    n_alpha: u32,
+    n_beta: u32,
+) -> Vec<u8> {
+    let n_orient = (n_alpha * n_beta) as usize;
+    let n_rings = ring_bits.len() / words.max(1);
+    let mut widest = vec![0u8; n_rings * n_beta as usize];
+    for ring in 0..n_rings {
+        for i_a in 0..n_alpha {
+            for j in 0..n_beta {
+                let o = i_a * n_beta + j;
+                if TableIndex::bit(ring_bits, words, ring, o) {
+                    let (lo, hi) = runs[ring * n_orient + o as usize];
+                    let m = &mut widest[ring * n_beta as usize + j as usize];
+                    *m = (*m).max(hi - lo + 1);
+                }
+            }
+        }
+    }
+    widest
 }

@@ -15,11 +15,11 @@ pub(crate) mod common;
 pub(crate) mod single;
 pub(crate) mod two;
 
-use crate::candidates::{ApproachFan, Candidate, RingGroup, Scorer};
+use crate::candidates::{Candidate, CandidatePool, Scorer, rings_at};
 use crate::checks::{Accepted, Checks};
+use crate::context::Context;
 use crate::drive::Drive;
 use crate::plan::{Alternative, Mode, Phase, Placement, Plan, Reason, Score, Stats};
-use crate::planner::Planner;
 use crate::rank::Ranker;
 use crate::tally::Tally;
 use crate::task::Task;
@@ -41,26 +41,26 @@ pub(crate) struct Found {
 }
 
 /// Plans `task`: pick only when the object has no place pose, else pick and place.
-pub(crate) fn plan(planner: &Planner<'_>, task: &Task<'_>) -> Plan {
+pub(crate) fn plan(cx: &Context<'_>, task: &Task<'_>) -> Plan {
     let mut state = SearchState {
         checks: Checks::default(),
         drive: Drive::default(),
         tally: Tally::new(task.grasps.len()),
     };
     let mut plan = match task.scene.object.place {
-        None => single::pick_only(planner, task, &mut state),
-        Some(_) => pick_and_place(planner, task, &mut state),
+        None => single::pick_only(cx, task, &mut state),
+        Some(_) => pick_and_place(cx, task, &mut state),
     };
     #[cfg(feature = "kinematics")]
-    if planner.opts.refine && planner.opts.whole_body {
-        crate::whole_body::refine_plan(planner, task, &mut state.drive, &mut plan);
+    if cx.opts.refine && cx.opts.whole_body {
+        crate::whole_body::refine_plan(cx, task, &mut state.drive, &mut plan);
     }
     plan.stats = state.tally.stats;
     plan
 }
 
 /// One common pose when pick and place are close enough and one exists, else two poses.
-fn pick_and_place(planner: &Planner<'_>, task: &Task<'_>, state: &mut SearchState) -> Plan {
+fn pick_and_place(cx: &Context<'_>, task: &Task<'_>, state: &mut SearchState) -> Plan {
     let object = &task.scene.object;
     let pick_xy = object.pick.translation.vector.xy();
     let place_xy = object
@@ -70,18 +70,18 @@ fn pick_and_place(planner: &Planner<'_>, task: &Task<'_>, state: &mut SearchStat
         .vector
         .xy();
     let distance = (pick_xy - place_xy).norm();
-    let limit = r_max(planner, task, Phase::Pick) + r_max(planner, task, Phase::Place);
+    let limit = r_max(cx, task, Phase::Pick) + r_max(cx, task, Phase::Place);
     let why = if distance <= limit {
-        let found = common::common_pose(planner, task, state);
+        let found = common::common_pose(cx, task, state);
         if !found.is_empty() {
-            return finish(planner, found, Mode::Single, None, || Reason::NoCommonGrasp);
+            return finish(cx, found, Mode::Single, None, || Reason::NoCommonGrasp);
         }
         Reason::NoCommonGrasp
     } else {
         Reason::TooFarForOnePose { distance, limit }
     };
-    let found = two::two_poses(planner, task, state);
-    let mut plan = finish(planner, found.pairs, Mode::Two, Some(why), || {
+    let found = two::two_poses(cx, task, state);
+    let mut plan = finish(cx, found.pairs, Mode::Two, Some(why), || {
         found.failure.unwrap_or(Reason::NoPath)
     });
     if plan.mode == Mode::Two {
@@ -94,28 +94,50 @@ fn pick_and_place(planner: &Planner<'_>, task: &Task<'_>, state: &mut SearchStat
 }
 
 /// Whether either phase has refinements left (see [`QueryOptions::max_checks`](crate::QueryOptions)).
-fn budget_left(planner: &Planner<'_>, checks: &Checks) -> bool {
-    let max = planner.opts.max_checks;
+fn budget_left(cx: &Context<'_>, checks: &Checks) -> bool {
+    let max = cx.opts.max_checks;
     checks.refinements(Phase::Pick) < max && checks.refinements(Phase::Place) < max
 }
 
-/// The best checked, drivable candidates of `ranker` (at most `want`), scored for `phases` from
-/// the start, with their drive lengths from the start.
+/// Gathers the candidates of every grasp whose gripper is free in each of `needs` with
+/// `gather_grasp`; for the other grasps, counts in `tally` whether the table has rings at each of
+/// `needs`' hand heights (what the reason for no answer reports). The gather loop of every mode.
+fn gather_grasps(
+    cx: &Context<'_>,
+    task: &Task<'_>,
+    tally: &mut Tally,
+    needs: &[Phase],
+    mut gather_grasp: impl FnMut(usize, &mut Tally),
+) {
+    for grasp in 0..task.grasps.len() {
+        if needs.iter().all(|&phase| task.gripper_free(phase, grasp)) {
+            gather_grasp(grasp, tally);
+        } else {
+            for &phase in needs {
+                let any = rings_at(cx, task.hand(phase, grasp));
+                tally.rings(phase, any);
+            }
+        }
+    }
+}
+
+/// The best checked, drivable candidates of `pool` (at most `want`), ranked and scored for
+/// `phases` from the start, with their drive lengths from the start.
 fn best_from_start(
-    planner: &Planner<'_>,
+    cx: &Context<'_>,
     task: &Task<'_>,
     state: &mut SearchState,
-    ranker: &mut Ranker<RingGroup>,
-    fans: &[ApproachFan],
+    pool: CandidatePool,
     phases: &[Phase],
     want: usize,
 ) -> Vec<Found> {
+    let mut ranker = Ranker::new(pool.unscored, pool.groups);
     let mut found = Vec::new();
-    while found.len() < want && budget_left(planner, &state.checks) {
+    while found.len() < want && budget_left(cx, &state.checks) {
         let mut scorer = Scorer {
-            planner,
+            cx,
             task,
-            fans,
+            fans: &pool.fans,
             phases,
             from: task.scene.start,
             tally: &mut state.tally,
@@ -123,13 +145,10 @@ fn best_from_start(
         let Some((_, c)) = ranker.next(&mut scorer) else {
             break;
         };
-        let Some(accepted) = state
-            .checks
-            .check(planner, task, &c, phases, &mut state.tally)
-        else {
+        let Some(accepted) = state.checks.check(cx, task, &c, phases, &mut state.tally) else {
             continue;
         };
-        let drive = state.drive.length_from_start(planner, task, &c.base);
+        let drive = state.drive.length_from_start(cx, task, &c.base);
         if !drive.is_finite() {
             state.tally.undrivable();
             continue;
@@ -146,7 +165,7 @@ fn best_from_start(
 /// The placement of candidate `c` in `phase`, with what its checks found and its distance term
 /// (m).
 fn placement(
-    planner: &Planner<'_>,
+    cx: &Context<'_>,
     task: &Task<'_>,
     c: &Candidate,
     phase: Phase,
@@ -154,13 +173,13 @@ fn placement(
     distance: f64,
 ) -> Placement {
     let hand_in_world = *task.hand(phase, c.grasp);
-    let arm_base_in_world = planner.arm_base_in_world(&c.base);
+    let arm_base_in_world = cx.arm_base_in_world(&c.base);
     let lookup = c.lookups[phase.index()].expect("a checked phase has its look-up");
     let g = &task.grasps[c.grasp];
-    let beta_width = lookup.beta_width(planner.index.beta_step());
-    let w = planner.opts.weights;
+    let beta_width = lookup.beta_width(cx.index.beta_step());
+    let w = cx.opts.weights;
     let (clearance, tolerance) = crate::report::safety_at(
-        planner,
+        cx,
         task,
         phase,
         &c.base,
@@ -194,7 +213,7 @@ fn placement(
 /// The plan of the answers `found` (best first after sorting by total, at most `top_k`), or of
 /// none with the reason `none` gives.
 fn finish(
-    planner: &Planner<'_>,
+    cx: &Context<'_>,
     mut found: Vec<Alternative>,
     mode: Mode,
     why: Option<Reason>,
@@ -213,7 +232,7 @@ fn finish(
     }
     found.sort_by(|a, b| a.total.total_cmp(&b.total));
     let best = found.remove(0);
-    found.truncate(planner.opts.top_k - 1);
+    found.truncate(cx.opts.top_k - 1);
     Plan {
         mode,
         reason: why,
@@ -226,21 +245,18 @@ fn finish(
 }
 
 /// R_max of a phase: the largest ring radius near the first grasp's hand height (m).
-fn r_max(planner: &Planner<'_>, task: &Task<'_>, phase: Phase) -> f64 {
-    let z = task.phase(phase).first_hand_height(planner);
-    planner
-        .index
-        .rings_near(z, planner.height_tol)
+fn r_max(cx: &Context<'_>, task: &Task<'_>, phase: Phase) -> f64 {
+    let z = task.phase(phase).first_hand_height(cx);
+    cx.index
+        .rings_near(z, cx.height_tol)
         .map(|r| r.rho)
         .fold(0.0, f64::max)
 }
 
 /// The reason `phase` found nothing, from the counters.
-fn no_answer(planner: &Planner<'_>, task: &Task<'_>, tally: &Tally, phase: Phase) -> Reason {
+fn no_answer(cx: &Context<'_>, task: &Task<'_>, tally: &Tally, phase: Phase) -> Reason {
     let t = task.phase(phase);
-    tally
-        .phase(phase)
-        .reason(phase, t, t.first_hand_height(planner))
+    tally.phase(phase).reason(phase, t, t.first_hand_height(cx))
 }
 
 #[cfg(all(test, feature = "kinematics"))]
@@ -300,7 +316,7 @@ mod unit {
     /// Every candidate of `phases` in the ranker's lazy order, and all of them scored eagerly and
     /// fully sorted.
     fn lazy_and_full(
-        planner: &Planner<'_>,
+        cx: &Context<'_>,
         task: &Task<'_>,
         phases: &[Phase],
         key: RankKey,
@@ -311,22 +327,14 @@ mod unit {
         let eager = RankKey { from: None, ..key };
         for grasp in 0..task.grasps.len() {
             for &phase in phases {
-                gather(planner, task, phase, grasp, key, &mut tally, &mut lazy_pool);
-                gather(
-                    planner,
-                    task,
-                    phase,
-                    grasp,
-                    eager,
-                    &mut tally,
-                    &mut full_pool,
-                );
+                gather(cx, task, phase, grasp, key, &mut tally, &mut lazy_pool);
+                gather(cx, task, phase, grasp, eager, &mut tally, &mut full_pool);
             }
         }
         assert!(full_pool.groups.is_empty());
         let mut ranker = Ranker::new(lazy_pool.unscored, lazy_pool.groups);
         let mut scorer = Scorer {
-            planner,
+            cx,
             task,
             fans: &lazy_pool.fans,
             phases,
@@ -340,7 +348,7 @@ mod unit {
         let mut full: Vec<Ranked> = full_pool
             .unscored
             .iter()
-            .filter_map(|it| score_exactly(planner, task, it, phases, &start))
+            .filter_map(|it| score_exactly(cx, task, it, phases, &start))
             .map(|c| identity(&c))
             .collect();
         full.sort_by(|a, b| a.0.total_cmp(&b.0));
@@ -363,15 +371,16 @@ mod unit {
     fn ranked_candidates_of_random_scenes_come_in_full_sort_order() {
         let f = fixture();
         let planner = f.planner(QueryOptions::default());
+        let cx = planner.context();
         let mut rng = Lcg(99);
-        let beta_max = planner.index.beta_step() * f64::from(planner.index.beta_count());
+        let beta_max = cx.index.beta_step() * f64::from(cx.index.beta_count());
         let mut ranked = 0;
         for case in 0..16 {
             let mut scene = random_scene(&mut rng);
             scene.start = BasePose::new(rng.range(-1.0, 1.0), rng.range(-1.0, 1.0), 0.0);
-            let task = Task::new(&planner, &scene);
+            let task = Task::new(&cx, &scene);
             let single = RankKey::from_start(scene.start);
-            let (lazy, full) = lazy_and_full(&planner, &task, &[Phase::Pick], single);
+            let (lazy, full) = lazy_and_full(&cx, &task, &[Phase::Pick], single);
             assert_same_order(&lazy, &full, &format!("scene {case}, pick"));
             ranked += lazy.len();
             let common = RankKey {
@@ -380,7 +389,7 @@ mod unit {
                 beta_offset: 0.5 * beta_max,
             };
             let both = [Phase::Pick, Phase::Place];
-            let (lazy, full) = lazy_and_full(&planner, &task, &both, common);
+            let (lazy, full) = lazy_and_full(&cx, &task, &both, common);
             assert_same_order(&lazy, &full, &format!("scene {case}, common"));
             ranked += lazy.len();
         }

@@ -4,11 +4,11 @@
 
 use std::collections::HashMap;
 
-use super::{SearchState, best_from_start, no_answer, placement};
-use crate::candidates::{CandidatePool, RankKey, Scorer, Unscored, gather, rings_at};
+use super::{SearchState, best_from_start, gather_grasps, no_answer, placement};
+use crate::candidates::{CandidatePool, RankKey, Scorer, Unscored, gather};
 use crate::checks::Accepted;
+use crate::context::Context;
 use crate::plan::{Alternative, Phase, Reason};
-use crate::planner::Planner;
 use crate::rank::Ranker;
 use crate::tally::Rejection;
 use crate::task::Task;
@@ -20,70 +20,45 @@ pub(crate) struct TwoPoses {
 }
 
 /// The two-pose search (see the module doc).
-pub(crate) fn two_poses(
-    planner: &Planner<'_>,
-    task: &Task<'_>,
-    state: &mut SearchState,
-) -> TwoPoses {
+pub(crate) fn two_poses(cx: &Context<'_>, task: &Task<'_>, state: &mut SearchState) -> TwoPoses {
     let start = task.scene.start;
     let n = task.grasps.len();
     let mut picks = CandidatePool::default();
     // Per grasp, the place candidates keyed by −w_β · β: the distance term depends on the pick.
     let mut places: Vec<CandidatePool> = (0..n).map(|_| CandidatePool::default()).collect();
-    for grasp in 0..n {
-        if !(task.gripper_free(Phase::Pick, grasp) && task.gripper_free(Phase::Place, grasp)) {
-            for phase in [Phase::Pick, Phase::Place] {
-                let any = rings_at(planner, task.hand(phase, grasp));
-                state.tally.rings(phase, any);
-            }
-            continue;
-        }
-        let tally = &mut state.tally;
-        gather(
-            planner,
-            task,
-            Phase::Pick,
-            grasp,
-            RankKey::from_start(start),
-            tally,
-            &mut picks,
-        );
-        gather(
-            planner,
-            task,
-            Phase::Place,
-            grasp,
-            RankKey::beta_only(),
-            tally,
-            &mut places[grasp],
-        );
-    }
-    let mut ranker = Ranker::new(picks.unscored, picks.groups);
-    let valid = best_from_start(
-        planner,
+    let pick_key = RankKey::from_start(start);
+    gather_grasps(
+        cx,
         task,
-        state,
-        &mut ranker,
-        &picks.fans,
-        &[Phase::Pick],
-        planner.opts.beam,
+        &mut state.tally,
+        &[Phase::Pick, Phase::Place],
+        |grasp, tally| {
+            gather(cx, task, Phase::Pick, grasp, pick_key, tally, &mut picks);
+            gather(
+                cx,
+                task,
+                Phase::Place,
+                grasp,
+                RankKey::beta_only(),
+                tally,
+                &mut places[grasp],
+            );
+        },
     );
+    let valid = best_from_start(cx, task, state, picks, &[Phase::Pick], cx.opts.beam);
     if valid.is_empty() {
         return TwoPoses {
             pairs: Vec::new(),
-            failure: Some(no_answer(planner, task, &state.tally, Phase::Pick)),
+            failure: Some(no_answer(cx, task, &state.tally, Phase::Pick)),
         };
     }
     // Place poses are checked once each, whichever pick they pair with.
     let mut place_checks: HashMap<(usize, usize), Result<Accepted, Rejection>> = HashMap::new();
     let mut pairs = Vec::new();
     let mut any_place = false;
-    let w = planner.opts.weights;
+    let w = cx.opts.weights;
     for pick in &valid {
         let pc = &pick.candidate;
-        let Some(from) = state.drive.connect(planner, task, &pc.base) else {
-            continue;
-        };
         let unscored: Vec<Unscored> = places[pc.grasp]
             .unscored
             .iter()
@@ -95,11 +70,9 @@ pub(crate) fn two_poses(
             .collect();
         let mut ranker = Ranker::new(unscored, Vec::new());
         let mut taken = 0;
-        while taken < planner.opts.top_k
-            && state.checks.refinements(Phase::Place) < planner.opts.max_checks
-        {
+        while taken < cx.opts.top_k && state.checks.refinements(Phase::Place) < cx.opts.max_checks {
             let mut scorer = Scorer {
-                planner,
+                cx,
                 task,
                 fans: &[],
                 phases: &[Phase::Place],
@@ -112,13 +85,9 @@ pub(crate) fn two_poses(
             let result = match place_checks.get(&(pc.grasp, i)) {
                 Some(r) => r.clone(),
                 None => {
-                    let r = state.checks.check_phase(
-                        planner,
-                        task,
-                        &qc,
-                        Phase::Place,
-                        &mut state.tally,
-                    );
+                    let r = state
+                        .checks
+                        .check_phase(cx, task, &qc, Phase::Place, &mut state.tally);
                     if let Err(e) = r {
                         state.tally.reject(Phase::Place, e);
                     }
@@ -128,18 +97,15 @@ pub(crate) fn two_poses(
             };
             let Ok(place_accepted) = result else { continue };
             any_place = true;
-            let Some(to) = state.drive.connect(planner, task, &qc.base) else {
-                continue;
-            };
-            let leg = state.drive.between(planner, task, from, to);
+            let leg = state.drive.length(cx, task, &pc.base, &qc.base);
             if !leg.is_finite() {
                 continue;
             }
             taken += 1;
             let pick_accepted = pick.accepted[0].clone();
-            let mut a = placement(planner, task, pc, Phase::Pick, pick_accepted, pick.drive);
+            let mut a = placement(cx, task, pc, Phase::Pick, pick_accepted, pick.drive);
             a.path_length = Some(pick.drive);
-            let b = placement(planner, task, &qc, Phase::Place, place_accepted, leg);
+            let b = placement(cx, task, &qc, Phase::Place, place_accepted, leg);
             let total = w.score(pick.drive + leg, 0.5 * (pc.beta_width + qc.beta_width));
             pairs.push(Alternative {
                 pick: a,
@@ -153,7 +119,7 @@ pub(crate) fn two_poses(
     } else if any_place {
         Some(Reason::NoPath)
     } else {
-        Some(no_answer(planner, task, &state.tally, Phase::Place))
+        Some(no_answer(cx, task, &state.tally, Phase::Place))
     };
     TwoPoses { pairs, failure }
 }

@@ -4,7 +4,7 @@ use std::sync::Arc;
 
 use arrow_array::{ArrayRef, Float64Array, RecordBatch, UInt32Array};
 
-use crate::codec::{DecodeError, column, required};
+use crate::codec::{DecodeError, check_required, column};
 use crate::rows::BetaRangeRow;
 use crate::schema::{FileKind, col};
 
@@ -52,20 +52,9 @@ pub fn decode_beta_ranges(batch: &RecordBatch) -> Result<Vec<BetaRangeRow>, Deco
         f(col::BETA_MIN)?,
         f(col::BETA_MAX)?,
     );
+    check_required(batch, crate::schema::BETA_RANGES_COLUMNS)?;
     let mut rows = Vec::with_capacity(batch.num_rows());
     for i in 0..batch.num_rows() {
-        required(node_id, col::NODE_ID, i)?;
-        required(len, col::RUN_LENGTH, i)?;
-        for (a, name) in [
-            (x, col::X),
-            (y, col::Y),
-            (z, col::Z),
-            (alpha, col::ALPHA),
-            (lo, col::BETA_MIN),
-            (hi, col::BETA_MAX),
-        ] {
-            required(a, name, i)?;
-        }
         rows.push(BetaRangeRow {
             node_id: node_id.value(i),
             position: [x.value(i), y.value(i), z.value(i)],

@@ -12,7 +12,7 @@ use arrow_array::{
 };
 use arrow_schema::ArrowError;
 
-use crate::codec::{DecodeError, column, opt_f64, required};
+use crate::codec::{DecodeError, check_required, column, opt_f64};
 use crate::rotation::Quat;
 use crate::rows::{GraspRow, Status};
 use crate::schema::{FileKind, col};
@@ -263,32 +263,9 @@ pub fn decode_grasps(batch: &RecordBatch, n_joints: usize) -> Result<Vec<GraspRo
             row: 0,
             reason: "list values are not Float64".into(),
         })?;
+    check_required(batch, crate::schema::GRASPS_COLUMNS)?;
     let mut rows = Vec::with_capacity(batch.num_rows());
     for i in 0..batch.num_rows() {
-        for (a, name) in [
-            (node_id, col::NODE_ID),
-            (orient_id, col::ORIENT_ID),
-            (steps, col::STEPS),
-        ] {
-            required(a, name, i)?;
-        }
-        for (a, name) in [
-            (x, col::X),
-            (y, col::Y),
-            (z, col::Z),
-            (r, col::R),
-            (pan, col::PAN),
-            (tilt, col::TILT),
-            (qx, col::QX),
-            (qy, col::QY),
-            (qz, col::QZ),
-            (qw, col::QW),
-        ] {
-            required(a, name, i)?;
-        }
-        required(reachable, col::REACHABLE, i)?;
-        required(recovered, col::RECOVERED, i)?;
-        required(status, col::STATUS, i)?;
         let st: Status = status
             .value(i)
             .parse()

@@ -5,6 +5,8 @@
 
 use arrow_array::{Array, Float64Array, RecordBatch};
 
+use crate::schema::ColumnSpec;
+
 pub mod beta;
 pub mod grasps;
 pub mod nodes;
@@ -45,16 +47,27 @@ pub(crate) fn column<'a, T: Array + 'static>(
     })
 }
 
-pub(crate) fn required<A: Array>(array: &A, name: &str, i: usize) -> Result<(), DecodeError> {
-    if array.is_null(i) {
-        Err(DecodeError {
-            column: name.to_owned(),
-            row: i,
-            reason: "null in a required column".into(),
-        })
-    } else {
-        Ok(())
+/// The first null of a column that `specs` make required (spec §7's *required*, a column
+/// that is not `nullable`), in column order: the check every decoder runs before reading its
+/// rows, driven by the schema so that a column made required there is checked here. Columns
+/// missing from the batch are the decoders' to report.
+pub(crate) fn check_required(batch: &RecordBatch, specs: &[ColumnSpec]) -> Result<(), DecodeError> {
+    for spec in specs.iter().filter(|s| !s.nullable) {
+        let Some(array) = batch.column_by_name(spec.name) else {
+            continue;
+        };
+        if array.null_count() > 0 {
+            let row = (0..array.len())
+                .find(|&i| array.is_null(i))
+                .expect("a column with nulls has a null row");
+            return Err(DecodeError {
+                column: spec.name.to_owned(),
+                row,
+                reason: "null in a required column".into(),
+            });
+        }
     }
+    Ok(())
 }
 
 pub(crate) fn opt_f64(a: &Float64Array, i: usize) -> Option<f64> {

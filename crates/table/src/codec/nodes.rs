@@ -4,7 +4,7 @@ use std::sync::Arc;
 
 use arrow_array::{ArrayRef, BooleanArray, Float64Array, RecordBatch, UInt32Array};
 
-use crate::codec::{DecodeError, column, opt_f64, required};
+use crate::codec::{DecodeError, check_required, column, opt_f64};
 use crate::rows::NodeRow;
 use crate::schema::{FileKind, col};
 
@@ -65,27 +65,9 @@ pub fn decode_nodes(batch: &RecordBatch) -> Result<Vec<NodeRow>, DecodeError> {
     );
     let (index, max_m) = (f(col::REACHABILITY_INDEX)?, f(col::MAX_MANIPULABILITY)?);
     let skipped = column::<BooleanArray>(batch, col::SKIPPED_UNREACHABLE)?;
+    check_required(batch, crate::schema::NODES_COLUMNS)?;
     let mut rows = Vec::with_capacity(batch.num_rows());
     for i in 0..batch.num_rows() {
-        for (a, name) in [
-            (node_id, col::NODE_ID),
-            (tried, col::ORIENTATIONS_TRIED),
-            (count, col::REACHABLE_COUNT),
-        ] {
-            required(a, name, i)?;
-        }
-        for (a, name) in [
-            (x, col::X),
-            (y, col::Y),
-            (z, col::Z),
-            (r, col::R),
-            (pan, col::PAN),
-            (tilt, col::TILT),
-            (index, col::REACHABILITY_INDEX),
-        ] {
-            required(a, name, i)?;
-        }
-        required(skipped, col::SKIPPED_UNREACHABLE, i)?;
         rows.push(NodeRow {
             node_id: node_id.value(i),
             position: [x.value(i), y.value(i), z.value(i)],

@@ -6,8 +6,9 @@ use graspmap_table::beta::node_beta_ranges;
 use graspmap_table::{BetaRangeRow, NodeRow, Sampling};
 
 use super::Line;
+use crate::bits::bit;
 use crate::findings::{Issue, IssueKind};
-use crate::scan::{Scan, bit};
+use crate::scan::Scan;
 
 /// `nodes` against the tallies of the `grasps` rows (spec §7.2).
 pub(crate) fn compare_nodes(sampling: &Sampling, scan: &Scan, rows: &[NodeRow]) -> Vec<Issue> {

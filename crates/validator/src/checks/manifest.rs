@@ -69,32 +69,11 @@ pub(crate) fn check(table: &Opened) -> Vec<Issue> {
     let Some(m) = &table.manifest else {
         return issues;
     };
-    let differs: [(&str, bool); 11] = [
-        ("format_version", m.format_version != meta.format_version),
-        ("table_id", m.table_id != meta.table_id),
-        ("robot", m.robot != meta.robot),
-        ("urdf_sha256", m.urdf_sha256 != meta.urdf_sha256),
-        (
-            "robot_toml_sha256",
-            m.robot_toml_sha256 != meta.robot_toml_sha256,
-        ),
-        (
-            "generator_version",
-            m.generator_version != meta.generator_version,
-        ),
-        ("sampling", m.sampling != meta.sampling),
-        ("solver", m.solver != meta.solver),
-        (
-            "joints",
-            m.joints
-                .iter()
-                .map(|j| j.name.as_str())
-                .ne(meta.joint_names.iter().map(String::as_str)),
-        ),
-        ("shards.count", m.shards.count != listing.shard_count),
-        ("robot_files", m.robot_files != meta.robot_files),
-    ];
-    for (field, _) in differs.iter().filter(|(_, d)| *d) {
+    let mut differs = m.identity().differences(&meta.identity());
+    if m.shards.count != listing.shard_count {
+        differs.push("shards.count");
+    }
+    for field in differs {
         issues.push(Issue::new(
             IssueKind::Manifest,
             format!("manifest field {field} disagrees with the Parquet files' metadata"),

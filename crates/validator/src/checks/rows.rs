@@ -10,9 +10,9 @@ use graspmap_table::read::decode_grasps;
 use graspmap_table::{GraspRow, Manifest, Sampling};
 
 use super::Line;
+use crate::bits::bit;
 use crate::findings::{Issue, IssueKind};
 use crate::report::Tolerance;
-use crate::scan::{Scan, bit};
 
 /// Slack on the joint limits (rad or m): a solver clamps into the limits exactly, so only
 /// rounding is forgiven.
@@ -201,18 +201,15 @@ pub(crate) fn decode_lenient(
     (out, findings)
 }
 
-/// Every node has exactly one row per orientation (the scan's bits of rows read). Nothing when
-/// a file could not be read to its end.
-pub(crate) fn check_orientation_counts(scan: &Scan) -> Vec<Issue> {
+/// Every one of `node_count` nodes has exactly one row per orientation (`n_orient` of them), by
+/// `seen`, the scan's bits of rows read. Run only when every file was read to its end.
+pub(crate) fn check_orientation_counts(seen: &[u64], node_count: u32, n_orient: u32) -> Vec<Issue> {
     let mut issues = Vec::new();
-    if !scan.complete {
-        return issues;
-    }
-    let n = scan.n_orient as usize;
-    for node in 0..scan.node_count as usize {
-        let present = (0..n).filter(|&o| bit(&scan.seen, node * n + o)).count();
+    let n = n_orient as usize;
+    for node in 0..node_count as usize {
+        let present = (0..n).filter(|&o| bit(seen, node * n + o)).count();
         if present != n {
-            let first_missing = (0..n).find(|&o| !bit(&scan.seen, node * n + o));
+            let first_missing = (0..n).find(|&o| !bit(seen, node * n + o));
             issues.push(Issue {
                 node_id: Some(node as u32),
                 ..Issue::new(
