@@ -25,8 +25,7 @@ run() { # BIN_DIR OUT_DIR
         "$bin/table-validate" "$(ls -d "$out/tables/$r"/v*/ | head -1)" --robot "$root/robots/$r" \
             --json >"$out/validate-$r.json"
     done
-    for s in "$root"/docs/examples/*.toml "$root"/crates/query/benches/scenes/single-0[0-4].toml \
-        "$root"/crates/query/benches/scenes/two-0[0-4].toml; do
+    for s in "$root"/docs/examples/*.toml "$root"/crates/query/benches/scenes/*.toml; do
         # A scene without a plan exits 1: its JSON is compared all the same.
         "$bin/base-pose" --table "$root/tables/reference/mobile-ur5" --robot "$root/robots/mobile-ur5" \
             --scene "$s" --json >"$out/answer-$(basename "$s" .toml).json" || [ $? -eq 1 ]

@@ -1,8 +1,9 @@
-//! MoveIt SRDF: the link pairs never checked for collision.
+//! MoveIt SRDF: the link pairs never checked for collision, and the named
+//! states.
 //!
 //! [`Srdf::from_file`] reads the `<disable_collisions link1= link2=
-//! reason=/>` elements of an SRDF (groups, group states, virtual joints and
-//! the rest are ignored); give the result to
+//! reason=/>` elements of an SRDF and its `<group_state>`s (groups, virtual
+//! joints and the rest are ignored); give the result to
 //! [`ChainSpec::srdf`](crate::ChainSpec::srdf) and every pair is skipped, as
 //! MoveIt does. The loader checks that both links exist in the URDF (links
 //! outside the chain are fine). [`write_srdf`] produces an SRDF holding
@@ -26,8 +27,30 @@ pub struct DisabledPair {
     pub line: usize,
 }
 
-/// The collision rules of an SRDF.
-#[derive(Clone, Debug, PartialEq, Eq)]
+/// One `<group_state>`: a named configuration of a group's joints (MoveIt's
+/// `ready`, `home`, `arm_up`, ...).
+#[derive(Clone, Debug, PartialEq)]
+pub struct GroupState {
+    /// `name`.
+    pub name: String,
+    /// `group`.
+    pub group: String,
+    /// Its `<joint name= value=/>` elements in file order: joint name and
+    /// value (rad or m; the first number of a multi-dof joint's value).
+    pub joints: Vec<(String, f64)>,
+    /// The line of the element in its file.
+    pub line: usize,
+}
+
+impl GroupState {
+    /// The value the state gives joint `name`, if it names it.
+    pub fn value(&self, name: &str) -> Option<f64> {
+        self.joints.iter().find(|(j, _)| j == name).map(|&(_, v)| v)
+    }
+}
+
+/// The collision rules and named states of an SRDF.
+#[derive(Clone, Debug, PartialEq)]
 pub struct Srdf {
     /// The file it was read from (named in errors).
     pub path: PathBuf,
@@ -35,6 +58,8 @@ pub struct Srdf {
     pub robot: String,
     /// Its `<disable_collisions>` pairs, in file order.
     pub pairs: Vec<DisabledPair>,
+    /// Its `<group_state>`s, in file order.
+    pub states: Vec<GroupState>,
 }
 
 /// An SRDF that cannot be read.
@@ -88,9 +113,20 @@ impl Srdf {
     /// use graspmap_kinematics::Srdf;
     /// let s = Srdf::parse(r#"<robot name="r">
     ///   <disable_collisions link1="a" link2="b" reason="Adjacent"/>
+    ///   <group_state name="ready" group="arm">
+    ///     <joint name="j1" value="0.5"/> <joint name="j2" value="-1.2"/>
+    ///   </group_state>
     /// </robot>"#, "r.srdf".as_ref()).unwrap();
     /// assert_eq!((s.pairs[0].link1.as_str(), s.pairs[0].link2.as_str()), ("a", "b"));
+    /// assert_eq!((s.states[0].name.as_str(), s.states[0].value("j2")), ("ready", Some(-1.2)));
     /// ```
+    ///
+    /// # Errors
+    ///
+    /// [`SrdfError::Parse`] naming the line: not well-formed XML, a root other
+    /// than `<robot>`, a `<disable_collisions>` without both links, a
+    /// `<group_state>` without a name, or a state's `<joint>` without a name
+    /// or with a value that is not a finite number.
     pub fn parse(text: &str, path: &Path) -> Result<Srdf, SrdfError> {
         let err = |line: usize, message: String| SrdfError::Parse {
             path: path.to_owned(),
@@ -119,10 +155,51 @@ impl Srdf {
                 line: e.line,
             });
         }
+        let mut states = Vec::new();
+        for e in root.children_named("group_state") {
+            let name = match e.attr("name").map(str::trim) {
+                Some(v) if !v.is_empty() => v.to_owned(),
+                _ => return Err(err(e.line, "<group_state> without `name`".into())),
+            };
+            let mut joints = Vec::new();
+            for j in e.children_named("joint") {
+                let joint = match j.attr("name").map(str::trim) {
+                    Some(v) if !v.is_empty() => v.to_owned(),
+                    _ => {
+                        return Err(err(
+                            j.line,
+                            format!("<joint> of group state `{name}` without `name`"),
+                        ));
+                    }
+                };
+                let text = j.attr("value").unwrap_or("");
+                let value = text
+                    .split_whitespace()
+                    .next()
+                    .and_then(|v| v.parse::<f64>().ok())
+                    .filter(|v| v.is_finite())
+                    .ok_or_else(|| {
+                        err(
+                            j.line,
+                            format!(
+                                "joint `{joint}` of group state `{name}`: value {text:?} is not a finite number"
+                            ),
+                        )
+                    })?;
+                joints.push((joint, value));
+            }
+            states.push(GroupState {
+                name,
+                group: e.attr("group").unwrap_or("").trim().to_owned(),
+                joints,
+                line: e.line,
+            });
+        }
         Ok(Srdf {
             path: path.to_owned(),
             robot: root.attr("name").unwrap_or("").to_owned(),
             pairs,
+            states,
         })
     }
 

@@ -3,6 +3,8 @@
 
 mod config;
 mod error;
+#[cfg(feature = "kinematics")]
+mod home;
 mod polygon;
 #[cfg(feature = "kinematics")]
 mod robot;
@@ -12,6 +14,11 @@ pub use config::{
     RobotDescription, XyzRpy,
 };
 pub use error::RobotError;
+#[cfg(feature = "kinematics")]
+pub use home::{
+    CANDIDATES_PER_BOX, HOME_SCORE_TARGETS, HOME_SEARCH_SAMPLES, HOME_SEARCH_SEED, HomeChoice,
+    HomeSource, choose_home, into_limits,
+};
 pub use polygon::convex_ccw;
 #[cfg(feature = "kinematics")]
 pub use robot::{AUTO_DISABLE_SAMPLES, AUTO_DISABLE_SEED, MobileBase, Robot};

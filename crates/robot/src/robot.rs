@@ -10,6 +10,7 @@ use graspmap_table::{RobotFile, RobotFileRole, RobotSource};
 
 use crate::config::{DecomposeSetting, MobileConfig, RobotConfig, RobotDescription};
 use crate::error::RobotError;
+use crate::home::{HomeChoice, choose_home};
 
 /// The mobile base of a mobile manipulator.
 #[derive(Clone, Debug)]
@@ -55,6 +56,15 @@ pub struct Robot {
     /// only at some configurations, home among them, stays checked. Empty with an SRDF, whose
     /// pairs are the robot's own word.
     pub auto_disabled: Vec<(String, String)>,
+    /// With an SRDF: the link pairs in contact at every one of [`AUTO_DISABLE_SAMPLES`] seeded
+    /// configurations that the SRDF does not disable. While they stay checked every
+    /// configuration collides, so the sweep can reach nothing: an SRDF that needs them added
+    /// (`table-gen --write-srdf` writes one that has them, for review). Empty without an SRDF
+    /// (such pairs are then [`Robot::auto_disabled`]).
+    pub srdf_misses: Vec<(String, String)>,
+    /// For a bare URDF given without a home: the home chosen and where it came from
+    /// ([`choose_home`](crate::choose_home)); `None` when the home was given.
+    pub home_choice: Option<HomeChoice>,
     /// The arm: base link to tip link with the TCP, the floor and the allowed pairs.
     pub arm: Model,
     /// The mobile base, when `[mobile]` is present.
@@ -135,8 +145,9 @@ impl Robot {
     }
 
     /// A bare URDF with no `robot.toml`, from a [`RobotSource::Urdf`]: the chain from `base_link`
-    /// to `tip_link`, the TCP at the tip link frame, the given home or each joint's zero clamped
-    /// into its limits (checked against the limits like `robot.toml`'s), the floor at `z = floor_z` of the base link frame, the SRDF's pairs (if any) not
+    /// to `tip_link`, the TCP at the tip link frame, the given home (checked against the limits
+    /// like `robot.toml`'s) or else the one [`choose_home`](crate::choose_home) finds (recorded in
+    /// [`Robot::home_choice`]), the floor at `z = floor_z` of the base link frame, the SRDF's pairs (if any) not
     /// checked, `package://` paths looked up in `package_paths` first. The name is the URDF's
     /// robot name (its file stem if empty). [`Robot::toml_text`] holds the settings that no file
     /// digest covers, written as a `robot.toml`, so that a table's `robot_toml_sha256` names them.
@@ -189,13 +200,25 @@ impl Robot {
                 .map_or_else(|| "robot".into(), |s| s.to_string_lossy().into_owned()),
             n => n.to_owned(),
         };
-        let home: Vec<f64> = match home {
-            Some(home) => home.clone(),
-            None => model
-                .joints()
-                .iter()
-                .map(|j| 0.0f64.clamp(j.lower, j.upper))
-                .collect(),
+        // Without a home, the first free one of the SRDF's named states, the zero pose and the
+        // search, on the arm as the sweep checks it: the floor, and the pairs in contact
+        // everywhere disabled when there is no SRDF.
+        let home_choice = match home {
+            Some(_) => None,
+            None => {
+                spec.floor_z = Some(*floor_z);
+                let mut arm = Model::from_urdf_file(urdf, &spec).map_err(urdf_err)?;
+                if spec.srdf.is_none() {
+                    let auto = always_in_contact(&arm, AUTO_DISABLE_SAMPLES, AUTO_DISABLE_SEED);
+                    arm = arm.with_allowed_pairs(&auto);
+                }
+                Some(choose_home(&arm, spec.srdf.as_ref()))
+            }
+        };
+        let home: Vec<f64> = match (home, &home_choice) {
+            (Some(home), _) => home.clone(),
+            (None, Some(choice)) => choice.q.clone(),
+            (None, None) => unreachable!("a home is chosen when none is given"),
         };
         let file_name = urdf
             .file_name()
@@ -221,7 +244,9 @@ impl Robot {
             toml_text,
             config,
         };
-        Robot::load(description, resolver, source.clone(), srdf.clone())
+        let mut robot = Robot::load(description, resolver, source.clone(), srdf.clone())?;
+        robot.home_choice = home_choice;
+        Ok(robot)
     }
 
     /// Builds the models of `description`. The SRDF and package paths of its config are relative
@@ -286,10 +311,11 @@ impl Robot {
             ..MeshOptions::default()
         };
         let mut arm = Model::from_urdf_str(&urdf_text, &spec).map_err(urdf_err)?;
-        let auto_disabled = if srdf.is_none() {
-            always_in_contact(&arm, AUTO_DISABLE_SAMPLES, AUTO_DISABLE_SEED)
+        let always = always_in_contact(&arm, AUTO_DISABLE_SAMPLES, AUTO_DISABLE_SEED);
+        let (auto_disabled, srdf_misses) = if srdf.is_none() {
+            (always, Vec::new())
         } else {
-            Vec::new()
+            (Vec::new(), always)
         };
         if !auto_disabled.is_empty() {
             arm = arm.with_allowed_pairs(&auto_disabled);
@@ -359,6 +385,8 @@ impl Robot {
             srdf,
             files,
             auto_disabled,
+            srdf_misses,
+            home_choice: None,
             arm,
             mobile,
         })

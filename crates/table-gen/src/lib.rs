@@ -57,7 +57,7 @@ pub enum GenError {
     Robot(graspmap_robot::RobotError),
     /// The home configuration is in collision, so that no straight line from it is free.
     #[error(
-        "{origin}: the home configuration {home:?} is in collision ({contact}); give a free \
+        "{origin}: the home configuration {home:?} is in collision ({contact}){hint}; give a free \
          `home` (robot.toml, or --home), a floor below it (--floor-z), or an SRDF that allows the pair"
     )]
     HomeInCollision {
@@ -67,6 +67,9 @@ pub enum GenError {
         home: Vec<f64>,
         /// What touches, by link names.
         contact: String,
+        /// What else explains it, starting with `"; "`, or empty: how the home was chosen when
+        /// none was given, and the pairs in contact everywhere that the SRDF leaves checked.
+        hint: String,
     },
     /// A file or directory operation failed.
     #[error("{path}: {source}")]
@@ -260,10 +263,24 @@ impl Job {
                 format!("links `{}` and `{}`", link(a), link(b))
             }
         };
+        let mut hint = String::new();
+        if let Some(choice) = &self.robot.home_choice {
+            hint.push_str(&format!("; no home was given, so it is {}", choice.source));
+        }
+        if !self.robot.srdf_misses.is_empty() {
+            hint.push_str(&format!(
+                "; the SRDF does not disable {}, in contact at every one of {} sampled \
+                 configurations (`table-gen --write-srdf FILE` writes an SRDF that adds them, for \
+                 review)",
+                pair_list(&self.robot.srdf_misses),
+                graspmap_robot::AUTO_DISABLE_SAMPLES
+            ));
+        }
         Err(GenError::HomeInCollision {
             origin: origin(&self.robot),
             home: self.robot.home().to_vec(),
             contact,
+            hint,
         })
     }
 }
@@ -276,10 +293,21 @@ pub fn origin(robot: &Robot) -> String {
     }
 }
 
+/// Link pairs in words: `a–b, c–d`.
+pub fn pair_list(pairs: &[(String, String)]) -> String {
+    pairs
+        .iter()
+        .map(|(a, b)| format!("{a}–{b}"))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
 /// The SRDF of the pairs `robot`'s models do not check beyond same and adjacent bodies: those of
 /// robot.toml (`User`), of its SRDF (their reasons) and the ones in contact everywhere (`Always`),
 /// each pair once; the links allowed to touch the floor, which an SRDF cannot say, in its comment.
-/// What `table-gen --write-srdf` writes, for review.
+/// With an SRDF that leaves pairs in contact everywhere checked ([`Robot::srdf_misses`]), those
+/// too (`Always`), so that the file written can replace it. What `table-gen --write-srdf`
+/// writes, for review.
 pub fn unchecked_pairs_srdf(robot: &Robot) -> String {
     let mut pairs: Vec<(String, String, String)> = Vec::new();
     let mut floor = Vec::new();
@@ -298,7 +326,11 @@ pub fn unchecked_pairs_srdf(robot: &Robot) -> String {
         .auto_disabled
         .iter()
         .map(|(a, b)| (a.clone(), b.clone(), "Always".to_owned()));
-    for (a, b, reason) in robot_pairs.chain(srdf_pairs).chain(auto) {
+    let misses = robot
+        .srdf_misses
+        .iter()
+        .map(|(a, b)| (a.clone(), b.clone(), "Always".to_owned()));
+    for (a, b, reason) in robot_pairs.chain(srdf_pairs).chain(auto).chain(misses) {
         if a == "floor" || b == "floor" {
             floor.push(if a == "floor" { b } else { a });
         } else if !pairs
@@ -316,6 +348,14 @@ pub fn unchecked_pairs_srdf(robot: &Robot) -> String {
         comment.push_str(&format!(
             " Links allowed to touch the floor (not expressible in an SRDF): {}.",
             floor.join(", ")
+        ));
+    }
+    if !robot.srdf_misses.is_empty() {
+        comment.push_str(&format!(
+            " Added to the given SRDF's pairs, in contact at every one of {} sampled \
+             configurations and checked until disabled: {}.",
+            graspmap_robot::AUTO_DISABLE_SAMPLES,
+            pair_list(&robot.srdf_misses)
         ));
     }
     write_srdf(&robot.config.name, &pairs, &comment)

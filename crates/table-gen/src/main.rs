@@ -19,7 +19,7 @@ use graspmap_kinematics::PackageResolver;
 use graspmap_robot::Robot;
 use graspmap_table::{RobotSource, Shard};
 use graspmap_table_gen::{
-    GenError, Job, Outcome, Overrides, Progress, SolverSettings, origin, presets, run,
+    GenError, Job, Outcome, Overrides, Progress, SolverSettings, origin, pair_list, presets, run,
     unchecked_pairs_srdf,
 };
 use indicatif::{ProgressBar, ProgressStyle};
@@ -38,11 +38,14 @@ const EXIT_FAILURE: u8 = 3;
 bounded by their convex hulls. Link pairs on the same or adjacent bodies are never checked, nor \
 the pairs of the SRDF (--srdf, or robot.toml `srdf`); without an SRDF, pairs in contact at every \
 one of 1000 seeded configurations are not checked either, and are listed (--write-srdf writes them \
-for review).
+for review); with an SRDF, such pairs it does not disable are named in a warning (--write-srdf \
+writes an SRDF that adds them).
 
 With --urdf, the floor is the plane z = --floor-z of the base link frame (default 0: the base on \
-the floor; -0.8 for an arm on a 0.8 m pedestal), home is --home or each joint's zero clamped into \
-its limits, and the TCP is the tip link frame.
+the floor; -0.8 for an arm on a 0.8 m pedestal), and the TCP is the tip link frame. Home is \
+--home, or else the first free of: the SRDF's named states (group_state, wrapped by whole turns \
+into the limits), each joint's zero clamped into its limits, and a seeded search about that zero \
+pose; which one was taken is said on stderr.
 
 Exit codes: 0 success (or an identical table kept); 2 bad input (arguments, robot, URDF, mesh, \
 SRDF, preset, a home in collision), nothing written; 3 a failure while running (I/O, a full disk)."
@@ -80,7 +83,8 @@ struct Args {
     )]
     home: Option<Vec<f64>>,
     /// Write the link pairs this run does not check (besides same and adjacent bodies) as an SRDF,
-    /// for review.
+    /// for review; with an SRDF that leaves pairs in contact everywhere checked, those too, so that
+    /// the file can replace it. Written even when the home is in collision.
     #[arg(long, value_name = "FILE")]
     write_srdf: Option<PathBuf>,
     /// Sampling preset: robot.toml's `[presets.NAME]`, else built-in coarse, paper or fine.
@@ -215,13 +219,15 @@ fn real_main(args: Args) -> Result<(), Failure> {
     let robot = load_robot(&args)?;
     report_robot(&robot, args.quiet);
     let job = job_of(&args, robot)?;
-    job.check()?;
-    // The input is good: from here on, files are written.
+    // The SRDF asked for is written even when the home is in collision: it is how a pair in
+    // contact everywhere that the given SRDF leaves checked gets disabled.
     if let Some(path) = &args.write_srdf {
         graspmap_table::write::write_atomic(path, unchecked_pairs_srdf(&job.robot).as_bytes())
             .with_context(|| format!("--write-srdf {}", path.display()))
             .map_err(Failure::Run)?;
     }
+    job.check()?;
+    // The input is good: from here on, the table's files are written.
     let range = job.shard.node_range(job.sampling.node_count() as u32);
     let total = u64::from(range.end - range.start) * job.sampling.orientation_count();
     if !args.quiet {
@@ -260,21 +266,37 @@ fn real_main(args: Args) -> Result<(), Failure> {
         .map_err(Failure::Run)
 }
 
-/// The loader's warnings, and the pairs left unchecked for being in contact everywhere.
+/// The loader's warnings, the pairs in contact everywhere (left unchecked, or checked because
+/// the SRDF does not disable them), and the home chosen when none was given.
 fn report_robot(robot: &Robot, quiet: bool) {
     for w in robot.arm.warnings() {
         eprintln!("table-gen: warning: {}: {w}", origin(robot));
     }
     if !robot.auto_disabled.is_empty() && !quiet {
-        let pairs: Vec<String> = robot
-            .auto_disabled
-            .iter()
-            .map(|(a, b)| format!("{a}–{b}"))
-            .collect();
         eprintln!(
             "table-gen: not checked, in contact at every one of {} sampled configurations: {}",
             graspmap_robot::AUTO_DISABLE_SAMPLES,
-            pairs.join(", ")
+            pair_list(&robot.auto_disabled)
+        );
+    }
+    if !robot.srdf_misses.is_empty() {
+        eprintln!(
+            "table-gen: warning: {}: the SRDF does not disable {}, in contact at every one of {} \
+             sampled configurations, so every configuration collides; `--write-srdf FILE` writes \
+             an SRDF that adds them, for review",
+            origin(robot),
+            pair_list(&robot.srdf_misses),
+            graspmap_robot::AUTO_DISABLE_SAMPLES
+        );
+    }
+    // Said even with --quiet: a choice the user did not make, which shapes the table.
+    if let Some(choice) = &robot.home_choice {
+        for passed in &choice.passed_over {
+            eprintln!("table-gen: named state {passed}: not taken as home");
+        }
+        eprintln!(
+            "table-gen: no --home given: home {:?} (manipulability {:.3}) is {}",
+            choice.q, choice.manipulability, choice.source
         );
     }
 }

@@ -521,10 +521,12 @@ fn a_bare_vendor_urdf_uses_its_package_paths_srdf_floor_and_home() {
     );
     assert!(!out.exists());
     // At the zero configuration the stretched arm's hulls reach below the floor through the base
-    // frame: bad input, naming what touches.
+    // frame: given as --home, bad input, naming what touches.
     let mut with_paths = base.to_vec();
     with_paths.extend(["--package-path", "robots/ur5-ros"]);
-    let o = table_gen(&with_paths);
+    let mut at_zero = with_paths.clone();
+    at_zero.extend(["--home", "0,0,0,0,0,0"]);
+    let o = table_gen(&at_zero);
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(2), "{err}");
     assert!(err.contains("home") && err.contains("floor"), "{err}");
@@ -628,4 +630,131 @@ fn failures_while_running_exit_3_and_a_closed_pipe_is_quiet() {
         "{}",
         String::from_utf8_lossy(&o.stderr)
     );
+}
+
+#[test]
+fn without_a_home_a_vendor_arm_takes_the_srdf_state_or_a_searched_free_one() {
+    let tmp = tempfile::tempdir().unwrap();
+    let base = [
+        "--urdf",
+        "robots/ur5-ros/ur5.urdf",
+        "--base-link",
+        "base_link",
+        "--tip-link",
+        "tool0",
+        "--package-path",
+        "robots/ur5-ros",
+        "--quiet",
+    ];
+    // With the vendor's SRDF: its first named state, `home` (the arm up, shoulder lift −π/2).
+    let out = tmp.path().join("srdf");
+    let mut args = base.to_vec();
+    args.extend([
+        "--srdf",
+        "robots/ur5-ros/ur5.srdf",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    args.extend(SMALL);
+    let o = table_gen(&args);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert!(
+        err.contains("no --home given") && err.contains("named state `home`"),
+        "{err}"
+    );
+    assert!(err.contains("[0.0, -1.5707, 0.0, 0.0, 0.0, 0.0]"), "{err}");
+    // Without it: the zero pose touches the floor, so the search's free configuration nearest
+    // it, which the run's own home check accepts (exit 0), the same on every run.
+    let mut homes = Vec::new();
+    for run in 0..2 {
+        let out = tmp.path().join(format!("search{run}"));
+        let mut args = base.to_vec();
+        args.extend(["--out", out.to_str().unwrap()]);
+        args.extend(SMALL);
+        let o = table_gen(&args);
+        let err = String::from_utf8_lossy(&o.stderr).into_owned();
+        assert!(o.status.success(), "{err}");
+        assert!(err.contains("of the search about the zero pose"), "{err}");
+        let line = err
+            .lines()
+            .find(|l| l.contains("no --home given"))
+            .expect("the home is said")
+            .to_owned();
+        homes.push(line);
+    }
+    assert_eq!(homes[0], homes[1]);
+}
+
+/// A three-joint arm whose second moving link is a ball about its joint, inside the base box:
+/// the pair base–l2 touches at every configuration and is not adjacent.
+const STUCK_URDF: &str = r#"<robot name="stuck">
+  <link name="base"><collision><origin xyz="0 0 0.5"/><geometry><box size="0.2 0.2 0.2"/></geometry></collision></link>
+  <joint name="j1" type="revolute"><parent link="base"/><child link="l1"/><origin xyz="0 0 0.5"/>
+    <axis xyz="0 0 1"/><limit lower="-3" upper="3" effort="1" velocity="1"/></joint>
+  <link name="l1"><collision><geometry><sphere radius="0.01"/></geometry></collision></link>
+  <joint name="j2" type="revolute"><parent link="l1"/><child link="l2"/><axis xyz="0 1 0"/>
+    <limit lower="-3" upper="3" effort="1" velocity="1"/></joint>
+  <link name="l2"><collision><geometry><sphere radius="0.15"/></geometry></collision></link>
+  <joint name="j3" type="revolute"><parent link="l2"/><child link="l3"/><origin xyz="0 0 0.3"/>
+    <axis xyz="0 1 0"/><limit lower="-3" upper="3" effort="1" velocity="1"/></joint>
+  <link name="l3"/>
+</robot>
+"#;
+
+#[test]
+fn an_srdf_that_leaves_a_pair_in_contact_everywhere_checked_is_named_with_the_way_out() {
+    let tmp = tempfile::tempdir().unwrap();
+    let urdf = tmp.path().join("stuck.urdf");
+    std::fs::write(&urdf, STUCK_URDF).unwrap();
+    let srdf = tmp.path().join("empty.srdf");
+    std::fs::write(&srdf, "<robot name=\"stuck\"/>\n").unwrap();
+    let written = tmp.path().join("written.srdf");
+    let out = tmp.path().join("out");
+    let args = [
+        "--urdf",
+        urdf.to_str().unwrap(),
+        "--base-link",
+        "base",
+        "--tip-link",
+        "l3",
+        "--srdf",
+        srdf.to_str().unwrap(),
+        "--write-srdf",
+        written.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    let o = table_gen(&args);
+    let err = String::from_utf8_lossy(&o.stderr);
+    // Every configuration collides: bad input, nothing of the table written.
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(!out.exists());
+    // The warning and the error name the pair and the way out; the home says how it was chosen.
+    assert!(
+        err.contains("warning") && err.contains("does not disable base–l2"),
+        "{err}"
+    );
+    assert!(err.contains("--write-srdf"), "{err}");
+    assert!(
+        err.contains("no home was given") && err.contains("no free configuration"),
+        "{err}"
+    );
+    // The SRDF written disables it; with it, the run finds a home and makes a table.
+    let back = graspmap_kinematics::Srdf::from_file(&written).unwrap();
+    assert!(
+        back.pairs
+            .iter()
+            .any(|p| (p.link1.as_str(), p.link2.as_str(), p.reason.as_str())
+                == ("base", "l2", "Always")),
+        "{back:?}"
+    );
+    let mut fixed = args[..8].to_vec();
+    fixed[7] = written.to_str().unwrap();
+    fixed.extend(["--out", out.to_str().unwrap(), "--quiet"]);
+    fixed.extend(SMALL);
+    let o = table_gen(&fixed);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert!(!err.contains("does not disable"), "{err}");
 }

@@ -149,3 +149,31 @@ fn a_bare_urdf_table_is_checked_from_its_manifest_and_a_changed_srdf_is_stale() 
         "{report:#}"
     );
 }
+
+#[test]
+fn a_bare_urdf_table_without_a_home_is_checked_against_the_home_chosen_again() {
+    // No home given: the loader chooses one (the search, the vendor's zero pose touching the
+    // floor); the validator, loading the robot again from the manifest, chooses the same and
+    // finds the table true and not stale.
+    let tmp = tempfile::tempdir().unwrap();
+    let robot = tmp.path().join("ur5-ros");
+    copy_dir(&repo().join("robots/ur5-ros"), &robot);
+    let source = RobotSource::Urdf {
+        urdf: robot.join("ur5.urdf"),
+        base_link: "base_link".into(),
+        tip_link: "tool0".into(),
+        srdf: None,
+        package_paths: vec![robot.clone()],
+        floor_z: 0.0,
+        home: None,
+    };
+    let dir = generate(&source, &tmp.path().join("out"));
+    let out = validate_cli(&[dir.to_str().unwrap(), "--json", "--fn-sample", "100"]);
+    let report = json(&out);
+    assert_eq!(out.status.code(), Some(0), "{report:#}");
+    assert_eq!(report["robot"]["source"], "manifest");
+    assert_eq!(
+        report["robot"]["robot_toml_sha256"]["matches"], true,
+        "{report:#}"
+    );
+}
