@@ -7,7 +7,7 @@
 //! [`ChainSpec::srdf`](crate::ChainSpec::srdf) and every pair is skipped, as
 //! MoveIt does. The loader checks that both links exist in the URDF (links
 //! outside the chain are fine). [`write_srdf`] produces an SRDF holding
-//! given pairs, for a user to review and commit.
+//! given pairs (and named states), for a user to review and commit.
 
 use std::path::{Path, PathBuf};
 
@@ -220,21 +220,54 @@ fn escape(s: &str) -> String {
 }
 
 /// An SRDF for robot `robot` that disables `pairs` (`(link1, link2,
-/// reason)`), with a comment at the top saying where it came from.
+/// reason)`) and keeps the named `states` (say, those of the SRDF it
+/// replaces), with a comment at the top saying where it came from.
 ///
 /// ```
-/// use graspmap_kinematics::{Srdf, write_srdf};
-/// let text = write_srdf("r", &[("a".into(), "b".into(), "Always".into())], "made by a test");
+/// use graspmap_kinematics::{GroupState, Srdf, write_srdf};
+/// let ready = GroupState {
+///     name: "ready".into(),
+///     group: "arm".into(),
+///     joints: vec![("j1".into(), 0.5)],
+///     line: 0,
+/// };
+/// let text = write_srdf(
+///     "r",
+///     &[("a".into(), "b".into(), "Always".into())],
+///     std::slice::from_ref(&ready),
+///     "made by a test",
+/// );
 /// let back = Srdf::parse(&text, "r.srdf".as_ref()).unwrap();
 /// assert_eq!(back.pairs[0].reason, "Always");
 /// assert_eq!(back.robot, "r");
+/// assert_eq!((back.states[0].name.as_str(), back.states[0].value("j1")), ("ready", Some(0.5)));
 /// ```
-pub fn write_srdf(robot: &str, pairs: &[(String, String, String)], comment: &str) -> String {
+pub fn write_srdf(
+    robot: &str,
+    pairs: &[(String, String, String)],
+    states: &[GroupState],
+    comment: &str,
+) -> String {
     let mut out = String::from("<?xml version=\"1.0\"?>\n");
     if !comment.is_empty() {
         out.push_str(&format!("<!-- {} -->\n", comment.replace("--", "- -")));
     }
     out.push_str(&format!("<robot name=\"{}\">\n", escape(robot)));
+    for state in states {
+        out.push_str(&format!(
+            "  <group_state name=\"{}\" group=\"{}\">\n",
+            escape(&state.name),
+            escape(&state.group)
+        ));
+        for (joint, value) in &state.joints {
+            // `{:?}` writes the shortest text that reads back as the same f64.
+            out.push_str(&format!(
+                "    <joint name=\"{}\" value=\"{value:?}\"/>\n",
+                escape(joint)
+            ));
+        }
+        out.push_str("  </group_state>\n");
+    }
     for (a, b, reason) in pairs {
         out.push_str(&format!(
             "  <disable_collisions link1=\"{}\" link2=\"{}\" reason=\"{}\"/>\n",

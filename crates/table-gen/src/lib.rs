@@ -306,8 +306,8 @@ pub fn pair_list(pairs: &[(String, String)]) -> String {
 /// robot.toml (`User`), of its SRDF (their reasons) and the ones in contact everywhere (`Always`),
 /// each pair once; the links allowed to touch the floor, which an SRDF cannot say, in its comment.
 /// With an SRDF that leaves pairs in contact everywhere checked ([`Robot::srdf_misses`]), those
-/// too (`Always`), so that the file written can replace it. What `table-gen --write-srdf`
-/// writes, for review.
+/// too (`Always`), and its named states, so that the file written can replace it. What
+/// `table-gen --write-srdf` writes, for review.
 pub fn unchecked_pairs_srdf(robot: &Robot) -> String {
     let mut pairs: Vec<(String, String, String)> = Vec::new();
     let mut floor = Vec::new();
@@ -358,7 +358,9 @@ pub fn unchecked_pairs_srdf(robot: &Robot) -> String {
             pair_list(&robot.srdf_misses)
         ));
     }
-    write_srdf(&robot.config.name, &pairs, &comment)
+    // The given SRDF's named states stay: the file may replace it.
+    let states = robot.srdf.as_ref().map_or(&[][..], |s| &s.states[..]);
+    write_srdf(&robot.config.name, &pairs, states, &comment)
 }
 
 fn joint_infos(robot: &Robot) -> Vec<JointInfo> {

@@ -561,6 +561,14 @@ fn a_bare_vendor_urdf_uses_its_package_paths_srdf_floor_and_home() {
     let vendor =
         graspmap_kinematics::Srdf::from_file(repo().join("robots/ur5-ros/ur5.srdf")).unwrap();
     assert_eq!(srdf.pairs.len(), vendor.pairs.len());
+    // The vendor's named states are kept, value for value.
+    assert_eq!(srdf.states.len(), vendor.states.len());
+    for (a, b) in srdf.states.iter().zip(&vendor.states) {
+        assert_eq!(
+            (&a.name, &a.group, &a.joints),
+            (&b.name, &b.group, &b.joints)
+        );
+    }
     // The floor 0.5 m down: a configuration the floor at 0 forbids is in the table.
     assert!(
         rows(&dir)
