@@ -4,16 +4,17 @@
 //! self-collision, and many vendor arms touch one or the other at their zero pose (a UR5's tool
 //! below its base, a Panda's link 5 on link 7). [`choose_home`] takes, in order:
 //!
-//! 1. the SRDF's named states (`<group_state>`: MoveIt's `ready`, `home`, `arm_up`), in file
-//!    order, that name every joint of the arm, with each revolute joint's value wrapped by whole
-//!    turns into its limits where it lies outside them (a Jaco's `arm_up` gives joint 3 as
-//!    `-π/2 + 2π`-style values that only a turn brings into range);
+//! 1. the SRDF's named states (`<group_state>`: MoveIt's `ready`, `home`, `arm_up`) that name
+//!    every joint of the arm, with each revolute joint's value wrapped by whole turns into its
+//!    limits where it lies outside them (the Kinova Jaco 2's `arm_up` gives joint 3 −1.5707,
+//!    limited to [0.33, 5.95]: a turn up, 4.7125, is in range);
 //! 2. each joint's zero, clamped into its limits;
 //! 3. a deterministic search about that zero pose: seeded samples in boxes of growing size about
 //!    it (1/16, 1/8, 1/4, 1/2 and all of each joint's half range, [`HOME_SEARCH_SAMPLES`] each).
 //!
-//! A named state is taken when it is free: it is the robot's own word. For the zero pose and
-//! the search, being free is not enough: every straight line of the sweep starts at home, and the
+//! A named state is the robot's own word: the free ones come first, and of them the one with the
+//! best score (below; ties to the first in the file). For the zero pose and the search, being
+//! free is not enough: every straight line of the sweep starts at home, and the
 //! zero pose of many arms is stretched out at a singularity, with its free neighbours barely off
 //! it or just above the floor. So each candidate — the zero pose if free, and the
 //! [`CANDIDATES_PER_BOX`] most manipulable free samples of each box — is scored by what it is
@@ -131,8 +132,10 @@ impl fmt::Display for HomeSource {
     }
 }
 
-/// The first free home of `model` (see the module doc): the SRDF's named states, the zero pose,
-/// then the search. Deterministic: the same model and SRDF give the same home.
+/// A home for `model` (see the module doc): the best-scored free one of the SRDF's named states,
+/// else the best-scored of the zero pose and the search's candidates. Deterministic: the same model
+/// and SRDF give the same home. Cost: about 1,000 collision checks and, for the search, up to
+/// 41 × [`HOME_SCORE_TARGETS`] straight lines of RMRC (a fraction of a second with meshes).
 pub fn choose_home(model: &Model, srdf: Option<&Srdf>) -> HomeChoice {
     let mut data = model.new_data();
     let mut data_w = model.new_data();
@@ -147,6 +150,7 @@ pub fn choose_home(model: &Model, srdf: Option<&Srdf>) -> HomeChoice {
         &mut contact_at,
     );
     let mut passed_over = Vec::new();
+    let mut named = Vec::new();
     for state in srdf.map_or(&[][..], |s| &s.states[..]) {
         let mut q = Vec::with_capacity(model.dof());
         let mut wrapped = Vec::new();
@@ -178,22 +182,41 @@ pub fn choose_home(model: &Model, srdf: Option<&Srdf>) -> HomeChoice {
         });
         match why {
             None => {
-                let w = manipulability(model, &mut data_w, &q);
                 let score = straight_lines(model, &mut data_w, &q, &targets);
-                return HomeChoice {
-                    straight_lines: score,
-                    q,
-                    source: HomeSource::Named {
-                        name: state.name.clone(),
-                        group: state.group.clone(),
-                        wrapped,
-                    },
-                    manipulability: w,
-                    passed_over,
-                };
+                named.push((score, state, q, wrapped));
             }
             Some(why) => passed_over.push(format!("`{}`: {why}", state.name)),
         }
+    }
+    // The free named state whose straight lines reach the most targets; ties to the first.
+    let mut best_named: Option<usize> = None;
+    for (i, n) in named.iter().enumerate() {
+        if best_named.is_none_or(|b| n.0 > named[b].0) {
+            best_named = Some(i);
+        }
+    }
+    if let Some(i) = best_named {
+        for (k, (score, state, _, _)) in named.iter().enumerate() {
+            if k != i {
+                passed_over.push(format!(
+                    "`{}`: free, but its straight lines reach {score} of {} sample targets",
+                    state.name,
+                    targets.len()
+                ));
+            }
+        }
+        let (score, state, q, wrapped) = named.swap_remove(i);
+        return HomeChoice {
+            manipulability: manipulability(model, &mut data_w, &q),
+            straight_lines: score,
+            q,
+            source: HomeSource::Named {
+                name: state.name.clone(),
+                group: state.group.clone(),
+                wrapped,
+            },
+            passed_over,
+        };
     }
     let zero: Vec<f64> = model
         .joints()

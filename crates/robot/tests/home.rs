@@ -45,14 +45,19 @@ fn the_vendor_srdf_names_the_home_and_a_turn_brings_a_state_into_the_limits() {
     let srdf = robots_dir().join("ur5-ros/ur5.srdf");
     let robot = bare("ur5-ros/ur5.urdf", "base_link", "tool0", Some(srdf.clone()));
     let choice = robot.home_choice.as_ref().expect("no home was given");
+    // `home` and `up` are free but stretched out (no straight line from them reaches a sample
+    // target); `test_configuration`, bent, is taken as the SRDF gives it.
     assert!(
-        matches!(&choice.source, HomeSource::Named { name, wrapped, .. } if name == "home" && wrapped.is_empty()),
+        matches!(&choice.source, HomeSource::Named { name, wrapped, .. } if name == "test_configuration" && wrapped.is_empty()),
         "{choice:?}"
     );
-    // The SRDF writes −π/2 to four decimals.
-    #[allow(clippy::approx_constant)]
-    let state = [0.0, -1.5707, 0.0, 0.0, 0.0, 0.0];
-    assert_eq!(robot.home(), state);
+    assert_eq!(robot.home(), [1.54, -1.62, 1.4, -1.2, -1.6, -0.11]);
+    assert_eq!(choice.passed_over.len(), 2, "{:?}", choice.passed_over);
+    assert!(
+        choice.passed_over[0].starts_with("`home`: free"),
+        "{:?}",
+        choice.passed_over
+    );
     assert_free(&robot);
     // An SRDF whose first state leaves a joint out and whose second gives the elbow (limits ±π)
     // a whole turn too much: the second, turned back.

@@ -295,8 +295,13 @@ fn report_robot(robot: &Robot, quiet: bool) {
             eprintln!("table-gen: named state {passed}: not taken as home");
         }
         eprintln!(
-            "table-gen: no --home given: home {:?} (manipulability {:.3}) is {}",
-            choice.q, choice.manipulability, choice.source
+            "table-gen: no --home given: home {:?} (manipulability {:.3}; straight lines from \
+             it reach {} of {} sample targets) is {}",
+            choice.q,
+            choice.manipulability,
+            choice.straight_lines,
+            graspmap_robot::HOME_SCORE_TARGETS,
+            choice.source
         );
     }
 }

@@ -654,7 +654,8 @@ fn without_a_home_a_vendor_arm_takes_the_srdf_state_or_a_searched_free_one() {
         "robots/ur5-ros",
         "--quiet",
     ];
-    // With the vendor's SRDF: its first named state, `home` (the arm up, shoulder lift −π/2).
+    // With the vendor's SRDF: of its named states, `home` and `up` hold the arm straight up, at
+    // a singularity; `test_configuration`, bent, is taken.
     let out = tmp.path().join("srdf");
     let mut args = base.to_vec();
     args.extend([
@@ -668,10 +669,14 @@ fn without_a_home_a_vendor_arm_takes_the_srdf_state_or_a_searched_free_one() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(o.status.success(), "{err}");
     assert!(
-        err.contains("no --home given") && err.contains("named state `home`"),
+        err.contains("no --home given") && err.contains("named state `test_configuration`"),
         "{err}"
     );
-    assert!(err.contains("[0.0, -1.5707, 0.0, 0.0, 0.0, 0.0]"), "{err}");
+    assert!(
+        err.contains("[1.54, -1.62, 1.4, -1.2, -1.6, -0.11]"),
+        "{err}"
+    );
+    assert!(err.contains("named state `home`: free, but"), "{err}");
     // Without it: the zero pose touches the floor, so the search's free configuration nearest
     // it, which the run's own home check accepts (exit 0), the same on every run.
     let mut homes = Vec::new();
