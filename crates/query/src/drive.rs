@@ -4,7 +4,9 @@
 //!
 //! The grid covers the start, the object's poses padded by the reach, and the obstacles; it is
 //! built on first use and its cells are classified as paths touch them, so [`Drive`] owns it for
-//! the length of one query, with where the start joins it.
+//! the length of one query, with where each pose asked about joins it. [`Drive::length`] is the
+//! one drive length of the crate: the search, the whole-body refinement and
+//! [`Planner::drive_length`](crate::Planner::drive_length) all measure with it.
 
 use std::collections::HashMap;
 

@@ -193,6 +193,8 @@ impl Robot {
             .clone()
             .with_package_paths(package_paths.iter().cloned());
         spec.srdf = srdf.as_ref().map(Srdf::from_file).transpose()?;
+        // The floor too: the home search below checks against it.
+        spec.floor_z = Some(*floor_z);
         let model = Model::from_urdf_file(urdf, &spec).map_err(urdf_err)?;
         let name = match model.name() {
             "" => urdf
@@ -200,25 +202,19 @@ impl Robot {
                 .map_or_else(|| "robot".into(), |s| s.to_string_lossy().into_owned()),
             n => n.to_owned(),
         };
-        // Without a home, the first free one of the SRDF's named states, the zero pose and the
-        // search, on the arm as the sweep checks it: the floor, and the pairs in contact
-        // everywhere disabled when there is no SRDF.
-        let home_choice = match home {
-            Some(_) => None,
+        // Without a home, the one `choose_home` finds on the arm as the sweep checks it: the
+        // floor, and the pairs in contact everywhere disabled when there is no SRDF.
+        let (home, home_choice) = match home {
+            Some(home) => (home.clone(), None),
             None => {
-                spec.floor_z = Some(*floor_z);
-                let mut arm = Model::from_urdf_file(urdf, &spec).map_err(urdf_err)?;
+                let mut arm = model;
                 if spec.srdf.is_none() {
                     let auto = always_in_contact(&arm, AUTO_DISABLE_SAMPLES, AUTO_DISABLE_SEED);
                     arm = arm.with_allowed_pairs(&auto);
                 }
-                Some(choose_home(&arm, spec.srdf.as_ref()))
+                let choice = choose_home(&arm, spec.srdf.as_ref());
+                (choice.q.clone(), Some(choice))
             }
-        };
-        let home: Vec<f64> = match (home, &home_choice) {
-            (Some(home), _) => home.clone(),
-            (None, Some(choice)) => choice.q.clone(),
-            (None, None) => unreachable!("a home is chosen when none is given"),
         };
         let file_name = urdf
             .file_name()

@@ -43,9 +43,10 @@ writes an SRDF that adds them).
 
 With --urdf, the floor is the plane z = --floor-z of the base link frame (default 0: the base on \
 the floor; -0.8 for an arm on a 0.8 m pedestal), and the TCP is the tip link frame. Home is \
---home, or else the first free of: the SRDF's named states (group_state, wrapped by whole turns \
-into the limits), each joint's zero clamped into its limits, and a seeded search about that zero \
-pose; which one was taken is said on stderr.
+--home, or else one chosen, scored by how many of 48 seeded sample targets its plain straight \
+lines reach: the best free one of the SRDF's named states (group_state, wrapped by whole turns \
+into the limits), else the best of each joint's zero clamped into its limits and a seeded search \
+about it; which one was taken is said on stderr.
 
 Exit codes: 0 success (or an identical table kept); 2 bad input (arguments, robot, URDF, mesh, \
 SRDF, preset, a home in collision), nothing written; 3 a failure while running (I/O, a full disk)."
