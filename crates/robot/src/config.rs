@@ -80,11 +80,34 @@ pub struct MobileConfig {
     /// The URDF link of the mobile base body (after the x, y, yaw joints).
     pub base_link: String,
     /// The base footprint, a convex polygon in the base link's x-y plane (m); counter-clockwise
-    /// once loaded, whichever direction the file gives.
+    /// once loaded, whichever direction the file gives. Given this or `robot_radius`; from a
+    /// radius, the regular [`RADIUS_SIDES`]-gon circumscribed about the circle.
+    #[serde(default)]
     pub footprint: Vec<[f64; 2]>,
+    /// A round base's radius (m) about the base link's origin, nav2's `robot_radius`: instead of
+    /// `footprint`, which it becomes once loaded.
+    #[serde(default)]
+    pub robot_radius: Option<f64>,
     /// The arm base frame in the mobile base frame: a turn about z only (the tables assume the
     /// arm base z axis is vertical), above the floor. Must agree with the URDF.
     pub mount: XyzRpy,
+}
+
+/// Sides of the polygon that stands for a round base ([`MobileConfig::robot_radius`]).
+pub const RADIUS_SIDES: usize = 32;
+
+/// The regular `sides`-gon circumscribed about the circle of radius `r` (m) about the origin,
+/// counter-clockwise from a vertex on +x: it holds the circle, and no point of it is farther
+/// from the circle than `r · (1 / cos(π / sides) − 1)` (0.5 % of `r` for 32 sides).
+pub fn circumscribed_polygon(r: f64, sides: usize) -> Vec<[f64; 2]> {
+    let step = std::f64::consts::TAU / sides as f64;
+    let corner = r / (0.5 * step).cos();
+    (0..sides)
+        .map(|i| {
+            let a = step * i as f64;
+            [corner * a.cos(), corner * a.sin()]
+        })
+        .collect()
 }
 
 /// One collision box of the gripper.
@@ -270,7 +293,33 @@ impl RobotConfig {
             }
         }
         if let Some(m) = &mut self.mobile {
-            m.footprint = convex_ccw(&m.footprint).map_err(|msg| field("mobile.footprint", msg))?;
+            match (m.robot_radius, m.footprint.is_empty()) {
+                (Some(_), false) => {
+                    return Err(field(
+                        "mobile.robot_radius",
+                        "given with `footprint`: give one of them".into(),
+                    ));
+                }
+                (Some(r), true) => {
+                    if !(r.is_finite() && r > 0.0) {
+                        return Err(field(
+                            "mobile.robot_radius",
+                            format!("{r} must be a positive number (m)"),
+                        ));
+                    }
+                    m.footprint = circumscribed_polygon(r, RADIUS_SIDES);
+                }
+                (None, true) => {
+                    return Err(field(
+                        "mobile.footprint",
+                        "missing: give `footprint` (a convex polygon) or `robot_radius`".into(),
+                    ));
+                }
+                (None, false) => {
+                    m.footprint =
+                        convex_ccw(&m.footprint).map_err(|msg| field("mobile.footprint", msg))?;
+                }
+            }
             finite("mobile.mount.xyz", &m.mount.xyz)?;
             finite("mobile.mount.rpy", &m.mount.rpy)?;
             let z = m.mount.z_axis();

@@ -10,8 +10,8 @@ mod polygon;
 mod robot;
 
 pub use config::{
-    CollisionConfig, DecomposeSetting, GripperBox, GripperConfig, MobileConfig, RobotConfig,
-    RobotDescription, XyzRpy,
+    CollisionConfig, DecomposeSetting, GripperBox, GripperConfig, MobileConfig, RADIUS_SIDES,
+    RobotConfig, RobotDescription, XyzRpy, circumscribed_polygon,
 };
 pub use error::RobotError;
 #[cfg(feature = "kinematics")]

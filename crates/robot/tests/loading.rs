@@ -174,6 +174,27 @@ fn each_bad_robot_toml_has_its_own_error() {
             "mobile.footprint",
         ),
         (
+            "footprint and radius",
+            GOOD.replace("footprint = [", "robot_radius = 0.3\nfootprint = ["),
+            "mobile.robot_radius",
+        ),
+        (
+            "radius not positive",
+            GOOD.replace(
+                "footprint = [[0.3, 0.25], [-0.3, 0.25], [-0.3, -0.25], [0.3, -0.25]]",
+                "robot_radius = -0.3",
+            ),
+            "mobile.robot_radius",
+        ),
+        (
+            "no footprint",
+            GOOD.replace(
+                "footprint = [[0.3, 0.25], [-0.3, 0.25], [-0.3, -0.25], [0.3, -0.25]]\n",
+                "",
+            ),
+            "mobile.footprint",
+        ),
+        (
             "wrong type",
             GOOD.replace("floor_below_base = 0.45", "floor_below_base = \"low\""),
             "floor_below_base",
@@ -267,4 +288,26 @@ fn each_bad_robot_toml_has_its_own_error() {
             "{what}"
         );
     }
+}
+
+#[test]
+fn a_round_base_is_the_polygon_circumscribed_about_its_radius() {
+    let text = GOOD.replace(
+        "footprint = [[0.3, 0.25], [-0.3, 0.25], [-0.3, -0.25], [0.3, -0.25]]",
+        "robot_radius = 0.28",
+    );
+    let dir = robot_dir(&text);
+    let d = RobotDescription::from_dir(dir.path()).unwrap();
+    let fp = &d.config.mobile.as_ref().unwrap().footprint;
+    assert_eq!(fp.len(), graspmap_robot::RADIUS_SIDES);
+    // Every edge touches the circle at its midpoint (the polygon holds the circle and hugs it),
+    // counter-clockwise.
+    for (i, a) in fp.iter().enumerate() {
+        let b = fp[(i + 1) % fp.len()];
+        let mid = [0.5 * (a[0] + b[0]), 0.5 * (a[1] + b[1])];
+        assert!((mid[0].hypot(mid[1]) - 0.28).abs() < 1e-12, "edge {i}");
+        assert!(a[0] * b[1] - a[1] * b[0] > 0.0, "edge {i} turns clockwise");
+    }
+    // The whole robot loads with it.
+    Robot::from_description(d).unwrap();
 }
