@@ -66,3 +66,54 @@ pub fn decode_beta_ranges(batch: &RecordBatch) -> Result<Vec<BetaRangeRow>, Deco
     }
     Ok(rows)
 }
+
+#[cfg(test)]
+mod unit {
+    use arrow_schema::{Field, Schema};
+
+    use super::*;
+
+    /// A `beta_ranges` batch whose schema declares every column nullable (as a file from
+    /// another writer might, before the reader's schema check), with a null in `beta_max` at
+    /// row 1 and in `x` at row 2.
+    fn batch_with_nulls() -> RecordBatch {
+        let rows = [0u32, 1, 2];
+        let good = beta_ranges_batch(
+            &rows
+                .iter()
+                .map(|&n| BetaRangeRow {
+                    node_id: n,
+                    position: [0.1, 0.2, 0.3],
+                    alpha: 0.0,
+                    beta_min: 0.0,
+                    beta_max: 0.5,
+                    run_length: 2,
+                })
+                .collect::<Vec<_>>(),
+        );
+        let fields: Vec<Field> = good
+            .schema()
+            .fields()
+            .iter()
+            .map(|f| f.as_ref().clone().with_nullable(true))
+            .collect();
+        let mut columns: Vec<ArrayRef> = good.columns().to_vec();
+        let with_null = |at: usize, v: f64| -> ArrayRef {
+            Arc::new(Float64Array::from(
+                (0..3).map(|i| (i != at).then_some(v)).collect::<Vec<_>>(),
+            ))
+        };
+        let index = |name: &str| good.schema().index_of(name).unwrap();
+        columns[index(col::BETA_MAX)] = with_null(1, 0.5);
+        columns[index(col::X)] = with_null(2, 0.1);
+        RecordBatch::try_new(Arc::new(Schema::new(fields)), columns).unwrap()
+    }
+
+    #[test]
+    fn a_null_in_a_required_column_names_the_column_and_row() {
+        let e = decode_beta_ranges(&batch_with_nulls()).unwrap_err();
+        // Columns in schema order: `x` comes before `beta_max`.
+        assert_eq!((e.column.as_str(), e.row), (col::X, 2), "{e}");
+        assert!(e.reason.contains("required"), "{e}");
+    }
+}
