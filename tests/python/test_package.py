@@ -101,11 +101,14 @@ def test_plans_equal_the_cli_json(robot, table, scene, opts, flags):
             assert p.q is None and p.whole_body is None
         else:
             assert p.q.shape == (6,) and p.q.tolist() == c["q"]
+            assert list(plan.joint_names) == cli["joint_names"] == robot.joint_names
+            assert p.joints == dict(zip(robot.joint_names, c["q"])) == c["joints"]
             assert p.residual == (c["residual"]["position"], c["residual"]["rotation"])
         if c["whole_body"] is not None:
             w = p.whole_body
             assert w.to_dict() == c["whole_body"]
             assert w.q.tolist() == c["whole_body"]["q"] and w.stop == c["whole_body"]["stop"]
+            assert w.joints == dict(zip(robot.joint_names, c["whole_body"]["q"]))
             assert w.gain >= 0.0
     # The arm base frame of the answer is the planner's for that base pose.
     if plan.pick is not None:

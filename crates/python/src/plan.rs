@@ -11,6 +11,9 @@ use pyo3::types::PyDict;
 use crate::convert::{json_to_py, matrix};
 use crate::joints;
 
+/// The arm's joint names in `q` order, shared by a plan and every pose read from it.
+type Names = Arc<[String]>;
+
 /// A base pose on the floor, world frame: x, y (m) and yaw (rad) of the base frame.
 #[pyclass(frozen, eq, module = "graspmap")]
 #[derive(Clone, PartialEq)]
@@ -104,7 +107,7 @@ fn tolerance_dict<'py>(
 /// A returned pose refined off the table's grid with the whole-body model, the hand held on the
 /// same grasp pose (docs/scene-format.md, "Whole-body refinement").
 #[pyclass(frozen, module = "graspmap")]
-pub struct WholeBody(q::WholeBody);
+pub struct WholeBody(q::WholeBody, Names);
 
 #[pymethods]
 impl WholeBody {
@@ -179,7 +182,13 @@ impl WholeBody {
 
     /// The refinement as the CLI's JSON gives it (a dict).
     fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        json_to_py(py, &self.0.to_json())
+        json_to_py(py, &self.0.to_json(&self.1))
+    }
+
+    /// The refined joint values by joint name (the URDF's): a dict {name: rad}.
+    #[getter]
+    fn joints<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        json_to_py(py, &q::plan::joints_by_name(&self.1, &self.0.q))
     }
 
     fn __repr__(&self) -> String {
@@ -194,7 +203,7 @@ impl WholeBody {
 
 /// One chosen base pose and how the arm serves it.
 #[pyclass(frozen, module = "graspmap")]
-pub struct Placement(q::Placement);
+pub struct Placement(q::Placement, Names);
 
 #[pymethods]
 impl Placement {
@@ -287,7 +296,10 @@ impl Placement {
     /// The whole-body refinement of this pose, or None.
     #[getter]
     fn whole_body(&self) -> Option<WholeBody> {
-        self.0.whole_body.clone().map(WholeBody)
+        self.0
+            .whole_body
+            .clone()
+            .map(|w| WholeBody(w, Arc::clone(&self.1)))
     }
 
     /// The smallest clearances (m) and what to: a dict {"arm", "gripper", "footprint"}, each
@@ -306,7 +318,18 @@ impl Placement {
 
     /// The placement as the CLI's JSON gives it (a dict).
     fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        json_to_py(py, &self.0.to_json())
+        json_to_py(py, &self.0.to_json(&self.1))
+    }
+
+    /// The joint values of q by joint name (the URDF's): a dict {name: rad}, or None without
+    /// refinement.
+    #[getter]
+    fn joints<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyAny>>> {
+        self.0
+            .q
+            .as_deref()
+            .map(|v| json_to_py(py, &q::plan::joints_by_name(&self.1, v)))
+            .transpose()
     }
 
     fn __repr__(&self) -> String {
@@ -322,20 +345,23 @@ impl Placement {
 /// A ranked alternative answer: a pick pose, a place pose (None for pick-only scenes) and the
 /// pair's total score.
 #[pyclass(frozen, module = "graspmap")]
-pub struct Alternative(q::Alternative);
+pub struct Alternative(q::Alternative, Names);
 
 #[pymethods]
 impl Alternative {
     /// The pick pose.
     #[getter]
     fn pick(&self) -> Placement {
-        Placement(self.0.pick.clone())
+        Placement(self.0.pick.clone(), Arc::clone(&self.1))
     }
 
     /// The place pose, or None.
     #[getter]
     fn place(&self) -> Option<Placement> {
-        self.0.place.clone().map(Placement)
+        self.0
+            .place
+            .clone()
+            .map(|p| Placement(p, Arc::clone(&self.1)))
     }
 
     /// Total score of the pair.
@@ -351,12 +377,17 @@ impl Alternative {
 /// with drives start -> pick -> place) or "none" (nothing feasible: see reason). to_dict() is
 /// exactly the JSON of `base-pose --json` for the same inputs.
 #[pyclass(frozen, module = "graspmap")]
-pub struct Plan(Arc<q::Plan>);
+pub struct Plan(Arc<q::Plan>, Names);
 
 impl Plan {
     /// The Python plan of a Rust plan.
     pub fn new(plan: q::Plan) -> Plan {
-        Plan(Arc::new(plan))
+        let names = plan.joint_names.clone().into();
+        Plan(Arc::new(plan), names)
+    }
+
+    fn names(&self) -> Names {
+        Arc::clone(&self.1)
     }
 }
 
@@ -378,13 +409,13 @@ impl Plan {
     /// The pick pose, or None.
     #[getter]
     fn pick(&self) -> Option<Placement> {
-        self.0.pick.clone().map(Placement)
+        self.0.pick.clone().map(|p| Placement(p, self.names()))
     }
 
     /// The place pose, or None (pick-only scenes, no answer).
     #[getter]
     fn place(&self) -> Option<Placement> {
-        self.0.place.clone().map(Placement)
+        self.0.place.clone().map(|p| Placement(p, self.names()))
     }
 
     /// Further answers in rank order (top - 1 at most).
@@ -394,8 +425,14 @@ impl Plan {
             .alternatives
             .iter()
             .cloned()
-            .map(Alternative)
+            .map(|a| Alternative(a, self.names()))
             .collect()
+    }
+
+    /// The arm's joint names (the URDF's), in the order of every q of the plan.
+    #[getter]
+    fn joint_names(&self) -> Vec<String> {
+        self.0.joint_names.clone()
     }
 
     /// Wall time (ms) of the search in Rust, table loading excluded.

@@ -358,13 +358,15 @@ pub struct WholeBody {
 }
 
 impl WholeBody {
-    /// The refinement as JSON (see `docs/scene-format.md`, "Output").
-    pub fn to_json(&self) -> Value {
+    /// The refinement as JSON (see `docs/scene-format.md`, "Output"), its joint values also by
+    /// name: `joint_names` in the order of `q` ([`Plan::joint_names`]).
+    pub fn to_json(&self, joint_names: &[String]) -> Value {
         json!({
             "base": { "x": self.base.x, "y": self.base.y, "yaw": self.base.yaw },
             "arm_base_in_world": row_major(&self.arm_base_in_world),
             "hand_in_arm_base": row_major(&self.hand_in_arm_base),
             "q": self.q,
+            "joints": joints_by_name(joint_names, &self.q),
             "residual": { "position": self.residual.0, "rotation": self.residual.1 },
             "gain": self.gain,
             "path_length": self.path_length,
@@ -427,15 +429,31 @@ pub struct Plan {
     pub elapsed_ms: f64,
     /// Search counters.
     pub stats: Stats,
+    /// The arm's joint names (the URDF's), in the order of every `q` of the plan: what a tool
+    /// that sets joints by name (a ROS `JointState`, MoveIt, pinocchio) needs to replay it.
+    pub joint_names: Vec<String>,
 }
 
 fn deg(v: f64) -> f64 {
     v.to_degrees()
 }
 
+/// Joint values `q` by name, as a JSON object (`{"shoulder_pan_joint": 0.1, ...}`): `names` are
+/// in the order of `q` ([`Plan::joint_names`]).
+pub fn joints_by_name(names: &[String], q: &[f64]) -> Value {
+    Value::Object(
+        names
+            .iter()
+            .zip(q)
+            .map(|(name, &v)| (name.clone(), json!(v)))
+            .collect(),
+    )
+}
+
 impl Placement {
-    /// The placement as JSON (see `docs/scene-format.md`, "Output").
-    pub fn to_json(&self) -> Value {
+    /// The placement as JSON (see `docs/scene-format.md`, "Output"), its joint values also by
+    /// name: `joint_names` in the order of `q` ([`Plan::joint_names`]).
+    pub fn to_json(&self, joint_names: &[String]) -> Value {
         json!({
             "base": { "x": self.base.x, "y": self.base.y, "yaw": self.base.yaw },
             "arm_base_in_world": row_major(&self.arm_base_in_world),
@@ -455,27 +473,31 @@ impl Placement {
                 "rotation_error_deg": deg(self.lookup.rotation_error),
             },
             "q": self.q,
+            "joints": self.q.as_deref().map(|q| joints_by_name(joint_names, q)),
             "residual": self.residual.map(|(p, r)| json!({ "position": p, "rotation": r })),
             "path_length": self.path_length,
             "clearance": self.clearance.to_json(),
             "base_tolerance": self.tolerance.as_ref().map(ToleranceReport::to_json),
-            "whole_body": self.whole_body.as_ref().map(WholeBody::to_json),
+            "whole_body": self.whole_body.as_ref().map(|w| w.to_json(joint_names)),
         })
     }
 }
 
 impl Plan {
-    /// The plan as JSON: `mode`, `reason`, `elapsed_ms`, `pick`, `place`, `alternatives`, `stats`.
+    /// The plan as JSON: `mode`, `reason`, `elapsed_ms`, `joint_names`, `pick`, `place`,
+    /// `alternatives`, `stats`; each placement with its `joints` by name.
     pub fn to_json(&self) -> Value {
+        let placement = |p: &Placement| p.to_json(&self.joint_names);
         json!({
             "mode": self.mode.as_str(),
             "reason": self.reason.as_ref().map(|r| r.to_string()),
             "elapsed_ms": self.elapsed_ms,
-            "pick": self.pick.as_ref().map(Placement::to_json),
-            "place": self.place.as_ref().map(Placement::to_json),
+            "joint_names": self.joint_names,
+            "pick": self.pick.as_ref().map(placement),
+            "place": self.place.as_ref().map(placement),
             "alternatives": self.alternatives.iter().map(|a| json!({
-                "pick": a.pick.to_json(),
-                "place": a.place.as_ref().map(Placement::to_json),
+                "pick": placement(&a.pick),
+                "place": a.place.as_ref().map(placement),
                 "total": a.total,
             })).collect::<Vec<_>>(),
             "stats": {

@@ -83,6 +83,31 @@ fn json_output_has_the_documented_fields() {
             );
         }
         assert_eq!(p["q"].as_array().unwrap().len(), 6);
+        // The same joints by name: the URDF's, in `joint_names` order with `q`'s values.
+        let names: Vec<&str> = v["joint_names"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|n| n.as_str().unwrap())
+            .collect();
+        assert_eq!(
+            names,
+            [
+                "shoulder_pan_joint",
+                "shoulder_lift_joint",
+                "elbow_joint",
+                "wrist_1_joint",
+                "wrist_2_joint",
+                "wrist_3_joint"
+            ]
+        );
+        for (k, name) in names.iter().enumerate() {
+            assert_eq!(p["joints"][name], p["q"][k], "{phase}.joints.{name}");
+            assert_eq!(
+                p["whole_body"]["joints"][name], p["whole_body"]["q"][k],
+                "{phase}.whole_body.joints.{name}"
+            );
+        }
         assert_eq!(p["beta_range_deg"].as_array().unwrap().len(), 2);
         assert!(p["grasp"]["index"].is_u64());
         let w = &p["whole_body"];

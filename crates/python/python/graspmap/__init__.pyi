@@ -173,6 +173,9 @@ class WholeBody:
     def q(self) -> _Array:
         """Arm joint values (rad) at the refined base."""
     @property
+    def joints(self) -> Dict[str, float]:
+        """q by joint name (the URDF's)."""
+    @property
     def residual(self) -> Tuple[float, float]:
         """Position (m) and rotation (rad) residuals of q."""
     @property
@@ -225,6 +228,9 @@ class Placement:
     def q(self) -> Optional[_Array]:
         """Arm joint values (rad), refined by RMRC; None without refinement."""
     @property
+    def joints(self) -> Optional[Dict[str, float]]:
+        """q by joint name (the URDF's); None without refinement."""
+    @property
     def residual(self) -> Optional[Tuple[float, float]]: ...
     @property
     def path_length(self) -> Optional[float]:
@@ -263,6 +269,9 @@ class Plan:
     def place(self) -> Optional[Placement]: ...
     @property
     def alternatives(self) -> List[Alternative]: ...
+    @property
+    def joint_names(self) -> List[str]:
+        """The arm's joint names (the URDF's), in the order of every q."""
     @property
     def elapsed_ms(self) -> float:
         """Wall time (ms) of the search in Rust."""

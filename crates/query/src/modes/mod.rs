@@ -56,6 +56,9 @@ pub(crate) fn plan(cx: &Context<'_>, task: &Task<'_>) -> Plan {
         crate::whole_body::refine_plan(cx, task, &mut state.drive, &mut plan);
     }
     plan.stats = state.tally.stats;
+    // The table's joint names: the order of every `q` (the planner checked them against the
+    // arm with the `kinematics` feature).
+    plan.joint_names = cx.index.meta().joint_names.clone();
     plan
 }
 
@@ -228,6 +231,7 @@ fn finish(
             alternatives: Vec::new(),
             elapsed_ms: 0.0,
             stats: Stats::default(),
+            joint_names: Vec::new(),
         };
     }
     found.sort_by(|a, b| a.total.total_cmp(&b.total));
@@ -241,6 +245,7 @@ fn finish(
         alternatives: found,
         elapsed_ms: 0.0,
         stats: Stats::default(),
+        joint_names: Vec::new(),
     }
 }
 
