@@ -178,7 +178,7 @@ pub fn choose_home(model: &Model, srdf: Option<&Srdf>) -> HomeChoice {
         }
         let why = why.or_else(|| match contact_at(&q) {
             Contact::Free => None,
-            c => Some(format!("in collision ({})", describe(model, c))),
+            c => Some(format!("in collision ({})", describe_contact(model, c))),
         });
         match why {
             None => {
@@ -352,8 +352,9 @@ fn half_range(j: &graspmap_kinematics::Joint) -> f64 {
     }
 }
 
-/// A contact in words, by link names.
-pub(crate) fn describe(model: &Model, contact: Contact) -> String {
+/// A contact of `model` in words, by link names: ``link `a` and the floor``, ``links `a` and
+/// `b` ``, or `free`. What the home choice and table-gen's home check report.
+pub fn describe_contact(model: &Model, contact: Contact) -> String {
     let link = |shape: u16| {
         model.links()[model.shapes()[shape as usize].link]
             .name

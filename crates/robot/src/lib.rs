@@ -17,7 +17,7 @@ pub use error::RobotError;
 #[cfg(feature = "kinematics")]
 pub use home::{
     CANDIDATES_PER_BOX, HOME_SCORE_TARGETS, HOME_SEARCH_SAMPLES, HOME_SEARCH_SEED, HomeChoice,
-    HomeSource, choose_home, into_limits,
+    HomeSource, choose_home, describe_contact, into_limits,
 };
 pub use polygon::convex_ccw;
 #[cfg(feature = "kinematics")]

@@ -187,14 +187,12 @@ impl Robot {
                 message: format!("{floor_z} is not a finite number"),
             });
         }
-        // A first load names the robot and its joints, for the name and the home.
+        // A first load names the robot and its joints, for the name and the zero pose.
         let mut spec = ChainSpec::new(base_link.clone(), tip_link.clone());
         spec.meshes.resolver = resolver
             .clone()
             .with_package_paths(package_paths.iter().cloned());
         spec.srdf = srdf.as_ref().map(Srdf::from_file).transpose()?;
-        // The floor too: the home search below checks against it.
-        spec.floor_z = Some(*floor_z);
         let model = Model::from_urdf_file(urdf, &spec).map_err(urdf_err)?;
         let name = match model.name() {
             "" => urdf
@@ -202,30 +200,29 @@ impl Robot {
                 .map_or_else(|| "robot".into(), |s| s.to_string_lossy().into_owned()),
             n => n.to_owned(),
         };
-        // Without a home, the one `choose_home` finds on the arm as the sweep checks it: the
-        // floor, and the pairs in contact everywhere disabled when there is no SRDF.
-        let (home, home_choice) = match home {
-            Some(home) => (home.clone(), None),
-            None => {
-                let mut arm = model;
-                if spec.srdf.is_none() {
-                    let auto = always_in_contact(&arm, AUTO_DISABLE_SAMPLES, AUTO_DISABLE_SEED);
-                    arm = arm.with_allowed_pairs(&auto);
-                }
-                let choice = choose_home(&arm, spec.srdf.as_ref());
-                (choice.q.clone(), Some(choice))
-            }
-        };
         let file_name = urdf
             .file_name()
             .map_or_else(String::new, |n| n.to_string_lossy().into_owned());
-        let toml_text = format!(
-            "# A bare URDF: the settings that no file digest covers.\n\
-             name = {name:?}\nurdf = {file_name:?}\nbase_link = {base_link:?}\n\
-             tip_link = {tip_link:?}\nhome = {home:?}\nfloor_below_base = {below:?}\n",
-            // `+ 0.0` writes a floor at 0 as `0.0`, not `-0.0`.
-            below = -floor_z + 0.0,
-        );
+        let settings = |home: &[f64]| {
+            format!(
+                "# A bare URDF: the settings that no file digest covers.\n\
+                 name = {name:?}\nurdf = {file_name:?}\nbase_link = {base_link:?}\n\
+                 tip_link = {tip_link:?}\nhome = {home:?}\nfloor_below_base = {below:?}\n",
+                // `+ 0.0` writes a floor at 0 as `0.0`, not `-0.0`.
+                below = -floor_z + 0.0,
+            )
+        };
+        // Without a home, the robot is loaded at the zero pose first and the home chosen on its
+        // own arm model, as the sweep checks it (the floor, the pairs left unchecked).
+        let first_home: Vec<f64> = match home {
+            Some(home) => home.clone(),
+            None => model
+                .joints()
+                .iter()
+                .map(|j| 0.0f64.clamp(j.lower, j.upper))
+                .collect(),
+        };
+        let toml_text = settings(&first_home);
         let dir = urdf
             .parent()
             .map_or_else(|| PathBuf::from("."), Path::to_owned);
@@ -241,7 +238,12 @@ impl Robot {
             config,
         };
         let mut robot = Robot::load(description, resolver, source.clone(), srdf.clone())?;
-        robot.home_choice = home_choice;
+        if home.is_none() {
+            let choice = choose_home(&robot.arm, robot.srdf.as_ref());
+            robot.toml_text = settings(&choice.q);
+            robot.config.home = choice.q.clone();
+            robot.home_choice = Some(choice);
+        }
         Ok(robot)
     }
 

@@ -251,17 +251,9 @@ impl Job {
         let model = &self.robot.arm;
         let mut data = model.new_data();
         forward_kinematics(model, &mut data, self.robot.home());
-        let link = |shape: u16| {
-            model.links()[model.shapes()[shape as usize].link]
-                .name
-                .clone()
-        };
         let contact = match check_collisions(model, &data) {
             Contact::Free => return Ok(()),
-            Contact::Floor { shape } => format!("link `{}` and the floor", link(shape)),
-            Contact::SelfCollision { a, b } => {
-                format!("links `{}` and `{}`", link(a), link(b))
-            }
+            c => graspmap_robot::describe_contact(model, c),
         };
         let mut hint = String::new();
         if let Some(choice) = &self.robot.home_choice {
