@@ -203,6 +203,40 @@ impl Collider {
             }
         }
     }
+
+    /// The shape's farthest point along `d` in the body frame (its support
+    /// point), exact for every geometry; `d` is any non-zero direction in
+    /// the body frame.
+    ///
+    /// ```
+    /// use graspmap_geometry::{Collider, Geometry, Pose};
+    /// use nalgebra::Vector3;
+    /// let can = Collider::new(Geometry::Cylinder { radius: 0.1, length: 0.4 }, Pose::IDENTITY);
+    /// let p = can.support_point(&Vector3::new(1.0, 0.0, 1.0));
+    /// assert!((p - Vector3::new(0.1, 0.0, 0.2)).norm() < 1e-12);
+    /// ```
+    pub fn support_point(&self, d: &Vector3<f64>) -> Vector3<f64> {
+        let l = self.local.rot.transpose() * d;
+        let unit = |v: Vector3<f64>| {
+            let n = v.norm();
+            if n > 0.0 { v / n } else { Vector3::zeros() }
+        };
+        let end = |half_len: f64| Vector3::new(0.0, 0.0, half_len.copysign(l.z));
+        let p = match &self.geometry {
+            Geometry::ConvexHull(h) => return h.support(d),
+            Geometry::Sphere { radius } => unit(l) * *radius,
+            Geometry::Capsule { radius, length } => end(0.5 * length) + unit(l) * *radius,
+            Geometry::Cylinder { radius, length } => {
+                end(0.5 * length) + unit(Vector3::new(l.x, l.y, 0.0)) * *radius
+            }
+            Geometry::Box { half } => Vector3::new(
+                half.x.copysign(l.x),
+                half.y.copysign(l.y),
+                half.z.copysign(l.z),
+            ),
+        };
+        self.local.transform_point(&p)
+    }
 }
 
 #[cfg(test)]

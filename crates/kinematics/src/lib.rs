@@ -45,5 +45,8 @@ pub use reach::{ReachBounds, WristCircle};
 pub use resolve::{PackageResolver, ResolveError};
 pub use rmrc::{Outcome, RmrcOptions, RmrcStart, Stop, maximize_manipulability, rmrc, rmrc_from};
 pub use spatial::Pose;
-pub use srdf::{DisabledPair, GroupState, Srdf, SrdfError, write_srdf};
-pub use urdf::{ChainSpec, Decompose, MeshOptions, UrdfError, Warning};
+pub use srdf::{DisabledPair, GroupState, Srdf, SrdfError, VirtualJoint, write_srdf};
+pub use urdf::{
+    ChainSpec, Decompose, MeshOptions, PLANAR_TRAVEL, PlanarBase, TreeJoint, UrdfError, UrdfTree,
+    Warning,
+};

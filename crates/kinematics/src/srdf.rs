@@ -1,9 +1,9 @@
-//! MoveIt SRDF: the link pairs never checked for collision, and the named
-//! states.
+//! MoveIt SRDF: the link pairs never checked for collision, the named
+//! states and the virtual joints.
 //!
 //! [`Srdf::from_file`] reads the `<disable_collisions link1= link2=
-//! reason=/>` elements of an SRDF and its `<group_state>`s (groups, virtual
-//! joints and the rest are ignored); give the result to
+//! reason=/>` elements of an SRDF, its `<group_state>`s and its
+//! `<virtual_joint>`s (groups, end effectors and the rest are ignored); give the result to
 //! [`ChainSpec::srdf`](crate::ChainSpec::srdf) and every pair is skipped, as
 //! MoveIt does. The loader checks that both links exist in the URDF (links
 //! outside the chain are fine). [`write_srdf`] produces an SRDF holding
@@ -49,7 +49,24 @@ impl GroupState {
     }
 }
 
-/// The collision rules and named states of an SRDF.
+/// One `<virtual_joint>`: how MoveIt attaches the URDF's root link to a
+/// frame outside it (`planar` for a mobile base: x, y and a turn about z).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct VirtualJoint {
+    /// `name` (MoveIt names the planar joint's variables `name/x`,
+    /// `name/y`, `name/theta`).
+    pub name: String,
+    /// `type`: `fixed`, `floating` or `planar`, as written.
+    pub kind: String,
+    /// `parent_frame`: the frame outside the URDF (`odom`, `world`).
+    pub parent_frame: String,
+    /// `child_link`: a link of the URDF, its root.
+    pub child_link: String,
+    /// The line of the element in its file.
+    pub line: usize,
+}
+
+/// The collision rules, named states and virtual joints of an SRDF.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Srdf {
     /// The file it was read from (named in errors).
@@ -60,6 +77,8 @@ pub struct Srdf {
     pub pairs: Vec<DisabledPair>,
     /// Its `<group_state>`s, in file order.
     pub states: Vec<GroupState>,
+    /// Its `<virtual_joint>`s, in file order.
+    pub virtual_joints: Vec<VirtualJoint>,
 }
 
 /// An SRDF that cannot be read.
@@ -116,17 +135,20 @@ impl Srdf {
     ///   <group_state name="ready" group="arm">
     ///     <joint name="j1" value="0.5"/> <joint name="j2" value="-1.2"/>
     ///   </group_state>
+    ///   <virtual_joint name="base" type="planar" parent_frame="odom" child_link="a"/>
     /// </robot>"#, "r.srdf".as_ref()).unwrap();
     /// assert_eq!((s.pairs[0].link1.as_str(), s.pairs[0].link2.as_str()), ("a", "b"));
     /// assert_eq!((s.states[0].name.as_str(), s.states[0].value("j2")), ("ready", Some(-1.2)));
+    /// assert_eq!(s.planar_base().map(|v| v.child_link.as_str()), Some("a"));
     /// ```
     ///
     /// # Errors
     ///
     /// [`SrdfError::Parse`] naming the line: not well-formed XML, a root other
     /// than `<robot>`, a `<disable_collisions>` without both links, a
-    /// `<group_state>` without a name, or a state's `<joint>` without a name
-    /// or with a value that is not a finite number.
+    /// `<group_state>` without a name, a state's `<joint>` without a name
+    /// or with a value that is not a finite number, or a `<virtual_joint>`
+    /// without `name`, `type`, `parent_frame` or `child_link`.
     pub fn parse(text: &str, path: &Path) -> Result<Srdf, SrdfError> {
         let err = |line: usize, message: String| SrdfError::Parse {
             path: path.to_owned(),
@@ -195,12 +217,34 @@ impl Srdf {
                 line: e.line,
             });
         }
+        let mut virtual_joints = Vec::new();
+        for e in root.children_named("virtual_joint") {
+            let attr = |k: &str| -> Result<String, SrdfError> {
+                match e.attr(k).map(str::trim) {
+                    Some(v) if !v.is_empty() => Ok(v.to_owned()),
+                    _ => Err(err(e.line, format!("<virtual_joint> without `{k}`"))),
+                }
+            };
+            virtual_joints.push(VirtualJoint {
+                name: attr("name")?,
+                kind: attr("type")?,
+                parent_frame: attr("parent_frame")?,
+                child_link: attr("child_link")?,
+                line: e.line,
+            });
+        }
         Ok(Srdf {
             path: path.to_owned(),
             robot: root.attr("name").unwrap_or("").to_owned(),
             pairs,
             states,
+            virtual_joints,
         })
+    }
+
+    /// The first `<virtual_joint type="planar">`: MoveIt's mobile base.
+    pub fn planar_base(&self) -> Option<&VirtualJoint> {
+        self.virtual_joints.iter().find(|v| v.kind == "planar")
     }
 
     /// The pairs as `(link1, link2)` names.

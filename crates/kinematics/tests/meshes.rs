@@ -552,7 +552,7 @@ fn links_off_the_chain_are_held_at_fixed_joint_values() {
         let li = m.link_index(link).unwrap();
         let s = m.shapes().iter().find(|s| s.link == li).unwrap();
         let mut d = m.new_data();
-        forward_kinematics(m, &mut d, &[0.0, 0.0]);
+        forward_kinematics(m, &mut d, &vec![0.0; m.dof()]);
         d.body(s.body).transform_point(&s.bounding_sphere().0)
     };
     // Default: finger1 at 0 clamped to 0.01; finger2 follows it (-0.01).
@@ -573,8 +573,18 @@ fn links_off_the_chain_are_held_at_fixed_joint_values() {
     let m = Model::from_urdf_str(&text, &spec).unwrap();
     assert!((center(&m, "f1").x - 0.03).abs() < 1e-12);
     assert!((center(&m, "f2").x + 0.03).abs() < 1e-12);
-    // Bad values: out of limits, a chain joint, no such joint.
-    for (joint, v) in [("finger1", 0.5), ("j1", 0.0), ("nope", 0.0)] {
+    // A joint on the chain held at a value is folded in: one joint fewer, the links beyond it
+    // where that value puts them (j2 at 0.5 rad turns the palm, 0.1 m beyond j2, by 0.5 rad about y).
+    let mut spec = ChainSpec::new("a", "c");
+    spec.fixed_joints.insert("j2".into(), 0.5);
+    let m = Model::from_urdf_str(&text, &spec).unwrap();
+    assert_eq!(m.dof(), 1);
+    assert_eq!(m.joints()[0].name, "j1");
+    let palm = center(&m, "palm");
+    let expect = Vector3::new(0.1 * 0.5f64.sin(), 0.0, 0.5 + 0.1 * 0.5f64.cos());
+    assert!((palm - expect).norm() < 1e-12, "{palm:?}");
+    // Bad values: out of limits (off the chain and on it), no such joint.
+    for (joint, v) in [("finger1", 0.5), ("j2", 4.0), ("nope", 0.0)] {
         let mut spec = ChainSpec::new("a", "c");
         spec.fixed_joints.insert(joint.into(), v);
         let err = Model::from_urdf_str(&text, &spec).unwrap_err();

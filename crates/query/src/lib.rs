@@ -36,5 +36,5 @@ pub use plan::{
     ToleranceReport, WholeBody, WholeBodyStop,
 };
 pub use planner::{BaseTolerance, Planner, QueryOptions, Weights};
-pub use robot::MobileRobot;
+pub use robot::{FootprintSource, MobileRobot};
 pub use scene::{Grasp, GraspSet, Object, Obstacle, ObstacleShape, Scene, SceneSafety};

@@ -18,6 +18,21 @@ pub struct GripperBox {
     pub obb: Obb,
 }
 
+/// Where a robot's footprint came from.
+#[derive(Clone, Debug, PartialEq)]
+pub enum FootprintSource {
+    /// `robot.toml`'s `footprint` polygon.
+    Polygon,
+    /// `robot.toml`'s `robot_radius` (m), as its circumscribed 32-gon.
+    Radius(f64),
+    /// Neither given: derived from the collision geometry of these links (those that move with
+    /// the base and not with the arm) projected onto the floor (the `kinematics` feature).
+    Collision {
+        /// The links.
+        links: Vec<String>,
+    },
+}
+
 /// What the query needs to know about a mobile manipulator.
 #[derive(Clone, Debug)]
 pub struct MobileRobot {
@@ -27,6 +42,8 @@ pub struct MobileRobot {
     pub dir: PathBuf,
     /// The base footprint, a convex polygon in the base frame (m), counter-clockwise.
     pub footprint: Vec<Vector2<f64>>,
+    /// Where the footprint came from: `robot.toml`, or the base's collision geometry.
+    pub footprint_source: FootprintSource,
     /// The arm base frame in the mobile base frame. Its rotation is a turn about z only.
     pub mount: Isometry3<f64>,
     /// Height of the base body (m): the footprint is swept from the floor up to this height,
@@ -57,18 +74,14 @@ impl MobileRobot {
     fn read(dir: &Path) -> Result<MobileRobot, RobotError> {
         let description = graspmap_robot::RobotDescription::from_dir(dir)?;
         let config = &description.config;
-        let mobile = config.mobile.as_ref().ok_or_else(|| RobotError::Invalid {
-            path: description.toml_path.clone(),
-            field: "mobile".to_string(),
-            problem: "missing: base-pose selection needs a mobile robot (footprint and mount)"
-                .to_string(),
-        })?;
-        let footprint = mobile
-            .footprint
-            .iter()
-            .map(|p| Vector2::new(p[0], p[1]))
-            .collect();
-        let m = &mobile.mount;
+        if config.mobile.is_none() {
+            return Err(RobotError::Invalid {
+                path: description.toml_path.clone(),
+                field: "mobile".to_string(),
+                problem: "missing: base-pose selection needs a mobile robot (footprint and mount)"
+                    .to_string(),
+            });
+        }
         let gripper = config
             .gripper
             .iter()
@@ -82,15 +95,61 @@ impl MobileRobot {
                 },
             })
             .collect();
+        let (name, dir) = (config.name.clone(), description.dir.clone());
+        // With the kinematics, the URDF fills in what robot.toml leaves to it (the mount, a
+        // footprint from the collision geometry); without, robot.toml must give them.
+        #[cfg(feature = "kinematics")]
+        let (kinematics, footprint, mount, footprint_source) = {
+            let robot = graspmap_robot::Robot::from_description(description)?;
+            let base = robot.mobile.as_ref().expect("[mobile] loads a mobile base");
+            let m = robot.config.mobile.as_ref().expect("[mobile] is present");
+            let source = match &base.footprint_source {
+                graspmap_robot::FootprintSource::Polygon => FootprintSource::Polygon,
+                graspmap_robot::FootprintSource::Radius(r) => FootprintSource::Radius(*r),
+                graspmap_robot::FootprintSource::Collision { links } => {
+                    FootprintSource::Collision {
+                        links: links.clone(),
+                    }
+                }
+            };
+            let mount = m.mount.expect("filled in when the robot is loaded");
+            let footprint = base.footprint.clone();
+            (robot, footprint, mount, source)
+        };
+        #[cfg(not(feature = "kinematics"))]
+        let (footprint, mount, footprint_source) = {
+            let mobile = config.mobile.as_ref().expect("checked above");
+            let path = &description.toml_path;
+            let needs = |field: &str, what: &str| RobotError::Invalid {
+                path: path.clone(),
+                field: field.to_string(),
+                problem: format!(
+                    "missing: without the `kinematics` feature the query cannot take {what} \
+                     from the URDF"
+                ),
+            };
+            if mobile.footprint.is_empty() {
+                return Err(needs("mobile.footprint", "the footprint"));
+            }
+            let mount = mobile
+                .mount
+                .ok_or_else(|| needs("mobile.mount", "the mount"))?;
+            let source = match mobile.robot_radius {
+                Some(r) => FootprintSource::Radius(r),
+                None => FootprintSource::Polygon,
+            };
+            (mobile.footprint.clone(), mount, source)
+        };
         let robot = MobileRobot {
-            name: config.name.clone(),
-            dir: description.dir.clone(),
-            footprint,
-            mount: xyz_rpy(m.xyz, m.rpy),
-            base_height: m.xyz[2],
+            name,
+            dir,
+            footprint: footprint.iter().map(|p| Vector2::new(p[0], p[1])).collect(),
+            footprint_source,
+            mount: xyz_rpy(mount.xyz, mount.rpy),
+            base_height: mount.xyz[2],
             gripper,
             #[cfg(feature = "kinematics")]
-            kinematics: graspmap_robot::Robot::from_description(description)?,
+            kinematics,
         };
         Ok(robot)
     }

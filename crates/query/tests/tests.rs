@@ -75,7 +75,7 @@ fn recomputed_hand_at(
     at: &graspmap_query::BasePose,
 ) -> Isometry3<f64> {
     let kin = Robot::from_dir(repo().join("robots/mobile-ur5")).unwrap();
-    let mount = kin.config.mobile.as_ref().unwrap().mount;
+    let mount = kin.config.mobile.as_ref().unwrap().mount.unwrap();
     let mount = Isometry3::from_parts(
         Vector3::from(mount.xyz).into(),
         nalgebra::UnitQuaternion::from_euler_angles(mount.rpy[0], mount.rpy[1], mount.rpy[2]),

@@ -71,17 +71,33 @@ impl Default for DecomposeSetting {
 }
 
 /// The `[mobile]` table of a mobile manipulator.
+///
+/// The base is either **virtual** (no `root_link`): a planar joint (x, y, yaw) that the URDF does
+/// not have, put in front of its root link as MoveIt's `<virtual_joint type="planar">` does; or
+/// **in the URDF** (`root_link` given): three joints from `root_link` to `base_link`, prismatic
+/// along x, prismatic along y, revolute about z. What the URDF gives (the base link, the mount,
+/// the footprint) may be left out and is then taken from it when the robot is loaded.
 #[derive(Clone, Debug, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct MobileConfig {
     /// The URDF link at floor level that the base joints hang from (the world or odometry frame,
-    /// z up, z = 0 on the floor).
-    pub root_link: String,
-    /// The URDF link of the mobile base body (after the x, y, yaw joints).
-    pub base_link: String,
+    /// z up, z = 0 on the floor), for a base in the URDF; `None` for a virtual planar base.
+    #[serde(default)]
+    pub root_link: Option<String>,
+    /// The URDF link of the mobile base body: after the x, y, yaw joints of a base in the URDF
+    /// (then required); the URDF's root link for a virtual base (by default the SRDF's planar
+    /// `<virtual_joint>`'s `child_link`, else the root link). For a virtual base its origin is on
+    /// the floor (REP 120's `base_footprint`).
+    #[serde(default)]
+    pub base_link: Option<String>,
+    /// The virtual planar joint's name, whose variables are `name/x`, `name/y`, `name/theta`
+    /// (MoveIt's). Default: the SRDF's planar `<virtual_joint>`'s, else `virtual_joint`.
+    #[serde(default)]
+    pub virtual_joint: Option<String>,
     /// The base footprint, a convex polygon in the base link's x-y plane (m); counter-clockwise
-    /// once loaded, whichever direction the file gives. Given this or `robot_radius`; from a
-    /// radius, the regular [`RADIUS_SIDES`]-gon circumscribed about the circle.
+    /// once loaded, whichever direction the file gives. From a radius (`robot_radius`), the
+    /// regular [`RADIUS_SIDES`]-gon circumscribed about the circle; with neither, empty until the
+    /// robot is loaded, which derives it from the base links' collision geometry.
     #[serde(default)]
     pub footprint: Vec<[f64; 2]>,
     /// A round base's radius (m) about the base link's origin, nav2's `robot_radius`: instead of
@@ -89,8 +105,17 @@ pub struct MobileConfig {
     #[serde(default)]
     pub robot_radius: Option<f64>,
     /// The arm base frame in the mobile base frame: a turn about z only (the tables assume the
-    /// arm base z axis is vertical), above the floor. Must agree with the URDF.
-    pub mount: XyzRpy,
+    /// arm base z axis is vertical), above the floor. Must agree with the URDF; taken from it
+    /// when left out.
+    #[serde(default)]
+    pub mount: Option<XyzRpy>,
+}
+
+impl MobileConfig {
+    /// The base link's name as `robot.toml` gives it (empty when left to the URDF).
+    pub fn base_link_name(&self) -> &str {
+        self.base_link.as_deref().unwrap_or("")
+    }
 }
 
 /// Sides of the polygon that stands for a round base ([`MobileConfig::robot_radius`]).
@@ -152,8 +177,11 @@ pub struct RobotConfig {
     /// The home configuration of the arm joints (rad or m, chain order).
     pub home: Vec<f64>,
     /// Distance from the arm base frame origin down to the floor (m): the floor is the plane
-    /// `z = -floor_below_base` of the arm base frame.
-    pub floor_below_base: f64,
+    /// `z = -floor_below_base` of the arm base frame. Required without `[mobile]`; for a mobile
+    /// manipulator it must agree with the URDF and is taken from it when left out (filled in once
+    /// the robot is loaded: [`Robot::floor_below_base`](crate::Robot::floor_below_base)).
+    #[serde(default)]
+    pub floor_below_base: Option<f64>,
     /// Collision settings.
     #[serde(default)]
     pub collision: CollisionConfig,
@@ -179,6 +207,36 @@ pub struct RobotConfig {
     /// by [`Sampling::validate`].
     #[serde(default)]
     pub presets: BTreeMap<String, Sampling>,
+}
+
+/// Checks an arm mount on a mobile base: finite, no tilt, above the floor.
+pub(crate) fn check_mount(
+    mount: &XyzRpy,
+    name: &str,
+    field: &dyn Fn(&str, String) -> RobotError,
+) -> Result<(), RobotError> {
+    let xyz = format!("{name}.xyz");
+    let rpy = format!("{name}.rpy");
+    for (f, v) in [(&xyz, &mount.xyz), (&rpy, &mount.rpy)] {
+        if let Some(x) = v.iter().find(|x| !x.is_finite()) {
+            return Err(field(f, format!("{x} is not a finite number")));
+        }
+    }
+    let z = mount.z_axis();
+    if (z[2] - 1.0).abs() > 1e-9 {
+        return Err(field(
+            &rpy,
+            "tilts the arm base: the tables assume its z axis is vertical (roll = pitch = 0)"
+                .into(),
+        ));
+    }
+    if mount.xyz[2] <= 0.0 {
+        return Err(field(
+            &xyz,
+            "the arm base must be above the floor (z > 0)".into(),
+        ));
+    }
+    Ok(())
 }
 
 /// A robot directory's `robot.toml`, read and checked, with the text it was read from.
@@ -268,7 +326,16 @@ impl RobotConfig {
         if self.home.is_empty() {
             return Err(field("home", "must list the arm's joint values".into()));
         }
-        finite("floor_below_base", &[self.floor_below_base])?;
+        match self.floor_below_base {
+            Some(f) => finite("floor_below_base", &[f])?,
+            None if self.mobile.is_none() => {
+                return Err(field(
+                    "floor_below_base",
+                    "missing: the distance from the arm base down to the floor (m)".into(),
+                ));
+            }
+            None => {}
+        }
         let margin = self.collision.margin;
         if !(margin.is_finite() && margin >= 0.0) {
             return Err(field("collision.margin", format!("{margin} must be ≥ 0")));
@@ -309,32 +376,39 @@ impl RobotConfig {
                     }
                     m.footprint = circumscribed_polygon(r, RADIUS_SIDES);
                 }
-                (None, true) => {
-                    return Err(field(
-                        "mobile.footprint",
-                        "missing: give `footprint` (a convex polygon) or `robot_radius`".into(),
-                    ));
-                }
+                // Neither: derived from the collision geometry once the URDF is loaded.
+                (None, true) => {}
                 (None, false) => {
                     m.footprint =
                         convex_ccw(&m.footprint).map_err(|msg| field("mobile.footprint", msg))?;
                 }
             }
-            finite("mobile.mount.xyz", &m.mount.xyz)?;
-            finite("mobile.mount.rpy", &m.mount.rpy)?;
-            let z = m.mount.z_axis();
-            if (z[2] - 1.0).abs() > 1e-9 {
-                return Err(field(
-                    "mobile.mount.rpy",
-                    "tilts the arm base: the tables assume its z axis is vertical (roll = pitch = 0)"
-                        .into(),
-                ));
+            for (name, value) in [
+                ("mobile.root_link", &m.root_link),
+                ("mobile.base_link", &m.base_link),
+                ("mobile.virtual_joint", &m.virtual_joint),
+            ] {
+                if value.as_ref().is_some_and(|v| v.trim().is_empty()) {
+                    return Err(field(name, "must not be empty".into()));
+                }
             }
-            if m.mount.xyz[2] <= 0.0 {
-                return Err(field(
-                    "mobile.mount.xyz",
-                    "the arm base must be above the floor (z > 0)".into(),
-                ));
+            if m.root_link.is_some() {
+                if m.base_link.is_none() {
+                    return Err(field(
+                        "mobile.base_link",
+                        "missing: with `root_link`, name the link the three base joints move"
+                            .into(),
+                    ));
+                }
+                if m.virtual_joint.is_some() {
+                    return Err(field(
+                        "mobile.virtual_joint",
+                        "given with `root_link`: a base in the URDF has no virtual joint".into(),
+                    ));
+                }
+            }
+            if let Some(mount) = &m.mount {
+                check_mount(mount, "mobile.mount", &field)?;
             }
         }
         for (i, b) in self.gripper.iter().flat_map(|g| &g.boxes).enumerate() {

@@ -5,6 +5,8 @@ mod config;
 mod error;
 #[cfg(feature = "kinematics")]
 mod home;
+#[cfg(feature = "kinematics")]
+mod mobile;
 mod polygon;
 #[cfg(feature = "kinematics")]
 mod robot;
@@ -19,6 +21,10 @@ pub use home::{
     CANDIDATES_PER_BOX, HOME_SCORE_TARGETS, HOME_SEARCH_SAMPLES, HOME_SEARCH_SEED, HomeChoice,
     HomeSource, choose_home, describe_contact, into_limits,
 };
+#[cfg(feature = "kinematics")]
+pub use mobile::{
+    DEFAULT_PARENT_FRAME, DEFAULT_VIRTUAL_JOINT, FOOTPRINT_DIRECTIONS, FootprintSource, MobileBase,
+};
 pub use polygon::convex_ccw;
 #[cfg(feature = "kinematics")]
-pub use robot::{AUTO_DISABLE_SAMPLES, AUTO_DISABLE_SEED, MobileBase, Robot};
+pub use robot::{AUTO_DISABLE_SAMPLES, AUTO_DISABLE_SEED, Robot};

@@ -3,26 +3,14 @@
 use std::path::{Path, PathBuf};
 
 use graspmap_kinematics::{
-    ChainSpec, Decompose, JointKind, MeshOptions, Model, PackageResolver, Pose, Srdf, UrdfError,
-    always_in_contact, forward_kinematics, link_placement,
+    ChainSpec, Decompose, MeshOptions, Model, PackageResolver, Srdf, UrdfTree, always_in_contact,
 };
 use graspmap_table::{RobotFile, RobotFileRole, RobotSource};
 
-use crate::config::{DecomposeSetting, MobileConfig, RobotConfig, RobotDescription};
+use crate::config::{DecomposeSetting, RobotConfig, RobotDescription};
 use crate::error::RobotError;
 use crate::home::{HomeChoice, choose_home};
-
-/// The mobile base of a mobile manipulator.
-#[derive(Clone, Debug)]
-pub struct MobileBase {
-    /// The footprint polygon, counter-clockwise, in the base frame (m).
-    pub footprint: Vec<[f64; 2]>,
-    /// The arm base frame in the mobile base frame.
-    pub mount: Pose,
-    /// The whole-body chain from the root link (floor level) to the tip: base x, base y, base yaw,
-    /// then the arm joints. Its floor is `z = 0`; the mobile base link may touch it.
-    pub model: Model,
-}
+use crate::mobile::{self, MobileBase};
 
 /// Configurations sampled to find the link pairs in contact at all of them
 /// ([`Robot::auto_disabled`]).
@@ -260,7 +248,7 @@ impl Robot {
             dir,
             toml_path,
             toml_text,
-            config,
+            mut config,
         } = description;
         let field = |field: &str, message: String| RobotError::Field {
             path: toml_path.clone(),
@@ -291,13 +279,49 @@ impl Robot {
         let resolver = resolver
             .clone()
             .with_package_paths(config.package_paths.iter().map(in_dir));
+        // A mobile base is worked out on the URDF's tree first: it gives the arm base height.
+        let frames = match &config.mobile {
+            None => None,
+            Some(m) => {
+                let tree = UrdfTree::parse(&urdf_text).map_err(urdf_err)?;
+                Some(mobile::frames(
+                    m,
+                    &config,
+                    srdf.as_ref(),
+                    &tree,
+                    &field,
+                    &urdf_err,
+                )?)
+            }
+        };
+        let floor_below_base = match (config.floor_below_base, &frames) {
+            (Some(f), Some(fr)) if (f - fr.arm_height).abs() > 1e-6 => {
+                return Err(field(
+                    "floor_below_base",
+                    format!(
+                        "is {f} but the URDF puts the arm base {} m above the floor",
+                        fr.arm_height
+                    ),
+                ));
+            }
+            (Some(f), _) => f,
+            (None, Some(fr)) => fr.arm_height,
+            (None, None) => unreachable!("checked with the file"),
+        };
+        config.floor_below_base = Some(floor_below_base);
         let mut spec = ChainSpec::new(config.base_link.clone(), config.tip_link.clone());
         spec.tcp = config.tcp.pose();
-        spec.floor_z = Some(-config.floor_below_base);
+        spec.floor_z = Some(-floor_below_base);
         spec.allowed_pairs = allowed;
         spec.margin = config.collision.margin;
         spec.srdf = srdf.clone();
-        spec.fixed_joints = config.fixed_joints.clone();
+        // Joints held between the base and the arm base are the whole-body model's only.
+        spec.fixed_joints = config
+            .fixed_joints
+            .iter()
+            .filter(|(j, _)| !frames.as_ref().is_some_and(|f| f.held.contains_key(*j)))
+            .map(|(j, v)| (j.clone(), *v))
+            .collect();
         spec.meshes = MeshOptions {
             resolver,
             base_dir: urdf_path.parent().map(Path::to_owned),
@@ -340,11 +364,17 @@ impl Robot {
                 ));
             }
         }
-        let mobile = match &config.mobile {
-            None => None,
-            Some(m) => Some(mobile_base(
-                m, &config, &urdf_text, &spec, &field, &urdf_err,
+        let mobile = match (frames, config.mobile.as_mut()) {
+            (Some(frames), Some(m)) => Some(mobile::build(
+                frames,
+                m,
+                &urdf_text,
+                &spec,
+                arm.dof(),
+                &field,
+                &urdf_err,
             )?),
+            _ => None,
         };
         let mut files = Vec::new();
         let models = std::iter::once(&arm).chain(mobile.as_ref().map(|m| &m.model));
@@ -394,97 +424,12 @@ impl Robot {
     pub fn home(&self) -> &[f64] {
         &self.config.home
     }
-}
 
-fn mobile_base(
-    m: &MobileConfig,
-    config: &RobotConfig,
-    urdf_text: &str,
-    arm_spec: &ChainSpec,
-    field: &dyn Fn(&str, String) -> RobotError,
-    urdf_err: &dyn Fn(UrdfError) -> RobotError,
-) -> Result<MobileBase, RobotError> {
-    // The arm's spec from the root link, with the floor at z = 0 and the base allowed on it.
-    let mut spec = arm_spec.clone();
-    spec.base_link = m.root_link.clone();
-    spec.floor_z = Some(0.0);
-    spec.allowed_pairs
-        .push((m.base_link.clone(), "floor".into()));
-    let model = Model::from_urdf_str(urdf_text, &spec).map_err(urdf_err)?;
-    // The base must be x, y (prismatic) and yaw (revolute about z).
-    let arm_dof = config.home.len();
-    let base_joints = model.dof().saturating_sub(arm_dof);
-    let js = model.joints();
-    let identity = Pose::IDENTITY.rot;
-    let along = |k: usize, axis: [f64; 3]| {
-        let a = js[k].axis;
-        (a.x - axis[0]).abs() < 1e-9 && (a.y - axis[1]).abs() < 1e-9 && (a.z - axis[2]).abs() < 1e-9
-    };
-    let ok = base_joints == 3
-        && js[0].kind == JointKind::Prismatic
-        && along(0, [1.0, 0.0, 0.0])
-        && js[1].kind == JointKind::Prismatic
-        && along(1, [0.0, 1.0, 0.0])
-        && js[2].kind.is_rotational()
-        && along(2, [0.0, 0.0, 1.0])
-        && js[..3].iter().all(|j| j.origin.rot == identity);
-    if !ok {
-        return Err(field(
-            "mobile.root_link",
-            format!(
-                "the chain from `{}` must start with three joints: prismatic along x, prismatic along y, \
-                 revolute about z (found {} joints before the arm)",
-                m.root_link, base_joints
-            ),
-        ));
+    /// The distance from the arm base frame down to the floor (m): `robot.toml`'s
+    /// `floor_below_base`, or for a mobile manipulator that leaves it out, the URDF's.
+    pub fn floor_below_base(&self) -> f64 {
+        self.config
+            .floor_below_base
+            .expect("filled in when the robot is loaded")
     }
-    let mut data = model.new_data();
-    forward_kinematics(&model, &mut data, &vec![0.0; model.dof()]);
-    let base_idx = model.link_index(&m.base_link).ok_or_else(|| {
-        field(
-            "mobile.base_link",
-            format!("link `{}` is not on the chain", m.base_link),
-        )
-    })?;
-    if model.links()[base_idx].body != 3 {
-        return Err(field(
-            "mobile.base_link",
-            format!(
-                "link `{}` must be the body moved by the base yaw joint",
-                m.base_link
-            ),
-        ));
-    }
-    let arm_idx = model
-        .link_index(&config.base_link)
-        .expect("the arm base is on the whole-body chain");
-    let t_wb = link_placement(&model, &data, base_idx);
-    let t_wa = link_placement(&model, &data, arm_idx);
-    let mount_urdf = t_wb.inverse().mul(&t_wa);
-    let mount = m.mount.pose();
-    let (dp, dr) = mount_urdf.distance(&mount);
-    if dp > 1e-6 || dr > 1e-6 {
-        return Err(field(
-            "mobile.mount",
-            format!(
-                "disagrees with the URDF, which puts the arm base at xyz {:?} in `{}`",
-                [mount_urdf.pos.x, mount_urdf.pos.y, mount_urdf.pos.z],
-                m.base_link
-            ),
-        ));
-    }
-    if (t_wa.pos.z - config.floor_below_base).abs() > 1e-6 {
-        return Err(field(
-            "floor_below_base",
-            format!(
-                "is {} but the URDF puts the arm base {} m above the floor (root link `{}`)",
-                config.floor_below_base, t_wa.pos.z, m.root_link
-            ),
-        ));
-    }
-    Ok(MobileBase {
-        footprint: m.footprint.clone(),
-        mount,
-        model,
-    })
 }

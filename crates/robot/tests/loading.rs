@@ -9,19 +9,51 @@ fn robots_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../robots")
 }
 
-/// A robot directory with `robot.toml` text and the mobile UR5's URDF.
-fn robot_dir(toml: &str) -> tempfile::TempDir {
+/// `text` without the element that starts with `start` and ends with the first `end` after it.
+fn cut(text: &str, start: &str, end: &str) -> String {
+    let a = text.find(start).unwrap_or_else(|| panic!("no `{start}`"));
+    let b = a + text[a..].find(end).unwrap() + end.len();
+    format!("{}{}", &text[..a], &text[b..])
+}
+
+/// The mobile UR5's URDF without its three base joints: the tree starts at `mobile_base`, as a
+/// vendor's mobile manipulator starts at `base_footprint`.
+pub(crate) fn without_base_joints(urdf: &str) -> String {
+    let mut t = urdf.to_owned();
+    for link in ["world", "base_x_link", "base_y_link"] {
+        t = t.replace(&format!("<link name=\"{link}\"/>"), "");
+    }
+    for joint in ["base_x_joint", "base_y_joint", "base_yaw_joint"] {
+        t = cut(&t, &format!("<joint name=\"{joint}\""), "</joint>");
+    }
+    t
+}
+
+/// A robot directory with `robot.toml` text and the mobile UR5's URDF as `robot.urdf`, beside
+/// variants of it: `virtual.urdf` (no base joints), `bare-base.urdf` (no collision geometry on
+/// the base or the arm base) and `lift.urdf` (no base joints, the arm on a prismatic lift).
+pub(crate) fn robot_dir(toml: &str) -> tempfile::TempDir {
     let dir = tempfile::tempdir().unwrap();
-    std::fs::copy(
-        robots_dir().join("mobile-ur5/mobile-ur5.urdf"),
-        dir.path().join("robot.urdf"),
-    )
-    .unwrap();
-    std::fs::write(dir.path().join("robot.toml"), toml).unwrap();
+    let urdf = std::fs::read_to_string(robots_dir().join("mobile-ur5/mobile-ur5.urdf")).unwrap();
+    let write = |name: &str, text: &str| std::fs::write(dir.path().join(name), text).unwrap();
+    write("robot.urdf", &urdf);
+    write("virtual.urdf", &without_base_joints(&urdf));
+    let bare = cut(
+        &cut(&urdf, "<collision>", "</collision>"),
+        "<collision>",
+        "</collision>",
+    );
+    write("bare-base.urdf", &bare);
+    let lift = without_base_joints(&urdf).replace(
+        r#"<joint name="arm_mount_joint" type="fixed">"#,
+        r#"<joint name="arm_mount_joint" type="prismatic"><axis xyz="0 0 1"/><limit lower="0" upper="0.3" effort="1" velocity="1"/>"#,
+    );
+    write("lift.urdf", &lift);
+    write("robot.toml", toml);
     dir
 }
 
-const GOOD: &str = r#"
+pub(crate) const GOOD: &str = r#"
 name = "t"
 urdf = "robot.urdf"
 base_link = "base_link"
@@ -187,12 +219,25 @@ fn each_bad_robot_toml_has_its_own_error() {
             "mobile.robot_radius",
         ),
         (
-            "no footprint",
+            "no footprint to derive",
             GOOD.replace(
                 "footprint = [[0.3, 0.25], [-0.3, 0.25], [-0.3, -0.25], [0.3, -0.25]]\n",
                 "",
-            ),
+            )
+            .replace("urdf = \"robot.urdf\"", "urdf = \"bare-base.urdf\""),
             "mobile.footprint",
+        ),
+        (
+            "base link off the root",
+            GOOD.replace("root_link = \"world\"\n", ""),
+            "mobile.base_link",
+        ),
+        (
+            "torso not held",
+            GOOD.replace("root_link = \"world\"\n", "")
+                .replace("base_link = \"mobile_base\"", "")
+                .replace("urdf = \"robot.urdf\"", "urdf = \"lift.urdf\""),
+            "fixed_joints",
         ),
         (
             "wrong type",
@@ -281,6 +326,9 @@ fn each_bad_robot_toml_has_its_own_error() {
                 | "missing urdf"
                 | "allowed link"
                 | "base joints"
+                | "no footprint to derive"
+                | "base link off the root"
+                | "torso not held"
         );
         assert_eq!(
             RobotDescription::from_dir(dir.path()).is_err(),

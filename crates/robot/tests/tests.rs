@@ -2,3 +2,4 @@
 
 mod home;
 mod loading;
+mod mobile;

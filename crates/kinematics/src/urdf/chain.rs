@@ -126,6 +126,9 @@ pub(super) struct Chain<'a> {
     pub(super) reach: f64,
     /// The links placed so far, by name.
     pub(super) on_chain: HashSet<&'a str>,
+    /// The moving joints on the chain held at a [`ChainSpec::fixed_joints`]
+    /// value, folded into the origins.
+    pub(super) held: HashSet<&'a str>,
 }
 
 /// Walks the joints from `spec.base_link` to `spec.tip_link`: mimic,
@@ -169,6 +172,7 @@ pub(super) fn walk<'a>(g: &Graph<'a>, spec: &'a ChainSpec) -> Result<Chain<'a>, 
     let mut acc = Pose::IDENTITY;
     let mut reach = 0.0;
     let mut on_chain: HashSet<&str> = HashSet::new();
+    let mut held: HashSet<&str> = HashSet::new();
     on_chain.insert(spec.base_link.as_str());
     for j in &path {
         let element = format!("joint `{}`", j.name);
@@ -198,6 +202,28 @@ pub(super) fn walk<'a>(g: &Graph<'a>, spec: &'a ChainSpec) -> Result<Chain<'a>, 
             }
         };
         let axis = unit_axis(j)?;
+        if let Some(&value) = spec.fixed_joints.get(&j.name) {
+            // Held at a value: folded into the origin as a fixed joint is.
+            let (lo, hi) = if kind == JointKind::Continuous {
+                (f64::NEG_INFINITY, f64::INFINITY)
+            } else {
+                (j.limit.lower, j.limit.upper)
+            };
+            if !(value.is_finite() && value >= lo && value <= hi) {
+                return Err(UrdfError::FixedJoint {
+                    joint: j.name.clone(),
+                    what: format!("{value} is outside its limits [{lo}, {hi}]"),
+                });
+            }
+            held.insert(j.name.as_str());
+            acc = acc.mul(&origin).mul(&branch_motion(j, value)?);
+            links.push(Link {
+                name: j.child.link.clone(),
+                body: joints.len(),
+                offset: acc,
+            });
+            continue;
+        }
         let (lower, upper) = if kind == JointKind::Continuous {
             (f64::NEG_INFINITY, f64::INFINITY)
         } else {
@@ -253,6 +279,7 @@ pub(super) fn walk<'a>(g: &Graph<'a>, spec: &'a ChainSpec) -> Result<Chain<'a>, 
         tip_offset: acc,
         reach,
         on_chain,
+        held,
     })
 }
 
@@ -265,9 +292,10 @@ pub(super) fn attach_branches<'a>(
     spec: &ChainSpec,
     links: &mut Vec<Link>,
     on_chain: &mut HashSet<&'a str>,
+    held: &HashSet<&str>,
     warnings: &mut Vec<Warning>,
 ) -> Result<(), UrdfError> {
-    let branch_values = branch_values(robot, on_chain, &spec.fixed_joints)?;
+    let branch_values = branch_values(robot, on_chain, held, &spec.fixed_joints)?;
     let mut stack: Vec<usize> = (0..links.len()).collect();
     while let Some(li) = stack.pop() {
         let name = links[li].name.clone();
@@ -329,6 +357,7 @@ pub(super) fn attach_branches<'a>(
 fn branch_values<'a>(
     robot: &'a urdf_rs::Robot,
     on_chain: &HashSet<&str>,
+    held: &HashSet<&str>,
     given: &BTreeMap<String, f64>,
 ) -> Result<HashMap<&'a str, f64>, UrdfError> {
     let moving = |j: &urdf_rs::Joint| {
@@ -355,14 +384,14 @@ fn branch_values<'a>(
             )
         }
     };
-    for (name, &v) in given {
+    for (name, &v) in given.iter().filter(|(n, _)| !held.contains(n.as_str())) {
         let j = off
             .iter()
             .find(|j| &j.name == name)
             .ok_or_else(|| UrdfError::FixedJoint {
                 joint: name.clone(),
                 what: if robot.joints.iter().any(|j| &j.name == name) {
-                    "is not a moving joint off the chain".into()
+                    "is neither a moving joint off the chain nor one on it".into()
                 } else {
                     "is not a joint of the URDF".into()
                 },
@@ -406,7 +435,7 @@ fn branch_values<'a>(
 }
 
 /// The motion of a moving joint held at `value`.
-fn branch_motion(j: &urdf_rs::Joint, value: f64) -> Result<Pose, UrdfError> {
+pub(super) fn branch_motion(j: &urdf_rs::Joint, value: f64) -> Result<Pose, UrdfError> {
     let axis = unit_axis(j)?;
     Ok(if j.joint_type == urdf_rs::JointType::Prismatic {
         Pose::from_translation(axis * value)

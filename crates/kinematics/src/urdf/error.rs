@@ -163,6 +163,42 @@ pub enum UrdfError {
     /// The decomposition names a link the URDF does not have.
     #[error("convex decomposition names link `{0}`, which is not in the URDF")]
     UnknownDecomposeLink(String),
+    /// The URDF's links do not hang from one root link.
+    #[error("the URDF has {}", roots_text(.0))]
+    Roots(Vec<String>),
+    /// A planar base ([`PlanarBase`](super::PlanarBase)) that cannot be put in front of the
+    /// URDF's root link.
+    #[error("planar base `{name}`: {what}")]
+    PlanarBase {
+        /// The planar joint's name.
+        name: String,
+        /// What is wrong.
+        what: String,
+    },
+    /// A link is not below another one.
+    #[error("link `{link}` does not hang below link `{above}`")]
+    NotBelow {
+        /// The upper link.
+        above: String,
+        /// The link.
+        link: String,
+    },
+}
+
+fn roots_text(roots: &[String]) -> String {
+    if roots.is_empty() {
+        "no root link (every link is the child of a joint)".to_owned()
+    } else {
+        format!(
+            "{} root links (links no joint has as its child): {}; it must have one",
+            roots.len(),
+            roots
+                .iter()
+                .map(|r| format!("`{r}`"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        )
+    }
 }
 
 fn context_suffix(c: &str) -> String {

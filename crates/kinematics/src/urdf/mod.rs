@@ -16,9 +16,11 @@ mod chain;
 mod error;
 mod geometry;
 mod pairs;
+mod tree;
 
 pub use crate::model::Warning;
 pub use error::UrdfError;
+pub use tree::{PLANAR_TRAVEL, PlanarBase, TreeJoint, UrdfTree};
 
 /// Which collision meshes are split into convex pieces rather than
 /// bounded by one hull (see the `decompose` module).
@@ -85,15 +87,22 @@ pub struct ChainSpec {
     /// Values (rad or m) of moving joints off the chain, by joint name; the
     /// links below them are attached rigidly at these values. A joint not
     /// listed is held at 0 clamped into its limits (a mimic joint whose
-    /// joint is held follows it).
+    /// joint is held follows it). A moving joint *on* the chain listed here
+    /// is held too: folded into the chain as a fixed joint at its value (a
+    /// torso lift held at one height), so it is not one of the model's
+    /// joints.
     pub fixed_joints: BTreeMap<String, f64>,
     /// Collision meshes: paths and convex decomposition.
     pub meshes: MeshOptions,
+    /// A planar base in front of the URDF's root link, which the URDF does
+    /// not have (a mobile base's x, y, yaw); `base_link` must then be its
+    /// `parent_frame`. Default none.
+    pub planar_base: Option<PlanarBase>,
 }
 
 impl ChainSpec {
     /// A spec with identity TCP, no floor, no allowed pairs, zero margin, no
-    /// SRDF, no fixed joint values and default mesh options.
+    /// SRDF, no fixed joint values, default mesh options and no planar base.
     pub fn new(base_link: impl Into<String>, tip_link: impl Into<String>) -> Self {
         Self {
             base_link: base_link.into(),
@@ -105,6 +114,7 @@ impl ChainSpec {
             srdf: None,
             fixed_joints: BTreeMap::new(),
             meshes: MeshOptions::default(),
+            planar_base: None,
         }
     }
 }
@@ -166,6 +176,23 @@ fn build(
     spec: &ChainSpec,
     base_dir: Option<&Path>,
 ) -> Result<Model, UrdfError> {
+    let with_base;
+    let robot = match &spec.planar_base {
+        None => robot,
+        Some(base) => {
+            if spec.base_link != base.parent_frame {
+                return Err(UrdfError::PlanarBase {
+                    name: base.name.clone(),
+                    what: format!(
+                        "the chain starts at `{}`, not at its parent frame `{}`",
+                        spec.base_link, base.parent_frame
+                    ),
+                });
+            }
+            with_base = tree::with_planar_base(robot, base)?;
+            &with_base
+        }
+    };
     let g = chain::graph(robot)?;
     let chain::Chain {
         joints,
@@ -173,10 +200,19 @@ fn build(
         tip_offset,
         mut reach,
         mut on_chain,
+        held,
     } = chain::walk(&g, spec)?;
     let tip_link = links.len() - 1;
     let mut warnings = Vec::new();
-    chain::attach_branches(robot, &g, spec, &mut links, &mut on_chain, &mut warnings)?;
+    chain::attach_branches(
+        robot,
+        &g,
+        spec,
+        &mut links,
+        &mut on_chain,
+        &held,
+        &mut warnings,
+    )?;
     let (mut shapes, meshes) = geometry::collision_shapes(&g, &links, spec, base_dir)?;
     let allowed = pairs::allowed(&g, &links, spec)?;
     let self_pairs = pairs::self_pairs(&shapes, &allowed.links);

@@ -1,0 +1,430 @@
+//! The mobile base of a mobile manipulator, resolved against its URDF: a virtual planar base in
+//! front of the URDF's root link or three base joints in the URDF, the arm mount, the arm base
+//! height, the footprint, and the whole-body model from the floor to the tip.
+
+use std::collections::BTreeMap;
+
+use graspmap_kinematics::{
+    ChainSpec, JointKind, Model, PlanarBase, Pose, Srdf, UrdfError, UrdfTree, forward_kinematics,
+};
+use nalgebra::{Vector2, Vector3};
+
+use crate::config::{MobileConfig, RobotConfig, XyzRpy, check_mount};
+use crate::error::RobotError;
+
+/// The name of a virtual planar base's joint when neither `robot.toml` nor the SRDF names one
+/// (MoveIt Setup Assistant's default).
+pub const DEFAULT_VIRTUAL_JOINT: &str = "virtual_joint";
+
+/// The frame a virtual planar base moves in when the SRDF does not name one (REP 105's `odom`).
+pub const DEFAULT_PARENT_FRAME: &str = "odom";
+
+/// Horizontal directions in which the base links' collision geometry is measured for a derived
+/// footprint ([`FootprintSource::Collision`]).
+pub const FOOTPRINT_DIRECTIONS: usize = 64;
+
+/// Where a mobile base's footprint came from.
+#[derive(Clone, Debug, PartialEq)]
+pub enum FootprintSource {
+    /// `robot.toml`'s `footprint` polygon.
+    Polygon,
+    /// `robot.toml`'s `robot_radius` (m), as its circumscribed polygon.
+    Radius(f64),
+    /// Derived from the collision geometry of these links (those that move with the base and
+    /// not with the arm), projected onto the floor: the polygon of [`FOOTPRINT_DIRECTIONS`]
+    /// supporting lines, which holds the projection (a box's corner is cut by at most
+    /// `1 − cos(π / 64)` of its distance from the origin, a round part's outline by the same).
+    Collision {
+        /// The links, in the URDF's order below the base link.
+        links: Vec<String>,
+    },
+}
+
+/// The mobile base of a mobile manipulator.
+#[derive(Clone, Debug)]
+pub struct MobileBase {
+    /// The footprint polygon, counter-clockwise, in the base link frame (m).
+    pub footprint: Vec<[f64; 2]>,
+    /// Where the footprint came from.
+    pub footprint_source: FootprintSource,
+    /// The base link: the mobile base body, moved by the base's x, y, yaw.
+    pub base_link: String,
+    /// The virtual planar base in front of the URDF's root link; `None` for base joints in the
+    /// URDF.
+    pub planar: Option<PlanarBase>,
+    /// The arm base frame in the base link frame.
+    pub mount: Pose,
+    /// Moving joints between the base link and the arm base held at one value (a torso lift),
+    /// by name (rad or m): `robot.toml`'s `fixed_joints` for them.
+    pub held: BTreeMap<String, f64>,
+    /// The whole-body chain from the floor-level root to the tip: base x, base y, base yaw, then
+    /// the arm joints (held joints folded in). Its floor is `z = 0`; the links that move with the
+    /// base alone may touch it.
+    pub model: Model,
+}
+
+impl MobileBase {
+    /// The names of the whole-body model's three base joints (x, y, yaw): `name/x`, `name/y`,
+    /// `name/theta` for a virtual base, the URDF's joint names otherwise.
+    pub fn base_joint_names(&self) -> [&str; 3] {
+        let j = self.model.joints();
+        [j[0].name.as_str(), j[1].name.as_str(), j[2].name.as_str()]
+    }
+}
+
+/// The base's frames, worked out from the URDF's tree before any model is built.
+pub(crate) struct Frames {
+    /// The whole-body chain's base link: the root link of a base in the URDF, the virtual base's
+    /// parent frame.
+    root: String,
+    planar: Option<PlanarBase>,
+    base_link: String,
+    mount: Pose,
+    /// The arm base frame's height above the floor (m).
+    pub(crate) arm_height: f64,
+    /// Moving joints between the base link and the arm base, held.
+    pub(crate) held: BTreeMap<String, f64>,
+    /// The links that move with the base and not with the arm.
+    base_body: Vec<String>,
+}
+
+type FieldErr<'a> = &'a dyn Fn(&str, String) -> RobotError;
+
+/// Resolves `[mobile]` against the URDF's tree and the SRDF.
+pub(crate) fn frames(
+    m: &MobileConfig,
+    config: &RobotConfig,
+    srdf: Option<&Srdf>,
+    tree: &UrdfTree,
+    field: FieldErr<'_>,
+    urdf_err: &dyn Fn(UrdfError) -> RobotError,
+) -> Result<Frames, RobotError> {
+    // The arm's own links are the URDF's errors, as the arm model reports them.
+    for (link, role) in [
+        (&config.base_link, "base link"),
+        (&config.tip_link, "tip link"),
+    ] {
+        if !tree.has_link(link) {
+            return Err(urdf_err(UrdfError::MissingLink {
+                link: link.clone(),
+                context: role.to_owned(),
+            }));
+        }
+    }
+    let link_err = |name: &str, link: &str, what: &str| {
+        field(name, format!("link `{link}` is not in the URDF{what}"))
+    };
+    let (root, planar, base_link) = match &m.root_link {
+        Some(root) => {
+            if !tree.has_link(root) {
+                return Err(link_err("mobile.root_link", root, ""));
+            }
+            let base = m.base_link.clone().expect("checked with the file");
+            (root.clone(), None, base)
+        }
+        None => {
+            let root = tree
+                .root()
+                .map_err(|e| field("mobile", format!("a virtual planar base needs {e}")))?;
+            let from_srdf = srdf.and_then(Srdf::planar_base);
+            let base_link = m
+                .base_link
+                .clone()
+                .or_else(|| from_srdf.map(|v| v.child_link.clone()))
+                .unwrap_or_else(|| root.to_owned());
+            if base_link != root {
+                let given = if m.base_link.is_some() {
+                    "mobile.base_link"
+                } else {
+                    "srdf"
+                };
+                return Err(field(
+                    given,
+                    format!(
+                        "a virtual planar base goes in front of the URDF's root link `{root}`, \
+                         not `{base_link}` (or give `root_link` and three base joints in the URDF)"
+                    ),
+                ));
+            }
+            let name = m
+                .virtual_joint
+                .clone()
+                .or_else(|| from_srdf.map(|v| v.name.clone()))
+                .unwrap_or_else(|| DEFAULT_VIRTUAL_JOINT.to_owned());
+            let parent_frame = from_srdf
+                .map(|v| v.parent_frame.clone())
+                .unwrap_or_else(|| DEFAULT_PARENT_FRAME.to_owned());
+            if tree.has_link(&parent_frame) {
+                return Err(field(
+                    "mobile",
+                    format!(
+                        "the virtual base's parent frame `{parent_frame}` is a link of the URDF"
+                    ),
+                ));
+            }
+            let planar = PlanarBase { name, parent_frame };
+            (planar.parent_frame.clone(), Some(planar), base_link)
+        }
+    };
+    if !tree.has_link(&base_link) {
+        return Err(link_err("mobile.base_link", &base_link, ""));
+    }
+    let urdf_field = |name: &str, e: UrdfError| field(name, e.to_string());
+    // The joints between the base link and the arm base: fixed, or held at a value.
+    let to_arm = tree
+        .joints_between(&base_link, &config.base_link)
+        .map_err(|e| urdf_field("mobile.base_link", e))?;
+    let mut held = BTreeMap::new();
+    for j in to_arm.iter().filter(|j| j.moves()) {
+        match config.fixed_joints.get(&j.name) {
+            Some(&v) => {
+                held.insert(j.name.clone(), v);
+            }
+            None => {
+                return Err(field(
+                    "fixed_joints",
+                    format!(
+                        "joint `{}` ({}) between the base link `{base_link}` and the arm base \
+                         `{}` moves the arm base (a torso lift): hold it at one value with \
+                         `fixed_joints.{} = ...` (rad or m); the tables are swept in the arm \
+                         base frame and the query takes the mount as fixed",
+                        j.name, j.kind, config.base_link, j.name
+                    ),
+                ));
+            }
+        }
+    }
+    let mount = tree
+        .placement(&base_link, &config.base_link, &held)
+        .map_err(|e| urdf_field("mobile", e))?;
+    let arm_height = match &m.root_link {
+        Some(root) => {
+            tree.placement(root, &config.base_link, &held)
+                .map_err(|e| urdf_field("mobile.root_link", e))?
+                .pos
+                .z
+        }
+        None => mount.pos.z,
+    };
+    match &m.mount {
+        Some(given) => {
+            let (dp, dr) = mount.distance(&given.pose());
+            if dp > 1e-6 || dr > 1e-6 {
+                return Err(field(
+                    "mobile.mount",
+                    format!(
+                        "disagrees with the URDF, which puts the arm base at xyz {:?} in `{}`",
+                        [mount.pos.x, mount.pos.y, mount.pos.z],
+                        base_link
+                    ),
+                ));
+            }
+        }
+        None => check_mount(&xyz_rpy(&mount), "mobile.mount (from the URDF)", field)?,
+    }
+    // The base body: below the base link, up to the first joint that moves the arm.
+    let to_tip = tree
+        .joints_between(&base_link, &config.tip_link)
+        .map_err(|e| urdf_field("tip_link", e))?;
+    let first = to_tip
+        .iter()
+        .find(|j| j.moves() && !held.contains_key(&j.name))
+        .map(|j| j.child.clone());
+    let all = tree
+        .links_below(&base_link)
+        .map_err(|e| urdf_field("mobile.base_link", e))?;
+    let moving = match &first {
+        Some(c) => tree.links_below(c).map_err(|e| urdf_field("mobile", e))?,
+        None => Vec::new(),
+    };
+    let base_body = all.into_iter().filter(|l| !moving.contains(l)).collect();
+    Ok(Frames {
+        root,
+        planar,
+        base_link,
+        mount,
+        arm_height,
+        held,
+        base_body,
+    })
+}
+
+/// `pose` as `xyz` and `rpy` (URDF convention).
+fn xyz_rpy(pose: &Pose) -> XyzRpy {
+    let r = &pose.rot;
+    let pitch = (-r[(2, 0)]).clamp(-1.0, 1.0).asin();
+    let (roll, yaw) = if r[(2, 0)].abs() < 1.0 - 1e-12 {
+        (r[(2, 1)].atan2(r[(2, 2)]), r[(1, 0)].atan2(r[(0, 0)]))
+    } else {
+        (0.0, (-r[(0, 1)]).atan2(r[(1, 1)]))
+    };
+    XyzRpy {
+        xyz: [pose.pos.x, pose.pos.y, pose.pos.z],
+        rpy: [roll, pitch, yaw],
+    }
+}
+
+/// Builds the whole-body model of `frames` and the footprint, and fills `m`'s fields the URDF
+/// gave (base link, mount, footprint).
+pub(crate) fn build(
+    frames: Frames,
+    m: &mut MobileConfig,
+    urdf_text: &str,
+    arm_spec: &ChainSpec,
+    arm_dof: usize,
+    field: FieldErr<'_>,
+    urdf_err: &dyn Fn(UrdfError) -> RobotError,
+) -> Result<MobileBase, RobotError> {
+    let Frames {
+        root,
+        planar,
+        base_link,
+        mount,
+        arm_height: _,
+        held,
+        base_body,
+    } = frames;
+    // The arm's spec from the root, the floor at z = 0, the base body allowed on it.
+    let mut spec = arm_spec.clone();
+    spec.base_link = root.clone();
+    spec.planar_base = planar.clone();
+    spec.floor_z = Some(0.0);
+    spec.fixed_joints
+        .extend(held.iter().map(|(k, v)| (k.clone(), *v)));
+    spec.allowed_pairs
+        .extend(base_body.iter().map(|l| (l.clone(), "floor".to_owned())));
+    let model = Model::from_urdf_str(urdf_text, &spec).map_err(urdf_err)?;
+    let js = model.joints();
+    let along = |k: usize, axis: [f64; 3]| {
+        let a = js[k].axis;
+        (a - Vector3::from(axis)).norm() < 1e-9
+    };
+    let base_joints = model.dof().saturating_sub(arm_dof);
+    let ok = base_joints == 3
+        && js[0].kind == JointKind::Prismatic
+        && along(0, [1.0, 0.0, 0.0])
+        && js[1].kind == JointKind::Prismatic
+        && along(1, [0.0, 1.0, 0.0])
+        && js[2].kind.is_rotational()
+        && along(2, [0.0, 0.0, 1.0])
+        && js[..3].iter().all(|j| j.origin.rot == Pose::IDENTITY.rot);
+    if !ok {
+        return Err(field(
+            "mobile.root_link",
+            format!(
+                "the chain from `{root}` must start with three joints: prismatic along x, \
+                 prismatic along y, revolute about z (found {base_joints} joints before the arm)"
+            ),
+        ));
+    }
+    let base_idx = model.link_index(&base_link).ok_or_else(|| {
+        field(
+            "mobile.base_link",
+            format!("link `{base_link}` is not on the chain"),
+        )
+    })?;
+    if model.links()[base_idx].body != 3 {
+        return Err(field(
+            "mobile.base_link",
+            format!("link `{base_link}` must be the body moved by the base yaw joint"),
+        ));
+    }
+    let (footprint, footprint_source) = match (m.robot_radius, m.footprint.is_empty()) {
+        (Some(r), _) => (m.footprint.clone(), FootprintSource::Radius(r)),
+        (None, false) => (m.footprint.clone(), FootprintSource::Polygon),
+        (None, true) => derived_footprint(&model, &base_link, &base_body, field)?,
+    };
+    m.base_link = Some(base_link.clone());
+    m.mount = Some(xyz_rpy(&mount));
+    m.footprint = footprint.clone();
+    Ok(MobileBase {
+        footprint,
+        footprint_source,
+        base_link,
+        planar,
+        mount,
+        held,
+        model,
+    })
+}
+
+/// The footprint of the base body's collision geometry projected onto the floor, in the base
+/// link frame: the polygon of [`FOOTPRINT_DIRECTIONS`] supporting lines.
+fn derived_footprint(
+    model: &Model,
+    base_link: &str,
+    base_body: &[String],
+    field: FieldErr<'_>,
+) -> Result<(Vec<[f64; 2]>, FootprintSource), RobotError> {
+    let mut data = model.new_data();
+    forward_kinematics(model, &mut data, &vec![0.0; model.dof()]);
+    let base_idx = model.link_index(base_link).expect("checked on the chain");
+    let base = graspmap_kinematics::link_placement(model, &data, base_idx).inverse();
+    let links = model.links();
+    let shapes: Vec<_> = model
+        .shapes()
+        .iter()
+        .filter(|s| base_body.contains(&links[s.link].name))
+        .collect();
+    let mut named: Vec<String> = Vec::new();
+    for l in base_body {
+        if shapes.iter().any(|s| &links[s.link].name == l) {
+            named.push(l.clone());
+        }
+    }
+    if shapes.is_empty() {
+        return Err(field(
+            "mobile.footprint",
+            format!(
+                "missing, and the links that move with the base ({}) have no collision \
+                 geometry to derive it from: give `footprint` (a convex polygon) or `robot_radius`",
+                base_body.join(", ")
+            ),
+        ));
+    }
+    let n = FOOTPRINT_DIRECTIONS;
+    let dirs: Vec<Vector2<f64>> = (0..n)
+        .map(|k| {
+            let a = std::f64::consts::TAU * k as f64 / n as f64;
+            Vector2::new(a.cos(), a.sin())
+        })
+        .collect();
+    // The support value of the projection along each direction.
+    let h: Vec<f64> = dirs
+        .iter()
+        .map(|d| {
+            shapes
+                .iter()
+                .map(|s| {
+                    let to_base = base.mul(data.body(s.body));
+                    let dir = to_base.rot.transpose() * Vector3::new(d.x, d.y, 0.0);
+                    let p = to_base.transform_point(&s.support_point(&dir));
+                    d.x * p.x + d.y * p.y
+                })
+                .fold(f64::NEG_INFINITY, f64::max)
+        })
+        .collect();
+    // Consecutive supporting lines meet at the polygon's corners.
+    let mut poly: Vec<[f64; 2]> = Vec::with_capacity(n);
+    for k in 0..n {
+        let (a, b) = (dirs[k], dirs[(k + 1) % n]);
+        let det = a.x * b.y - a.y * b.x;
+        let (ha, hb) = (h[k], h[(k + 1) % n]);
+        let p = [(ha * b.y - hb * a.y) / det, (a.x * hb - b.x * ha) / det];
+        let scale = p[0].abs().max(p[1].abs()).max(1.0);
+        let same = |q: &[f64; 2]| (q[0] - p[0]).abs().max((q[1] - p[1]).abs()) <= 1e-9 * scale;
+        if !poly.last().is_some_and(same) && !(k == n - 1 && poly.first().is_some_and(same)) {
+            poly.push(p);
+        }
+    }
+    let poly = crate::convex_ccw(&poly).map_err(|msg| {
+        field(
+            "mobile.footprint",
+            format!(
+                "derived from the collision geometry of {}: {msg}",
+                named.join(", ")
+            ),
+        )
+    })?;
+    Ok((poly, FootprintSource::Collision { links: named }))
+}
