@@ -11,8 +11,9 @@ use pyo3::types::PyDict;
 use crate::convert::{json_to_py, matrix};
 use crate::joints;
 
-/// The arm's joint names in `q` order, shared by a plan and every pose read from it.
-type Names = Arc<[String]>;
+/// The plan's joint names (the arm's in `q` order, the base's, the held ones'), shared by a plan
+/// and every pose read from it.
+type Names = Arc<q::JointNames>;
 
 /// A base pose on the floor, world frame: x, y (m) and yaw (rad) of the base frame.
 #[pyclass(frozen, eq, module = "graspmap")]
@@ -188,7 +189,14 @@ impl WholeBody {
     /// The refined joint values by joint name (the URDF's): a dict {name: rad}.
     #[getter]
     fn joints<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        json_to_py(py, &q::plan::joints_by_name(&self.1, &self.0.q))
+        json_to_py(py, &q::plan::joints_by_name(&self.1.arm, &self.0.q))
+    }
+
+    /// The whole configuration by joint name: the base joints (the refined base's x, y, yaw),
+    /// the held joints (a torso lift) and the refined arm joints, a dict {name: m or rad}.
+    #[getter]
+    fn configuration<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        json_to_py(py, &self.1.configuration(&self.0.base, &self.0.q))
     }
 
     fn __repr__(&self) -> String {
@@ -328,7 +336,18 @@ impl Placement {
         self.0
             .q
             .as_deref()
-            .map(|v| json_to_py(py, &q::plan::joints_by_name(&self.1, v)))
+            .map(|v| json_to_py(py, &q::plan::joints_by_name(&self.1.arm, v)))
+            .transpose()
+    }
+
+    /// The whole configuration by joint name: the base joints (this pose's x, y, yaw), the held
+    /// joints (a torso lift) and q's, a dict {name: m or rad}; None without refinement.
+    #[getter]
+    fn configuration<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyAny>>> {
+        self.0
+            .q
+            .as_deref()
+            .map(|v| json_to_py(py, &self.1.configuration(&self.0.base, v)))
             .transpose()
     }
 
@@ -382,7 +401,7 @@ pub struct Plan(Arc<q::Plan>, Names);
 impl Plan {
     /// The Python plan of a Rust plan.
     pub fn new(plan: q::Plan) -> Plan {
-        let names = plan.joint_names.clone().into();
+        let names = Arc::new(plan.joint_names.clone());
         Plan(Arc::new(plan), names)
     }
 
@@ -432,7 +451,25 @@ impl Plan {
     /// The arm's joint names (the URDF's), in the order of every q of the plan.
     #[getter]
     fn joint_names(&self) -> Vec<String> {
-        self.0.joint_names.clone()
+        self.0.joint_names.arm.clone()
+    }
+
+    /// The base's three joint names (the URDF's, or a virtual planar base's name/x, name/y,
+    /// name/theta), the variables of a base pose's x, y and yaw.
+    #[getter]
+    fn base_joint_names(&self) -> Vec<String> {
+        self.0.joint_names.base.clone()
+    }
+
+    /// Joints between the base and the arm base held at one value (a torso lift): a dict
+    /// {name: m or rad}.
+    #[getter]
+    fn held_joints<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let d = PyDict::new(py);
+        for (name, v) in &self.0.joint_names.held {
+            d.set_item(name, v)?;
+        }
+        Ok(d)
     }
 
     /// Wall time (ms) of the search in Rust, table loading excluded.

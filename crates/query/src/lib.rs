@@ -32,8 +32,8 @@ pub use error::{Error, ErrorKind};
 pub use geometry::{BasePose, Obb};
 pub use index::{Lookup, LookupTolerance, Symmetry, TableIndex, TableInfo, find_table};
 pub use plan::{
-    Alternative, Clearance, Clearances, Mode, Phase, Placement, Plan, Reason, Score, Stats,
-    ToleranceReport, WholeBody, WholeBodyStop,
+    Alternative, Clearance, Clearances, JointNames, Mode, Phase, Placement, Plan, Reason, Score,
+    Stats, ToleranceReport, WholeBody, WholeBodyStop,
 };
 pub use planner::{BaseTolerance, Planner, QueryOptions, Weights};
 pub use robot::{FootprintSource, MobileRobot};

@@ -359,14 +359,16 @@ pub struct WholeBody {
 
 impl WholeBody {
     /// The refinement as JSON (see `docs/scene-format.md`, "Output"), its joint values also by
-    /// name: `joint_names` in the order of `q` ([`Plan::joint_names`]).
-    pub fn to_json(&self, joint_names: &[String]) -> Value {
+    /// name ([`Plan::joint_names`]): `joints` (the arm's) and `configuration` (the base's, the
+    /// held joints' and the arm's).
+    pub fn to_json(&self, names: &JointNames) -> Value {
         json!({
             "base": { "x": self.base.x, "y": self.base.y, "yaw": self.base.yaw },
             "arm_base_in_world": row_major(&self.arm_base_in_world),
             "hand_in_arm_base": row_major(&self.hand_in_arm_base),
             "q": self.q,
-            "joints": joints_by_name(joint_names, &self.q),
+            "joints": joints_by_name(&names.arm, &self.q),
+            "configuration": names.configuration(&self.base, &self.q),
             "residual": { "position": self.residual.0, "rotation": self.residual.1 },
             "gain": self.gain,
             "path_length": self.path_length,
@@ -429,9 +431,9 @@ pub struct Plan {
     pub elapsed_ms: f64,
     /// Search counters.
     pub stats: Stats,
-    /// The arm's joint names (the URDF's), in the order of every `q` of the plan: what a tool
-    /// that sets joints by name (a ROS `JointState`, MoveIt, pinocchio) needs to replay it.
-    pub joint_names: Vec<String>,
+    /// The URDF's names of the plan's joints: the arm's in the order of every `q`, the base's
+    /// and the held ones'.
+    pub joint_names: JointNames,
 }
 
 fn deg(v: f64) -> f64 {
@@ -439,7 +441,7 @@ fn deg(v: f64) -> f64 {
 }
 
 /// Joint values `q` by name, as a JSON object (`{"shoulder_pan_joint": 0.1, ...}`): `names` are
-/// in the order of `q` ([`Plan::joint_names`]).
+/// in the order of `q` ([`JointNames::arm`]).
 pub fn joints_by_name(names: &[String], q: &[f64]) -> Value {
     Value::Object(
         names
@@ -450,10 +452,46 @@ pub fn joints_by_name(names: &[String], q: &[f64]) -> Value {
     )
 }
 
+/// The URDF's names of a plan's joints: what a tool that sets joints by name (a ROS
+/// `JointState`, a MoveIt `RobotState`, pinocchio) needs to replay an answer.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct JointNames {
+    /// The arm's joints, in the order of every `q` of the plan (the table's, checked against
+    /// the arm).
+    pub arm: Vec<String>,
+    /// The base's three joints, the variables of the base pose's x (m), y (m) and yaw (rad), in
+    /// that order: a virtual planar base's `name/x`, `name/y`, `name/theta` (MoveIt's), or the
+    /// URDF's own base joints. Empty without the `kinematics` feature.
+    pub base: Vec<String>,
+    /// Joints between the base and the arm base held at one value (a torso lift), by name, with
+    /// that value (rad or m). Empty without the `kinematics` feature.
+    pub held: Vec<(String, f64)>,
+}
+
+impl JointNames {
+    /// The whole configuration at base pose `base` with arm joints `q`, as a JSON object by
+    /// joint name: the base joints, the held joints, then the arm's.
+    pub fn configuration(&self, base: &BasePose, q: &[f64]) -> Value {
+        let base_values = [base.x, base.y, base.yaw];
+        let mut out = serde_json::Map::new();
+        for (name, v) in self.base.iter().zip(base_values) {
+            out.insert(name.clone(), json!(v));
+        }
+        for (name, v) in &self.held {
+            out.insert(name.clone(), json!(v));
+        }
+        for (name, v) in self.arm.iter().zip(q) {
+            out.insert(name.clone(), json!(v));
+        }
+        Value::Object(out)
+    }
+}
+
 impl Placement {
     /// The placement as JSON (see `docs/scene-format.md`, "Output"), its joint values also by
-    /// name: `joint_names` in the order of `q` ([`Plan::joint_names`]).
-    pub fn to_json(&self, joint_names: &[String]) -> Value {
+    /// name ([`Plan::joint_names`]): `joints` (the arm's) and `configuration` (the base's, the
+    /// held joints' and the arm's), when it has a `q`.
+    pub fn to_json(&self, names: &JointNames) -> Value {
         json!({
             "base": { "x": self.base.x, "y": self.base.y, "yaw": self.base.yaw },
             "arm_base_in_world": row_major(&self.arm_base_in_world),
@@ -473,26 +511,36 @@ impl Placement {
                 "rotation_error_deg": deg(self.lookup.rotation_error),
             },
             "q": self.q,
-            "joints": self.q.as_deref().map(|q| joints_by_name(joint_names, q)),
+            "joints": self.q.as_deref().map(|q| joints_by_name(&names.arm, q)),
+            "configuration": self.q.as_deref().map(|q| names.configuration(&self.base, q)),
             "residual": self.residual.map(|(p, r)| json!({ "position": p, "rotation": r })),
             "path_length": self.path_length,
             "clearance": self.clearance.to_json(),
             "base_tolerance": self.tolerance.as_ref().map(ToleranceReport::to_json),
-            "whole_body": self.whole_body.as_ref().map(|w| w.to_json(joint_names)),
+            "whole_body": self.whole_body.as_ref().map(|w| w.to_json(names)),
         })
     }
 }
 
 impl Plan {
-    /// The plan as JSON: `mode`, `reason`, `elapsed_ms`, `joint_names`, `pick`, `place`,
-    /// `alternatives`, `stats`; each placement with its `joints` by name.
+    /// The plan as JSON: `mode`, `reason`, `elapsed_ms`, `joint_names` (the arm's),
+    /// `base_joint_names`, `held_joints`, `pick`, `place`, `alternatives`, `stats`; each
+    /// placement with its `joints` and `configuration` by name.
     pub fn to_json(&self) -> Value {
         let placement = |p: &Placement| p.to_json(&self.joint_names);
         json!({
             "mode": self.mode.as_str(),
             "reason": self.reason.as_ref().map(|r| r.to_string()),
             "elapsed_ms": self.elapsed_ms,
-            "joint_names": self.joint_names,
+            "joint_names": self.joint_names.arm,
+            "base_joint_names": self.joint_names.base,
+            "held_joints": Value::Object(
+                self.joint_names
+                    .held
+                    .iter()
+                    .map(|(n, v)| (n.clone(), json!(v)))
+                    .collect()
+            ),
             "pick": self.pick.as_ref().map(placement),
             "place": self.place.as_ref().map(placement),
             "alternatives": self.alternatives.iter().map(|a| json!({

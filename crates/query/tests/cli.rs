@@ -108,6 +108,25 @@ fn json_output_has_the_documented_fields() {
                 "{phase}.whole_body.joints.{name}"
             );
         }
+        // The whole configuration: mobile-ur5's own base joints carry the base pose, then the
+        // arm's (nothing is held).
+        assert_eq!(
+            v["base_joint_names"],
+            serde_json::json!(["base_x_joint", "base_y_joint", "base_yaw_joint"])
+        );
+        assert_eq!(v["held_joints"], serde_json::json!({}));
+        for (at, c) in [
+            (p, &p["configuration"]),
+            (&p["whole_body"], &p["whole_body"]["configuration"]),
+        ] {
+            assert_eq!(c.as_object().unwrap().len(), 9, "{phase}: {c}");
+            assert_eq!(c["base_x_joint"], at["base"]["x"]);
+            assert_eq!(c["base_y_joint"], at["base"]["y"]);
+            assert_eq!(c["base_yaw_joint"], at["base"]["yaw"]);
+            for (k, name) in names.iter().enumerate() {
+                assert_eq!(c[name], at["q"][k], "{phase}.configuration.{name}");
+            }
+        }
         assert_eq!(p["beta_range_deg"].as_array().unwrap().len(), 2);
         assert!(p["grasp"]["index"].is_u64());
         let w = &p["whole_body"];

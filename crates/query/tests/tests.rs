@@ -352,5 +352,6 @@ mod api;
 #[cfg(feature = "cli")]
 mod cli;
 mod modes;
+mod planar;
 mod refinement;
 mod safety;

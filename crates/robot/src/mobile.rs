@@ -413,7 +413,9 @@ fn derived_footprint(
         let p = [(ha * b.y - hb * a.y) / det, (a.x * hb - b.x * ha) / det];
         let scale = p[0].abs().max(p[1].abs()).max(1.0);
         let same = |q: &[f64; 2]| (q[0] - p[0]).abs().max((q[1] - p[1]).abs()) <= 1e-9 * scale;
-        if !poly.last().is_some_and(same) && !(k == n - 1 && poly.first().is_some_and(same)) {
+        let repeats =
+            poly.last().is_some_and(same) || (k == n - 1 && poly.first().is_some_and(same));
+        if !repeats {
             poly.push(p);
         }
     }

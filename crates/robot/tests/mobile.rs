@@ -71,6 +71,7 @@ fn a_virtual_base_is_the_same_robot_as_base_joints_in_the_urdf() {
     assert_eq!(m.model.dof(), e.model.dof());
     let (mut dv, mut de) = (m.model.new_data(), e.model.new_data());
     let mut seed = 7;
+    let mut verdicts = [0; 2];
     for _ in 0..200 {
         let q: Vec<f64> = (0..9)
             .map(|i| lcg(&mut seed) * if i < 2 { 5.0 } else { 3.1 })
@@ -84,12 +85,14 @@ fn a_virtual_base_is_the_same_robot_as_base_joints_in_the_urdf() {
             assert!((a.pos - b.pos).norm() < 1e-12, "{name}");
         }
         let free = |c: Contact| matches!(c, Contact::Free);
-        assert_eq!(
-            free(check_collisions(&m.model, &mut dv)),
-            free(check_collisions(&e.model, &mut de)),
-            "{q:?}"
-        );
+        let verdict = free(check_collisions(&m.model, &dv));
+        assert_eq!(verdict, free(check_collisions(&e.model, &de)), "{q:?}");
+        verdicts[usize::from(verdict)] += 1;
     }
+    assert!(
+        verdicts.iter().all(|&n| n > 10),
+        "colliding, free: {verdicts:?}"
+    );
 }
 
 #[test]

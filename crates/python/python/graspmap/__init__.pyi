@@ -176,6 +176,9 @@ class WholeBody:
     def joints(self) -> Dict[str, float]:
         """q by joint name (the URDF's)."""
     @property
+    def configuration(self) -> Dict[str, float]:
+        """The base joints (the refined base's x, y, yaw), the held joints and q, by joint name."""
+    @property
     def residual(self) -> Tuple[float, float]:
         """Position (m) and rotation (rad) residuals of q."""
     @property
@@ -231,6 +234,9 @@ class Placement:
     def joints(self) -> Optional[Dict[str, float]]:
         """q by joint name (the URDF's); None without refinement."""
     @property
+    def configuration(self) -> Optional[Dict[str, float]]:
+        """The base joints (this pose's x, y, yaw), the held joints and q, by joint name; None without refinement."""
+    @property
     def residual(self) -> Optional[Tuple[float, float]]: ...
     @property
     def path_length(self) -> Optional[float]:
@@ -272,6 +278,12 @@ class Plan:
     @property
     def joint_names(self) -> List[str]:
         """The arm's joint names (the URDF's), in the order of every q."""
+    @property
+    def base_joint_names(self) -> List[str]:
+        """The base's x, y, yaw joint names (the URDF's, or a virtual base's name/x, name/y, name/theta)."""
+    @property
+    def held_joints(self) -> Dict[str, float]:
+        """Joints between the base and the arm base held at one value (a torso lift), by name."""
     @property
     def elapsed_ms(self) -> float:
         """Wall time (ms) of the search in Rust."""

@@ -19,8 +19,8 @@ use std::process::ExitCode;
 use anyhow::{Context, Result};
 use clap::Parser;
 use graspmap_query::{
-    BaseTolerance, Clearances, MobileRobot, Mode, Placement, Plan, Planner, QueryOptions, Scene,
-    TableIndex, ToleranceReport, Weights,
+    BaseTolerance, Clearances, FootprintSource, MobileRobot, Mode, Placement, Plan, Planner,
+    QueryOptions, Scene, TableIndex, ToleranceReport, Weights,
 };
 
 const EXIT_CODES: &str = "\
@@ -119,6 +119,15 @@ fn main() -> ExitCode {
 fn plan(args: &Args) -> Result<Plan> {
     let scene = Scene::from_file(&args.scene)?;
     let robot = MobileRobot::from_dir(&args.robot)?;
+    if let FootprintSource::Collision { links } = &robot.footprint_source {
+        eprintln!(
+            "base-pose: note: robot.toml gives no footprint; derived from the collision geometry \
+             of {} projected onto the floor ({} corners, {:.3} m from the base origin at most)",
+            links.join(", "),
+            robot.footprint.len(),
+            robot.circumscribed_radius()
+        );
+    }
     let dir = graspmap_query::find_table(&args.table)?;
     let index = TableIndex::load(&dir, robot.symmetry())?;
     let opts = QueryOptions {

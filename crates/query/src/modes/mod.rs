@@ -58,7 +58,12 @@ pub(crate) fn plan(cx: &Context<'_>, task: &Task<'_>) -> Plan {
     plan.stats = state.tally.stats;
     // The table's joint names: the order of every `q` (the planner checked them against the
     // arm with the `kinematics` feature).
-    plan.joint_names = cx.index.meta().joint_names.clone();
+    plan.joint_names.arm = cx.index.meta().joint_names.clone();
+    #[cfg(feature = "kinematics")]
+    if let Some(base) = &cx.robot.kinematics.mobile {
+        plan.joint_names.base = base.base_joint_names().map(str::to_owned).to_vec();
+        plan.joint_names.held = base.held.iter().map(|(n, v)| (n.clone(), *v)).collect();
+    }
     plan
 }
 
@@ -231,7 +236,7 @@ fn finish(
             alternatives: Vec::new(),
             elapsed_ms: 0.0,
             stats: Stats::default(),
-            joint_names: Vec::new(),
+            joint_names: Default::default(),
         };
     }
     found.sort_by(|a, b| a.total.total_cmp(&b.total));
@@ -245,7 +250,7 @@ fn finish(
         alternatives: found,
         elapsed_ms: 0.0,
         stats: Stats::default(),
-        joint_names: Vec::new(),
+        joint_names: Default::default(),
     }
 }
 
