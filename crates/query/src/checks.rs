@@ -162,16 +162,22 @@ impl Checks {
         if solutions.is_empty() {
             return (Err(Rejection::Refinement), solved);
         }
-        // Body 0 is fixed to the base (the arm base link, and the URDF's mobile base body, which
-        // hangs from it by a fixed joint): the footprint check covers it against the obstacles,
-        // and RMRC's self-collision check covers the moving links against it.
+        // Body 0 is fixed to the arm base (the arm base link, and what hangs from it by fixed
+        // joints — a mobile base body above which the arm is mounted rigidly): the footprint
+        // check covers it against the obstacles, and RMRC's self-collision check covers the
+        // moving links against it. The robot's body below a moving joint the table does not
+        // sweep (a torso lift held at one value) is checked on the whole-body model.
         let obstacles = arm_obstacles(task, &world_to_arm);
         let hand = task.hand(phase, c.grasp);
         let tol = task.safety.tolerance;
         let mut lost = false;
+        let mut body = crate::body::BodyCheck::new(cx);
         for (q, pos_err, rot_err) in solutions.iter() {
             forward_kinematics(model, &mut data, q);
             if check_obstacles(model, &data, &obstacles, task.safety.arm).is_some() {
+                continue;
+            }
+            if body.as_mut().is_some_and(|b| b.hits(&c.base, q)) {
                 continue;
             }
             if !holds(cx, task, &c.base, hand, q, phase == Phase::Pick, &tol) {

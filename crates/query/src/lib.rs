@@ -12,6 +12,8 @@ pub mod robot;
 pub mod scene;
 pub mod search;
 
+#[cfg(feature = "kinematics")]
+mod body;
 mod candidates;
 mod checks;
 mod context;

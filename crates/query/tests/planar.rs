@@ -7,28 +7,6 @@ use super::*;
 
 use serde_json::Value;
 
-/// A coarse table of `robots/<name>` in `out`.
-fn coarse_table(name: &str, out: &Path) -> PathBuf {
-    let source = graspmap_robot::Robot::from_dir(repo().join("robots").join(name)).unwrap();
-    let sampling =
-        graspmap_table_gen::presets::resolve(&source, "coarse", &Default::default()).unwrap();
-    let solver = graspmap_table_gen::SolverSettings::for_model(&source.arm);
-    let job = graspmap_table_gen::Job {
-        robot: source,
-        sampling,
-        solver,
-        out: out.to_owned(),
-        threads: 2,
-        shard: graspmap_table::Shard::UNSHARDED,
-        resume: false,
-        force: false,
-        wave_nodes: 64,
-        stop_after_waves: None,
-    };
-    graspmap_table_gen::run(&job, &|_| {}).unwrap();
-    job.table_dir().unwrap()
-}
-
 /// Whether two answers agree: every number within `1e-9` (relative above 1), every other value
 /// equal but the obstacle a clearance names where two are equally near, keys that name the base
 /// joints or time the query left out.

@@ -8,7 +8,7 @@
 //! forward kinematics and must reproduce the hand pose within 1e-4 m and 1e-3 rad, within limits;
 //! and points sampled over the grown footprint must lie outside every obstacle's outline.
 
-use std::collections::HashMap;
+use std::collections::{BTreeMap, HashMap};
 use std::path::{Path, PathBuf};
 
 use graspmap_kinematics::{
@@ -340,6 +340,28 @@ fn verify_answer(
     }
 }
 
+/// A coarse table of `robots/<name>` in `out`, generated as `table-gen` does.
+fn coarse_table(name: &str, out: &Path) -> PathBuf {
+    let source = graspmap_robot::Robot::from_dir(repo().join("robots").join(name)).unwrap();
+    let sampling =
+        graspmap_table_gen::presets::resolve(&source, "coarse", &Default::default()).unwrap();
+    let solver = graspmap_table_gen::SolverSettings::for_model(&source.arm);
+    let job = graspmap_table_gen::Job {
+        robot: source,
+        sampling,
+        solver,
+        out: out.to_owned(),
+        threads: 2,
+        shard: graspmap_table::Shard::UNSHARDED,
+        resume: false,
+        force: false,
+        wave_nodes: 64,
+        stop_after_waves: None,
+    };
+    graspmap_table_gen::run(&job, &|_| {}).unwrap();
+    job.table_dir().unwrap()
+}
+
 const BLOCK_ON_TABLE: &str = include_str!("data/block-on-table.toml");
 
 #[path = "support/scenes.rs"]
@@ -353,5 +375,6 @@ mod api;
 mod cli;
 mod modes;
 mod planar;
+mod pr2;
 mod refinement;
 mod safety;

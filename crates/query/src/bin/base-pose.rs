@@ -120,10 +120,14 @@ fn plan(args: &Args) -> Result<Plan> {
     let scene = Scene::from_file(&args.scene)?;
     let robot = MobileRobot::from_dir(&args.robot)?;
     if let FootprintSource::Collision { links } = &robot.footprint_source {
+        let named = match links.len() {
+            0..=6 => links.join(", "),
+            n => format!("{} and {} more links", links[..5].join(", "), n - 5),
+        };
         eprintln!(
             "base-pose: note: robot.toml gives no footprint; derived from the collision geometry \
-             of {} projected onto the floor ({} corners, {:.3} m from the base origin at most)",
-            links.join(", "),
+             of {named} projected onto the floor ({} corners, {:.3} m from the base origin at \
+             most)",
             robot.footprint.len(),
             robot.circumscribed_radius()
         );
