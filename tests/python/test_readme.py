@@ -22,10 +22,20 @@ NOT_RUN = {
 }
 
 
-def readme_commands():
-    text = (REPO / "README.md").read_text()
+def sh_commands(text):
     blocks = re.findall(r"```sh\n(.*?)```", text, flags=re.S)
     return [line.strip() for b in blocks for line in b.splitlines() if line.strip()]
+
+
+def readme_commands():
+    return sh_commands((REPO / "README.md").read_text())
+
+
+def mobile_manipulator_commands():
+    """The commands of docs/bring-your-own-robot.md's "A mobile manipulator" section."""
+    text = (REPO / "docs" / "bring-your-own-robot.md").read_text()
+    section = text.split("## A mobile manipulator", 1)[1].split("\n## ", 1)[0]
+    return sh_commands(section)
 
 
 def debug_binary(cmd):
@@ -53,3 +63,30 @@ def test_every_readme_command_runs(tmp_path):
     assert ran >= 4
     assert list((tmp_path / "figures").glob("*.png")), "the validator wrote no figures"
     assert list((tmp_path / "tables" / "ur5").iterdir())
+
+
+def test_every_mobile_manipulator_command_runs(tmp_path):
+    """The PR2 walk-through: its table, then a plan whose every pose names every joint."""
+    import json
+
+    for name in ("robots", "docs"):
+        os.symlink(REPO / name, tmp_path / name)
+    cmds = mobile_manipulator_commands()
+    assert len(cmds) == 2, cmds
+    for cmd in cmds:
+        exe, args = debug_binary(cmd)
+        out = subprocess.run(["bash", "-c", f"{shlex.quote(str(exe))} {args}"], cwd=tmp_path,
+                             capture_output=True, text=True)
+        assert out.returncode == 0, f"{cmd}\n{out.stdout}\n{out.stderr}"
+    assert "derived from the collision geometry" in out.stderr, out.stderr
+    plan = json.loads(out.stdout)
+    assert plan["mode"] in ("single", "two"), plan["reason"]
+    assert plan["base_joint_names"] == ["world_joint/x", "world_joint/y", "world_joint/theta"]
+    assert plan["held_joints"] == {"torso_lift_joint": 0.16}
+    for phase in ("pick", "place"):
+        p = plan[phase]
+        config = p["configuration"]
+        assert config["world_joint/x"] == p["base"]["x"]
+        assert config["world_joint/theta"] == p["base"]["yaw"]
+        assert config["torso_lift_joint"] == 0.16
+        assert [config[n] for n in plan["joint_names"]] == p["q"]
