@@ -111,13 +111,12 @@ pub(crate) fn frames(
             }));
         }
     }
-    let link_err = |name: &str, link: &str, what: &str| {
-        field(name, format!("link `{link}` is not in the URDF{what}"))
-    };
+    let link_err =
+        |name: &str, link: &str| field(name, format!("link `{link}` is not in the URDF"));
     let (root, planar, base_link) = match &m.root_link {
         Some(root) => {
             if !tree.has_link(root) {
-                return Err(link_err("mobile.root_link", root, ""));
+                return Err(link_err("mobile.root_link", root));
             }
             let base = m.base_link.clone().expect("checked with the file");
             (root.clone(), None, base)
@@ -167,7 +166,7 @@ pub(crate) fn frames(
         }
     };
     if !tree.has_link(&base_link) {
-        return Err(link_err("mobile.base_link", &base_link, ""));
+        return Err(link_err("mobile.base_link", &base_link));
     }
     let urdf_field = |name: &str, e: UrdfError| field(name, e.to_string());
     // The joints between the base link and the arm base: fixed, or held at a value.
@@ -220,7 +219,10 @@ pub(crate) fn frames(
                 ));
             }
         }
-        None => check_mount(&xyz_rpy(&mount), "mobile.mount (from the URDF)", field)?,
+        None => {
+            let from_urdf = |f: &str, msg: String| field(f, format!("taken from the URDF: {msg}"));
+            check_mount(&xyz_rpy(&mount), "mobile.mount", &from_urdf)?;
+        }
     }
     // The base body: below the base link, up to the first joint that moves the arm.
     let to_tip = tree
