@@ -212,7 +212,8 @@ fn the_pr2_arm_model_does_not_know_the_base_so_the_query_checks_it() {
             .joints()
             .iter()
             .map(|j| {
-                let (lo, hi) = (j.lower.max(-3.14), j.upper.min(3.14));
+                let pi = std::f64::consts::PI;
+                let (lo, hi) = (j.lower.max(-pi), j.upper.min(pi));
                 lo + (hi - lo) * next()
             })
             .collect();
