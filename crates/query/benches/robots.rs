@@ -1,0 +1,122 @@
+//! The query on a vendor mobile manipulator beside the hand-made one, in the same run: the PR2
+//! (`robots/pr2`: 7-dof right arm, meshes, a virtual planar base, its torso held, the body below
+//! the torso checked on the whole-body model) and `robots/mobile-ur5` (6-dof, capsules), each on
+//! its own `coarse`-preset table, planning the same 120 bench scenes (`benches/scenes/`).
+//!
+//! `cargo bench -p graspmap-query --bench robots`
+//!
+//! A bench script, not criterion: the tables are generated into `target/bench-tables/` on first
+//! use; then every scene is planned 3 times by each robot, the robots alternating scene by
+//! scene so that both see the same machine, and the script prints per robot and scene set the
+//! median and p90 of the per-scene best of 3 (`Plan::elapsed_ms`), the modes, and the ratio of
+//! the medians, PR2 over mobile-ur5.
+
+use std::path::{Path, PathBuf};
+
+#[path = "../../table-gen/benches/support/machine.rs"]
+#[allow(dead_code)] // not every figure is printed here
+mod machine;
+use graspmap_query::{MobileRobot, Mode, Planner, QueryOptions, Scene, TableIndex};
+
+fn repo() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+fn coarse_table(name: &str) -> PathBuf {
+    let source = graspmap_robot::Robot::from_dir(repo().join("robots").join(name)).expect("robot");
+    let sampling = graspmap_table_gen::presets::resolve(&source, "coarse", &Default::default())
+        .expect("preset");
+    let solver = graspmap_table_gen::SolverSettings::for_model(&source.arm);
+    let job = graspmap_table_gen::Job {
+        robot: source,
+        sampling,
+        solver,
+        out: repo().join("target/bench-tables"),
+        threads: 0,
+        shard: graspmap_table::Shard::UNSHARDED,
+        resume: true,
+        force: false,
+        wave_nodes: 64,
+        stop_after_waves: None,
+    };
+    let dir = job.table_dir().expect("table dir");
+    if !dir.join("manifest.json").is_file() {
+        eprintln!("generating {} (once)", dir.display());
+        graspmap_table_gen::run(&job, &|_| {}).expect("table-gen");
+    }
+    dir
+}
+
+fn scenes(set: &str) -> Vec<Scene> {
+    let dir = repo().join("crates/query/benches/scenes");
+    let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
+        .expect("crates/query/benches/scenes")
+        .map(|e| e.expect("entry").path())
+        .filter(|p| {
+            p.file_name()
+                .and_then(|n| n.to_str())
+                .is_some_and(|n| n.starts_with(&format!("{set}-")) && n.ends_with(".toml"))
+        })
+        .collect();
+    files.sort();
+    files
+        .iter()
+        .map(|f| Scene::from_file(f).expect("scene"))
+        .collect()
+}
+
+fn main() {
+    // `cargo bench` passes `--bench`; a filter argument is not supported.
+    let names = ["mobile-ur5", "pr2"];
+    let robots: Vec<MobileRobot> = names
+        .iter()
+        .map(|n| MobileRobot::from_dir(repo().join("robots").join(n)).expect("robot"))
+        .collect();
+    let tables: Vec<TableIndex> = names
+        .iter()
+        .zip(&robots)
+        .map(|(n, r)| TableIndex::load(&coarse_table(n), r.symmetry()).expect("table"))
+        .collect();
+    let planners: Vec<Planner<'_>> = robots
+        .iter()
+        .zip(&tables)
+        .map(|(r, t)| Planner::new(t, r, QueryOptions::default()).expect("planner"))
+        .collect();
+    println!("CPU: {}", machine::cpu_model());
+    for set in ["single", "two"] {
+        let scenes = scenes(set);
+        // best[robot][scene]: the fastest of 3 plans; modes[robot][scene].
+        let mut best = vec![vec![f64::INFINITY; scenes.len()]; names.len()];
+        let mut modes = vec![vec![Mode::None; scenes.len()]; names.len()];
+        for _ in 0..3 {
+            for (k, scene) in scenes.iter().enumerate() {
+                for (r, planner) in planners.iter().enumerate() {
+                    let plan = planner.plan(scene);
+                    best[r][k] = best[r][k].min(plan.elapsed_ms);
+                    modes[r][k] = plan.mode;
+                }
+            }
+        }
+        let mut medians = Vec::new();
+        for (r, name) in names.iter().enumerate() {
+            let mut t = best[r].clone();
+            t.sort_by(f64::total_cmp);
+            let n = t.len();
+            let count = |m: Mode| modes[r].iter().filter(|&&x| x == m).count();
+            println!(
+                "{set} scenes, {name} ({} dof): per-scene best of 3 median {:.3} ms, p90 {:.3} ms; {} single, {} two, {} none of {n}",
+                robots[r].dof(),
+                t[n / 2],
+                t[n * 9 / 10],
+                count(Mode::Single),
+                count(Mode::Two),
+                count(Mode::None),
+            );
+            medians.push(t[n / 2]);
+        }
+        println!(
+            "{set} scenes: median pr2 / mobile-ur5 = {:.2}",
+            medians[1] / medians[0]
+        );
+    }
+}
