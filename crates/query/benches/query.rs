@@ -24,38 +24,14 @@ use criterion::{Criterion, criterion_group, criterion_main};
 #[path = "../../table-gen/benches/support/machine.rs"]
 #[allow(dead_code)] // not every figure is printed here
 mod machine;
+#[path = "support/tables.rs"]
+mod tables;
 use graspmap_query::{
     BaseTolerance, MobileRobot, Mode, Plan, Planner, QueryOptions, Scene, TableIndex,
 };
 
 fn repo() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
-fn paper_table() -> PathBuf {
-    let out = repo().join("target/bench-tables");
-    let source = graspmap_robot::Robot::from_dir(repo().join("robots/mobile-ur5")).expect("robot");
-    let sampling = graspmap_table_gen::presets::resolve(&source, "paper", &Default::default())
-        .expect("preset");
-    let solver = graspmap_table_gen::SolverSettings::for_model(&source.arm);
-    let job = graspmap_table_gen::Job {
-        robot: source,
-        sampling,
-        solver,
-        out,
-        threads: 0,
-        shard: graspmap_table::Shard::UNSHARDED,
-        resume: true,
-        force: false,
-        wave_nodes: 64,
-        stop_after_waves: None,
-    };
-    let dir = job.table_dir().expect("table dir");
-    if !dir.join("manifest.json").is_file() {
-        eprintln!("generating {} (once)", dir.display());
-        graspmap_table_gen::run(&job, &|_| {}).expect("table-gen");
-    }
-    dir
 }
 
 /// The scenes of one set, `single` or `two`, from the committed files of `benches/scenes/`
@@ -81,7 +57,7 @@ fn scenes(set: &str) -> Vec<Scene> {
 }
 
 fn bench(c: &mut Criterion) {
-    let table = paper_table();
+    let table = tables::table(&repo(), "mobile-ur5", "paper");
     let robot = MobileRobot::from_dir(repo().join("robots/mobile-ur5")).expect("robot");
     let symmetry = robot.symmetry();
     let mut g = c.benchmark_group("query");

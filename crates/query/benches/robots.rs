@@ -16,35 +16,12 @@ use std::path::{Path, PathBuf};
 #[path = "../../table-gen/benches/support/machine.rs"]
 #[allow(dead_code)] // not every figure is printed here
 mod machine;
+#[path = "support/tables.rs"]
+mod tables;
 use graspmap_query::{MobileRobot, Mode, Planner, QueryOptions, Scene, TableIndex};
 
 fn repo() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
-fn coarse_table(name: &str) -> PathBuf {
-    let source = graspmap_robot::Robot::from_dir(repo().join("robots").join(name)).expect("robot");
-    let sampling = graspmap_table_gen::presets::resolve(&source, "coarse", &Default::default())
-        .expect("preset");
-    let solver = graspmap_table_gen::SolverSettings::for_model(&source.arm);
-    let job = graspmap_table_gen::Job {
-        robot: source,
-        sampling,
-        solver,
-        out: repo().join("target/bench-tables"),
-        threads: 0,
-        shard: graspmap_table::Shard::UNSHARDED,
-        resume: true,
-        force: false,
-        wave_nodes: 64,
-        stop_after_waves: None,
-    };
-    let dir = job.table_dir().expect("table dir");
-    if !dir.join("manifest.json").is_file() {
-        eprintln!("generating {} (once)", dir.display());
-        graspmap_table_gen::run(&job, &|_| {}).expect("table-gen");
-    }
-    dir
 }
 
 fn scenes(set: &str) -> Vec<Scene> {
@@ -75,7 +52,10 @@ fn main() {
     let tables: Vec<TableIndex> = names
         .iter()
         .zip(&robots)
-        .map(|(n, r)| TableIndex::load(&coarse_table(n), r.symmetry()).expect("table"))
+        .map(|(n, r)| {
+            let dir = tables::table(&repo(), n, "coarse");
+            TableIndex::load(&dir, r.symmetry()).expect("table")
+        })
         .collect();
     let planners: Vec<Planner<'_>> = robots
         .iter()

@@ -5,22 +5,7 @@ use super::*;
 
 #[test]
 fn reference_table_matches_the_robot_files() {
-    let source = graspmap_robot::Robot::from_dir(repo().join("robots/mobile-ur5")).unwrap();
-    let sampling =
-        graspmap_table_gen::presets::resolve(&source, "coarse", &Default::default()).unwrap();
-    let solver = graspmap_table_gen::SolverSettings::for_model(&source.arm);
-    let job = graspmap_table_gen::Job {
-        robot: source,
-        sampling,
-        solver,
-        out: repo().join("tables/reference"),
-        threads: 1,
-        shard: graspmap_table::Shard::UNSHARDED,
-        resume: false,
-        force: false,
-        wave_nodes: 64,
-        stop_after_waves: None,
-    };
+    let job = table_job("mobile-ur5", "coarse", &repo().join("tables/reference"));
     let expected = job.table_dir().unwrap();
     assert_eq!(
         expected.file_name(),

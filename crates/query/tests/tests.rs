@@ -340,13 +340,13 @@ fn verify_answer(
     }
 }
 
-/// A coarse table of `robots/<name>` in `out`, generated as `table-gen` does.
-fn coarse_table(name: &str, out: &Path) -> PathBuf {
+/// The `table-gen` job for `robots/<name>` at `preset` into `out`.
+fn table_job(name: &str, preset: &str, out: &Path) -> graspmap_table_gen::Job {
     let source = graspmap_robot::Robot::from_dir(repo().join("robots").join(name)).unwrap();
     let sampling =
-        graspmap_table_gen::presets::resolve(&source, "coarse", &Default::default()).unwrap();
+        graspmap_table_gen::presets::resolve(&source, preset, &Default::default()).unwrap();
     let solver = graspmap_table_gen::SolverSettings::for_model(&source.arm);
-    let job = graspmap_table_gen::Job {
+    graspmap_table_gen::Job {
         robot: source,
         sampling,
         solver,
@@ -357,7 +357,12 @@ fn coarse_table(name: &str, out: &Path) -> PathBuf {
         force: false,
         wave_nodes: 64,
         stop_after_waves: None,
-    };
+    }
+}
+
+/// A coarse table of `robots/<name>` in `out`, generated as `table-gen` does.
+fn coarse_table(name: &str, out: &Path) -> PathBuf {
+    let job = table_job(name, "coarse", out);
     graspmap_table_gen::run(&job, &|_| {}).unwrap();
     job.table_dir().unwrap()
 }

@@ -1,0 +1,30 @@
+//! The benches' tables: generated into `target/bench-tables/` on first use, by a `table-gen` run
+//! in the bench process, and found there afterwards.
+
+use std::path::{Path, PathBuf};
+
+/// The table of `robots/<robot>` at `preset`, generated once.
+pub fn table(repo: &Path, robot: &str, preset: &str) -> PathBuf {
+    let source = graspmap_robot::Robot::from_dir(repo.join("robots").join(robot)).expect("robot");
+    let sampling =
+        graspmap_table_gen::presets::resolve(&source, preset, &Default::default()).expect("preset");
+    let solver = graspmap_table_gen::SolverSettings::for_model(&source.arm);
+    let job = graspmap_table_gen::Job {
+        robot: source,
+        sampling,
+        solver,
+        out: repo.join("target/bench-tables"),
+        threads: 0,
+        shard: graspmap_table::Shard::UNSHARDED,
+        resume: true,
+        force: false,
+        wave_nodes: 64,
+        stop_after_waves: None,
+    };
+    let dir = job.table_dir().expect("table dir");
+    if !dir.join("manifest.json").is_file() {
+        eprintln!("generating {} (once)", dir.display());
+        graspmap_table_gen::run(&job, &|_| {}).expect("table-gen");
+    }
+    dir
+}
