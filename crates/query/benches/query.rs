@@ -26,34 +26,10 @@ use criterion::{Criterion, criterion_group, criterion_main};
 mod machine;
 #[path = "support/tables.rs"]
 mod tables;
-use graspmap_query::{
-    BaseTolerance, MobileRobot, Mode, Plan, Planner, QueryOptions, Scene, TableIndex,
-};
+use graspmap_query::{BaseTolerance, MobileRobot, Mode, Plan, Planner, QueryOptions, TableIndex};
 
 fn repo() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
-/// The scenes of one set, `single` or `two`, from the committed files of `benches/scenes/`
-/// (written by `cargo run -p graspmap-query --example bench_scenes`; the Python bench plans the
-/// same files).
-fn scenes(set: &str) -> Vec<Scene> {
-    let dir = repo().join("crates/query/benches/scenes");
-    let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
-        .expect("crates/query/benches/scenes")
-        .map(|e| e.expect("entry").path())
-        .filter(|p| {
-            p.file_name()
-                .and_then(|n| n.to_str())
-                .is_some_and(|n| n.starts_with(&format!("{set}-")) && n.ends_with(".toml"))
-        })
-        .collect();
-    files.sort();
-    assert_eq!(files.len(), 60, "{set} scenes in {}", dir.display());
-    files
-        .iter()
-        .map(|f| Scene::from_file(f).expect("scene"))
-        .collect()
 }
 
 fn bench(c: &mut Criterion) {
@@ -76,7 +52,7 @@ fn bench(c: &mut Criterion) {
     let mut g = c.benchmark_group("query");
     g.sample_size(60).measurement_time(Duration::from_secs(8));
     for name in ["single", "two"] {
-        let set = scenes(name);
+        let set = tables::scenes(&repo(), name);
         // The whole-body answers without margins and base tolerance (0.4.0's checks), to which
         // the default answers' drives are compared.
         let mut exact: Option<Vec<Plan>> = None;

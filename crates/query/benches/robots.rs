@@ -18,28 +18,10 @@ use std::path::{Path, PathBuf};
 mod machine;
 #[path = "support/tables.rs"]
 mod tables;
-use graspmap_query::{MobileRobot, Mode, Planner, QueryOptions, Scene, TableIndex};
+use graspmap_query::{MobileRobot, Mode, Planner, QueryOptions, TableIndex};
 
 fn repo() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
-fn scenes(set: &str) -> Vec<Scene> {
-    let dir = repo().join("crates/query/benches/scenes");
-    let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
-        .expect("crates/query/benches/scenes")
-        .map(|e| e.expect("entry").path())
-        .filter(|p| {
-            p.file_name()
-                .and_then(|n| n.to_str())
-                .is_some_and(|n| n.starts_with(&format!("{set}-")) && n.ends_with(".toml"))
-        })
-        .collect();
-    files.sort();
-    files
-        .iter()
-        .map(|f| Scene::from_file(f).expect("scene"))
-        .collect()
 }
 
 fn main() {
@@ -64,7 +46,7 @@ fn main() {
         .collect();
     println!("CPU: {}", machine::cpu_model());
     for set in ["single", "two"] {
-        let scenes = scenes(set);
+        let scenes = tables::scenes(&repo(), set);
         // best[robot][scene]: the fastest of 3 plans; modes[robot][scene].
         let mut best = vec![vec![f64::INFINITY; scenes.len()]; names.len()];
         let mut modes = vec![vec![Mode::None; scenes.len()]; names.len()];

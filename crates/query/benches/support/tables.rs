@@ -1,5 +1,5 @@
-//! The benches' tables: generated into `target/bench-tables/` on first use, by a `table-gen` run
-//! in the bench process, and found there afterwards.
+//! The benches' inputs: the tables, generated into `target/bench-tables/` on first use by a
+//! `table-gen` run in the bench process and found there afterwards, and the scene sets.
 
 use std::path::{Path, PathBuf};
 
@@ -27,4 +27,26 @@ pub fn table(repo: &Path, robot: &str, preset: &str) -> PathBuf {
         graspmap_table_gen::run(&job, &|_| {}).expect("table-gen");
     }
     dir
+}
+
+/// The scenes of one set, `single` or `two`, from the committed files of `benches/scenes/`
+/// (written by `cargo run -p graspmap-query --example bench_scenes`; the Python bench plans the
+/// same files).
+pub fn scenes(repo: &Path, set: &str) -> Vec<graspmap_query::Scene> {
+    let dir = repo.join("crates/query/benches/scenes");
+    let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
+        .expect("crates/query/benches/scenes")
+        .map(|e| e.expect("entry").path())
+        .filter(|p| {
+            p.file_name()
+                .and_then(|n| n.to_str())
+                .is_some_and(|n| n.starts_with(&format!("{set}-")) && n.ends_with(".toml"))
+        })
+        .collect();
+    files.sort();
+    assert_eq!(files.len(), 60, "{set} scenes in {}", dir.display());
+    files
+        .iter()
+        .map(|f| graspmap_query::Scene::from_file(f).expect("scene"))
+        .collect()
 }
