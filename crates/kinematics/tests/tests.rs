@@ -11,6 +11,7 @@ mod loading;
 mod meshes;
 mod reach;
 mod solver;
+mod tree;
 
 #[global_allocator]
 static COUNTING: alloc::Counting = alloc::Counting;
