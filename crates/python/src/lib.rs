@@ -88,6 +88,26 @@ impl Robot {
         )
     }
 
+    /// Where the footprint came from: "polygon" or "radius" (robot.toml), or "collision"
+    /// (derived from the collision geometry of footprint_links, projected onto the floor).
+    #[getter]
+    fn footprint_source(&self) -> &'static str {
+        match &self.inner.footprint_source {
+            q::FootprintSource::Polygon => "polygon",
+            q::FootprintSource::Radius(_) => "radius",
+            q::FootprintSource::Collision { .. } => "collision",
+        }
+    }
+
+    /// The links whose collision geometry gave a derived footprint; empty otherwise.
+    #[getter]
+    fn footprint_links(&self) -> Vec<String> {
+        match &self.inner.footprint_source {
+            q::FootprintSource::Collision { links } => links.clone(),
+            _ => Vec::new(),
+        }
+    }
+
     /// The arm base frame in the base frame: a 4 × 4 homogeneous matrix (m).
     #[getter]
     fn mount<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {

@@ -62,6 +62,12 @@ class Robot:
     def footprint(self) -> _Array:
         """(n, 2) vertices of the convex footprint in the base frame (m), counter-clockwise."""
     @property
+    def footprint_source(self) -> str:
+        """"polygon" or "radius" (robot.toml), or "collision" (derived from footprint_links' collision geometry)."""
+    @property
+    def footprint_links(self) -> List[str]:
+        """The links whose collision geometry gave a derived footprint; [] otherwise."""
+    @property
     def mount(self) -> _Array:
         """The arm base frame in the base frame (4 x 4, m)."""
     @property
