@@ -111,13 +111,6 @@ pub struct MobileConfig {
     pub mount: Option<XyzRpy>,
 }
 
-impl MobileConfig {
-    /// The base link's name as `robot.toml` gives it (empty when left to the URDF).
-    pub fn base_link_name(&self) -> &str {
-        self.base_link.as_deref().unwrap_or("")
-    }
-}
-
 /// Sides of the polygon that stands for a round base ([`MobileConfig::robot_radius`]).
 pub const RADIUS_SIDES: usize = 32;
 
