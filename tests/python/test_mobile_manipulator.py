@@ -62,3 +62,154 @@ def test_a_virtual_base_plans_as_base_joints_in_the_urdf(tmp_path):
     assert (a.pick.base.x, a.pick.base.y, a.pick.base.yaw) == pytest.approx(
         (b.pick.base.x, b.pick.base.y, b.pick.base.yaw), abs=1e-9)
     np.testing.assert_allclose(a.pick.q, b.pick.q, atol=1e-9)
+
+
+SHELF = """
+[start]
+x = 0.0
+y = 0.0
+
+[[obstacles]]
+name = "shelf"
+center = [1.45, 0.0, {c}]
+size = [0.4, 0.8, {h}]
+
+[object]
+name = "block"
+size = [0.05, 0.05, 0.12]
+pick = {{ xyz = [1.35, 0.0, {z}] }}
+
+[[grasps]]
+rpy = [3.14159265, 0.0, 0.0]
+free_axis = [0.0, 0.0, 1.0]
+step_deg = 30.0
+
+[[grasps]]
+rpy = [0.0, 1.5707963, 0.0]
+free_axis = [0.0, 0.0, 1.0]
+step_deg = 30.0
+"""
+
+
+class Pinocchio:
+    """The PR2 as pinocchio and coal build it from the same URDF and SRDF, on a planar root
+    joint: the right arm's collision meshes against the rest of the robot (the SRDF's pairs and
+    adjacent links left out, as MoveIt does), the floor and a scene's boxes."""
+
+    def __init__(self, scene):
+        import tomllib
+
+        import coal
+        import pinocchio as pin
+
+        self.pin = pin
+        robot = REPO / "robots/pr2"
+        urdf = str(robot / "moveit_resources_pr2_description/urdf/robot.xml")
+        self.fixed = tomllib.loads((robot / "robot.toml").read_text())["fixed_joints"]
+        self.model = pin.buildModelFromUrdf(urdf, pin.JointModelPlanar())
+        self.data = self.model.createData()
+        self.geom = pin.buildGeomFromUrdf(self.model, urdf, pin.GeometryType.COLLISION,
+                                          package_dirs=[str(robot)])
+        for ob in tomllib.loads(scene.read_text()).get("obstacles", []):
+            place = pin.SE3(pin.rpy.rpyToMatrix(0.0, 0.0, ob.get("yaw", 0.0)), np.array(ob["center"]))
+            self.geom.addGeometryObject(pin.GeometryObject(ob["name"], 0, 0, place, coal.Box(*ob["size"])))
+        floor = coal.Halfspace(np.array([0.0, 0.0, 1.0]), 0.0)
+        self.geom.addGeometryObject(pin.GeometryObject("floor", 0, 0, pin.SE3.Identity(), floor))
+        self.geom.addAllCollisionPairs()
+        pin.removeCollisionPairs(self.model, self.geom, str(robot / "pr2.srdf"))
+        shoulder = self.model.getJointId("r_shoulder_pan_joint")
+
+        def in_arm(j):
+            while j > 0 and j != shoulder:
+                j = self.model.parents[j]
+            return j == shoulder
+
+        parents = self.model.parents
+        keep = []
+        for cp in list(self.geom.collisionPairs):
+            a, b = (self.geom.geometryObjects[i].parentJoint for i in (cp.first, cp.second))
+            if not (in_arm(a) or in_arm(b)):
+                continue
+            if in_arm(a) and in_arm(b) and (a == b or parents[a] == b or parents[b] == a):
+                continue
+            keep.append((cp.first, cp.second))
+        self.geom.removeAllCollisionPairs()
+        for a, b in keep:
+            self.geom.addCollisionPair(pin.CollisionPair(a, b))
+        self.gdata = pin.GeometryData(self.geom)
+        self.tool = self.model.getFrameId("r_gripper_tool_frame")
+        self.tcp = pin.SE3(pin.rpy.rpyToMatrix(0.0, np.pi / 2, 0.0), np.zeros(3))
+
+    def q(self, config):
+        """pinocchio's q for a configuration by name; the joints it does not name at robot.toml's
+        fixed_joints, else at 0 clamped into their limits (graspmap's rule)."""
+        model, q = self.model, self.pin.neutral(self.model)
+        for j in range(1, model.njoints):
+            name, jm = model.names[j], model.joints[j]
+            i = jm.idx_q
+            if name == "root_joint":
+                th = config["world_joint/theta"]
+                q[i:i + 4] = [config["world_joint/x"], config["world_joint/y"], np.cos(th), np.sin(th)]
+                continue
+            v = config.get(name, self.fixed.get(name))
+            if jm.nq == 2:
+                v = v or 0.0
+                q[i:i + 2] = [np.cos(v), np.sin(v)]
+            elif jm.nq == 1:
+                lo, hi = model.lowerPositionLimit[i], model.upperPositionLimit[i]
+                q[i] = v if v is not None else min(max(0.0, lo), hi)
+        return q
+
+    def hand(self, config):
+        self.pin.framesForwardKinematics(self.model, self.data, self.q(config))
+        return self.data.oMf[self.tool] * self.tcp
+
+    def contacts(self, config):
+        self.pin.computeCollisions(self.model, self.data, self.geom, self.gdata, self.q(config), False)
+        objs = self.geom.geometryObjects
+        return [(objs[cp.first].name, objs[cp.second].name)
+                for k, cp in enumerate(self.geom.collisionPairs)
+                if self.gdata.collisionResults[k].isCollision()]
+
+
+def test_the_pr2_answers_hold_by_pinocchio_and_coal(pr2, tmp_path):
+    """Every PR2 configuration returned for shelves at 0.3, 0.8 and 1.4 m and for the two-tables
+    task, set by joint name in pinocchio: its hand on the grasp, its right arm's meshes clear
+    of the robot's own meshes, the floor and the scene (coal)."""
+    robot, table = pr2
+    planner = graspmap.Planner(table, robot)
+    scenes = {}
+    for h in (0.3, 0.8, 1.4):
+        path = tmp_path / f"shelf-{h}.toml"
+        path.write_text(SHELF.format(c=h / 2, h=h, z=h + 0.06))
+        scenes[h] = path
+    scenes["two tables"] = TWO_TABLES
+    answered, checked = [], 0
+    for key, path in scenes.items():
+        plan = planner.plan(graspmap.Scene.from_file(path)).to_dict()
+        if plan["mode"] == "none":
+            continue
+        answered.append(key)
+        pin_robot = Pinocchio(path)
+        for phase in ("pick", "place"):
+            p = plan[phase]
+            if p is None:
+                continue
+            for at in (p, p["whole_body"]):
+                if at is None:
+                    continue
+                hand = pin_robot.hand(at["configuration"])
+                want = np.array(p["hand_in_world"])
+                assert np.linalg.norm(hand.translation - want[:3, 3]) < 1e-4, (key, phase)
+                assert np.linalg.norm(hand.rotation - want[:3, :3]) < 1e-3, (key, phase)
+                assert pin_robot.contacts(at["configuration"]) == [], (key, phase)
+                checked += 1
+        # The check can fail: the same pose with the arm folded across the chest meets the
+        # tucked left arm.
+        folded = dict(r_shoulder_pan_joint=0.7, r_shoulder_lift_joint=0.0, r_upper_arm_roll_joint=0.0,
+                      r_elbow_flex_joint=-2.1, r_forearm_roll_joint=0.0, r_wrist_flex_joint=-1.0,
+                      r_wrist_roll_joint=0.0)
+        bad = dict(plan["pick"]["configuration"], **folded)
+        assert any(a.startswith("l_") or b.startswith("l_") for a, b in pin_robot.contacts(bad)), key
+    assert answered == [0.3, 0.8, "two tables"], answered
+    assert checked >= 6
