@@ -10,8 +10,9 @@
 //! manipulability recovery (so the solution stays on `q`'s branch: the motion a controller
 //! makes from `q` to correct the error), and requires what a returned pose passes: RMRC reaches
 //! the hand (within the joint limits, never below the singular threshold on its way, clear of
-//! the floor and of itself), the manipulability at the solution is at least the singular
-//! threshold, the arm keeps its margin from the obstacles, and the footprint its margin.
+//! the floor and of itself, and of the robot's body below a held torso lift), the manipulability
+//! at the solution is at least the singular threshold, the arm keeps its margin from the
+//! obstacles, and the footprint its margin.
 //!
 //! [`may_hold`] runs the part of these checks that needs no solve — the reach bounds and the
 //! footprint at every corner — before a candidate's refinement and at every step of the
@@ -169,6 +170,7 @@ pub(crate) fn holds(
         (reach, b, world_to_arm)
     });
     points.sort_by(|a, b| b.0.total_cmp(&a.0));
+    let mut body = crate::body::BodyCheck::new(cx);
     points.iter().all(|(_, b, world_to_arm)| {
         if !task.footprint_clear(cx, b, task.safety.footprint, with_object) {
             return false;
@@ -183,6 +185,9 @@ pub(crate) fn holds(
         if out.stop != Stop::Reached
             || manipulability(model, &mut data, &out.q) < opts.singular_threshold
         {
+            return false;
+        }
+        if body.as_mut().is_some_and(|c| c.hits(b, &out.q)) {
             return false;
         }
         forward_kinematics(model, &mut data, &out.q);
