@@ -270,8 +270,29 @@ fn real_main(args: Args) -> Result<(), Failure> {
 /// The loader's warnings, the pairs in contact everywhere (left unchecked, or checked because
 /// the SRDF does not disable them), and the home chosen when none was given.
 fn report_robot(robot: &Robot, quiet: bool) {
+    // Joints off the chain held at robot.toml's `fixed_joints` are as asked; those held at
+    // their default are said in one line, the rest of the warnings one by one.
+    let mut defaults = Vec::new();
     for w in robot.arm.warnings() {
-        eprintln!("table-gen: warning: {}: {w}", origin(robot));
+        match w {
+            graspmap_kinematics::Warning::FixedBranch { joint, .. }
+                if robot.config.fixed_joints.contains_key(joint) => {}
+            graspmap_kinematics::Warning::FixedBranch { joint, value } => {
+                defaults.push(format!("`{joint}` at {value}"));
+            }
+            w => eprintln!("table-gen: warning: {}: {w}", origin(robot)),
+        }
+    }
+    if !defaults.is_empty() {
+        eprintln!(
+            "table-gen: warning: {}: {} joint{} off the chain held at their default (0 clamped \
+             into the limits, or following the joint they mimic; robot.toml `fixed_joints` sets \
+             them), the links below attached rigidly: {}",
+            origin(robot),
+            defaults.len(),
+            if defaults.len() == 1 { "" } else { "s" },
+            defaults.join(", ")
+        );
     }
     if !robot.auto_disabled.is_empty() && !quiet {
         eprintln!(
