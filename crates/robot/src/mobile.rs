@@ -32,8 +32,9 @@ pub enum FootprintSource {
     Radius(f64),
     /// Derived from the collision geometry of these links (those that move with the base and
     /// not with the arm), projected onto the floor: the polygon of [`FOOTPRINT_DIRECTIONS`]
-    /// supporting lines, which holds the projection (a box's corner is cut by at most
-    /// `1 − cos(π / 64)` of its distance from the origin, a round part's outline by the same).
+    /// supporting lines, which holds the projection: a polygonal outline with corners at least
+    /// 2π/64 apart in direction is exact, a round one of radius `r` is overshot by at most
+    /// `r · (1 / cos(π / 64) − 1)` (0.12 % of `r`).
     Collision {
         /// The links, in the URDF's order below the base link.
         links: Vec<String>,
