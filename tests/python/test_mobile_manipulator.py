@@ -64,31 +64,13 @@ def test_a_virtual_base_plans_as_base_joints_in_the_urdf(tmp_path):
     np.testing.assert_allclose(a.pick.q, b.pick.q, atol=1e-9)
 
 
-SHELF = """
-[start]
-x = 0.0
-y = 0.0
+SHELF = (REPO / "crates/query/tests/data/shelf.toml").read_text()
 
-[[obstacles]]
-name = "shelf"
-center = [1.45, 0.0, {c}]
-size = [0.4, 0.8, {h}]
 
-[object]
-name = "block"
-size = [0.05, 0.05, 0.12]
-pick = {{ xyz = [1.35, 0.0, {z}] }}
-
-[[grasps]]
-rpy = [3.14159265, 0.0, 0.0]
-free_axis = [0.0, 0.0, 1.0]
-step_deg = 30.0
-
-[[grasps]]
-rpy = [0.0, 1.5707963, 0.0]
-free_axis = [0.0, 0.0, 1.0]
-step_deg = 30.0
-"""
+def shelf(height):
+    """The shelf scene of crates/query/tests/data/shelf.toml, its top `height` m up."""
+    return (SHELF.replace("HALF", repr(height / 2)).replace("GRASP_Z", repr(height + 0.06))
+            .replace("HEIGHT", repr(height)))
 
 
 class Pinocchio:
@@ -181,7 +163,7 @@ def test_the_pr2_answers_hold_by_pinocchio_and_coal(pr2, tmp_path):
     scenes = {}
     for h in (0.3, 0.8, 1.4):
         path = tmp_path / f"shelf-{h}.toml"
-        path.write_text(SHELF.format(c=h / 2, h=h, z=h + 0.06))
+        path.write_text(shelf(h))
         scenes[h] = path
     scenes["two tables"] = TWO_TABLES
     answered, checked = [], 0

@@ -13,39 +13,13 @@ use super::*;
 use graspmap_kinematics::{UrdfTree, link_placement};
 use serde_json::Value;
 
-/// A shelf whose top is `height` above the floor, with the block on it, 1.3 m ahead of the
-/// start; grasped from above or from the side, turning about the block's vertical.
+/// A shelf whose top is `height` above the floor with the block on it (`data/shelf.toml`).
 fn shelf(height: f64) -> Scene {
-    Scene::from_toml_str(&format!(
-        r#"
-[start]
-x = 0.0
-y = 0.0
-
-[[obstacles]]
-name = "shelf"
-center = [1.45, 0.0, {c}]
-size = [0.4, 0.8, {height}]
-
-[object]
-name = "block"
-size = [0.05, 0.05, 0.12]
-pick = {{ xyz = [1.35, 0.0, {z}] }}
-
-[[grasps]]
-rpy = [3.14159265, 0.0, 0.0]
-free_axis = [0.0, 0.0, 1.0]
-step_deg = 30.0
-
-[[grasps]]
-rpy = [0.0, 1.5707963, 0.0]
-free_axis = [0.0, 0.0, 1.0]
-step_deg = 30.0
-"#,
-        c = 0.5 * height,
-        z = height + 0.06,
-    ))
-    .unwrap()
+    let text = include_str!("data/shelf.toml")
+        .replace("HALF", &(0.5 * height).to_string())
+        .replace("GRASP_Z", &(height + 0.06).to_string())
+        .replace("HEIGHT", &height.to_string());
+    Scene::from_toml_str(&text).unwrap()
 }
 
 /// Every placement of `plan` that has a `q`, checked: its hand on the grasp by the URDF's tree,
