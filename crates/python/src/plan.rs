@@ -464,12 +464,8 @@ impl Plan {
     /// Joints between the base and the arm base held at one value (a torso lift): a dict
     /// {name: m or rad}.
     #[getter]
-    fn held_joints<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let d = PyDict::new(py);
-        for (name, v) in &self.0.joint_names.held {
-            d.set_item(name, v)?;
-        }
-        Ok(d)
+    fn held_joints<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        json_to_py(py, &self.0.joint_names.held_by_name())
     }
 
     /// Wall time (ms) of the search in Rust, table loading excluded.

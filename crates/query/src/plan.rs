@@ -469,6 +469,16 @@ pub struct JointNames {
 }
 
 impl JointNames {
+    /// The held joints by name, as a JSON object (`{"torso_lift_joint": 0.16}`).
+    pub fn held_by_name(&self) -> Value {
+        Value::Object(
+            self.held
+                .iter()
+                .map(|(n, v)| (n.clone(), json!(v)))
+                .collect(),
+        )
+    }
+
     /// The whole configuration at base pose `base` with arm joints `q`, as a JSON object by
     /// joint name: the base joints, the held joints, then the arm's.
     pub fn configuration(&self, base: &BasePose, q: &[f64]) -> Value {
@@ -534,13 +544,7 @@ impl Plan {
             "elapsed_ms": self.elapsed_ms,
             "joint_names": self.joint_names.arm,
             "base_joint_names": self.joint_names.base,
-            "held_joints": Value::Object(
-                self.joint_names
-                    .held
-                    .iter()
-                    .map(|(n, v)| (n.clone(), json!(v)))
-                    .collect()
-            ),
+            "held_joints": self.joint_names.held_by_name(),
             "pick": self.pick.as_ref().map(placement),
             "place": self.place.as_ref().map(placement),
             "alternatives": self.alternatives.iter().map(|a| json!({

@@ -272,7 +272,7 @@ fn xyz_rpy(pose: &Pose) -> XyzRpy {
 pub(crate) fn build(
     frames: Frames,
     m: &mut MobileConfig,
-    urdf_text: &str,
+    tree: &UrdfTree,
     arm_spec: &ChainSpec,
     arm_dof: usize,
     field: FieldErr<'_>,
@@ -296,7 +296,7 @@ pub(crate) fn build(
         .extend(held.iter().map(|(k, v)| (k.clone(), *v)));
     spec.allowed_pairs
         .extend(base_body.iter().map(|l| (l.clone(), "floor".to_owned())));
-    let model = Model::from_urdf_str(urdf_text, &spec).map_err(urdf_err)?;
+    let model = Model::from_urdf_tree(tree, &spec).map_err(urdf_err)?;
     let js = model.joints();
     let along = |k: usize, axis: [f64; 3]| {
         let a = js[k].axis;
@@ -369,12 +369,11 @@ fn derived_footprint(
         .iter()
         .filter(|s| base_body.contains(&links[s.link].name))
         .collect();
-    let mut named: Vec<String> = Vec::new();
-    for l in base_body {
-        if shapes.iter().any(|s| &links[s.link].name == l) {
-            named.push(l.clone());
-        }
-    }
+    let named: Vec<String> = base_body
+        .iter()
+        .filter(|l| shapes.iter().any(|s| &links[s.link].name == *l))
+        .cloned()
+        .collect();
     if shapes.is_empty() {
         return Err(field(
             "mobile.footprint",
@@ -392,14 +391,18 @@ fn derived_footprint(
             Vector2::new(a.cos(), a.sin())
         })
         .collect();
-    // The support value of the projection along each direction.
+    // Each shape's body frame in the base link frame, then the support value of the
+    // projection along each direction.
+    let placed: Vec<_> = shapes
+        .iter()
+        .map(|s| (base.mul(data.body(s.body)), s))
+        .collect();
     let h: Vec<f64> = dirs
         .iter()
         .map(|d| {
-            shapes
+            placed
                 .iter()
-                .map(|s| {
-                    let to_base = base.mul(data.body(s.body));
+                .map(|(to_base, s)| {
                     let dir = to_base.rot.transpose() * Vector3::new(d.x, d.y, 0.0);
                     let p = to_base.transform_point(&s.support_point(&dir));
                     d.x * p.x + d.y * p.y

@@ -279,20 +279,19 @@ impl Robot {
         let resolver = resolver
             .clone()
             .with_package_paths(config.package_paths.iter().map(in_dir));
-        // A mobile base is worked out on the URDF's tree first: it gives the arm base height.
+        // The URDF is parsed once; a mobile base is worked out on its tree first, since it
+        // gives the arm base height.
+        let tree = UrdfTree::parse(&urdf_text).map_err(urdf_err)?;
         let frames = match &config.mobile {
             None => None,
-            Some(m) => {
-                let tree = UrdfTree::parse(&urdf_text).map_err(urdf_err)?;
-                Some(mobile::frames(
-                    m,
-                    &config,
-                    srdf.as_ref(),
-                    &tree,
-                    &field,
-                    &urdf_err,
-                )?)
-            }
+            Some(m) => Some(mobile::frames(
+                m,
+                &config,
+                srdf.as_ref(),
+                &tree,
+                &field,
+                &urdf_err,
+            )?),
         };
         let floor_below_base = match (config.floor_below_base, &frames) {
             (Some(f), Some(fr)) if (f - fr.arm_height).abs() > 1e-6 => {
@@ -332,7 +331,7 @@ impl Robot {
             },
             ..MeshOptions::default()
         };
-        let mut arm = Model::from_urdf_str(&urdf_text, &spec).map_err(urdf_err)?;
+        let mut arm = Model::from_urdf_tree(&tree, &spec).map_err(urdf_err)?;
         let always = always_in_contact(&arm, AUTO_DISABLE_SAMPLES, AUTO_DISABLE_SEED);
         let (auto_disabled, srdf_misses) = if srdf.is_none() {
             (always, Vec::new())
@@ -368,7 +367,7 @@ impl Robot {
             (Some(frames), Some(m)) => Some(mobile::build(
                 frames,
                 m,
-                &urdf_text,
+                &tree,
                 &spec,
                 arm.dof(),
                 &field,

@@ -167,6 +167,12 @@ impl Model {
         let robot = urdf_rs::read_from_string(urdf).map_err(|e| UrdfError::Parse(e.to_string()))?;
         build(&robot, spec, spec.meshes.base_dir.as_deref())
     }
+
+    /// [`Model::from_urdf_str`] on a URDF already parsed, for several chains of one file
+    /// (an arm and its whole-body chain) read once.
+    pub fn from_urdf_tree(tree: &UrdfTree, spec: &ChainSpec) -> Result<Model, UrdfError> {
+        build(&tree.robot, spec, spec.meshes.base_dir.as_deref())
+    }
 }
 
 /// Builds the model of `spec`'s chain from a parsed URDF, its mesh paths

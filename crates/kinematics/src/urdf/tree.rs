@@ -164,7 +164,7 @@ impl TreeJoint {
 /// ```
 #[derive(Clone, Debug)]
 pub struct UrdfTree {
-    robot: urdf_rs::Robot,
+    pub(super) robot: urdf_rs::Robot,
 }
 
 impl UrdfTree {
