@@ -108,10 +108,30 @@ impl Robot {
         }
     }
 
-    /// The arm base frame in the base frame: a 4 × 4 homogeneous matrix (m).
+    /// The arm base frame in the base frame: a 4 × 4 homogeneous matrix (m), with a torso lift
+    /// at its lowest.
     #[getter]
     fn mount<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         matrix(py, &self.inner.mount)
+    }
+
+    /// The torso lift the planner chooses, or None: a dict with `joint` (the URDF's name),
+    /// `lowest` and `highest` (its values in m with the arm base at its lowest and highest) and
+    /// `travel` (m, how far the arm base rises between them).
+    #[getter]
+    fn torso<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyDict>>> {
+        self.inner
+            .torso
+            .as_ref()
+            .map(|t| {
+                let d = PyDict::new(py);
+                d.set_item("joint", &t.joint)?;
+                d.set_item("lowest", t.lowest)?;
+                d.set_item("highest", t.highest)?;
+                d.set_item("travel", t.travel)?;
+                Ok(d)
+            })
+            .transpose()
     }
 
     /// Height (m) of the base body, the height of the arm mount: obstacles below it count for
@@ -444,6 +464,8 @@ impl Scene {
 /// - beam (6): valid pick poses paired with place poses in the two-pose search.
 /// - max_checks (400): RMRC refinements per phase before giving up.
 /// - seeds_per_candidate (4): distinct table seeds (IK branches) tried per candidate.
+/// - torso (None): hold the robot's torso lift at this joint value (m) instead of choosing it
+///   for each pose (Robot.torso gives its limits).
 ///
 /// Raises TableMismatchError when the table is not the robot's (another robot, other joints,
 /// a stale table) and InvalidOptionError for an option out of range. A planner is immutable
@@ -465,7 +487,7 @@ impl Planner {
         position_tolerance=None, \
         rotation_tolerance=None, height_tolerance=None, top=1, refine=True, whole_body=True, \
         grid_resolution=0.05, uniform_yaw_step=0.17453292519943295, beam=6, max_checks=400, \
-        seeds_per_candidate=4)"
+        seeds_per_candidate=4, torso=None)"
     )]
     #[pyo3(signature = (
         table,
@@ -491,6 +513,7 @@ impl Planner {
         beam = q::QueryOptions::default().beam as i64,
         max_checks = q::QueryOptions::default().max_checks as i64,
         seeds_per_candidate = q::QueryOptions::default().seeds_per_candidate as i64,
+        torso = None,
     ))]
     fn new(
         py: Python<'_>,
@@ -516,6 +539,7 @@ impl Planner {
         beam: i64,
         max_checks: i64,
         seeds_per_candidate: i64,
+        torso: Option<f64>,
     ) -> PyResult<Planner> {
         // Counts below 0 are out of range as 0 is for the options that need one at least;
         // max_checks = 0 is valid (give up at once), a negative one is not.
@@ -564,6 +588,7 @@ impl Planner {
             beam: count("beam", beam)?,
             max_checks: count("max_checks", max_checks)?,
             seeds_per_candidate: count("seeds_per_candidate", seeds_per_candidate)?,
+            torso,
         };
         let inner = q::Planner::shared(table.inner.clone(), robot.inner.clone(), opts)
             .map_err(|e| errors::query(py, &e))?;
@@ -614,16 +639,20 @@ impl Planner {
         d.set_item("beam", o.beam)?;
         d.set_item("max_checks", o.max_checks)?;
         d.set_item("seeds_per_candidate", o.seeds_per_candidate)?;
+        d.set_item("torso", o.torso)?;
         Ok(d)
     }
 
-    /// The arm base frame in the world for base pose `base` (4 × 4).
+    /// The arm base frame in the world for base pose `base` (4 × 4), the arm base lifted `lift`
+    /// (m) above its lowest by the torso (a Placement's `lift`; 0 without a torso).
+    #[pyo3(signature = (base, lift = 0.0))]
     fn arm_base_in_world<'py>(
         &self,
         py: Python<'py>,
         base: &plan::BasePose,
+        lift: f64,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        matrix(py, &self.inner.arm_base_in_world(&base.0))
+        matrix(py, &self.inner.arm_base_in_world(&base.0, lift))
     }
 
     fn __repr__(&self) -> String {

@@ -118,6 +118,18 @@ impl WholeBody {
         BasePose(self.0.base)
     }
 
+    /// The refined lift (m) of the arm base above its lowest by the torso; 0 without a torso.
+    #[getter]
+    fn lift(&self) -> f64 {
+        self.0.lift
+    }
+
+    /// The refined torso lift's joint value (m), or None without a torso.
+    #[getter]
+    fn torso(&self) -> Option<f64> {
+        self.0.torso
+    }
+
     /// The arm base frame in the world at the refined base (4 × 4).
     #[getter]
     fn arm_base_in_world<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
@@ -193,10 +205,13 @@ impl WholeBody {
     }
 
     /// The whole configuration by joint name: the base joints (the refined base's x, y, yaw),
-    /// the held joints (a torso lift) and the refined arm joints, a dict {name: m or rad}.
+    /// the torso lift, the held joints and the refined arm joints, a dict {name: m or rad}.
     #[getter]
     fn configuration<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        json_to_py(py, &self.1.configuration(&self.0.base, &self.0.q))
+        json_to_py(
+            py,
+            &self.1.configuration(&self.0.base, self.0.torso, &self.0.q),
+        )
     }
 
     fn __repr__(&self) -> String {
@@ -340,15 +355,27 @@ impl Placement {
             .transpose()
     }
 
-    /// The whole configuration by joint name: the base joints (this pose's x, y, yaw), the held
-    /// joints (a torso lift) and q's, a dict {name: m or rad}; None without refinement.
+    /// The whole configuration by joint name: the base joints (this pose's x, y, yaw), the torso
+    /// lift, the held joints and q's, a dict {name: m or rad}; None without refinement.
     #[getter]
     fn configuration<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyAny>>> {
         self.0
             .q
             .as_deref()
-            .map(|v| json_to_py(py, &self.1.configuration(&self.0.base, v)))
+            .map(|v| json_to_py(py, &self.1.configuration(&self.0.base, self.0.torso, v)))
             .transpose()
+    }
+
+    /// How far (m) the torso lifts the arm base above its lowest at this pose; 0 without a torso.
+    #[getter]
+    fn lift(&self) -> f64 {
+        self.0.lift
+    }
+
+    /// The torso lift's joint value (m) at this pose, or None without a torso.
+    #[getter]
+    fn torso(&self) -> Option<f64> {
+        self.0.torso
     }
 
     fn __repr__(&self) -> String {
@@ -459,6 +486,13 @@ impl Plan {
     #[getter]
     fn base_joint_names(&self) -> Vec<String> {
         self.0.joint_names.base.clone()
+    }
+
+    /// The torso lift's joint name (the URDF's) whose value each pose gives (Placement.torso),
+    /// or None without one.
+    #[getter]
+    fn torso_joint(&self) -> Option<String> {
+        self.0.joint_names.torso.clone()
     }
 
     /// Joints between the base and the arm base held at one value (a torso lift): a dict

@@ -21,13 +21,15 @@ use crate::tally::Tally;
 use crate::task::Task;
 
 /// A candidate with its exact score: the base pose, the grasp, the full look-up of each phase
-/// scored (index 0 pick, 1 place) and `w_d · distance − w_β · mean β width`.
+/// scored (index 0 pick, 1 place) at its lift and `w_d · distance − w_β · mean β width`.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct Candidate {
     /// Index into the task's grasps.
     pub grasp: usize,
     pub base: BasePose,
     pub lookups: [Option<Lookup>; 2],
+    /// The lift (m) of the arm base above its lowest at each phase (0 without a torso).
+    pub lifts: [f64; 2],
     /// The mean β width (rad) over the phases scored.
     pub beta_width: f64,
     pub score: f64,
@@ -75,12 +77,15 @@ impl RankKey {
 }
 
 /// A table-feasible candidate before its exact score: its ranking key (a lower bound of the
-/// score), the base pose and the grasp.
+/// score), the base pose, the grasp, and the phase it was generated for with the lift (m) that
+/// puts that phase's hand on its ring.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct Unscored {
     pub key: f64,
     pub base: BasePose,
     pub grasp: usize,
+    pub phase: Phase,
+    pub lift: f64,
 }
 
 /// One approach direction φ of a fan: its unit vector, the base yaw that makes the arm face the
@@ -110,6 +115,8 @@ pub(crate) struct RingGroup {
     /// Index into [`CandidatePool::fans`].
     pub fan: usize,
     pub ring: Ring,
+    /// The lift (m) that puts the fan's hand at the ring's height.
+    pub lift: f64,
     pub phase: Phase,
     pub grasp: usize,
     pub key: RankKey,
@@ -143,22 +150,24 @@ pub(crate) fn gather(
     let Some(sampler) = index.ring_sampler(&r) else {
         let mut bases = Vec::new();
         tally.rings(phase, generate(cx, &hand, &mut bases));
-        for base in &bases {
+        for &(base, lift) in &bases {
             tally.generated(1);
-            let look = cx.lookup(base, &hand);
+            let look = cx.lookup(&base, lift, &hand);
             if look.feasible {
                 tally.feasible(phase);
                 let beta = look.beta_width(index.beta_step());
                 out.unscored.push(Unscored {
-                    key: key.of(&cx.opts.weights, base, beta),
-                    base: *base,
+                    key: key.of(&cx.opts.weights, &base, beta),
+                    base,
                     grasp,
+                    phase,
+                    lift,
                 });
             }
         }
         return;
     };
-    let mut rings = index.rings_near(z, cx.height_tol).peekable();
+    let mut rings = cx.rings_for(z).peekable();
     tally.rings(phase, rings.peek().is_some());
     if sampler.rotation_error > cx.tol.rotation {
         return;
@@ -196,8 +205,8 @@ pub(crate) fn gather(
     let g = fan.hand_xy;
     let fan_index = out.fans.len();
     let mut grouped = false;
-    for ring in rings {
-        let Some(pos_err) = index.on_ring(ring, z) else {
+    for (ring, lift) in rings {
+        let Some(pos_err) = index.on_ring(ring, z - lift) else {
             continue;
         };
         let beta_max = index.ring_beta_max(ring, sampler.i_beta);
@@ -217,13 +226,24 @@ pub(crate) fn gather(
                     ),
                     fan: fan_index,
                     ring: *ring,
+                    lift,
                     phase,
                     grasp,
                     key,
                 });
                 grouped = true;
             }
-            None => expand_ring(cx, &fan, ring, phase, grasp, key, tally, &mut out.unscored),
+            None => expand_ring(
+                cx,
+                &fan,
+                ring,
+                lift,
+                phase,
+                grasp,
+                key,
+                tally,
+                &mut out.unscored,
+            ),
         }
     }
     if grouped {
@@ -231,11 +251,13 @@ pub(crate) fn gather(
     }
 }
 
-/// The candidates of one ring of a fan (fast path), into `out`.
+/// The candidates of one ring of a fan (fast path), the arm base lifted `lift` (m), into `out`.
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn expand_ring(
     cx: &Context<'_>,
     fan: &ApproachFan,
     ring: &Ring,
+    lift: f64,
     phase: Phase,
     grasp: usize,
     key: RankKey,
@@ -260,6 +282,8 @@ pub(crate) fn expand_ring(
             key: key.of(w, &base, beta),
             base,
             grasp,
+            phase,
+            lift,
         });
     }
 }
@@ -276,6 +300,7 @@ pub(crate) fn expand_group(
         cx,
         &fans[group.fan],
         &group.ring,
+        group.lift,
         group.phase,
         group.grasp,
         group.key,
@@ -326,8 +351,13 @@ impl Expand<Unscored, RingGroup, Candidate> for Scorer<'_, '_, '_> {
 
 /// Base poses that put the hand `hand` (world) on the rings near its height, at the approach
 /// directions of the table's α samples, or in the uniform scheme at fixed steps (the general
-/// path). Returns whether any ring lies near that height.
-pub(crate) fn generate(cx: &Context<'_>, hand: &Isometry3<f64>, out: &mut Vec<BasePose>) -> bool {
+/// path), each with the lift (m) that brings its ring to the hand. Returns whether any ring lies
+/// near that height.
+pub(crate) fn generate(
+    cx: &Context<'_>,
+    hand: &Isometry3<f64>,
+    out: &mut Vec<(BasePose, f64)>,
+) -> bool {
     let index = cx.index;
     let robot = cx.robot;
     out.clear();
@@ -357,7 +387,7 @@ pub(crate) fn generate(cx: &Context<'_>, hand: &Isometry3<f64>, out: &mut Vec<Ba
     let mount_yaw = robot.mount_yaw();
     let g = Vector2::new(hand.translation.x, hand.translation.y);
     let mut any = false;
-    for ring in index.rings_near(z, cx.height_tol) {
+    for (ring, lift) in cx.rings_for(z) {
         any = true;
         for &phi in &phis {
             let a = g - Vector2::new(phi.cos(), phi.sin()) * ring.rho;
@@ -368,22 +398,23 @@ pub(crate) fn generate(cx: &Context<'_>, hand: &Isometry3<f64>, out: &mut Vec<Ba
                     c * mount_xy.x - s * mount_xy.y,
                     s * mount_xy.x + c * mount_xy.y,
                 );
-                out.push(BasePose::new(a.x - m.x, a.y - m.y, yaw));
+                out.push((BasePose::new(a.x - m.x, a.y - m.y, yaw), lift));
             }
         }
     }
     any
 }
 
-/// Whether any ring with a feasible orientation lies at the height of `hand` (world).
+/// Whether any ring with a feasible orientation lies at the height of `hand` (world), at some
+/// lift.
 pub(crate) fn rings_at(cx: &Context<'_>, hand: &Isometry3<f64>) -> bool {
-    let z = cx.hand_height(hand);
-    cx.index.rings_near(z, cx.height_tol).next().is_some()
+    cx.rings_for(cx.hand_height(hand)).next().is_some()
 }
 
 /// The exact candidate of `item` for `phases`: their full look-ups (all feasible) and the score
 /// `w_d · distance − w_β · mean β width`, distance from `from`; `None` when a look-up is
-/// infeasible.
+/// infeasible. The phase the item was generated for is looked up at its lift; another phase (the
+/// place of a common pose) at the lift that serves it best ([`Context::best_lookup`]).
 pub(crate) fn score_exactly(
     cx: &Context<'_>,
     task: &Task<'_>,
@@ -392,20 +423,28 @@ pub(crate) fn score_exactly(
     from: &BasePose,
 ) -> Option<Candidate> {
     let mut lookups = [None, None];
+    let mut lifts = [item.lift; 2];
     let mut beta = 0.0;
     for &phase in phases {
-        let look = cx.lookup(&item.base, task.hand(phase, item.grasp));
+        let hand = task.hand(phase, item.grasp);
+        let (lift, look) = if phase == item.phase {
+            (item.lift, cx.lookup(&item.base, item.lift, hand))
+        } else {
+            cx.best_lookup(&item.base, hand)
+        };
         if !look.feasible {
             return None;
         }
         beta += look.beta_width(cx.index.beta_step());
         lookups[phase.index()] = Some(look);
+        lifts[phase.index()] = lift;
     }
     beta /= phases.len() as f64;
     Some(Candidate {
         grasp: item.grasp,
         base: item.base,
         lookups,
+        lifts,
         beta_width: beta,
         score: cx.score(from, &item.base, beta),
     })
@@ -448,9 +487,9 @@ mod unit {
             // An independent look-up of the candidate's own hand pose finds it feasible, and the
             // hand lies at the nearest ring's radius from the arm base axis.
             let hand = task.hand(Phase::Pick, item.grasp);
-            let look = planner.lookup(&item.base, hand);
+            let look = planner.lookup(&item.base, item.lift, hand);
             assert!(look.feasible, "{item:?}");
-            let in_arm = planner.arm_base_in_world(&item.base).inverse() * hand;
+            let in_arm = planner.arm_base_in_world(&item.base, item.lift).inverse() * hand;
             let rho = in_arm.translation.vector.xy().norm();
             let on_a_ring = planner
                 .index
@@ -492,8 +531,10 @@ mod unit {
             let hand = task.hand(Phase::Pick, grasp);
             assert!(generate(&cx, hand, &mut bases));
             for item in &pool.unscored {
-                let near = bases.iter().any(|b| {
-                    b.distance(&item.base) < 1e-9 && wrap_angle(b.yaw - item.base.yaw).abs() < 1e-9
+                let near = bases.iter().any(|(b, lift)| {
+                    b.distance(&item.base) < 1e-9
+                        && wrap_angle(b.yaw - item.base.yaw).abs() < 1e-9
+                        && (lift - item.lift).abs() < 1e-12
                 });
                 assert!(near, "grasp {grasp}: {item:?} not generated");
             }

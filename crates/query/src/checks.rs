@@ -131,7 +131,8 @@ impl Checks {
         let Some(look) = c.lookups[phase.index()] else {
             return (Err(Rejection::Refinement), false);
         };
-        let world_to_arm = cx.arm_base_in_world(&c.base).inverse();
+        let lift = c.lifts[phase.index()];
+        let world_to_arm = cx.arm_base_in_world(&c.base, lift).inverse();
         let hand_in_arm = world_to_arm * task.hand(phase, c.grasp);
         let model = &cx.robot.kinematics.arm;
         let mut data = model.new_data();
@@ -177,10 +178,10 @@ impl Checks {
             if check_obstacles(model, &data, &obstacles, task.safety.arm).is_some() {
                 continue;
             }
-            if body.as_mut().is_some_and(|b| b.hits(&c.base, q)) {
+            if body.as_mut().is_some_and(|b| b.hits(&c.base, lift, q)) {
                 continue;
             }
-            if !holds(cx, task, &c.base, hand, q, phase == Phase::Pick, &tol) {
+            if !holds(cx, task, &c.base, lift, hand, q, phase == Phase::Pick, &tol) {
                 lost = true;
                 continue;
             }
@@ -230,7 +231,8 @@ fn precheck(
         && let Some(reach) = &cx.reach
     {
         let opts = graspmap_kinematics::RmrcOptions::default();
-        let hand = cx.arm_base_in_world(&c.base).inverse() * task.hand(phase, c.grasp);
+        let lift = c.lifts[phase.index()];
+        let hand = cx.arm_base_in_world(&c.base, lift).inverse() * task.hand(phase, c.grasp);
         if !reach.admits(
             &crate::tolerance::target_pose(&hand),
             opts.tol_pos,
@@ -246,6 +248,7 @@ fn precheck(
             task,
             &c.base,
             std::slice::from_ref(hand),
+            &[lift],
             phase == Phase::Pick,
             &tol,
         ) {
@@ -343,7 +346,7 @@ mod unit {
             // frame.
             let q = a.q.as_ref().unwrap();
             let hand =
-                planner.arm_base_in_world(&c.base).inverse() * task.hand(Phase::Pick, c.grasp);
+                planner.arm_base_in_world(&c.base, c.lifts[0]).inverse() * task.hand(Phase::Pick, c.grasp);
             let tcp = *graspmap_kinematics::forward_kinematics(model, &mut data, q);
             assert!((tcp.pos - hand.translation.vector).norm() < 1e-4);
             // The same candidate again comes from the memo.

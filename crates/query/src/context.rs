@@ -6,10 +6,10 @@
 //! (`planner.rs`) is the only file that knows both the public API and the stages, and a stage can
 //! be run on its own in a test.
 
-use nalgebra::Isometry3;
+use nalgebra::{Isometry3, Translation3};
 
 use crate::geometry::BasePose;
-use crate::index::{Lookup, LookupTolerance, TableIndex};
+use crate::index::{Lookup, LookupTolerance, Ring, TableIndex};
 use crate::options::QueryOptions;
 use crate::robot::MobileRobot;
 
@@ -23,21 +23,87 @@ pub(crate) struct Context<'q> {
     pub tol: LookupTolerance,
     /// Height window (m) of the rings that generate candidates.
     pub height_tol: f64,
+    /// The lifts (m) of the arm base above its lowest that the query may choose, `(low, high)`:
+    /// the torso lift's travel, one value with the torso held by the options, `(0, 0)` without a
+    /// torso.
+    pub lifts: (f64, f64),
     /// The arm's reach bounds: a target outside them is not handed to RMRC.
     #[cfg(feature = "kinematics")]
     pub reach: Option<&'q graspmap_kinematics::ReachBounds>,
 }
 
-impl Context<'_> {
-    /// The arm base frame in the world for base pose `base`.
-    pub fn arm_base_in_world(&self, base: &BasePose) -> Isometry3<f64> {
-        base.isometry() * self.robot.mount
+impl<'q> Context<'q> {
+    /// The arm base frame in the world for base pose `base`, the arm base lifted `lift` (m) above
+    /// its lowest.
+    pub fn arm_base_in_world(&self, base: &BasePose, lift: f64) -> Isometry3<f64> {
+        base.isometry() * Translation3::new(0.0, 0.0, lift) * self.robot.mount
     }
 
-    /// The table's look-up of the world hand pose `hand_in_world` from base pose `base`.
-    pub fn lookup(&self, base: &BasePose, hand_in_world: &Isometry3<f64>) -> Lookup {
-        let hand = self.arm_base_in_world(base).inverse() * hand_in_world;
+    /// The table's look-up of the world hand pose `hand_in_world` from base pose `base` with the
+    /// arm base lifted `lift` (m).
+    pub fn lookup(&self, base: &BasePose, lift: f64, hand_in_world: &Isometry3<f64>) -> Lookup {
+        let hand = self.arm_base_in_world(base, lift).inverse() * hand_in_world;
         self.index.lookup(&hand, &self.tol)
+    }
+
+    /// Whether the query chooses a lift (a torso lift that the options do not hold).
+    pub fn lifts_vary(&self) -> bool {
+        self.lifts.1 > self.lifts.0
+    }
+
+    /// The lift (m) that puts a hand at height `z` (arm base frame at its lowest) at the height
+    /// `ring_z` of a ring, within the lifts allowed.
+    pub fn lift_to(&self, z: f64, ring_z: f64) -> f64 {
+        (z - ring_z).clamp(self.lifts.0, self.lifts.1)
+    }
+
+    /// The rings that a hand at height `z` (arm base frame at its lowest) can be brought to by
+    /// some lift, within the ring height window, with the lift that does it (m), lowest ring first.
+    pub fn rings_for(&self, z: f64) -> impl Iterator<Item = (&'q Ring, f64)> + '_ {
+        let (lo, hi) = self.lifts;
+        // Rings from z − hi − tol to z − lo + tol: the window about z − lift for every lift.
+        let mid = z - 0.5 * (lo + hi);
+        self.index
+            .rings_near(mid, 0.5 * (hi - lo) + self.height_tol)
+            .map(move |r| (r, self.lift_to(z, r.z)))
+    }
+
+    /// The table's look-up of the world hand pose `hand_in_world` from base pose `base` at the
+    /// lift that serves it best: of the lifts that bring the hand onto a ring at its distance
+    /// from the arm base axis, the one whose look-up is feasible with the widest β run (the
+    /// lowest lift of equals); the lowest lift's look-up when none is feasible. With one lift
+    /// allowed, that lift's look-up.
+    pub fn best_lookup(&self, base: &BasePose, hand_in_world: &Isometry3<f64>) -> (f64, Lookup) {
+        let low = self.lifts.0;
+        let at_low = self.arm_base_in_world(base, low).inverse() * hand_in_world;
+        let first = self.index.lookup(&at_low, &self.tol);
+        if !self.lifts_vary() {
+            return (low, first);
+        }
+        let rho = at_low.translation.vector.xy().norm();
+        let z = at_low.translation.z + low;
+        let step = self.index.beta_step();
+        let mut best = (low, first);
+        for (ring, lift) in self.rings_for(z) {
+            if (ring.rho - rho).abs() > self.tol.position || lift == best.0 {
+                continue;
+            }
+            let mut hand = at_low;
+            hand.translation.z -= lift - low;
+            let look = self.index.lookup(&hand, &self.tol);
+            let better = match (look.feasible, best.1.feasible) {
+                (true, false) => true,
+                (true, true) => {
+                    let (a, b) = (look.beta_width(step), best.1.beta_width(step));
+                    a > b || (a == b && lift < best.0)
+                }
+                _ => false,
+            };
+            if better {
+                best = (lift, look);
+            }
+        }
+        best
     }
 
     /// The ranking score of `base` with β width `beta` (rad), distance from `from`.
@@ -45,7 +111,7 @@ impl Context<'_> {
         self.opts.weights.score(from.distance(base), beta)
     }
 
-    /// The height (m) of a world hand pose in the arm base frame.
+    /// The height (m) of a world hand pose in the arm base frame at its lowest.
     pub fn hand_height(&self, hand: &Isometry3<f64>) -> f64 {
         hand.translation.z - self.robot.arm_base_height()
     }

@@ -38,5 +38,5 @@ pub use plan::{
     Stats, ToleranceReport, WholeBody, WholeBodyStop,
 };
 pub use planner::{BaseTolerance, Planner, QueryOptions, Weights};
-pub use robot::{FootprintSource, MobileRobot};
+pub use robot::{FootprintSource, MobileRobot, TorsoLift};
 pub use scene::{Grasp, GraspSet, Object, Obstacle, ObstacleShape, Scene, SceneSafety};

@@ -144,6 +144,10 @@ pub struct QueryOptions {
     pub max_checks: usize,
     /// Distinct table seeds (inverse-kinematics branches) tried per candidate. Default 4.
     pub seeds_per_candidate: usize,
+    /// Hold the robot's torso lift at this joint value (m) instead of choosing it
+    /// ([`MobileRobot::torso`](crate::MobileRobot)); must lie within the joint's limits. Default
+    /// `None`: the query chooses the torso height for each pose.
+    pub torso: Option<f64>,
 }
 
 impl Default for QueryOptions {
@@ -166,6 +170,7 @@ impl Default for QueryOptions {
             beam: 6,
             max_checks: 400,
             seeds_per_candidate: 4,
+            torso: None,
         }
     }
 }
@@ -269,6 +274,9 @@ impl QueryOptions {
         }
         if opts.uniform_yaw_step.is_nan() || opts.uniform_yaw_step <= 0.0 {
             return Err(bad("uniform_yaw_step", "must be positive"));
+        }
+        if opts.torso.is_some_and(|t| !t.is_finite()) {
+            return Err(bad("torso", "must be a finite number"));
         }
         if opts.whole_body && opts.refine && !cfg!(feature = "kinematics") {
             return Err(bad("whole_body", "needs the `kinematics` feature"));

@@ -248,6 +248,11 @@ pub struct Placement {
     pub phase: Phase,
     /// The base pose in the world.
     pub base: BasePose,
+    /// How far (m) the torso lifts the arm base above its lowest
+    /// ([`MobileRobot::torso`](crate::MobileRobot)); 0 without a torso.
+    pub lift: f64,
+    /// The torso lift's joint value (m) at this pose; `None` without a torso.
+    pub torso: Option<f64>,
     /// The arm base frame in the world.
     pub arm_base_in_world: Isometry3<f64>,
     /// The hand (TCP) frame in the world.
@@ -325,17 +330,21 @@ impl WholeBodyStop {
     }
 }
 
-/// A returned pose refined off the table's grid with the whole-body model (base x, y, yaw and
-/// the arm), the hand held on the same grasp pose. It passes every check the table's pose passed:
+/// A returned pose refined off the table's grid with the whole-body model (base x, y, yaw, the
+/// torso lift if the robot has one, and the arm), the hand held on the same grasp pose. It passes every check the table's pose passed:
 /// the footprint, the arm against the obstacles, the floor and itself, the joint limits, the
 /// solver's manipulability threshold, and the drive.
 #[derive(Clone, Debug, PartialEq)]
 pub struct WholeBody {
     /// The refined base pose in the world.
     pub base: BasePose,
-    /// The arm base frame in the world at `base`.
+    /// The refined lift (m) of the arm base above its lowest, as [`Placement::lift`].
+    pub lift: f64,
+    /// The refined torso lift's joint value (m); `None` without a torso.
+    pub torso: Option<f64>,
+    /// The arm base frame in the world at `base` and `lift`.
     pub arm_base_in_world: Isometry3<f64>,
-    /// The hand (TCP) frame in the arm base frame at `base`.
+    /// The hand (TCP) frame in the arm base frame at `base` and `lift`.
     pub hand_in_arm_base: Isometry3<f64>,
     /// Arm joint values (rad) reaching the hand pose from `base`.
     pub q: Vec<f64>,
@@ -360,15 +369,16 @@ pub struct WholeBody {
 impl WholeBody {
     /// The refinement as JSON (see `docs/scene-format.md`, "Output"), its joint values also by
     /// name ([`Plan::joint_names`]): `joints` (the arm's) and `configuration` (the base's, the
-    /// held joints' and the arm's).
+    /// torso's, the held joints' and the arm's).
     pub fn to_json(&self, names: &JointNames) -> Value {
         json!({
             "base": { "x": self.base.x, "y": self.base.y, "yaw": self.base.yaw },
+            "torso": self.torso,
             "arm_base_in_world": row_major(&self.arm_base_in_world),
             "hand_in_arm_base": row_major(&self.hand_in_arm_base),
             "q": self.q,
             "joints": joints_by_name(&names.arm, &self.q),
-            "configuration": names.configuration(&self.base, &self.q),
+            "configuration": names.configuration(&self.base, self.torso, &self.q),
             "residual": { "position": self.residual.0, "rotation": self.residual.1 },
             "gain": self.gain,
             "path_length": self.path_length,
@@ -466,6 +476,9 @@ pub struct JointNames {
     /// Joints between the base and the arm base held at one value (a torso lift), by name, with
     /// that value (rad or m). Empty without the `kinematics` feature.
     pub held: Vec<(String, f64)>,
+    /// The torso lift the query chooses, whose value each pose gives
+    /// ([`Placement::torso`]); `None` without one.
+    pub torso: Option<String>,
 }
 
 impl JointNames {
@@ -479,12 +492,16 @@ impl JointNames {
         )
     }
 
-    /// The whole configuration at base pose `base` with arm joints `q`, as a JSON object by
-    /// joint name: the base joints, the held joints, then the arm's.
-    pub fn configuration(&self, base: &BasePose, q: &[f64]) -> Value {
+    /// The whole configuration at base pose `base`, torso lift joint value `torso` (m) and arm
+    /// joints `q`, as a JSON object by joint name: the base joints, the torso, the held joints,
+    /// then the arm's.
+    pub fn configuration(&self, base: &BasePose, torso: Option<f64>, q: &[f64]) -> Value {
         let base_values = [base.x, base.y, base.yaw];
         let mut out = serde_json::Map::new();
         for (name, v) in self.base.iter().zip(base_values) {
+            out.insert(name.clone(), json!(v));
+        }
+        if let (Some(name), Some(v)) = (&self.torso, torso) {
             out.insert(name.clone(), json!(v));
         }
         for (name, v) in &self.held {
@@ -500,10 +517,11 @@ impl JointNames {
 impl Placement {
     /// The placement as JSON (see `docs/scene-format.md`, "Output"), its joint values also by
     /// name ([`Plan::joint_names`]): `joints` (the arm's) and `configuration` (the base's, the
-    /// held joints' and the arm's), when it has a `q`.
+    /// torso's, the held joints' and the arm's), when it has a `q`.
     pub fn to_json(&self, names: &JointNames) -> Value {
         json!({
             "base": { "x": self.base.x, "y": self.base.y, "yaw": self.base.yaw },
+            "torso": self.torso,
             "arm_base_in_world": row_major(&self.arm_base_in_world),
             "hand_in_world": row_major(&self.hand_in_world),
             "hand_in_arm_base": row_major(&self.hand_in_arm_base),
@@ -522,7 +540,10 @@ impl Placement {
             },
             "q": self.q,
             "joints": self.q.as_deref().map(|q| joints_by_name(&names.arm, q)),
-            "configuration": self.q.as_deref().map(|q| names.configuration(&self.base, q)),
+            "configuration": self
+                .q
+                .as_deref()
+                .map(|q| names.configuration(&self.base, self.torso, q)),
             "residual": self.residual.map(|(p, r)| json!({ "position": p, "rotation": r })),
             "path_length": self.path_length,
             "clearance": self.clearance.to_json(),
@@ -534,7 +555,7 @@ impl Placement {
 
 impl Plan {
     /// The plan as JSON: `mode`, `reason`, `elapsed_ms`, `joint_names` (the arm's),
-    /// `base_joint_names`, `held_joints`, `pick`, `place`, `alternatives`, `stats`; each
+    /// `base_joint_names`, `torso_joint`, `held_joints`, `pick`, `place`, `alternatives`, `stats`; each
     /// placement with its `joints` and `configuration` by name.
     pub fn to_json(&self) -> Value {
         let placement = |p: &Placement| p.to_json(&self.joint_names);
@@ -544,6 +565,7 @@ impl Plan {
             "elapsed_ms": self.elapsed_ms,
             "joint_names": self.joint_names.arm,
             "base_joint_names": self.joint_names.base,
+            "torso_joint": self.joint_names.torso,
             "held_joints": self.joint_names.held_by_name(),
             "pick": self.pick.as_ref().map(placement),
             "place": self.place.as_ref().map(placement),

@@ -96,6 +96,8 @@ pub struct Planner<'a> {
     pub(crate) tol: LookupTolerance,
     /// Height window (m) of the rings that generate candidates.
     pub(crate) height_tol: f64,
+    /// The lifts (m) the query may choose ([`Context::lifts`]).
+    pub(crate) lifts: (f64, f64),
     /// The arm's reach bounds: a target outside them is not handed to RMRC.
     #[cfg(feature = "kinematics")]
     pub(crate) reach: Option<graspmap_kinematics::ReachBounds>,
@@ -223,6 +225,32 @@ impl<'a> Planner<'a> {
         let height_tol = opts
             .height_tolerance
             .unwrap_or(0.5 * g.r_step + 0.5 * g.r_max * g.tilt_step_deg.to_radians().sin());
+        let lifts = match (&robot.torso, opts.torso) {
+            (None, None) => (0.0, 0.0),
+            (Some(t), None) => (0.0, t.travel),
+            (Some(t), Some(v)) => {
+                let (lo, hi) = (t.lowest.min(t.highest), t.lowest.max(t.highest));
+                if !(lo..=hi).contains(&v) {
+                    return Err(PlanError::Option {
+                        option: "torso",
+                        problem: format!(
+                            "{v} m is outside the limits [{lo}, {hi}] m of `{}`",
+                            t.joint
+                        ),
+                    }
+                    .into());
+                }
+                let lift = t.lift(v).clamp(0.0, t.travel);
+                (lift, lift)
+            }
+            (None, Some(_)) => {
+                return Err(PlanError::Option {
+                    option: "torso",
+                    problem: format!("robot `{}` has no torso lift to hold", robot.name),
+                }
+                .into());
+            }
+        };
         #[cfg(feature = "kinematics")]
         let reach = graspmap_kinematics::ReachBounds::new(&robot.kinematics.arm);
         Ok(Planner {
@@ -231,6 +259,7 @@ impl<'a> Planner<'a> {
             opts,
             tol,
             height_tol,
+            lifts,
             #[cfg(feature = "kinematics")]
             reach,
         })
@@ -264,20 +293,30 @@ impl<'a> Planner<'a> {
             opts: &self.opts,
             tol: self.tol,
             height_tol: self.height_tol,
+            lifts: self.lifts,
             #[cfg(feature = "kinematics")]
             reach: self.reach.as_ref(),
         }
     }
 
-    /// The arm base frame in the world for base pose `base`.
-    pub fn arm_base_in_world(&self, base: &BasePose) -> Isometry3<f64> {
-        self.context().arm_base_in_world(base)
+    /// The arm base frame in the world for base pose `base`, the arm base lifted `lift` (m) above
+    /// its lowest by the torso ([`MobileRobot::torso`]; a placement's
+    /// [`lift`](crate::Placement::lift), 0 without a torso).
+    pub fn arm_base_in_world(&self, base: &BasePose, lift: f64) -> Isometry3<f64> {
+        self.context().arm_base_in_world(base, lift)
     }
 
-    /// Looks up, for base pose `base`, the hand pose `hand_in_world`: the check a planner (or a
-    /// test) runs to re-verify a returned pose against the table.
-    pub fn lookup(&self, base: &BasePose, hand_in_world: &Isometry3<f64>) -> Lookup {
-        self.context().lookup(base, hand_in_world)
+    /// Looks up, for base pose `base` and lift `lift` (m), the hand pose `hand_in_world`: the
+    /// check a planner (or a test) runs to re-verify a returned pose against the table.
+    pub fn lookup(&self, base: &BasePose, lift: f64, hand_in_world: &Isometry3<f64>) -> Lookup {
+        self.context().lookup(base, lift, hand_in_world)
+    }
+
+    /// The lifts (m) of the arm base above its lowest that the planner chooses from,
+    /// `(low, high)`: the torso's travel, one value when [`QueryOptions::torso`] holds it, `(0, 0)`
+    /// without a torso.
+    pub fn lifts(&self) -> (f64, f64) {
+        self.lifts
     }
 
     /// Whether the footprint at `base`, grown by the footprint margin (the scene's, or the

@@ -194,6 +194,7 @@ mod unit {
                 grasp: id,
                 base: item.base,
                 lookups: [None, None],
+                lifts: [0.0; 2],
                 beta_width: 0.0,
                 score,
             })
@@ -215,6 +216,8 @@ mod unit {
             key,
             base: BasePose::new(id as f64, 0.0, 0.0),
             grasp: id,
+            phase: crate::plan::Phase::Pick,
+            lift: 0.0,
         }
     }
 
@@ -278,6 +281,7 @@ mod unit {
                     grasp: 0,
                     base: item.base,
                     lookups: [None, None],
+                    lifts: [0.0; 2],
                     beta_width: 0.0,
                     score: item.key + 0.055,
                 })
@@ -288,6 +292,8 @@ mod unit {
                 key: f64::from(i) * 0.01,
                 base: BasePose::new(f64::from(i), 0.0, 0.0),
                 grasp: 0,
+                phase: crate::plan::Phase::Pick,
+                lift: 0.0,
             })
             .collect();
         let mut ranker = Ranker::new(loose, vec![Group { bound: 2.0, id: 0 }]);

@@ -8,14 +8,15 @@ use crate::geometry::BasePose;
 use crate::plan::{Clearances, Phase, ToleranceReport};
 use crate::task::Task;
 
-/// The clearances of the pose `base` serving `phase` with the hand at `hand` (world) and the
-/// arm at `q`, and the report of the base tolerance it was checked to hold (`held`; with
+/// The clearances of the pose `base` serving `phase` with the arm base lifted `lift` (m), the
+/// hand at `hand` (world) and the arm at `q`, and the report of the base tolerance it was checked to hold (`held`; with
 /// [`QueryOptions::max_tolerance`](crate::QueryOptions), the largest one too).
 pub(crate) fn safety_at(
     cx: &Context<'_>,
     task: &Task<'_>,
     phase: Phase,
     base: &BasePose,
+    lift: f64,
     hand: &Isometry3<f64>,
     q: Option<&[f64]>,
     held: Option<crate::BaseTolerance>,
@@ -30,7 +31,7 @@ pub(crate) fn safety_at(
     let mut tolerance = None;
     #[cfg(feature = "kinematics")]
     if let Some(q) = q {
-        clearance.arm = crate::tolerance::arm_clearance(cx, task, base, q);
+        clearance.arm = crate::tolerance::arm_clearance(cx, task, base, lift, q);
         tolerance = held.map(|held| {
             let max = cx.opts.max_tolerance.then(|| {
                 let (unit, known) = if held.is_none() {
@@ -38,12 +39,22 @@ pub(crate) fn safety_at(
                 } else {
                     (held, 1.0)
                 };
-                crate::tolerance::max_tolerance(cx, task, base, hand, q, with_object, &unit, known)
+                crate::tolerance::max_tolerance(
+                    cx,
+                    task,
+                    base,
+                    lift,
+                    hand,
+                    q,
+                    with_object,
+                    &unit,
+                    known,
+                )
             });
             ToleranceReport { held, max }
         });
     }
     #[cfg(not(feature = "kinematics"))]
-    let _ = (q, held, &mut clearance, &mut tolerance);
+    let _ = (q, held, lift, &mut clearance, &mut tolerance);
     (clearance, tolerance)
 }

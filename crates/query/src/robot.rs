@@ -33,6 +33,41 @@ pub enum FootprintSource {
     },
 }
 
+/// A torso lift the query chooses: the prismatic joint between the base and the arm base that
+/// moves the arm base straight up, which `robot.toml`'s `fixed_joints` leaves free
+/// (`docs/robot-format.md`, `[mobile]`; the `kinematics` feature). A *lift* (m) is how far the
+/// arm base stands above its lowest, where [`MobileRobot::mount`] puts it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TorsoLift {
+    /// The joint's name in the URDF.
+    pub joint: String,
+    /// The joint's value (m) with the arm base at its lowest: one end of its limits.
+    pub lowest: f64,
+    /// The joint's value (m) with the arm base at its highest: the other end.
+    pub highest: f64,
+    /// How far (m) the arm base rises from the one to the other.
+    pub travel: f64,
+}
+
+impl TorsoLift {
+    /// The joint's value (m) that lifts the arm base `lift` (m) above its lowest.
+    ///
+    /// ```
+    /// let t = graspmap_query::TorsoLift {
+    ///     joint: "torso_lift_joint".into(), lowest: 0.0, highest: 0.31, travel: 0.31,
+    /// };
+    /// assert!((t.value(0.1) - 0.1).abs() < 1e-15 && (t.lift(0.31) - 0.31).abs() < 1e-15);
+    /// ```
+    pub fn value(&self, lift: f64) -> f64 {
+        self.lowest + (self.highest - self.lowest) * (lift / self.travel)
+    }
+
+    /// The lift (m) of the arm base above its lowest at the joint's value `value` (m).
+    pub fn lift(&self, value: f64) -> f64 {
+        (value - self.lowest) / (self.highest - self.lowest) * self.travel
+    }
+}
+
 /// What the query needs to know about a mobile manipulator.
 #[derive(Clone, Debug)]
 pub struct MobileRobot {
@@ -44,8 +79,12 @@ pub struct MobileRobot {
     pub footprint: Vec<Vector2<f64>>,
     /// Where the footprint came from: `robot.toml`, or the base's collision geometry.
     pub footprint_source: FootprintSource,
-    /// The arm base frame in the mobile base frame. Its rotation is a turn about z only.
+    /// The arm base frame in the mobile base frame, with a [`torso`](MobileRobot::torso) at its
+    /// lowest. Its rotation is a turn about z only.
     pub mount: Isometry3<f64>,
+    /// The torso lift the query chooses, if the robot has one (the `kinematics` feature: without
+    /// it the mount is taken as fixed).
+    pub torso: Option<TorsoLift>,
     /// Height of the base body (m): the footprint is swept from the floor up to this height,
     /// taken as the height of the arm mount.
     pub base_height: f64,
@@ -99,7 +138,7 @@ impl MobileRobot {
         // With the kinematics, the URDF fills in what robot.toml leaves to it (the mount, a
         // footprint from the collision geometry); without, robot.toml must give them.
         #[cfg(feature = "kinematics")]
-        let (kinematics, footprint, mount, footprint_source) = {
+        let (kinematics, footprint, mount, footprint_source, torso) = {
             let robot = graspmap_robot::Robot::from_description(description)?;
             let base = robot.mobile.as_ref().expect("[mobile] loads a mobile base");
             let m = robot.config.mobile.as_ref().expect("[mobile] is present");
@@ -114,10 +153,16 @@ impl MobileRobot {
             };
             let mount = m.mount.expect("filled in when the robot is loaded");
             let footprint = base.footprint.clone();
-            (robot, footprint, mount, source)
+            let torso = base.torso.as_ref().map(|t| TorsoLift {
+                joint: t.joint.clone(),
+                lowest: t.lowest,
+                highest: t.highest,
+                travel: t.travel,
+            });
+            (robot, footprint, mount, source, torso)
         };
         #[cfg(not(feature = "kinematics"))]
-        let (footprint, mount, footprint_source) = {
+        let (footprint, mount, footprint_source, torso) = {
             let mobile = config.mobile.as_ref().expect("checked above");
             let path = &description.toml_path;
             let needs = |field: &str, what: &str| RobotError::Invalid {
@@ -138,7 +183,7 @@ impl MobileRobot {
                 Some(r) => FootprintSource::Radius(r),
                 None => FootprintSource::Polygon,
             };
-            (mobile.footprint.clone(), mount, source)
+            (mobile.footprint.clone(), mount, source, None)
         };
         let robot = MobileRobot {
             name,
@@ -146,6 +191,7 @@ impl MobileRobot {
             footprint: footprint.iter().map(|p| Vector2::new(p[0], p[1])).collect(),
             footprint_source,
             mount: xyz_rpy(mount.xyz, mount.rpy),
+            torso,
             base_height: mount.xyz[2],
             gripper,
             #[cfg(feature = "kinematics")]
@@ -206,7 +252,7 @@ impl MobileRobot {
         &self.kinematics
     }
 
-    /// The arm base height above the floor (m).
+    /// The arm base height above the floor (m), with a torso at its lowest.
     pub fn arm_base_height(&self) -> f64 {
         self.mount.translation.z
     }

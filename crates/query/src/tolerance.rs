@@ -100,7 +100,7 @@ pub(crate) fn target_pose(hand: &Isometry3<f64>) -> Pose {
 }
 
 /// The checks of [`holds`] that need no `q` and no solve, for the hands `hands` (world) held
-/// from one base: at every point of the box each hand pose lies within the arm's reach bounds and
+/// from one base, hand `i` with the arm base lifted `lifts[i]` (m): at every point of the box each hand pose lies within the arm's reach bounds and
 /// the footprint keeps its margin. A candidate that fails them fails [`holds`] on every branch,
 /// and is refused before its refinement.
 pub(crate) fn may_hold(
@@ -108,6 +108,7 @@ pub(crate) fn may_hold(
     task: &Task<'_>,
     base: &BasePose,
     hands: &[Isometry3<f64>],
+    lifts: &[f64],
     with_object: bool,
     tol: &BaseTolerance,
 ) -> bool {
@@ -116,8 +117,9 @@ pub(crate) fn may_hold(
     }
     let opts = resolve_options();
     let reached = BOX_POINTS.iter().all(|&u| {
-        let world_to_arm = cx.arm_base_in_world(&perturbed(base, u, tol)).inverse();
-        hands.iter().all(|hand| {
+        let at = perturbed(base, u, tol);
+        hands.iter().zip(lifts).all(|(hand, &lift)| {
+            let world_to_arm = cx.arm_base_in_world(&at, lift).inverse();
             let target = target_pose(&(world_to_arm * hand));
             cx.reach
                 .as_ref()
@@ -143,13 +145,14 @@ pub(crate) fn may_hold(
         })
 }
 
-/// Whether the grasp at `hand` (world) that `q` reaches from `base` stays feasible across the
-/// box `tol` (see the module doc); `with_object`: the footprint keeps clear of the object at the
+/// Whether the grasp at `hand` (world) that `q` reaches from `base`, the arm base lifted `lift`
+/// (m), stays feasible across the box `tol` (see the module doc); `with_object`: the footprint keeps clear of the object at the
 /// pick too. Always true for [`BaseTolerance::NONE`].
 pub(crate) fn holds(
     cx: &Context<'_>,
     task: &Task<'_>,
     base: &BasePose,
+    lift: f64,
     hand: &Isometry3<f64>,
     q: &[f64],
     with_object: bool,
@@ -165,7 +168,7 @@ pub(crate) fn holds(
     // grasp is lost, it is lost there, and the check ends at its first failure.
     let mut points: [(f64, BasePose, Isometry3<f64>); 8] = BOX_POINTS.map(|u| {
         let b = perturbed(base, u, tol);
-        let world_to_arm = cx.arm_base_in_world(&b).inverse();
+        let world_to_arm = cx.arm_base_in_world(&b, lift).inverse();
         let reach = (world_to_arm * hand).translation.vector.norm();
         (reach, b, world_to_arm)
     });
@@ -187,7 +190,7 @@ pub(crate) fn holds(
         {
             return false;
         }
-        if body.as_mut().is_some_and(|c| c.hits(b, &out.q)) {
+        if body.as_mut().is_some_and(|c| c.hits(b, lift, &out.q)) {
             return false;
         }
         forward_kinematics(model, &mut data, &out.q);
@@ -202,13 +205,14 @@ pub(crate) fn max_tolerance(
     cx: &Context<'_>,
     task: &Task<'_>,
     base: &BasePose,
+    lift: f64,
     hand: &Isometry3<f64>,
     q: &[f64],
     with_object: bool,
     unit: &BaseTolerance,
     known: f64,
 ) -> BaseTolerance {
-    let ok = |s: f64| holds(cx, task, base, hand, q, with_object, &unit.scaled(s));
+    let ok = |s: f64| holds(cx, task, base, lift, hand, q, with_object, &unit.scaled(s));
     if ok(MAX_SCALE) {
         return unit.scaled(MAX_SCALE);
     }
@@ -224,19 +228,21 @@ pub(crate) fn max_tolerance(
     unit.scaled(lo)
 }
 
-/// The arm's smallest clearance at `q` from `base` to the scene's obstacles (bodies from index
+/// The arm's smallest clearance at `q` from `base` (the arm base lifted `lift`, m) to the scene's
+/// obstacles (bodies from index
 /// 1 up, as checked), by GJK on the collision shapes and the obstacles' boxes; `None` without
 /// obstacles or shapes.
 pub(crate) fn arm_clearance(
     cx: &Context<'_>,
     task: &Task<'_>,
     base: &BasePose,
+    lift: f64,
     q: &[f64],
 ) -> Option<Clearance> {
     let model = &cx.robot.kinematics.arm;
     let mut data = model.new_data();
     forward_kinematics(model, &mut data, q);
-    let world_to_arm = cx.arm_base_in_world(base).inverse();
+    let world_to_arm = cx.arm_base_in_world(base, lift).inverse();
     let obstacles = arm_obstacles(task, &world_to_arm);
     let mut best: Option<Clearance> = None;
     for (ob, o) in obstacles.iter().zip(&task.scene.obstacles) {

@@ -5,9 +5,12 @@
 //! the best table pose is not the best pose. Starting from it — the base pose and the refined arm
 //! `q` — the base moves toward a lower score while the hand stays exactly on the grasp pose: a
 //! constrained descent on the whole-body model of the kinematics crate
-//! ([`MobileBase::model`](graspmap_kinematics::MobileBase): base x, base y, base yaw, then the
-//! arm). The variables are the three base joints and one arm configuration per hand held (two
-//! for a common pose, which holds the pick and the place hand poses at once: 3 + 6 + 6). Each
+//! ([`MobileBase::model`](graspmap_robot::MobileBase): base x, base y, base yaw, the torso lift
+//! if the robot has one, then the arm). The variables are the three base joints and, per hand
+//! held, the torso lift and one arm configuration (two hands for a common pose, which holds the
+//! pick and the place hand poses at once: 3 + 6 + 6 for a 6-dof arm, 3 + 8 + 8 for a torso and a
+//! 7-dof arm; the torso may stand at another height for the place than for the pick, as the arm
+//! does). A torso that [`QueryOptions::torso`](crate::QueryOptions) holds is not moved. Each
 //! step moves along the score's gradient projected into the null space of the stacked hand
 //! Jacobian, `d = −(I − J⁺J) ∇s`, then restores the hand poses exactly by Gauss–Newton steps
 //! `J⁺ e`. The score is the ranking's distance term — the straight-line xy distance of the base
@@ -60,18 +63,20 @@ pub(crate) const MANIPULABILITY_WEIGHT: f64 = 0.02;
 const HOLD_POS: f64 = 1e-7;
 const HOLD_ROT: f64 = 1e-6;
 
-/// One hand pose to hold: the TCP pose in the world and the arm's `q` that reaches it.
+/// One hand pose to hold: the TCP pose in the world, the arm's `q` that reaches it and the lift
+/// (m) of the arm base it is reached from.
 pub(crate) struct Hold<'a> {
     pub hand: Isometry3<f64>,
     pub q: &'a [f64],
+    pub lift: f64,
 }
 
 /// What the descent found.
 #[derive(Clone, Debug)]
 pub(crate) struct Refinement {
     pub base: BasePose,
-    /// Per hand held: the arm's joints (rad) and its residuals (m, rad).
-    pub arms: Vec<(Vec<f64>, (f64, f64))>,
+    /// Per hand held: the arm's joints (rad), its residuals (m, rad) and the lift (m).
+    pub arms: Vec<(Vec<f64>, (f64, f64), f64)>,
     pub steps: usize,
     pub stop: WholeBodyStop,
 }
@@ -84,6 +89,9 @@ struct Problem<'a, 'p, 's> {
     arm: &'a Model,
     targets: Vec<Pose>,
     hands: Vec<Isometry3<f64>>,
+    /// The torso lift when the whole-body model has it (its joint follows the base's three), and
+    /// whether the descent may move it (the options do not hold it).
+    torso: Option<(&'a crate::robot::TorsoLift, bool)>,
     obstacles: Vec<BoxObstacle>,
     goal: Vector2<f64>,
     singular: f64,
@@ -109,7 +117,9 @@ pub(crate) fn refine(
     let model = &mobile.model;
     let arm = &cx.robot.kinematics.arm;
     let dof = arm.dof();
-    if model.dof() != dof + 3 || holds.iter().any(|h| h.q.len() != dof) {
+    let torso = cx.robot.torso.as_ref();
+    let lifted = usize::from(torso.is_some());
+    if model.dof() != dof + 3 + lifted || holds.iter().any(|h| h.q.len() != dof) {
         return None;
     }
     let obstacles = task
@@ -122,8 +132,9 @@ pub(crate) fn refine(
                 pose: Pose::new(b.rot, b.centre),
                 half: b.half,
                 // Bodies 0–3 are the floor-level root and the base, whose footprint check
-                // covers it against the obstacles.
-                min_body: 4,
+                // covers it against the obstacles, and 4 with a torso its top, which carries
+                // the arm base (the arm model's body 0, unchecked there too).
+                min_body: 4 + lifted,
             }
         })
         .collect();
@@ -134,15 +145,19 @@ pub(crate) fn refine(
         arm,
         targets: holds.iter().map(|h| Pose::from_isometry(&h.hand)).collect(),
         hands: holds.iter().map(|h| h.hand).collect(),
+        torso: torso.map(|t| (t, cx.lifts_vary())),
         obstacles,
         goal,
         singular: RmrcOptions::default().singular_threshold,
         with_object,
         barrier: !task.safety.tolerance.is_none(),
     };
-    let mut z = Vec::with_capacity(3 + dof * holds.len());
+    let mut z = Vec::with_capacity(3 + (dof + lifted) * holds.len());
     z.extend([base.x, base.y, base.yaw]);
     for h in holds {
+        if let Some(t) = torso {
+            z.push(t.value(h.lift));
+        }
         z.extend_from_slice(h.q);
     }
     let mut data = model.new_data();
@@ -250,7 +265,7 @@ pub(crate) fn refine(
             let q = p.arm_q(z, i);
             forward_kinematics(model, &mut data, &q);
             let (pos, rot) = data.tcp().distance(&p.targets[i]);
-            (q[3..].to_vec(), (pos, rot))
+            (p.arm(&q).to_vec(), (pos, rot), p.lift(&q))
         })
         .collect();
     Some(Refinement {
@@ -266,13 +281,29 @@ impl Problem<'_, '_, '_> {
         self.targets.len()
     }
 
-    /// The whole-body joints of hand `i`: the base's three, then arm `i`'s.
+    /// The variables of one hand after the base's three: the torso lift's joint (if the model
+    /// has it) and the arm's joints.
+    fn block(&self) -> usize {
+        self.model.dof() - 3
+    }
+
+    /// The whole-body joints of hand `i`: the base's three, then hand `i`'s block.
     fn arm_q(&self, z: &[f64], i: usize) -> Vec<f64> {
-        let dof = self.arm.dof();
-        let mut q = Vec::with_capacity(3 + dof);
+        let b = self.block();
+        let mut q = Vec::with_capacity(3 + b);
         q.extend_from_slice(&z[..3]);
-        q.extend_from_slice(&z[3 + i * dof..3 + (i + 1) * dof]);
+        q.extend_from_slice(&z[3 + i * b..3 + (i + 1) * b]);
         q
+    }
+
+    /// The arm's joints of the whole-body joints `q`.
+    fn arm<'q>(&self, q: &'q [f64]) -> &'q [f64] {
+        &q[3 + usize::from(self.torso.is_some())..]
+    }
+
+    /// The lift (m) of the whole-body joints `q`; 0 without a torso.
+    fn lift(&self, q: &[f64]) -> f64 {
+        self.torso.map_or(0.0, |(t, _)| t.lift(q[3]))
     }
 
     fn base(&self, z: &[f64]) -> BasePose {
@@ -289,7 +320,7 @@ impl Problem<'_, '_, '_> {
         let barrier: f64 = (0..self.hands())
             .map(|i| {
                 let q = self.arm_q(z, i);
-                let w = manipulability(self.arm, &mut data, &q[3..]);
+                let w = manipulability(self.arm, &mut data, self.arm(&q));
                 barrier(w)
             })
             .sum();
@@ -311,8 +342,9 @@ impl Problem<'_, '_, '_> {
                 self.cx,
                 self.task,
                 &base,
+                self.lift(&q),
                 &self.hands[i],
-                &q[3..],
+                self.arm(&q),
                 self.with_object,
                 &tol,
             )
@@ -326,10 +358,12 @@ impl Problem<'_, '_, '_> {
         data: &mut graspmap_kinematics::Data,
         z: &[f64],
     ) -> (DMatrix<f64>, DVector<f64>) {
-        let dof = self.arm.dof();
+        let b = self.block();
         let k = self.hands();
-        let mut jac = DMatrix::zeros(6 * k, 3 + dof * k);
+        let mut jac = DMatrix::zeros(6 * k, 3 + b * k);
         let mut err = DVector::zeros(6 * k);
+        // A torso the options hold keeps its column at zero: the descent does not move it.
+        let held_torso = matches!(self.torso, Some((_, false)));
         for i in 0..k {
             let q = self.arm_q(z, i);
             let j = jacobian(self.model, data, &q);
@@ -337,8 +371,8 @@ impl Problem<'_, '_, '_> {
                 for c in 0..3 {
                     jac[(6 * i + r, c)] = j[(r, c)];
                 }
-                for c in 0..dof {
-                    jac[(6 * i + r, 3 + i * dof + c)] = j[(r, 3 + c)];
+                for c in usize::from(held_torso)..b {
+                    jac[(6 * i + r, 3 + i * b + c)] = j[(r, 3 + c)];
                 }
             }
             let tcp = *data.tcp();
@@ -355,13 +389,19 @@ impl Problem<'_, '_, '_> {
     }
 
     /// Gauss–Newton steps `z += J⁺ e` until every hand is within the hold tolerances, with the
-    /// base's joints held where `fix_base`; false when they do not converge (a singular arm, or
+    /// base's joints and the torso held where `fix_base`; false when they do not converge (a singular arm, or
     /// a target out of reach).
     fn hold(&self, data: &mut graspmap_kinematics::Data, z: &mut [f64], fix_base: bool) -> bool {
         for _ in 0..10 {
             let (mut jac, err) = self.linearise(data, z);
             if fix_base {
                 jac.columns_mut(0, 3).fill(0.0);
+                if self.torso.is_some() {
+                    let b = self.block();
+                    for i in 0..self.hands() {
+                        jac.column_mut(3 + i * b).fill(0.0);
+                    }
+                }
             }
             let k = self.hands();
             let held = (0..k).all(|i| {
@@ -393,17 +433,17 @@ impl Problem<'_, '_, '_> {
         let mut g = DVector::zeros(n);
         g[0] = to.x / d;
         g[1] = to.y / d;
-        let dof = self.arm.dof();
+        let (b, lifted) = (self.block(), usize::from(self.torso.is_some()));
         let mut data_arm = self.arm.new_data();
-        let mut grad = vec![0.0; dof];
+        let mut grad = vec![0.0; self.arm.dof()];
         for i in (0..self.hands()).filter(|_| self.barrier) {
             let q = self.arm_q(z, i);
-            let w = manipulability_gradient(self.arm, &mut data_arm, &q[3..], &mut grad);
+            let w = manipulability_gradient(self.arm, &mut data_arm, self.arm(&q), &mut grad);
             if w < MANIPULABILITY_REF {
                 // d/dq of μ ln(w_ref / w) = −μ ∇w / w.
                 let k = -MANIPULABILITY_WEIGHT / w.max(1e-12);
                 for (c, gv) in grad.iter().enumerate() {
-                    g[3 + i * dof + c] = k * gv;
+                    g[3 + i * b + lifted + c] = k * gv;
                 }
             }
         }
@@ -422,12 +462,16 @@ impl Problem<'_, '_, '_> {
             return Some(WholeBodyStop::Footprint);
         }
         let mut arm_data = self.arm.new_data();
+        let (low, high) = self.cx.lifts;
         for i in 0..self.hands() {
             let q = self.arm_q(z, i);
-            if !self.arm.within_limits(&q[3..], 0.0) {
+            let lift = self.lift(&q);
+            if !self.arm.within_limits(self.arm(&q), 0.0)
+                || !(low - 1e-12..=high + 1e-12).contains(&lift)
+            {
                 return Some(WholeBodyStop::JointLimit);
             }
-            if manipulability(self.arm, &mut arm_data, &q[3..]) < self.singular {
+            if manipulability(self.arm, &mut arm_data, self.arm(&q)) < self.singular {
                 return Some(WholeBodyStop::Manipulability);
             }
             forward_kinematics(self.model, data, &q);
@@ -442,11 +486,15 @@ impl Problem<'_, '_, '_> {
         // bounds across the box), at every step: the descent stops at them, and the full check
         // with its solves runs once at the end.
         let tol = self.task.safety.tolerance;
+        let lifts: Vec<f64> = (0..self.hands())
+            .map(|i| self.lift(&self.arm_q(z, i)))
+            .collect();
         if !crate::tolerance::may_hold(
             self.cx,
             self.task,
             &base,
             &self.hands,
+            &lifts,
             self.with_object,
             &tol,
         ) {
@@ -536,6 +584,7 @@ fn refine_placements(
             Some(Hold {
                 hand: p.hand_in_world,
                 q: p.q.as_deref()?,
+                lift: p.lift,
             })
         })
         .collect::<Option<_>>()?;
@@ -546,8 +595,8 @@ fn refine_placements(
     })?;
     let path = length(drive, &r.base);
     let gain = goal.distance(&table_base) - goal.distance(&r.base);
-    let arm_base_in_world = cx.arm_base_in_world(&r.base);
-    for (i, (p, (q, residual))) in placements.iter_mut().zip(r.arms).enumerate() {
+    for (i, (p, (q, residual, lift))) in placements.iter_mut().zip(r.arms).enumerate() {
+        let arm_base_in_world = cx.arm_base_in_world(&r.base, lift);
         // The place of a common pose is served where the pick is: no drive in between.
         let path_length = if i == 0 { Some(path) } else { Some(0.0) };
         let (clearance, tolerance) = crate::report::safety_at(
@@ -555,6 +604,7 @@ fn refine_placements(
             task,
             p.phase,
             &r.base,
+            lift,
             &p.hand_in_world,
             Some(&q),
             Some(task.safety.tolerance),
@@ -563,6 +613,8 @@ fn refine_placements(
             clearance,
             tolerance,
             base: r.base,
+            lift,
+            torso: cx.robot.torso.as_ref().map(|t| t.value(lift)),
             arm_base_in_world,
             hand_in_arm_base: arm_base_in_world.inverse() * p.hand_in_world,
             q,
@@ -599,7 +651,7 @@ mod unit {
             z.extend_from_slice(&q[..6]);
             let tcp = *forward_kinematics(model, &mut wb, &z);
             let arm_tcp = forward_kinematics(arm, &mut ad, &q[..6]).to_isometry();
-            let want = planner.arm_base_in_world(&base) * arm_tcp;
+            let want = planner.arm_base_in_world(&base, 0.0) * arm_tcp;
             assert!((tcp.pos - want.translation.vector).norm() < 1e-12);
             let (_, rot) = tcp.distance(&Pose::from_isometry(&want));
             assert!(rot < 1e-12);
@@ -620,7 +672,7 @@ mod unit {
         let arm = &f.robot.kinematics.arm;
         let mut data = arm.new_data();
         let tcp = forward_kinematics(arm, &mut data, &w.q).to_isometry();
-        let hand = planner.arm_base_in_world(&w.base) * tcp;
+        let hand = planner.arm_base_in_world(&w.base, w.lift) * tcp;
         let dp = (hand.translation.vector - pick.hand_in_world.translation.vector).norm();
         assert!(dp < 1e-6, "{dp}");
         // A step more toward the start breaks one of the checks or loses the hand, which is why

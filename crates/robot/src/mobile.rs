@@ -5,7 +5,8 @@
 use std::collections::BTreeMap;
 
 use graspmap_kinematics::{
-    ChainSpec, JointKind, Model, PlanarBase, Pose, Srdf, UrdfError, UrdfTree, forward_kinematics,
+    ChainSpec, JointKind, Model, PlanarBase, Pose, Srdf, TreeJoint, UrdfError, UrdfTree,
+    forward_kinematics,
 };
 use nalgebra::{Vector2, Vector3};
 
@@ -41,6 +42,33 @@ pub enum FootprintSource {
     },
 }
 
+/// A torso lift: the prismatic joint between the base link and the arm base that moves the arm
+/// base straight up, which `fixed_joints` leaves free for the query to choose within its limits.
+/// A lift (m) is how far the arm base stands above its lowest.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Torso {
+    /// The joint's name in the URDF.
+    pub joint: String,
+    /// The joint's value (m) at which the arm base is lowest: one end of its limits.
+    pub lowest: f64,
+    /// The joint's value (m) at which the arm base is highest: the other end.
+    pub highest: f64,
+    /// How far (m) the arm base rises from the one to the other.
+    pub travel: f64,
+}
+
+impl Torso {
+    /// The joint's value (m) that lifts the arm base `lift` (m) above its lowest.
+    pub fn value(&self, lift: f64) -> f64 {
+        self.lowest + (self.highest - self.lowest) * (lift / self.travel)
+    }
+
+    /// The lift (m) of the arm base above its lowest at the joint's value `value` (m).
+    pub fn lift(&self, value: f64) -> f64 {
+        (value - self.lowest) / (self.highest - self.lowest) * self.travel
+    }
+}
+
 /// The mobile base of a mobile manipulator.
 #[derive(Clone, Debug)]
 pub struct MobileBase {
@@ -53,14 +81,17 @@ pub struct MobileBase {
     /// The virtual planar base in front of the URDF's root link; `None` for base joints in the
     /// URDF.
     pub planar: Option<PlanarBase>,
-    /// The arm base frame in the base link frame.
+    /// The arm base frame in the base link frame, with a [`torso`](MobileBase::torso) at its
+    /// lowest.
     pub mount: Pose,
     /// Moving joints between the base link and the arm base held at one value (a torso lift),
     /// by name (rad or m): `robot.toml`'s `fixed_joints` for them.
     pub held: BTreeMap<String, f64>,
-    /// The whole-body chain from the floor-level root to the tip: base x, base y, base yaw, then
-    /// the arm joints (held joints folded in). Its floor is `z = 0`; the links that move with the
-    /// base alone may touch it.
+    /// The torso lift left to the query, if any.
+    pub torso: Option<Torso>,
+    /// The whole-body chain from the floor-level root to the tip: base x, base y, base yaw, the
+    /// torso lift if there is one, then the arm joints (held joints folded in). Its floor is
+    /// `z = 0`; the links that move with the base alone may touch it.
     pub model: Model,
 }
 
@@ -81,10 +112,12 @@ pub(crate) struct Frames {
     planar: Option<PlanarBase>,
     base_link: String,
     mount: Pose,
-    /// The arm base frame's height above the floor (m).
+    /// The arm base frame's height above the floor (m), with a torso at its highest.
     pub(crate) arm_height: f64,
     /// Moving joints between the base link and the arm base, held.
     pub(crate) held: BTreeMap<String, f64>,
+    /// The one left free.
+    torso: Option<Torso>,
     /// The links that move with the base and not with the arm.
     base_body: Vec<String>,
 }
@@ -175,36 +208,54 @@ pub(crate) fn frames(
         .joints_between(&base_link, &config.base_link)
         .map_err(|e| urdf_field("mobile.base_link", e))?;
     let mut held = BTreeMap::new();
+    let mut lifts = Vec::new();
     for j in to_arm.iter().filter(|j| j.moves()) {
         match config.fixed_joints.get(&j.name) {
             Some(&v) => {
                 held.insert(j.name.clone(), v);
             }
-            None => {
-                return Err(field(
-                    "fixed_joints",
-                    format!(
-                        "joint `{}` ({}) between the base link `{base_link}` and the arm base \
-                         `{}` moves the arm base (a torso lift): hold it at one value with \
-                         `fixed_joints.{} = ...` (rad or m); the tables are swept in the arm \
-                         base frame and the query takes the mount as fixed",
-                        j.name, j.kind, config.base_link, j.name
-                    ),
-                ));
-            }
+            None => lifts.push(j),
         }
     }
-    let mount = tree
-        .placement(&base_link, &config.base_link, &held)
-        .map_err(|e| urdf_field("mobile", e))?;
+    let placed = |values: &BTreeMap<String, f64>| {
+        tree.placement(&base_link, &config.base_link, values)
+            .map_err(|e| urdf_field("mobile", e))
+    };
+    // The one joint left free must be a torso lift: prismatic, moving the arm base straight up.
+    let torso = match lifts.as_slice() {
+        [] => None,
+        [j] => Some(torso_of(j, tree, &held, &placed, &base_link, &config.base_link, field)?),
+        [..] => {
+            let names: Vec<&str> = lifts.iter().map(|j| j.name.as_str()).collect();
+            return Err(field(
+                "fixed_joints",
+                format!(
+                    "joints {} between the base link `{base_link}` and the arm base `{}` all \
+                     move the arm base: one may be the torso lift the query chooses, the others \
+                     must be held with `fixed_joints.NAME = ...` (rad or m)",
+                    names.join(", "),
+                    config.base_link
+                ),
+            ));
+        }
+    };
+    let at = |lift: f64| {
+        let mut values = held.clone();
+        if let Some(t) = &torso {
+            values.insert(t.joint.clone(), t.value(lift));
+        }
+        values
+    };
+    let top = torso.as_ref().map_or(0.0, |t| t.travel);
+    let mount = placed(&at(0.0))?;
     let arm_height = match &m.root_link {
         Some(root) => {
-            tree.placement(root, &config.base_link, &held)
+            tree.placement(root, &config.base_link, &at(top))
                 .map_err(|e| urdf_field("mobile.root_link", e))?
                 .pos
                 .z
         }
-        None => mount.pos.z,
+        None => mount.pos.z + top,
     };
     match &m.mount {
         Some(given) => {
@@ -248,7 +299,72 @@ pub(crate) fn frames(
         mount,
         arm_height,
         held,
+        torso,
         base_body,
+    })
+}
+
+/// The torso lift of joint `j`, the one moving joint between the base link and the arm base that
+/// `fixed_joints` leaves free; an error naming `fixed_joints` unless it is prismatic, has limits,
+/// and moves the arm base straight up without turning it.
+fn torso_of(
+    j: &TreeJoint,
+    tree: &UrdfTree,
+    held: &BTreeMap<String, f64>,
+    placed: &dyn Fn(&BTreeMap<String, f64>) -> Result<Pose, RobotError>,
+    base_link: &str,
+    arm_base: &str,
+    field: FieldErr<'_>,
+) -> Result<Torso, RobotError> {
+    let refuse = |why: String| {
+        field(
+            "fixed_joints",
+            format!(
+                "joint `{}` ({}) between the base link `{base_link}` and the arm base \
+                 `{arm_base}` moves the arm base, and {why}: hold it at one value with \
+                 `fixed_joints.{} = ...` (rad or m). The query chooses only a torso lift: a \
+                 prismatic joint that moves the arm base straight up",
+                j.name, j.kind, j.name
+            ),
+        )
+    };
+    if j.kind != "prismatic" {
+        return Err(refuse("is not prismatic".to_owned()));
+    }
+    let Some((lower, upper)) = tree.joint_limits(&j.name) else {
+        return Err(refuse("has no limits".to_owned()));
+    };
+    let at = |v: f64| {
+        let mut values = held.clone();
+        values.insert(j.name.clone(), v);
+        placed(&values)
+    };
+    let (lo, hi) = (at(lower)?, at(upper)?);
+    let d = hi.pos - lo.pos;
+    let (_, turn) = lo.distance(&hi);
+    let scale = d.norm().max(1.0);
+    if !(upper > lower) || d.z.abs() <= 1e-9 {
+        return Err(refuse(format!(
+            "its limits [{lower}, {upper}] do not move the arm base up"
+        )));
+    }
+    if d.xy().norm() > 1e-9 * scale || turn > 1e-9 {
+        return Err(refuse(format!(
+            "over its limits [{lower}, {upper}] it moves the arm base by {:?} in the base \
+             link frame, not straight up",
+            [d.x, d.y, d.z]
+        )));
+    }
+    let (lowest, highest) = if d.z > 0.0 {
+        (lower, upper)
+    } else {
+        (upper, lower)
+    };
+    Ok(Torso {
+        joint: j.name.clone(),
+        lowest,
+        highest,
+        travel: d.z.abs(),
     })
 }
 
@@ -285,6 +401,7 @@ pub(crate) fn build(
         mount,
         arm_height: _,
         held,
+        torso,
         base_body,
     } = frames;
     // The arm's spec from the root, the floor at z = 0, the base body allowed on it.
@@ -303,20 +420,24 @@ pub(crate) fn build(
         (a - Vector3::from(axis)).norm() < 1e-9
     };
     let base_joints = model.dof().saturating_sub(arm_dof);
-    let ok = base_joints == 3
+    let lift = usize::from(torso.is_some());
+    let ok = base_joints == 3 + lift
         && js[0].kind == JointKind::Prismatic
         && along(0, [1.0, 0.0, 0.0])
         && js[1].kind == JointKind::Prismatic
         && along(1, [0.0, 1.0, 0.0])
         && js[2].kind.is_rotational()
         && along(2, [0.0, 0.0, 1.0])
-        && js[..3].iter().all(|j| j.origin.rot == Pose::IDENTITY.rot);
+        && js[..3].iter().all(|j| j.origin.rot == Pose::IDENTITY.rot)
+        && torso.as_ref().is_none_or(|t| js[3].name == t.joint);
     if !ok {
         return Err(field(
             "mobile.root_link",
             format!(
                 "the chain from `{root}` must start with three joints: prismatic along x, \
-                 prismatic along y, revolute about z (found {base_joints} joints before the arm)"
+                 prismatic along y, revolute about z (found {} joints before the arm{})",
+                base_joints - lift,
+                if lift == 1 { " and the torso lift" } else { "" }
             ),
         ));
     }
@@ -347,6 +468,7 @@ pub(crate) fn build(
         planar,
         mount,
         held,
+        torso,
         model,
     })
 }

@@ -214,6 +214,18 @@ impl UrdfTree {
             .collect())
     }
 
+    /// The `<limit>` range `(lower, upper)` (rad or m) of the joint of this
+    /// name, as written: `None` for a joint the URDF does not have, or one
+    /// of a type without a range (fixed, continuous, floating, planar).
+    pub fn joint_limits(&self, joint: &str) -> Option<(f64, f64)> {
+        let j = self.robot.joints.iter().find(|j| j.name == joint)?;
+        matches!(
+            j.joint_type,
+            urdf_rs::JointType::Revolute | urdf_rs::JointType::Prismatic
+        )
+        .then_some((j.limit.lower, j.limit.upper))
+    }
+
     /// `link` and every link below it, `link` first, then in the URDF's
     /// joint order, depth first.
     ///

@@ -64,6 +64,7 @@ pub(crate) fn plan(cx: &Context<'_>, task: &Task<'_>) -> Plan {
         plan.joint_names.base = base.base_joint_names().map(str::to_owned).to_vec();
         plan.joint_names.held = base.held.iter().map(|(n, v)| (n.clone(), *v)).collect();
     }
+    plan.joint_names.torso = cx.robot.torso.as_ref().map(|t| t.joint.clone());
     plan
 }
 
@@ -181,7 +182,8 @@ fn placement(
     distance: f64,
 ) -> Placement {
     let hand_in_world = *task.hand(phase, c.grasp);
-    let arm_base_in_world = cx.arm_base_in_world(&c.base);
+    let lift = c.lifts[phase.index()];
+    let arm_base_in_world = cx.arm_base_in_world(&c.base, lift);
     let lookup = c.lookups[phase.index()].expect("a checked phase has its look-up");
     let g = &task.grasps[c.grasp];
     let beta_width = lookup.beta_width(cx.index.beta_step());
@@ -191,6 +193,7 @@ fn placement(
         task,
         phase,
         &c.base,
+        lift,
         &hand_in_world,
         accepted.q.as_deref(),
         accepted.tolerance,
@@ -198,6 +201,8 @@ fn placement(
     Placement {
         phase,
         base: c.base,
+        lift,
+        torso: cx.robot.torso.as_ref().map(|t| t.value(lift)),
         arm_base_in_world,
         hand_in_world,
         hand_in_arm_base: arm_base_in_world.inverse() * hand_in_world,
@@ -257,9 +262,7 @@ fn finish(
 /// R_max of a phase: the largest ring radius near the first grasp's hand height (m).
 fn r_max(cx: &Context<'_>, task: &Task<'_>, phase: Phase) -> f64 {
     let z = task.phase(phase).first_hand_height(cx);
-    cx.index
-        .rings_near(z, cx.height_tol)
-        .map(|r| r.rho)
+    cx.rings_for(z).map(|(r, _)| r.rho)
         .fold(0.0, f64::max)
 }
 
