@@ -343,16 +343,16 @@ fn torso_of(
     let d = hi.pos - lo.pos;
     let (_, turn) = lo.distance(&hi);
     let scale = d.norm().max(1.0);
-    if !(upper > lower) || d.z.abs() <= 1e-9 {
-        return Err(refuse(format!(
-            "its limits [{lower}, {upper}] do not move the arm base up"
-        )));
-    }
     if d.xy().norm() > 1e-9 * scale || turn > 1e-9 {
         return Err(refuse(format!(
             "over its limits [{lower}, {upper}] it moves the arm base by {:?} in the base \
              link frame, not straight up",
             [d.x, d.y, d.z]
+        )));
+    }
+    if d.z.abs() <= 1e-9 {
+        return Err(refuse(format!(
+            "its limits [{lower}, {upper}] do not move the arm base"
         )));
     }
     let (lowest, highest) = if d.z > 0.0 {

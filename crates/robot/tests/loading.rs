@@ -31,7 +31,8 @@ pub(crate) fn without_base_joints(urdf: &str) -> String {
 
 /// A robot directory with `robot.toml` text and the mobile UR5's URDF as `robot.urdf`, beside
 /// variants of it: `virtual.urdf` (no base joints), `bare-base.urdf` (no collision geometry on
-/// the base or the arm base) and `lift.urdf` (no base joints, the arm on a prismatic lift).
+/// the base or the arm base), `lift.urdf` (no base joints, the arm on a prismatic lift, 0 to
+/// 0.3 m) and `slide.urdf` (the same joint sliding along x).
 pub(crate) fn robot_dir(toml: &str) -> tempfile::TempDir {
     let dir = tempfile::tempdir().unwrap();
     let urdf = std::fs::read_to_string(robots_dir().join("mobile-ur5/mobile-ur5.urdf")).unwrap();
@@ -49,6 +50,7 @@ pub(crate) fn robot_dir(toml: &str) -> tempfile::TempDir {
         r#"<joint name="arm_mount_joint" type="prismatic"><axis xyz="0 0 1"/><limit lower="0" upper="0.3" effort="1" velocity="1"/>"#,
     );
     write("lift.urdf", &lift);
+    write("slide.urdf", &lift.replace("<axis xyz=\"0 0 1\"/>", "<axis xyz=\"1 0 0\"/>"));
     write("robot.toml", toml);
     dir
 }
@@ -233,10 +235,10 @@ fn each_bad_robot_toml_has_its_own_error() {
             "mobile.base_link",
         ),
         (
-            "torso not held",
+            "a free joint below the base that does not lift the arm base",
             GOOD.replace("root_link = \"world\"\n", "")
                 .replace("base_link = \"mobile_base\"", "")
-                .replace("urdf = \"robot.urdf\"", "urdf = \"lift.urdf\""),
+                .replace("urdf = \"robot.urdf\"", "urdf = \"slide.urdf\""),
             "fixed_joints",
         ),
         (
@@ -328,7 +330,7 @@ fn each_bad_robot_toml_has_its_own_error() {
                 | "base joints"
                 | "no footprint to derive"
                 | "base link off the root"
-                | "torso not held"
+                | "a free joint below the base that does not lift the arm base"
         );
         assert_eq!(
             RobotDescription::from_dir(dir.path()).is_err(),

@@ -1,6 +1,6 @@
 //! Mobile bases: a virtual planar base on a URDF without base joints is the same robot as the
-//! three base joints in the URDF; the SRDF's virtual joint; a lift held at one value; footprints
-//! derived from the collision geometry.
+//! three base joints in the URDF; the SRDF's virtual joint; a lift held at one value, or left to
+//! the query as the torso; footprints derived from the collision geometry.
 
 use graspmap_kinematics::{Contact, check_collisions, forward_kinematics, link_placement};
 use graspmap_robot::{FootprintSource, Robot, RobotError};
@@ -167,6 +167,80 @@ fn a_lift_held_at_one_value_raises_the_arm_base() {
         err.contains("arm_mount_joint") && err.contains("limits"),
         "{err}"
     );
+}
+
+#[test]
+fn a_lift_left_free_is_the_torso_the_query_chooses() {
+    // `lift.urdf`: the arm base on a prismatic joint along z, 0 to 0.3 m, at 0.45 m above the
+    // floor at 0. Not held, it is the torso: the mount at its lowest, the floor below the arm
+    // base at its highest, and the whole body has it as its fourth joint.
+    let toml = virtual_toml().replace("urdf = \"virtual.urdf\"", "urdf = \"lift.urdf\"");
+    let dir = robot_dir(&toml);
+    let r = Robot::from_dir(dir.path()).unwrap();
+    let m = r.mobile.as_ref().unwrap();
+    let t = m.torso.as_ref().expect("a torso");
+    assert_eq!(
+        (t.joint.as_str(), t.lowest, t.highest),
+        ("arm_mount_joint", 0.0, 0.3)
+    );
+    assert!((t.travel - 0.3).abs() < 1e-12);
+    assert!(m.held.is_empty());
+    assert!((m.mount.pos - nalgebra::Vector3::new(0.15, 0.0, 0.45)).norm() < 1e-12);
+    assert!((r.floor_below_base() - 0.75).abs() < 1e-12);
+    assert_eq!(r.arm.floor_z(), Some(-0.75));
+    assert_eq!((r.arm.dof(), m.model.dof()), (6, 10));
+    assert_eq!(m.model.joints()[3].name, "arm_mount_joint");
+    // The whole body's arm base rises with the torso joint by its value.
+    let mut d = m.model.new_data();
+    for v in [0.0, 0.1, 0.3] {
+        let mut q = [0.0; 10];
+        q[3] = t.value(v);
+        forward_kinematics(&m.model, &mut d, &q);
+        let arm_base = link_placement(&m.model, &d, m.model.link_index("base_link").unwrap());
+        assert!((arm_base.pos.z - (0.45 + v)).abs() < 1e-12, "{v}");
+        assert!((t.lift(q[3]) - v).abs() < 1e-12);
+    }
+    // Given, `floor_below_base` must be the arm base's height with the torso at its top.
+    let low = toml.replace("[mobile]\n", "floor_below_base = 0.45\n[mobile]\n");
+    std::fs::write(dir.path().join("robot.toml"), &low).unwrap();
+    let err = Robot::from_dir(dir.path()).unwrap_err();
+    assert_eq!(err.field(), Some("floor_below_base"), "{err}");
+    // A lift whose axis points down: its lowest arm base is at its upper limit.
+    std::fs::write(dir.path().join("robot.toml"), &toml).unwrap();
+    let urdf = std::fs::read_to_string(dir.path().join("lift.urdf")).unwrap();
+    let down = urdf.replace(
+        "<axis xyz=\"0 0 1\"/><limit lower=\"0\" upper=\"0.3\"",
+        "<axis xyz=\"0 0 -2\"/><limit lower=\"-0.3\" upper=\"0\"",
+    );
+    assert_ne!(down, urdf);
+    std::fs::write(dir.path().join("lift.urdf"), down).unwrap();
+    let r = Robot::from_dir(dir.path()).unwrap();
+    let t = r.mobile.as_ref().unwrap().torso.clone().unwrap();
+    assert_eq!((t.lowest, t.highest), (0.0, -0.3));
+    assert!((t.travel - 0.3).abs() < 1e-12);
+    assert!((t.value(0.1) + 0.1).abs() < 1e-12);
+}
+
+#[test]
+fn a_free_joint_that_does_not_lift_the_arm_base_straight_up_is_refused() {
+    // Sliding along x, or turning: the query cannot choose it, and the error says to hold it.
+    let toml = virtual_toml().replace("urdf = \"virtual.urdf\"", "urdf = \"slide.urdf\"");
+    let dir = robot_dir(&toml);
+    let err = Robot::from_dir(dir.path()).unwrap_err();
+    let text = err.to_string();
+    assert_eq!(err.field(), Some("fixed_joints"), "{text}");
+    assert!(
+        text.contains("arm_mount_joint") && text.contains("not straight up"),
+        "{text}"
+    );
+    let urdf = std::fs::read_to_string(dir.path().join("slide.urdf")).unwrap();
+    std::fs::write(
+        dir.path().join("slide.urdf"),
+        urdf.replace("type=\"prismatic\"><axis xyz=\"1 0 0\"/>", "type=\"revolute\"><axis xyz=\"0 0 1\"/>"),
+    )
+    .unwrap();
+    let err = Robot::from_dir(dir.path()).unwrap_err();
+    assert!(err.to_string().contains("is not prismatic"), "{err}");
 }
 
 #[test]
