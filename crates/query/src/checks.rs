@@ -165,10 +165,11 @@ impl Checks {
         }
         // Body 0 is fixed to the arm base (the arm base link, and what hangs from it by fixed
         // joints — a mobile base body above which the arm is mounted rigidly): the footprint
-        // check covers it against the obstacles, and RMRC's self-collision check covers the
-        // moving links against it. The robot's body below a moving joint the table does not
-        // sweep (a torso lift held at one value) is checked on the whole-body model.
-        let obstacles = arm_obstacles(task, &world_to_arm);
+        // check covers it against the obstacles, but for a torso top ([`arm_obstacles`]), and
+        // RMRC's self-collision check covers the moving links against it. The robot's body below
+        // a moving joint the table does not sweep (a torso lift, held or chosen) and the floor
+        // at the chosen lift are checked on the whole-body model.
+        let obstacles = arm_obstacles(cx, task, &world_to_arm);
         let hand = task.hand(phase, c.grasp);
         let tol = task.safety.tolerance;
         let mut lost = false;

@@ -75,8 +75,14 @@ fn resolve_options() -> RmrcOptions {
 
 /// The scene's obstacles as boxes in the arm base frame (`world_to_arm`), checked against the
 /// bodies from index 1 up (body 0, the arm base link and what hangs from it by fixed joints,
-/// stands on the base, whose footprint check covers it).
-pub(crate) fn arm_obstacles(task: &Task<'_>, world_to_arm: &Isometry3<f64>) -> Vec<BoxObstacle> {
+/// stands on the base, whose footprint check covers it), and with a torso lift from body 0 (the
+/// torso top and what it carries, a head, rise above the base's height band).
+pub(crate) fn arm_obstacles(
+    cx: &Context<'_>,
+    task: &Task<'_>,
+    world_to_arm: &Isometry3<f64>,
+) -> Vec<BoxObstacle> {
+    let min_body = usize::from(cx.robot.torso.is_none());
     task.scene
         .obstacles
         .iter()
@@ -85,7 +91,7 @@ pub(crate) fn arm_obstacles(task: &Task<'_>, world_to_arm: &Isometry3<f64>) -> V
             BoxObstacle {
                 pose: Pose::new(placed.rot, placed.centre),
                 half: placed.half,
-                min_body: 1,
+                min_body,
             }
         })
         .collect()
@@ -194,7 +200,7 @@ pub(crate) fn holds(
             return false;
         }
         forward_kinematics(model, &mut data, &out.q);
-        let obstacles = arm_obstacles(task, world_to_arm);
+        let obstacles = arm_obstacles(cx, task, world_to_arm);
         check_obstacles(model, &data, &obstacles, task.safety.arm).is_none()
     })
 }
@@ -229,9 +235,8 @@ pub(crate) fn max_tolerance(
 }
 
 /// The arm's smallest clearance at `q` from `base` (the arm base lifted `lift`, m) to the scene's
-/// obstacles (bodies from index
-/// 1 up, as checked), by GJK on the collision shapes and the obstacles' boxes; `None` without
-/// obstacles or shapes.
+/// obstacles (the bodies [`arm_obstacles`] checks), by GJK on the collision shapes and the
+/// obstacles' boxes; `None` without obstacles or shapes.
 pub(crate) fn arm_clearance(
     cx: &Context<'_>,
     task: &Task<'_>,
@@ -243,7 +248,7 @@ pub(crate) fn arm_clearance(
     let mut data = model.new_data();
     forward_kinematics(model, &mut data, q);
     let world_to_arm = cx.arm_base_in_world(base, lift).inverse();
-    let obstacles = arm_obstacles(task, &world_to_arm);
+    let obstacles = arm_obstacles(cx, task, &world_to_arm);
     let mut best: Option<Clearance> = None;
     for (ob, o) in obstacles.iter().zip(&task.scene.obstacles) {
         let boxed = Shape::new_detached(Geometry::Box { half: ob.half }, Pose::IDENTITY);

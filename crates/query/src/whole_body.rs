@@ -132,9 +132,9 @@ pub(crate) fn refine(
                 pose: Pose::new(b.rot, b.centre),
                 half: b.half,
                 // Bodies 0–3 are the floor-level root and the base, whose footprint check
-                // covers it against the obstacles, and 4 with a torso its top, which carries
-                // the arm base (the arm model's body 0, unchecked there too).
-                min_body: 4 + lifted,
+                // covers it against the obstacles; body 4 is a torso's top (checked as the arm
+                // model's body 0 is with a torso) or the arm's first link.
+                min_body: 4,
             }
         })
         .collect();

@@ -382,4 +382,6 @@ mod modes;
 mod planar;
 mod pr2;
 mod refinement;
+mod replay;
 mod safety;
+mod torso;

@@ -90,6 +90,9 @@ struct Args {
     /// Also report the largest base tolerance each returned pose holds (bisection).
     #[arg(long)]
     max_tolerance: bool,
+    /// Hold the robot's torso lift at this joint value (m) instead of choosing it for each pose.
+    #[arg(long, allow_hyphen_values = true)]
+    torso: Option<f64>,
 }
 
 /// Why a run failed: its input (exit code 2) or while running (3).
@@ -154,6 +157,7 @@ fn plan(args: &Args) -> Result<Plan> {
         top_k: args.top,
         refine: !args.no_refine,
         whole_body: !(args.no_refine || args.no_whole_body),
+        torso: args.torso,
         ..QueryOptions::default()
     };
     let planner = Planner::new(&index, &robot, opts)?;
@@ -242,6 +246,9 @@ fn write_text(out: &mut impl Write, plan: &Plan) -> std::io::Result<()> {
         if let Some(d) = p.path_length {
             write!(out, "  drive {d:.2} m")?;
         }
+        if let Some(t) = p.torso {
+            write!(out, "  torso {t:.3} m")?;
+        }
         writeln!(out)?;
         if let Some(q) = &p.q {
             let q: Vec<String> = q.iter().map(|v| format!("{v:.4}")).collect();
@@ -250,15 +257,17 @@ fn write_text(out: &mut impl Write, plan: &Plan) -> std::io::Result<()> {
         write_safety(out, &p.clearance, p.tolerance.as_ref())?;
         if let Some(w) = &p.whole_body {
             let b = w.base;
-            writeln!(
+            write!(
                 out,
-                "        whole body: base x {:.3} m  y {:.3} m  yaw {:.1}°  {:.3} m nearer ({})",
+                "        whole body: base x {:.3} m  y {:.3} m  yaw {:.1}°",
                 b.x,
                 b.y,
                 b.yaw.to_degrees(),
-                w.gain,
-                w.stop.as_str()
             )?;
+            if let Some(t) = w.torso {
+                write!(out, "  torso {t:.3} m")?;
+            }
+            writeln!(out, "  {:.3} m nearer ({})", w.gain, w.stop.as_str())?;
             let q: Vec<String> = w.q.iter().map(|v| format!("{v:.4}")).collect();
             writeln!(out, "        q [{}]", q.join(", "))?;
             write_safety(out, &w.clearance, w.tolerance.as_ref())?;
