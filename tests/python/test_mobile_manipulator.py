@@ -1,6 +1,7 @@
 """A vendor mobile manipulator from Python: the PR2 as it ships (robots/pr2), its coarse table
-made by table-gen, a plan whose every pose names every joint; and the mobile UR5 without base
-joints in its URDF (robots/mobile-ur5-planar) giving the same plan as robots/mobile-ur5."""
+made by table-gen, a plan whose every pose names every joint and its torso height; the mobile UR5
+without base joints in its URDF (robots/mobile-ur5-planar) giving the same plan as
+robots/mobile-ur5; and the torso of robots/mobile-ur5-lift chosen or held."""
 
 import pathlib
 
@@ -33,11 +34,15 @@ def test_the_pr2_plans_and_names_every_joint(pr2):
     plan = graspmap.Planner(table, robot).plan(graspmap.Scene.from_file(TWO_TABLES))
     assert plan.mode in ("single", "two"), plan.reason
     assert plan.base_joint_names == ["world_joint/x", "world_joint/y", "world_joint/theta"]
-    assert plan.held_joints == {"torso_lift_joint": 0.16}
+    assert plan.held_joints == {}
+    assert plan.torso_joint == "torso_lift_joint"
+    assert robot.torso == pytest.approx({"joint": "torso_lift_joint", "lowest": 0.0, "highest": 0.33,
+                                         "travel": 0.33})
     for p in (plan.pick, plan.place):
         config = p.configuration
         assert config["world_joint/x"] == p.base.x and config["world_joint/theta"] == p.base.yaw
-        assert config["torso_lift_joint"] == 0.16
+        assert config["torso_lift_joint"] == p.torso and 0.0 <= p.torso <= 0.33
+        assert p.lift == pytest.approx(p.torso, abs=1e-12)
         assert [config[n] for n in plan.joint_names] == list(p.q)
         if p.whole_body is not None:
             w = p.whole_body.configuration
@@ -71,6 +76,32 @@ def shelf(height):
     """The shelf scene of crates/query/tests/data/shelf.toml, its top `height` m up."""
     return (SHELF.replace("HALF", repr(height / 2)).replace("GRASP_Z", repr(height + 0.06))
             .replace("HEIGHT", repr(height)))
+
+
+def test_the_torso_is_chosen_or_held_by_the_planner(tmp_path):
+    """robots/mobile-ur5-lift: the shelf at 1.4 m is served with the torso chosen, not with it held
+    at the bottom; a held value outside its limits is refused."""
+    robot = graspmap.Robot.from_dir(REPO / "robots/mobile-ur5-lift")
+    assert robot.torso["joint"] == "torso_lift_joint"
+    table = graspmap.Table.open(
+        written_dir(table_gen("--robot", REPO / "robots/mobile-ur5-lift", "--preset", "coarse",
+                              "--out", tmp_path)), robot)
+    path = tmp_path / "shelf.toml"
+    path.write_text(shelf(1.4))
+    scene = graspmap.Scene.from_file(path)
+    chosen = graspmap.Planner(table, robot)
+    plan = chosen.plan(scene)
+    assert plan.mode == "single", plan.reason
+    pick = plan.pick
+    assert plan.torso_joint == "torso_lift_joint" and pick.torso == pick.configuration["torso_lift_joint"]
+    lifted = chosen.arm_base_in_world(pick.base, pick.lift)
+    np.testing.assert_allclose(lifted, pick.arm_base_in_world, atol=1e-12)
+    assert lifted[2, 3] - chosen.arm_base_in_world(pick.base)[2, 3] == pytest.approx(pick.lift)
+    held = graspmap.Planner(table, robot, torso=0.0)
+    assert held.options["torso"] == 0.0
+    assert held.plan(scene).mode == "none"
+    with pytest.raises(graspmap.InvalidOptionError, match="torso"):
+        graspmap.Planner(table, robot, torso=0.5)
 
 
 class Pinocchio:
