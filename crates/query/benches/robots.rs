@@ -1,7 +1,9 @@
-//! The query on a vendor mobile manipulator beside the hand-made one, in the same run: the PR2
-//! (`robots/pr2`: 7-dof right arm, meshes, a virtual planar base, its torso held, the body below
-//! the torso checked on the whole-body model) and `robots/mobile-ur5` (6-dof, capsules), each on
-//! its own `coarse`-preset table, planning the same 120 bench scenes (`benches/scenes/`).
+//! The query on mobile manipulators with a torso lift beside the hand-made one without, in the
+//! same run: the PR2 (`robots/pr2`: 7-dof right arm, meshes, a virtual planar base, the torso
+//! height chosen by the query, the body below the torso checked on the whole-body model),
+//! `robots/mobile-ur5-lift` (the UR5 on a 0.40 m torso lift with a mast behind it) and
+//! `robots/mobile-ur5` (6-dof, capsules, no torso), each on its own `coarse`-preset table,
+//! planning the same 120 bench scenes (`benches/scenes/`).
 //!
 //! `cargo bench -p graspmap-query --bench robots`
 //!
@@ -9,7 +11,7 @@
 //! use; then every scene is planned 3 times by each robot, the robots alternating scene by
 //! scene so that both see the same machine, and the script prints per robot and scene set the
 //! median and p90 of the per-scene best of 3 (`Plan::elapsed_ms`), the modes, and the ratio of
-//! the medians, PR2 over mobile-ur5.
+//! each robot's median over mobile-ur5's.
 
 use std::path::{Path, PathBuf};
 
@@ -26,7 +28,7 @@ fn repo() -> PathBuf {
 
 fn main() {
     // `cargo bench` passes `--bench`; a filter argument is not supported.
-    let names = ["mobile-ur5", "pr2"];
+    let names = ["mobile-ur5", "mobile-ur5-lift", "pr2"];
     let robots: Vec<MobileRobot> = names
         .iter()
         .map(|n| MobileRobot::from_dir(repo().join("robots").join(n)).expect("robot"))
@@ -76,9 +78,11 @@ fn main() {
             );
             medians.push(t[n / 2]);
         }
-        println!(
-            "{set} scenes: median pr2 / mobile-ur5 = {:.2}",
-            medians[1] / medians[0]
-        );
+        for (r, name) in names.iter().enumerate().skip(1) {
+            println!(
+                "{set} scenes: median {name} / mobile-ur5 = {:.2}",
+                medians[r] / medians[0]
+            );
+        }
     }
 }

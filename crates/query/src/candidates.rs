@@ -2,11 +2,13 @@
 //!
 //! [`gather`] puts the hand on the table's rings of nodes near its height at the approach
 //! directions of the table's α samples (see the [cx](crate::cx) module doc), into a
-//! [`CandidatePool`] for the [ranker](crate::rank). With a rotationally symmetric table in the
-//! paper scheme (the *fast path*) the hand lands exactly on a ring and an α sample, so one bit
-//! test and a precomputed β run answer each candidate; a ring then waits as one [`RingGroup`]
-//! under a lower bound of its candidates' keys until the ranking reaches it ([`expand_ring`]).
-//! Otherwise every generated base pose is looked up at once. [`score_exactly`] gives the exact
+//! [`CandidatePool`] for the [ranker](crate::rank). In the paper scheme (the *fast path*) the
+//! hand lands exactly on a node of a ring and an α sample, so one bit test and a precomputed β
+//! run answer each candidate; a rotationally symmetric table answers by rings (a ring's nodes
+//! turn onto any pan), any other by each node of the ring, one [`ApproachFan`] per node pan. A
+//! ring (at one pan) then waits as one [`RingGroup`] under a lower bound of its candidates' keys
+//! until the ranking reaches it ([`expand_ring`]). In the uniform scheme every generated base
+//! pose is looked up at once ([`generate`]). [`score_exactly`] gives the exact
 //! [`Candidate`]: the full look-up of each phase, as a returned pose is re-verified.
 
 use nalgebra::{Isometry3, Vector2};
@@ -88,8 +90,8 @@ pub(crate) struct Unscored {
     pub lift: f64,
 }
 
-/// One approach direction φ of a fan: its unit vector, the base yaw that makes the arm face the
-/// hand along it, and the mount offset turned by that yaw.
+/// One approach direction φ of a fan: its unit vector, the base yaw that turns the fan's node
+/// frame onto it (the arm faces the hand along φ), and the mount offset turned by that yaw.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct Approach {
     cos: f64,
@@ -98,13 +100,19 @@ pub(crate) struct Approach {
     mount: Vector2<f64>,
 }
 
-/// The approach directions `φ_i = γ − α_i` of one grasp and phase (fast path), shared by the
-/// rings at its hand height.
+/// The approach directions `φ_i = γ − α_i` of one grasp and phase (fast path) for the nodes at
+/// one pan, shared by the rings at its hand height: with a rotationally symmetric table the
+/// ring answers (its node pan taken as 0), without it each node pan has its fan.
 #[derive(Debug)]
 pub(crate) struct ApproachFan {
     i_beta: u32,
+    /// The node pan index (0 with symmetry).
+    i_pan: u32,
     /// The hand position in the world floor plane (m).
     hand_xy: Vector2<f64>,
+    /// The mount offset in the frame of the approach direction (m): a base centre stands at
+    /// `g − Rz(φ) · (ρ e_x + offset)`.
+    offset: Vector2<f64>,
     approaches: Vec<Approach>,
 }
 
@@ -115,6 +123,8 @@ pub(crate) struct RingGroup {
     /// Index into [`CandidatePool::fans`].
     pub fan: usize,
     pub ring: Ring,
+    /// The table's answer row of the ring at the fan's pan.
+    pub row: usize,
     /// The lift (m) that puts the fan's hand at the ring's height.
     pub lift: f64,
     pub phase: Phase,
@@ -178,85 +188,115 @@ pub(crate) fn gather(
     let robot = cx.robot;
     let mount = robot.mount.translation.vector.xy();
     let mount_yaw = robot.mount_yaw();
-    let (sm, cm) = mount_yaw.sin_cos();
-    // The mount offset in the frame of the approach direction: the base centre is
-    // g − Rz(φ) · (ρ e_x + offset).
-    let offset = Vector2::new(cm * mount.x + sm * mount.y, -sm * mount.x + cm * mount.y);
-    // Per approach direction φ_i = γ − α_i, once for all rings: its unit vector, the base yaw
-    // (φ minus the mount's yaw: the arm faces the hand) and the mount offset turned by it.
-    let approaches: Vec<Approach> = (0..index.alpha_count())
-        .map(|i| {
-            let phi = sampler.gamma - f64::from(i) * da;
-            let (sp, cp) = phi.sin_cos();
-            let (sy, cy) = (sp * cm - cp * sm, cp * cm + sp * sm);
-            Approach {
-                cos: cp,
-                sin: sp,
-                yaw: wrap_angle(phi - mount_yaw),
-                mount: Vector2::new(cy * mount.x - sy * mount.y, sy * mount.x + cy * mount.y),
+    // The node pans the candidates stand at: with symmetry a ring's nodes turn onto any pan and
+    // the ring answers at pan 0; without it each node of the ring answers for itself.
+    let pans: Vec<(u32, f64)> = if index.by_rings() {
+        vec![(0, 0.0)]
+    } else {
+        (0u32..).zip(index.pans()).collect()
+    };
+    let g = hand.translation.vector.xy();
+    let fans: Vec<ApproachFan> = pans
+        .iter()
+        .map(|&(i_pan, theta)| {
+            // The base yaw puts the node's frame (the arm base frame turned by the node's pan θ)
+            // onto the approach direction: yaw = φ − θ − the mount's yaw.
+            let turn = theta + mount_yaw;
+            let (st, ct) = turn.sin_cos();
+            // The mount offset in the frame of the approach direction: Rz(−θ − mount yaw) · mount.
+            let offset = Vector2::new(ct * mount.x + st * mount.y, -st * mount.x + ct * mount.y);
+            // Per approach direction φ_i = γ − α_i, once for all rings: its unit vector, the base
+            // yaw and the mount offset turned by it.
+            let approaches = (0..index.alpha_count())
+                .map(|i| {
+                    let phi = sampler.gamma - f64::from(i) * da;
+                    let (sp, cp) = phi.sin_cos();
+                    let (sy, cy) = (sp * ct - cp * st, cp * ct + sp * st);
+                    Approach {
+                        cos: cp,
+                        sin: sp,
+                        yaw: wrap_angle(phi - turn),
+                        mount: Vector2::new(
+                            cy * mount.x - sy * mount.y,
+                            sy * mount.x + cy * mount.y,
+                        ),
+                    }
+                })
+                .collect();
+            ApproachFan {
+                i_beta: sampler.i_beta,
+                i_pan,
+                hand_xy: g,
+                offset,
+                approaches,
             }
         })
         .collect();
-    let fan = ApproachFan {
-        i_beta: sampler.i_beta,
-        hand_xy: hand.translation.vector.xy(),
-        approaches,
-    };
-    let g = fan.hand_xy;
-    let fan_index = out.fans.len();
+    let first_fan = out.fans.len();
     let mut grouped = false;
     for (ring, lift) in rings {
         let Some(pos_err) = index.on_ring(ring, z - lift) else {
             continue;
         };
-        let beta_max = index.ring_beta_max(ring, sampler.i_beta);
-        if pos_err > cx.tol.position || beta_max == 0.0 {
-            tally.generated(fan.approaches.len());
+        if pos_err > cx.tol.position {
+            tally.generated(fans.len() * index.alpha_count() as usize);
             continue;
         }
-        match key.from {
-            Some(from) => {
-                let radius = (Vector2::new(ring.rho, 0.0) + offset).norm();
-                let d = ((from.x - g.x).powi(2) + (from.y - g.y).powi(2)).sqrt();
-                let w = &cx.opts.weights;
-                out.groups.push(RingGroup {
-                    bound: w.score(
-                        (d - radius).abs(),
-                        key.beta_scale * beta_max + key.beta_offset,
-                    ),
-                    fan: fan_index,
-                    ring: *ring,
+        for (f, fan) in fans.iter().enumerate() {
+            let row = index.row_of(ring, fan.i_pan);
+            let beta_max = index.row_beta_max(row, sampler.i_beta);
+            if beta_max == 0.0 {
+                tally.generated(fan.approaches.len());
+                continue;
+            }
+            match key.from {
+                Some(from) => {
+                    let radius = (Vector2::new(ring.rho, 0.0) + fan.offset).norm();
+                    let d = ((from.x - g.x).powi(2) + (from.y - g.y).powi(2)).sqrt();
+                    let w = &cx.opts.weights;
+                    out.groups.push(RingGroup {
+                        bound: w.score(
+                            (d - radius).abs(),
+                            key.beta_scale * beta_max + key.beta_offset,
+                        ),
+                        fan: first_fan + f,
+                        ring: *ring,
+                        row,
+                        lift,
+                        phase,
+                        grasp,
+                        key,
+                    });
+                    grouped = true;
+                }
+                None => expand_ring(
+                    cx,
+                    fan,
+                    ring,
+                    row,
                     lift,
                     phase,
                     grasp,
                     key,
-                });
-                grouped = true;
+                    tally,
+                    &mut out.unscored,
+                ),
             }
-            None => expand_ring(
-                cx,
-                &fan,
-                ring,
-                lift,
-                phase,
-                grasp,
-                key,
-                tally,
-                &mut out.unscored,
-            ),
         }
     }
     if grouped {
-        out.fans.push(fan);
+        out.fans.extend(fans);
     }
 }
 
-/// The candidates of one ring of a fan (fast path), the arm base lifted `lift` (m), into `out`.
+/// The candidates of one ring of a fan (fast path), its answer row `row`, the arm base lifted
+/// `lift` (m), into `out`.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn expand_ring(
     cx: &Context<'_>,
     fan: &ApproachFan,
     ring: &Ring,
+    row: usize,
     lift: f64,
     phase: Phase,
     grasp: usize,
@@ -268,7 +308,7 @@ pub(crate) fn expand_ring(
     let g = fan.hand_xy;
     for (i_a, dir) in fan.approaches.iter().enumerate() {
         tally.generated(1);
-        let Some(beta) = cx.index.ring_sample(ring, i_a as u32, fan.i_beta) else {
+        let Some(beta) = cx.index.row_sample(row, i_a as u32, fan.i_beta) else {
             continue;
         };
         tally.feasible(phase);
@@ -300,6 +340,7 @@ pub(crate) fn expand_group(
         cx,
         &fans[group.fan],
         &group.ring,
+        group.row,
         group.lift,
         group.phase,
         group.grasp,
@@ -455,7 +496,7 @@ mod unit {
     use super::*;
     use crate::QueryOptions;
     use crate::scene::Scene;
-    use crate::testing::{BLOCK_ON_TABLE, fixture};
+    use crate::testing::{BLOCK_ON_TABLE, fixture, fixture_without_symmetry};
 
     #[test]
     fn fast_path_candidates_put_the_hand_on_their_ring_at_a_table_sample() {
@@ -504,6 +545,57 @@ mod unit {
                     < 1e-12
             );
         }
+    }
+
+    #[test]
+    fn without_symmetry_the_fast_path_answers_node_by_node_as_the_general_path_does() {
+        // The reference table loaded without its symmetry answers by nodes: each candidate of
+        // the fast path (one fan per node pan) is a base pose of `generate` (every ring,
+        // approach direction and node pan) whose full look-up is feasible with the β width of
+        // its key, the hand straight above or below the node that answers.
+        let f = fixture_without_symmetry();
+        let planner = f.planner(QueryOptions::default());
+        let cx = planner.context();
+        let scene = Scene::from_toml_str(BLOCK_ON_TABLE).unwrap();
+        let task = Task::new(&cx, &scene);
+        let mut tally = Tally::new(task.grasps.len());
+        let mut bases = Vec::new();
+        let w = planner.opts.weights;
+        let step = planner.index.beta_step();
+        let mut found = 0;
+        for grasp in 0..task.grasps.len() {
+            let mut pool = CandidatePool::default();
+            gather(
+                &cx,
+                &task,
+                Phase::Pick,
+                grasp,
+                RankKey::beta_only(),
+                &mut tally,
+                &mut pool,
+            );
+            let hand = task.hand(Phase::Pick, grasp);
+            assert!(generate(&cx, hand, &mut bases));
+            for item in &pool.unscored {
+                let generated = bases.iter().any(|(b, _)| {
+                    b.distance(&item.base) < 1e-9 && wrap_angle(b.yaw - item.base.yaw).abs() < 1e-9
+                });
+                assert!(generated, "grasp {grasp}: {item:?} not generated");
+                let look = planner.lookup(&item.base, item.lift, hand);
+                assert!(look.feasible, "{item:?}");
+                // On the node's vertical: off it by the hand's height above the ring only.
+                let in_arm = planner.arm_base_in_world(&item.base, item.lift).inverse() * hand;
+                let node = planner.index.grid().node(look.node_id).unwrap();
+                let dz = in_arm.translation.z - node.position[2];
+                assert!(
+                    (look.position_error - dz.abs()).abs() < 1e-9 && look.pan_shift == 0.0,
+                    "{look:?}"
+                );
+                assert!((item.key + w.beta * look.beta_width(step)).abs() < 1e-12);
+            }
+            found += pool.unscored.len();
+        }
+        assert!(found > 100, "{found} candidates");
     }
 
     #[test]

@@ -346,8 +346,8 @@ mod unit {
             // Forward kinematics of the refined q reproduces the hand pose in the arm base
             // frame.
             let q = a.q.as_ref().unwrap();
-            let hand =
-                planner.arm_base_in_world(&c.base, c.lifts[0]).inverse() * task.hand(Phase::Pick, c.grasp);
+            let hand = planner.arm_base_in_world(&c.base, c.lifts[0]).inverse()
+                * task.hand(Phase::Pick, c.grasp);
             let tcp = *graspmap_kinematics::forward_kinematics(model, &mut data, q);
             assert!((tcp.pos - hand.translation.vector).norm() < 1e-4);
             // The same candidate again comes from the memo.

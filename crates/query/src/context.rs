@@ -80,7 +80,8 @@ impl<'q> Context<'q> {
         if !self.lifts_vary() {
             return (low, first);
         }
-        let rho = at_low.translation.vector.xy().norm();
+        let c = self.index.centre();
+        let rho = (at_low.translation.vector.xy() - nalgebra::Vector2::new(c[0], c[1])).norm();
         let z = at_low.translation.z + low;
         let step = self.index.beta_step();
         let mut best = (low, first);

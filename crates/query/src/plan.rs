@@ -64,7 +64,8 @@ pub enum Reason {
     OutOfReachAtHeight {
         /// The phase.
         phase: Phase,
-        /// The hand height in the arm base frame (m) of the first grasp.
+        /// The hand height in the arm base frame (m) of the first grasp, with a torso lift at
+        /// its lowest (no ring is within the height tolerance of it at any lift).
         height: f64,
     },
     /// Nodes exist at that height but no grasp's orientation is feasible there.

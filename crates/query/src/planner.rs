@@ -18,10 +18,9 @@
 //!    looked up in the table from its own hand pose in the arm base frame
 //!    ([`TableIndex::lookup`]), which is also how a returned pose can be re-verified.
 //! 3. **Ranking** (`rank`): candidates come out best first by
-//!    `w_d · distance from the start − w_β · β width`, lazily: with a rotationally symmetric
-//!    table in the paper scheme a candidate is answered by one bit test, the candidates of one
-//!    ring and grasp wait as a group under a lower bound of their scores until that bound comes
-//!    up, and a candidate's full look-up (for a common pose, the other phase's too) runs only when
+//!    `w_d · distance from the start − w_β · β width`, lazily: in the paper scheme a candidate
+//!    is answered by one bit test, the candidates of one ring (at one node pan, without symmetry)
+//!    and grasp wait as a group under a lower bound of their scores until that bound comes up, and a candidate's full look-up (for a common pose, the other phase's too) runs only when
 //!    its bound does. The order is the exact score order.
 //! 4. **Checks** (`checks`, `drive`): best first, each candidate's footprint against the
 //!    obstacles, its drivability from the start on the occupancy grid, and, with refinement, RMRC

@@ -37,6 +37,18 @@ pub(crate) fn fixture() -> &'static Fixture {
     })
 }
 
+/// The robot and the reference table loaded without its symmetry: answered node by node, as a
+/// table whose first joint is not about the arm base z axis is.
+pub(crate) fn fixture_without_symmetry() -> &'static Fixture {
+    static F: std::sync::OnceLock<Fixture> = std::sync::OnceLock::new();
+    F.get_or_init(|| {
+        let robot = MobileRobot::from_dir(repo().join("robots/mobile-ur5")).expect("robot loads");
+        let index =
+            TableIndex::load(reference_table(), Symmetry::None).expect("reference table loads");
+        Fixture { robot, index }
+    })
+}
+
 /// A block on a table 1.5 m ahead of the start, grasped from above, free about its vertical axis
 /// every 10°.
 pub(crate) const BLOCK_ON_TABLE: &str = include_str!("../tests/data/block-on-table.toml");

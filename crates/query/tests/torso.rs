@@ -60,7 +60,11 @@ fn the_torso_reaches_shelves_that_the_torso_at_the_bottom_cannot() {
         if height == 1.4 {
             assert!(pick.lift > 0.2, "{}", pick.lift);
             let held = bottom.plan(&scene);
-            assert_eq!(held.mode, Mode::None, "the torso at the bottom serves 1.4 m");
+            assert_eq!(
+                held.mode,
+                Mode::None,
+                "the torso at the bottom serves 1.4 m"
+            );
         }
     }
     let tables = scene("two-tables.toml");

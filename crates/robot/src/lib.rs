@@ -23,7 +23,8 @@ pub use home::{
 };
 #[cfg(feature = "kinematics")]
 pub use mobile::{
-    DEFAULT_PARENT_FRAME, DEFAULT_VIRTUAL_JOINT, FOOTPRINT_DIRECTIONS, FootprintSource, MobileBase, Torso,
+    DEFAULT_PARENT_FRAME, DEFAULT_VIRTUAL_JOINT, FOOTPRINT_DIRECTIONS, FootprintSource, MobileBase,
+    Torso,
 };
 pub use polygon::convex_ccw;
 #[cfg(feature = "kinematics")]

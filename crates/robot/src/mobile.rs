@@ -224,7 +224,15 @@ pub(crate) fn frames(
     // The one joint left free must be a torso lift: prismatic, moving the arm base straight up.
     let torso = match lifts.as_slice() {
         [] => None,
-        [j] => Some(torso_of(j, tree, &held, &placed, &base_link, &config.base_link, field)?),
+        [j] => Some(torso_of(
+            j,
+            tree,
+            &held,
+            &placed,
+            &base_link,
+            &config.base_link,
+            field,
+        )?),
         [..] => {
             let names: Vec<&str> = lifts.iter().map(|j| j.name.as_str()).collect();
             return Err(field(

@@ -50,7 +50,10 @@ pub(crate) fn robot_dir(toml: &str) -> tempfile::TempDir {
         r#"<joint name="arm_mount_joint" type="prismatic"><axis xyz="0 0 1"/><limit lower="0" upper="0.3" effort="1" velocity="1"/>"#,
     );
     write("lift.urdf", &lift);
-    write("slide.urdf", &lift.replace("<axis xyz=\"0 0 1\"/>", "<axis xyz=\"1 0 0\"/>"));
+    write(
+        "slide.urdf",
+        &lift.replace("<axis xyz=\"0 0 1\"/>", "<axis xyz=\"1 0 0\"/>"),
+    );
     write("robot.toml", toml);
     dir
 }

@@ -236,7 +236,10 @@ fn a_free_joint_that_does_not_lift_the_arm_base_straight_up_is_refused() {
     let urdf = std::fs::read_to_string(dir.path().join("slide.urdf")).unwrap();
     std::fs::write(
         dir.path().join("slide.urdf"),
-        urdf.replace("type=\"prismatic\"><axis xyz=\"1 0 0\"/>", "type=\"revolute\"><axis xyz=\"0 0 1\"/>"),
+        urdf.replace(
+            "type=\"prismatic\"><axis xyz=\"1 0 0\"/>",
+            "type=\"revolute\"><axis xyz=\"0 0 1\"/>",
+        ),
     )
     .unwrap();
     let err = Robot::from_dir(dir.path()).unwrap_err();

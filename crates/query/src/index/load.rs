@@ -174,10 +174,10 @@ impl TableIndex {
             }
             OrientationScheme::Uniform { .. } => Vec::new(),
         };
-        let ring_beta_max = if symmetric && !runs.is_empty() {
-            widest_run_per_beta(&ring_bits, &runs, shape.words, n_alpha, n_beta)
-        } else {
+        let row_beta_max = if runs.is_empty() {
             Vec::new()
+        } else {
+            widest_run_per_beta(answer_bits, &runs, shape.words, n_alpha, n_beta)
         };
         let full_turn = (f64::from(n_pan) * grid.pan_step_deg - 360.0).abs() < 1e-6
             && grid.pan_max_deg - grid.pan_min_deg >= 360.0 - 1e-9;
@@ -200,7 +200,7 @@ impl TableIndex {
             ring_bits,
             q,
             runs,
-            ring_beta_max,
+            row_beta_max,
             rings,
             uniform,
             joint_limits,
@@ -363,8 +363,8 @@ fn run_of_each_beta(bits: &[u64], words: usize, n_alpha: u32, n_beta: u32) -> Ve
     runs
 }
 
-/// Per ring and β index, the widest β run (in samples) of any α there: the bound the ranking of
-/// a ring's candidates uses.
+/// Per answer row (a ring with symmetry, else a node) and β index, the widest β run (in samples)
+/// of any α there: the bound the ranking of a row's candidates uses.
 fn widest_run_per_beta(
     ring_bits: &[u64],
     runs: &[(u8, u8)],

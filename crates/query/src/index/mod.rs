@@ -183,9 +183,9 @@ pub struct TableIndex {
     /// Per (answer row, orientation) with the bit set: the β indices `(lo, hi)` of the run of
     /// feasible β that holds it (paper scheme). Answer rows are rings with symmetry, else nodes.
     runs: Vec<(u8, u8)>,
-    /// With symmetry in the paper scheme, per (ring, β index): the widest feasible β run (in β
-    /// steps) over the ring's α samples at that β; 0 when no α has it.
-    ring_beta_max: Vec<u8>,
+    /// In the paper scheme, per (answer row, β index): the widest feasible β run (in β steps)
+    /// over the row's α samples at that β; 0 when no α has it.
+    row_beta_max: Vec<u8>,
     rings: Vec<Ring>,
     uniform: Vec<Quat>,
     joint_limits: Vec<(f64, f64)>,
@@ -547,12 +547,11 @@ impl TableIndex {
 
     /// The fast path of candidate generation: for a hand orientation `r_world` (world frame, whose
     /// z axis is the arm base's) and a hand height `z` (arm base frame), the rings and α samples
-    /// that a base pose can put the hand on exactly. Only with symmetry in the paper scheme
-    /// (`None` otherwise). See [`RingSampler`].
+    /// that a base pose can put the hand on exactly: a base yaw that turns a node's frame onto the
+    /// approach direction `φ = γ − α_i` puts the hand on the sample `(α_i, β_{i_beta})`, at any
+    /// node. Only in the paper scheme (`None` otherwise). See [`RingSampler`].
     pub(crate) fn ring_sampler(&self, r_world: &Matrix3<f64>) -> Option<RingSampler> {
-        if !(self.is_symmetric() && self.alpha_step().is_some()) {
-            return None;
-        }
+        self.alpha_step()?;
         let gamma = r_world[(1, 0)].atan2(r_world[(0, 0)]);
         let m0 = Rotation3::from_axis_angle(&Vector3::z_axis(), -gamma).into_inner() * r_world;
         let (_, i_beta, rotation_error) = self.decompose(&m0);
@@ -571,22 +570,44 @@ impl TableIndex {
             .then(|| (z - ring.z).abs())
     }
 
-    /// The answer-row bit and the β run width (rad) of `(ring, i_alpha, i_beta)`, when feasible.
-    pub(crate) fn ring_sample(&self, ring: &Ring, i_alpha: u32, i_beta: u32) -> Option<f64> {
-        let row = (ring.i_r * self.n_tilt + ring.i_tilt) as usize;
+    /// Whether the table answers by rings (rotationally symmetric, so a ring's nodes turn onto
+    /// any pan) rather than by nodes.
+    pub(crate) fn by_rings(&self) -> bool {
+        self.is_symmetric()
+    }
+
+    /// The answer row of `ring` at node pan index `i_pan`: the ring itself with symmetry (the
+    /// pan is then ignored), else its node at that pan.
+    pub(crate) fn row_of(&self, ring: &Ring, i_pan: u32) -> usize {
+        self.answer_row(ring.i_r, ring.i_tilt, i_pan)
+    }
+
+    /// The answer-row bit and the β run width (rad) of `(row, i_alpha, i_beta)`, when feasible
+    /// (paper scheme).
+    pub(crate) fn row_sample(&self, row: usize, i_alpha: u32, i_beta: u32) -> Option<f64> {
         let o = i_alpha * self.n_beta + i_beta;
-        Self::bit(&self.ring_bits, self.words, row, o).then(|| {
+        Self::bit(self.answer_bits(), self.words, row, o).then(|| {
             let (lo, hi) = self.runs[row * self.n_orient as usize + o as usize];
             f64::from(hi - lo + 1) * self.beta_step()
         })
     }
 
-    /// The widest feasible β run (rad) over the α samples of `ring` at β index `i_beta`; 0 when
-    /// no α of the ring has that β feasible (fast path only).
-    pub(crate) fn ring_beta_max(&self, ring: &Ring, i_beta: u32) -> f64 {
-        let row = (ring.i_r * self.n_tilt + ring.i_tilt) as usize;
-        f64::from(self.ring_beta_max[row * self.n_beta as usize + i_beta as usize])
+    /// The widest feasible β run (rad) over the α samples of answer row `row` at β index
+    /// `i_beta`; 0 when no α of the row has that β feasible (paper scheme).
+    pub(crate) fn row_beta_max(&self, row: usize, i_beta: u32) -> f64 {
+        f64::from(self.row_beta_max[row * self.n_beta as usize + i_beta as usize])
             * self.beta_step()
+    }
+
+    /// The grid centre in the arm base frame (m).
+    pub(crate) fn centre(&self) -> [f64; 3] {
+        self.grid.centre
+    }
+
+    /// The table's node grid.
+    #[cfg(test)]
+    pub(crate) fn grid(&self) -> &NodeGrid {
+        &self.grid
     }
 
     /// Number of α samples (paper scheme).

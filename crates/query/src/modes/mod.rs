@@ -262,8 +262,7 @@ fn finish(
 /// R_max of a phase: the largest ring radius near the first grasp's hand height (m).
 fn r_max(cx: &Context<'_>, task: &Task<'_>, phase: Phase) -> f64 {
     let z = task.phase(phase).first_hand_height(cx);
-    cx.rings_for(z).map(|(r, _)| r.rho)
-        .fold(0.0, f64::max)
+    cx.rings_for(z).map(|(r, _)| r.rho).fold(0.0, f64::max)
 }
 
 /// The reason `phase` found nothing, from the counters.
