@@ -5,8 +5,6 @@
 
 use super::*;
 
-use graspmap_kinematics::link_placement;
-
 use crate::replay::{shelf, verify_named};
 
 #[test]

@@ -228,7 +228,6 @@ pub(crate) fn frames(
             j,
             tree,
             &held,
-            &placed,
             &base_link,
             &config.base_link,
             field,
@@ -319,7 +318,6 @@ fn torso_of(
     j: &TreeJoint,
     tree: &UrdfTree,
     held: &BTreeMap<String, f64>,
-    placed: &dyn Fn(&BTreeMap<String, f64>) -> Result<Pose, RobotError>,
     base_link: &str,
     arm_base: &str,
     field: FieldErr<'_>,
@@ -345,7 +343,8 @@ fn torso_of(
     let at = |v: f64| {
         let mut values = held.clone();
         values.insert(j.name.clone(), v);
-        placed(&values)
+        tree.placement(base_link, arm_base, &values)
+            .map_err(|e| field("mobile", e.to_string()))
     };
     let (lo, hi) = (at(lower)?, at(upper)?);
     let d = hi.pos - lo.pos;
