@@ -82,11 +82,12 @@ def test_every_mobile_manipulator_command_runs(tmp_path):
     plan = json.loads(out.stdout)
     assert plan["mode"] in ("single", "two"), plan["reason"]
     assert plan["base_joint_names"] == ["world_joint/x", "world_joint/y", "world_joint/theta"]
-    assert plan["held_joints"] == {"torso_lift_joint": 0.16}
+    assert plan["held_joints"] == {}
+    assert plan["torso_joint"] == "torso_lift_joint"
     for phase in ("pick", "place"):
         p = plan[phase]
         config = p["configuration"]
         assert config["world_joint/x"] == p["base"]["x"]
         assert config["world_joint/theta"] == p["base"]["yaw"]
-        assert config["torso_lift_joint"] == 0.16
+        assert config["torso_lift_joint"] == p["torso"] and 0.0 <= p["torso"] <= 0.33
         assert [config[n] for n in plan["joint_names"]] == p["q"]

@@ -52,6 +52,22 @@ pub struct CollisionConfig {
     /// Default `false` (one convex hull per mesh).
     #[serde(default)]
     pub decompose: DecomposeSetting,
+    /// What to do with an SRDF `<disable_collisions>` pair that names a link the URDF does not
+    /// have (an SRDF of another release of the robot). Default [`UnknownSrdfLinks::Error`].
+    #[serde(default)]
+    pub srdf_unknown_links: UnknownSrdfLinks,
+}
+
+/// `[collision] srdf_unknown_links = "error" | "skip"`.
+#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "lowercase")]
+pub enum UnknownSrdfLinks {
+    /// Refuse the robot, naming the SRDF's line and the link (a typo, or the wrong SRDF).
+    #[default]
+    Error,
+    /// Leave those pairs out, as MoveIt does, and name the links in
+    /// [`Robot::srdf_skipped`](crate::Robot::srdf_skipped).
+    Skip,
 }
 
 /// `[collision] decompose = true | false | ["link", ...]`.

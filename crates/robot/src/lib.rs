@@ -13,7 +13,7 @@ mod robot;
 
 pub use config::{
     CollisionConfig, DecomposeSetting, GripperBox, GripperConfig, MobileConfig, RADIUS_SIDES,
-    RobotConfig, RobotDescription, XyzRpy, circumscribed_polygon,
+    RobotConfig, RobotDescription, UnknownSrdfLinks, XyzRpy, circumscribed_polygon,
 };
 pub use error::RobotError;
 #[cfg(feature = "kinematics")]

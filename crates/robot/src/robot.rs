@@ -3,11 +3,12 @@
 use std::path::{Path, PathBuf};
 
 use graspmap_kinematics::{
-    ChainSpec, Decompose, MeshOptions, Model, PackageResolver, Srdf, UrdfTree, always_in_contact,
+    ChainSpec, Decompose, MeshOptions, Model, PackageResolver, Srdf, UrdfError, UrdfTree,
+    always_in_contact,
 };
 use graspmap_table::{RobotFile, RobotFileRole, RobotSource};
 
-use crate::config::{DecomposeSetting, RobotConfig, RobotDescription};
+use crate::config::{DecomposeSetting, RobotConfig, RobotDescription, UnknownSrdfLinks};
 use crate::error::RobotError;
 use crate::home::{HomeChoice, choose_home};
 use crate::mobile::{self, MobileBase};
@@ -50,6 +51,9 @@ pub struct Robot {
     /// (`table-gen --write-srdf` writes one that has them, for review). Empty without an SRDF
     /// (such pairs are then [`Robot::auto_disabled`]).
     pub srdf_misses: Vec<(String, String)>,
+    /// The links of SRDF `<disable_collisions>` pairs that the URDF does not have, the pairs left
+    /// out (`collision.srdf_unknown_links = "skip"`), in file order; empty otherwise.
+    pub srdf_skipped: Vec<String>,
     /// For a bare URDF given without a home: the home chosen and where it came from
     /// ([`choose_home`](crate::choose_home)); `None` when the home was given.
     pub home_choice: Option<HomeChoice>,
@@ -271,7 +275,7 @@ impl Robot {
             .map(|[a, b]| (a.clone(), b.clone()))
             .collect();
         let in_dir = |p: &PathBuf| if bare { p.clone() } else { dir.join(p) };
-        let srdf = config
+        let mut srdf = config
             .srdf
             .as_ref()
             .map(|p| Srdf::from_file(in_dir(p)))
@@ -282,6 +286,20 @@ impl Robot {
         // The URDF is parsed once; a mobile base is worked out on its tree first, since it
         // gives the arm base height.
         let tree = UrdfTree::parse(&urdf_text).map_err(urdf_err)?;
+        let mut srdf_skipped = Vec::new();
+        if let (Some(srdf), UnknownSrdfLinks::Skip) =
+            (srdf.as_mut(), config.collision.srdf_unknown_links)
+        {
+            srdf.pairs.retain(|p| {
+                let known = [&p.link1, &p.link2].map(|l| tree.has_link(l));
+                for (link, k) in [&p.link1, &p.link2].into_iter().zip(known) {
+                    if !k && !srdf_skipped.contains(link) {
+                        srdf_skipped.push(link.clone());
+                    }
+                }
+                known.iter().all(|k| *k)
+            });
+        }
         let frames = match &config.mobile {
             None => None,
             Some(m) => Some(mobile::frames(
@@ -331,7 +349,17 @@ impl Robot {
             },
             ..MeshOptions::default()
         };
-        let mut arm = Model::from_urdf_tree(&tree, &spec).map_err(urdf_err)?;
+        let mut arm = Model::from_urdf_tree(&tree, &spec).map_err(|e| match e {
+            // An SRDF of another release of the robot names links this URDF lacks.
+            UrdfError::UnknownSrdfLink { .. } if !bare => field(
+                "srdf",
+                format!(
+                    "{e}; if the SRDF is of another release of the robot, \
+                     `collision.srdf_unknown_links = \"skip\"` leaves such pairs out"
+                ),
+            ),
+            e => urdf_err(e),
+        })?;
         let always = always_in_contact(&arm, AUTO_DISABLE_SAMPLES, AUTO_DISABLE_SEED);
         let (auto_disabled, srdf_misses) = if srdf.is_none() {
             (always, Vec::new())
@@ -413,6 +441,7 @@ impl Robot {
             files,
             auto_disabled,
             srdf_misses,
+            srdf_skipped,
             home_choice: None,
             arm,
             mobile,

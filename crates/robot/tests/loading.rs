@@ -91,6 +91,52 @@ tilt_step_deg = 7.5
 "#;
 
 #[test]
+fn an_srdf_naming_links_the_urdf_lacks_is_refused_or_its_pairs_skipped() {
+    // An SRDF of another release of the robot: one pair names a sensor this URDF does not have.
+    let srdf = r#"<robot name="t">
+  <disable_collisions link1="shoulder_link" link2="forearm_link" reason="Never"/>
+  <disable_collisions link1="base_laser_link" link2="upper_arm_link" reason="Never"/>
+</robot>"#;
+    let toml = GOOD.replace(
+        "urdf = \"robot.urdf\"",
+        "urdf = \"robot.urdf\"\nsrdf = \"r.srdf\"",
+    );
+    let dir = robot_dir(&toml);
+    std::fs::write(dir.path().join("r.srdf"), srdf).unwrap();
+    let err = Robot::from_dir(dir.path()).unwrap_err();
+    let text = err.to_string();
+    assert_eq!(err.field(), Some("srdf"), "{text}");
+    assert!(
+        text.contains("line 3") && text.contains("base_laser_link") && text.contains("skip"),
+        "{text}"
+    );
+    let skip = toml.replace(
+        "[mobile]",
+        "[collision]\nsrdf_unknown_links = \"skip\"\n[mobile]",
+    );
+    std::fs::write(dir.path().join("robot.toml"), skip).unwrap();
+    let r = Robot::from_dir(dir.path()).unwrap();
+    assert_eq!(r.srdf_skipped, ["base_laser_link"]);
+    let kept = &r.srdf.as_ref().unwrap().pairs;
+    assert_eq!(kept.len(), 1);
+    assert_eq!(
+        (kept[0].link1.as_str(), kept[0].link2.as_str()),
+        ("shoulder_link", "forearm_link")
+    );
+    // A value other than the two is the file's error.
+    let bad = toml.replace(
+        "[mobile]",
+        "[collision]\nsrdf_unknown_links = \"warn\"\n[mobile]",
+    );
+    std::fs::write(dir.path().join("robot.toml"), bad).unwrap();
+    let err = Robot::from_dir(dir.path()).unwrap_err().to_string();
+    assert!(
+        err.contains("srdf_unknown_links") || err.contains("warn"),
+        "{err}"
+    );
+}
+
+#[test]
 fn every_shipped_robot_loads() {
     for entry in std::fs::read_dir(robots_dir()).unwrap() {
         let dir = entry.unwrap().path();

@@ -301,6 +301,14 @@ fn report_robot(robot: &Robot, quiet: bool) {
             pair_list(&robot.auto_disabled)
         );
     }
+    if !robot.srdf_skipped.is_empty() {
+        eprintln!(
+            "table-gen: warning: {}: the SRDF's pairs with links the URDF does not have are left \
+             out (collision.srdf_unknown_links = \"skip\"): {}",
+            origin(robot),
+            robot.srdf_skipped.join(", ")
+        );
+    }
     if !robot.srdf_misses.is_empty() {
         eprintln!(
             "table-gen: warning: {}: the SRDF does not disable {}, in contact at every one of {} \
