@@ -226,3 +226,31 @@ def test_the_pr2_answers_hold_by_pinocchio_and_coal(pr2, tmp_path):
         assert any(a.startswith("l_") or b.startswith("l_") for a, b in pin_robot.contacts(bad)), key
     assert answered == [0.3, 0.8, "two tables"], answered
     assert checked >= 6
+
+
+def test_the_pr2_plans_with_the_arm_that_serves_best(pr2, tmp_path):
+    """One table per arm (table-gen --arm left for [arms.left]); plan_with_arms returns the best
+    of the arms' plans and names its arm."""
+    right_robot, right_table = pr2
+    arms = graspmap.Robot.all_arms(REPO / "robots/pr2")
+    assert [r.arm for r in arms] == ["right", "left"] == right_robot.arms
+    left_robot = graspmap.Robot.from_dir(REPO / "robots/pr2", arm="left")
+    assert left_robot.joint_names[0] == "l_shoulder_pan_joint"
+    with pytest.raises(graspmap.RobotError, match="no arm `middle`"):
+        graspmap.Robot.from_dir(REPO / "robots/pr2", arm="middle")
+    left_dir = written_dir(table_gen("--robot", REPO / "robots/pr2", "--arm", "left", "--preset",
+                                     "coarse", "--out", tmp_path))
+    assert left_dir.parent.name == "pr2-left"
+    with pytest.raises(graspmap.TableMismatchError):
+        graspmap.Planner(graspmap.Table.open(left_dir, right_robot), right_robot)
+    planners = [graspmap.Planner(right_table, right_robot),
+                graspmap.Planner(graspmap.Table.open(left_dir, left_robot), left_robot)]
+    scene = graspmap.Scene.from_file(TWO_TABLES)
+    each = [p.plan(scene) for p in planners]
+    best = graspmap.plan_with_arms(planners, scene)
+    rank = {"single": 0, "two": 1, "none": 2}
+    k = min(range(2), key=lambda i: (rank[each[i].mode], each[i].total or float("inf")))
+    assert best.arm == ["right", "left"][k] and best.total == each[k].total
+    assert best.to_dict()["arm"] == best.arm
+    assert best.pick.configuration is not None
+

@@ -391,12 +391,16 @@ def test_help_explains_units_and_frames():
     assert "Frames and units" in text and "plan(self, /, scene)" in text
 
 
-def test_the_stubs_name_every_public_class():
+def test_the_stubs_name_every_public_class_and_function():
     stubs = (pathlib.Path(graspmap.__file__).parent / "__init__.pyi").read_text()
     assert (pathlib.Path(graspmap.__file__).parent / "py.typed").is_file()
     for name in graspmap.__all__:
-        if name != "__version__":
+        if name == "__version__":
+            continue
+        if isinstance(getattr(graspmap, name), type):
             assert f"class {name}" in stubs, name
+        else:
+            assert f"def {name}(" in stubs, name
 
 
 @pytest.mark.parametrize("call", ["plan", "open"])

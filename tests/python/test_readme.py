@@ -66,13 +66,14 @@ def test_every_readme_command_runs(tmp_path):
 
 
 def test_every_mobile_manipulator_command_runs(tmp_path):
-    """The PR2 walk-through: its table, then a plan whose every pose names every joint."""
+    """The PR2 walk-through: a table per arm, then a plan with the arm that serves best, whose
+    every pose names every joint."""
     import json
 
     for name in ("robots", "docs"):
         os.symlink(REPO / name, tmp_path / name)
     cmds = mobile_manipulator_commands()
-    assert len(cmds) == 2, cmds
+    assert len(cmds) == 3, cmds
     for cmd in cmds:
         exe, args = debug_binary(cmd)
         out = subprocess.run(["bash", "-c", f"{shlex.quote(str(exe))} {args}"], cwd=tmp_path,
@@ -84,6 +85,8 @@ def test_every_mobile_manipulator_command_runs(tmp_path):
     assert plan["base_joint_names"] == ["world_joint/x", "world_joint/y", "world_joint/theta"]
     assert plan["held_joints"] == {}
     assert plan["torso_joint"] == "torso_lift_joint"
+    assert plan["arm"] in ("right", "left")
+    assert list((tmp_path / "tables" / "pr2-left").iterdir())
     for phase in ("pick", "place"):
         p = plan[phase]
         config = p["configuration"]

@@ -29,16 +29,47 @@ pub struct Robot {
 
 #[pymethods]
 impl Robot {
-    /// Reads and checks the robot directory `path` (robot.toml, the URDF, the `[mobile]` section).
-    /// Raises RobotError naming the file and the field.
+    /// Reads and checks the robot directory `path` (robot.toml, the URDF, the `[mobile]` section):
+    /// the arm robot.toml's top-level fields describe, or the arm named `arm` (`arm`, or
+    /// `[arms.NAME]`; each arm plans on its own table). Raises RobotError naming the file and the
+    /// field.
     #[staticmethod]
-    fn from_dir(py: Python<'_>, path: PathBuf) -> PyResult<Robot> {
+    #[pyo3(signature = (path, arm = None))]
+    fn from_dir(py: Python<'_>, path: PathBuf, arm: Option<String>) -> PyResult<Robot> {
         let robot = py
-            .detach(|| q::MobileRobot::from_dir(&path))
+            .detach(|| match &arm {
+                None => q::MobileRobot::from_dir(&path),
+                Some(arm) => q::MobileRobot::from_dir_arm(&path, arm),
+            })
             .map_err(|e| errors::query(py, &e))?;
         Ok(Robot {
             inner: Arc::new(robot),
         })
+    }
+
+    /// Every arm of the robot directory `path`, the top-level one of robot.toml first: a list of
+    /// Robot.
+    #[staticmethod]
+    fn all_arms(py: Python<'_>, path: PathBuf) -> PyResult<Vec<Robot>> {
+        let arms = py
+            .detach(|| q::MobileRobot::all_arms(&path))
+            .map_err(|e| errors::query(py, &e))?;
+        Ok(arms
+            .into_iter()
+            .map(|r| Robot { inner: Arc::new(r) })
+            .collect())
+    }
+
+    /// The arm's name (robot.toml's `arm` or `[arms.NAME]`; "arm" when the file names none).
+    #[getter]
+    fn arm(&self) -> &str {
+        &self.inner.arm
+    }
+
+    /// The names of all the robot's arms, the top-level one of robot.toml first.
+    #[getter]
+    fn arms(&self) -> Vec<String> {
+        self.inner.arms.clone()
     }
 
     /// The robot's name (robot.toml `name`); a table's robot must be the same.
@@ -669,6 +700,29 @@ pub(crate) fn joints<'py>(py: Python<'py>, v: &[f64]) -> Bound<'py, PyArray1<f64
     vector(py, v)
 }
 
+/// Plans `scene` with each planner of `planners` (one per arm of a robot, each on its arm's table)
+/// and returns the best of their plans (Plan.arm names the arm): one common pose before two
+/// poses before none, then the lower total; of equals the earlier planner's. Releases the GIL.
+#[pyfunction]
+fn plan_with_arms(
+    py: Python<'_>,
+    planners: Vec<PyRef<'_, Planner>>,
+    scene: &Scene,
+) -> PyResult<Plan> {
+    if planners.is_empty() {
+        return Err(errors::raise(
+            py,
+            Some(q::ErrorKind::InvalidOption),
+            "plan_with_arms: give at least one planner".to_owned(),
+            None,
+            Some("planners".to_owned()),
+        ));
+    }
+    let inner: Vec<q::Planner<'static>> = planners.iter().map(|p| p.inner.clone()).collect();
+    let scene = &scene.inner;
+    Ok(Plan::new(py.detach(|| q::plan_with_arms(&inner, scene))))
+}
+
 /// The graspmap Python package: `Robot`, `Table`, `Scene`, `Planner` and what a plan holds.
 #[pymodule]
 fn _graspmap(m: &Bound<'_, PyModule>) -> PyResult<()> {
@@ -677,6 +731,7 @@ fn _graspmap(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Table>()?;
     m.add_class::<Scene>()?;
     m.add_class::<Planner>()?;
+    m.add_function(wrap_pyfunction!(plan_with_arms, m)?)?;
     plan::register(m)?;
     m.add_class::<convert::ArrowStream>()?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;

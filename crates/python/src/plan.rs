@@ -475,6 +475,18 @@ impl Plan {
             .collect()
     }
 
+    /// The arm that serves the plan, by its name in robot.toml.
+    #[getter]
+    fn arm(&self) -> &str {
+        &self.0.arm
+    }
+
+    /// The total score of the answer (pick and place together), or None without one.
+    #[getter]
+    fn total(&self) -> Option<f64> {
+        self.0.total
+    }
+
     /// The arm's joint names (the URDF's), in the order of every q of the plan.
     #[getter]
     fn joint_names(&self) -> Vec<String> {

@@ -37,6 +37,6 @@ pub use plan::{
     Alternative, Clearance, Clearances, JointNames, Mode, Phase, Placement, Plan, Reason, Score,
     Stats, ToleranceReport, WholeBody, WholeBodyStop,
 };
-pub use planner::{BaseTolerance, Planner, QueryOptions, Weights};
+pub use planner::{BaseTolerance, Planner, QueryOptions, Weights, plan_with_arms};
 pub use robot::{FootprintSource, MobileRobot, TorsoLift};
 pub use scene::{Grasp, GraspSet, Object, Obstacle, ObstacleShape, Scene, SceneSafety};

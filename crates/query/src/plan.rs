@@ -438,6 +438,9 @@ pub struct Plan {
     pub place: Option<Placement>,
     /// Further answers in rank order (`top_k − 1` at most).
     pub alternatives: Vec<Alternative>,
+    /// The total score of the answer (`pick` and `place` together, as [`Alternative::total`]);
+    /// `None` without one.
+    pub total: Option<f64>,
     /// Wall time of the query (ms).
     pub elapsed_ms: f64,
     /// Search counters.
@@ -445,6 +448,10 @@ pub struct Plan {
     /// The URDF's names of the plan's joints: the arm's in the order of every `q`, the base's
     /// and the held ones'.
     pub joint_names: JointNames,
+    /// The arm that serves the plan, by its name in `robot.toml` ([`MobileRobot::arm`]).
+    ///
+    /// [`MobileRobot::arm`]: crate::MobileRobot
+    pub arm: String,
 }
 
 fn deg(v: f64) -> f64 {
@@ -555,13 +562,15 @@ impl Placement {
 }
 
 impl Plan {
-    /// The plan as JSON: `mode`, `reason`, `elapsed_ms`, `joint_names` (the arm's),
+    /// The plan as JSON: `mode`, `arm`, `total`, `reason`, `elapsed_ms`, `joint_names` (the arm's),
     /// `base_joint_names`, `torso_joint`, `held_joints`, `pick`, `place`, `alternatives`, `stats`; each
     /// placement with its `joints` and `configuration` by name.
     pub fn to_json(&self) -> Value {
         let placement = |p: &Placement| p.to_json(&self.joint_names);
         json!({
             "mode": self.mode.as_str(),
+            "arm": self.arm,
+            "total": self.total,
             "reason": self.reason.as_ref().map(|r| r.to_string()),
             "elapsed_ms": self.elapsed_ms,
             "joint_names": self.joint_names.arm,

@@ -348,3 +348,35 @@ impl<'a> Planner<'a> {
         plan
     }
 }
+
+/// Plans `scene` with each of `planners` — one per arm of a robot, each on its arm's table
+/// ([`MobileRobot::all_arms`]) — and returns the best of their plans, whose [`Plan::arm`] names
+/// the arm: one common pose (or a pick-only answer) before two poses before none, then the lower
+/// [`Plan::total`]; of equals the first planner's. Every pose of a plan is its arm's: the object
+/// stays in the hand that picked it. With no plan found, the first planner's (its reason).
+///
+/// # Panics
+///
+/// With no planner.
+pub fn plan_with_arms(planners: &[Planner<'_>], scene: &Scene) -> Plan {
+    let rank = |p: &Plan| match p.mode {
+        crate::Mode::Single => 0,
+        crate::Mode::Two => 1,
+        crate::Mode::None => 2,
+    };
+    let t0 = Instant::now();
+    let mut best: Option<Plan> = None;
+    for planner in planners {
+        let plan = planner.plan(scene);
+        let better = best.as_ref().is_none_or(|b| {
+            (rank(&plan), plan.total.unwrap_or(f64::INFINITY))
+                < (rank(b), b.total.unwrap_or(f64::INFINITY))
+        });
+        if better {
+            best = Some(plan);
+        }
+    }
+    let mut plan = best.expect("at least one planner");
+    plan.elapsed_ms = t0.elapsed().as_secs_f64() * 1e3;
+    plan
+}

@@ -73,6 +73,13 @@ impl TorsoLift {
 pub struct MobileRobot {
     /// Robot name (`robot.toml` `name`); the table's `graspmap.robot` must match it.
     pub name: String,
+    /// The arm's name (`robot.toml`'s `arm` or `[arms.NAME]`; `"arm"` when the file names none).
+    pub arm: String,
+    /// The names of all the robot's arms, the top-level one of `robot.toml` first.
+    pub arms: Vec<String>,
+    /// The SHA-256 (lowercase hex) of the arm's settings text, which its tables'
+    /// `robot_toml_sha256` give: how a table is matched to its arm.
+    pub settings_sha256: String,
     /// The robot directory.
     pub dir: PathBuf,
     /// The base footprint, a convex polygon in the base frame (m), counter-clockwise.
@@ -107,12 +114,49 @@ impl MobileRobot {
     /// a convex polygon, a mount that tilts the arm base, a gripper box with a non-positive size,
     /// a URDF that does not give the chain, ...), or no `[mobile]` section.
     pub fn from_dir(dir: impl AsRef<Path>) -> Result<MobileRobot, Error> {
-        Ok(Self::read(dir.as_ref())?)
+        Ok(Self::read(dir.as_ref(), None)?)
     }
 
-    fn read(dir: &Path) -> Result<MobileRobot, RobotError> {
-        let description = graspmap_robot::RobotDescription::from_dir(dir)?;
+    /// The arm `arm` of the robot in `dir`, by its name in `robot.toml` (the top-level `arm`, or
+    /// `[arms.NAME]`: `docs/robot-format.md`), as [`MobileRobot::from_dir`] reads the top-level
+    /// one. Each arm plans on its own table.
+    ///
+    /// # Errors
+    ///
+    /// As [`MobileRobot::from_dir`], and an [`Error`] of kind
+    /// [`ErrorKind::Robot`](crate::ErrorKind::Robot) naming `arms` for an arm the file does not
+    /// have.
+    pub fn from_dir_arm(dir: impl AsRef<Path>, arm: &str) -> Result<MobileRobot, Error> {
+        Ok(Self::read(dir.as_ref(), Some(arm))?)
+    }
+
+    /// Every arm of the robot in `dir`, the top-level one of `robot.toml` first (one for a robot
+    /// without `[arms.NAME]`).
+    ///
+    /// # Errors
+    ///
+    /// As [`MobileRobot::from_dir_arm`].
+    pub fn all_arms(dir: impl AsRef<Path>) -> Result<Vec<MobileRobot>, Error> {
+        let first = Self::read(dir.as_ref(), None)?;
+        let mut out = Vec::with_capacity(first.arms.len());
+        for name in first.arms.iter().skip(1) {
+            out.push(Self::read(dir.as_ref(), Some(name))?);
+        }
+        out.insert(0, first);
+        Ok(out)
+    }
+
+    fn read(dir: &Path, arm: Option<&str>) -> Result<MobileRobot, RobotError> {
+        let file = graspmap_robot::RobotDescription::from_dir(dir)?;
+        // The file's top-level arm first.
+        let arms = file.config.arm_names();
+        let description = match arm {
+            Some(arm) => file.with_arm(arm)?,
+            None => file,
+        };
         let config = &description.config;
+        let arm = config.arm_name().to_owned();
+        let settings_sha256 = graspmap_table::sha256_hex(description.toml_text.as_bytes());
         if config.mobile.is_none() {
             return Err(RobotError::Invalid {
                 path: description.toml_path.clone(),
@@ -187,6 +231,9 @@ impl MobileRobot {
         };
         let robot = MobileRobot {
             name,
+            arm,
+            arms,
+            settings_sha256,
             dir,
             footprint: footprint.iter().map(|p| Vector2::new(p[0], p[1])).collect(),
             footprint_source,

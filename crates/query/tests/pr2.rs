@@ -1,7 +1,7 @@
-//! The PR2 as it ships (`robots/pr2`: the vendor's URDF and SRDF, unedited, its left arm tucked
+//! The PR2 as it ships (`robots/pr2`: the vendor's URDF and SRDF, unedited, the other arm tucked
 //! by `robot.toml`, its torso lift chosen by the query): plans for picks from shelves and a
-//! pick-and-place between two tables, each returned configuration replayed by joint name
-//! ([`verify_named`]).
+//! pick-and-place between two tables with the right arm, and with whichever arm serves best,
+//! each returned configuration replayed by joint name ([`verify_named`]).
 
 use super::*;
 
@@ -82,4 +82,83 @@ fn the_pr2_arm_model_does_not_know_the_base_so_the_query_checks_it() {
         }
     }
     assert!(arm_free > 100 && body_hits > 0, "{body_hits} of {arm_free}");
+}
+
+#[test]
+fn the_pr2_plans_with_either_arm_and_says_which() {
+    // One table per arm: the right arm's (robot.toml's top-level fields) and the left's
+    // (`[arms.left]`, `table-gen --arm left`, in `OUT/pr2-left/`).
+    let out = tempfile::tempdir().unwrap();
+    let right_dir = coarse_table("pr2", out.path());
+    let job = arm_table_job("pr2", Some("left"), "coarse", out.path());
+    graspmap_table_gen::run(&job, &|_| {}).unwrap();
+    let left_dir = job.table_dir().unwrap();
+    assert!(
+        left_dir.starts_with(out.path().join("pr2-left")),
+        "{left_dir:?}"
+    );
+    let arms = MobileRobot::all_arms(repo().join("robots/pr2")).unwrap();
+    let names: Vec<&str> = arms.iter().map(|r| r.arm.as_str()).collect();
+    assert_eq!(names, ["right", "left"]);
+    assert_eq!(arms[1].arms, ["right", "left"]);
+    assert_eq!(arms[1].joint_names()[0], "l_shoulder_pan_joint");
+    assert_eq!(arms[1].dof(), 7);
+    // Each table's settings digest is its own arm's, and the other arm refuses it as stale.
+    let indexes: Vec<TableIndex> = [&right_dir, &left_dir]
+        .iter()
+        .zip(&arms)
+        .map(|(dir, arm)| {
+            let meta = graspmap_table::TableReader::open(dir)
+                .unwrap()
+                .meta()
+                .clone();
+            assert_eq!(meta.robot_toml_sha256, arm.settings_sha256, "{}", arm.arm);
+            TableIndex::load(dir, arm.symmetry()).unwrap()
+        })
+        .collect();
+    assert_ne!(arms[0].settings_sha256, arms[1].settings_sha256);
+    let crossed = Planner::new(&indexes[1], &arms[0], QueryOptions::default()).unwrap_err();
+    assert_eq!(
+        crossed.kind(),
+        graspmap_query::ErrorKind::TableMismatch,
+        "{crossed}"
+    );
+    let planners: Vec<Planner<'_>> = indexes
+        .iter()
+        .zip(&arms)
+        .map(|(index, arm)| Planner::new(index, arm, QueryOptions::default()).unwrap())
+        .collect();
+    let rank = |p: &Plan| {
+        let mode = match p.mode {
+            Mode::Single => 0,
+            Mode::Two => 1,
+            Mode::None => 2,
+        };
+        (mode, p.total.unwrap_or(f64::INFINITY))
+    };
+    let mut served = Vec::new();
+    for (what, scene) in [
+        ("two tables", scene("two-tables.toml")),
+        ("shelf", shelf(0.8)),
+    ] {
+        let best = graspmap_query::plan_with_arms(&planners, &scene);
+        let each: Vec<Plan> = planners.iter().map(|p| p.plan(&scene)).collect();
+        // The best of the two arms' plans (the right arm's of equals), named.
+        let k = if rank(&each[1]) < rank(&each[0]) {
+            1
+        } else {
+            0
+        };
+        assert_eq!(best.arm, arms[k].arm, "{what}");
+        assert_eq!(best.mode, each[k].mode, "{what}");
+        assert_eq!(best.total, each[k].total, "{what}");
+        assert_ne!(best.mode, Mode::None, "{what}: {:?}", best.reason);
+        assert_eq!(best.to_json()["arm"], arms[k].arm.as_str());
+        assert!(verify_named(&arms[k], &scene, &best) >= 1, "{what}");
+        served.push((what, best.arm.clone()));
+    }
+    assert!(
+        served.iter().any(|(_, arm)| arm == "left"),
+        "the left arm serves one of them: {served:?}"
+    );
 }

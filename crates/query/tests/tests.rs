@@ -342,7 +342,21 @@ fn verify_answer(
 
 /// The `table-gen` job for `robots/<name>` at `preset` into `out`.
 fn table_job(name: &str, preset: &str, out: &Path) -> graspmap_table_gen::Job {
-    let source = graspmap_robot::Robot::from_dir(repo().join("robots").join(name)).unwrap();
+    arm_table_job(name, None, preset, out)
+}
+
+/// The `table-gen` job for the arm `arm` of `robots/<name>` (its top-level arm for `None`).
+fn arm_table_job(
+    name: &str,
+    arm: Option<&str>,
+    preset: &str,
+    out: &Path,
+) -> graspmap_table_gen::Job {
+    let dir = repo().join("robots").join(name);
+    let source = match arm {
+        None => graspmap_robot::Robot::from_dir(dir).unwrap(),
+        Some(arm) => graspmap_robot::Robot::from_dir_arm(dir, arm).unwrap(),
+    };
     let sampling =
         graspmap_table_gen::presets::resolve(&source, preset, &Default::default()).unwrap();
     let solver = graspmap_table_gen::SolverSettings::for_model(&source.arm);

@@ -168,6 +168,36 @@ pub struct GripperConfig {
     pub boxes: Vec<GripperBox>,
 }
 
+/// The name of the arm that `robot.toml`'s top-level fields describe when `arm` does not name it.
+pub const DEFAULT_ARM: &str = "arm";
+
+/// One more arm of the robot, `[arms.NAME]`: the fields of the top-level arm that differ for it.
+/// Loaded with [`RobotDescription::with_arm`]; one table per arm.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct ArmConfig {
+    /// The arm's base link: its frame is the arm base frame of its table.
+    pub base_link: String,
+    /// The arm's tip link.
+    pub tip_link: String,
+    /// The tool centre point in the tip link frame. Default identity.
+    #[serde(default)]
+    pub tcp: XyzRpy,
+    /// The home configuration of the arm's joints (rad or m, chain order).
+    pub home: Vec<f64>,
+    /// As the top-level `floor_below_base`, for this arm; default the top-level value (for a
+    /// mobile manipulator, the URDF's).
+    #[serde(default)]
+    pub floor_below_base: Option<f64>,
+    /// The joints held while this arm works (the other arm's, a torso held at one value), by
+    /// name: instead of the top-level `fixed_joints`.
+    #[serde(default)]
+    pub fixed_joints: BTreeMap<String, f64>,
+    /// The gripper's collision boxes of this arm; none when left out.
+    #[serde(default)]
+    pub gripper: Option<GripperConfig>,
+}
+
 /// The contents of `robot.toml`, checked (see [`RobotDescription::from_dir`]).
 #[derive(Clone, Debug, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
@@ -216,6 +246,17 @@ pub struct RobotConfig {
     /// by [`Sampling::validate`].
     #[serde(default)]
     pub presets: BTreeMap<String, Sampling>,
+    /// The name of the arm the top-level fields describe; default [`DEFAULT_ARM`]. Once an arm of
+    /// [`arms`](RobotConfig::arms) is loaded, its name.
+    #[serde(default)]
+    pub arm: Option<String>,
+    /// The robot's other arms by name (`[arms.NAME]`).
+    #[serde(default)]
+    pub arms: BTreeMap<String, ArmConfig>,
+    /// Set by [`RobotDescription::with_arm`] when it loaded an arm of `[arms.NAME]` rather than
+    /// the file's top-level one: its name (not a field of the file).
+    #[serde(skip)]
+    pub other_arm: Option<String>,
 }
 
 /// Checks an arm mount on a mobile base: finite, no tilt, above the floor.
@@ -290,6 +331,63 @@ impl RobotDescription {
     pub fn urdf_path(&self) -> PathBuf {
         self.dir.join(&self.config.urdf)
     }
+
+    /// The description of the arm `name`: the top-level arm's own name gives it unchanged, an
+    /// arm of `[arms.NAME]` the description with that arm's fields in place of the top-level
+    /// ones (which become `arms.OLD`, `OLD` the top-level arm's name) (`base_link`, `tip_link`, `tcp`, `home`, `fixed_joints`, `gripper`, and
+    /// `floor_below_base` when it gives one; for a mobile manipulator `mobile.mount`, which
+    /// describes the top-level arm, is then taken from the URDF). Its `toml_text`, which a
+    /// table's `robot_toml_sha256` digests, is the file's text followed by a line naming the
+    /// arm, so that the tables of two arms differ.
+    ///
+    /// # Errors
+    ///
+    /// [`RobotError::Field`] naming `arms` for an arm the file does not have.
+    pub fn with_arm(mut self, name: &str) -> Result<RobotDescription, RobotError> {
+        let c = &mut self.config;
+        if name == c.arm_name() {
+            return Ok(self);
+        }
+        let Some(arm) = c.arms.remove(name) else {
+            return Err(RobotError::Field {
+                path: self.toml_path.clone(),
+                field: "arms".into(),
+                message: format!(
+                    "no arm `{name}`: the robot's arms are {}",
+                    c.arm_names().join(", ")
+                ),
+            });
+        };
+        // The top-level arm becomes one of the others.
+        let top = ArmConfig {
+            base_link: std::mem::take(&mut c.base_link),
+            tip_link: std::mem::take(&mut c.tip_link),
+            tcp: c.tcp,
+            home: std::mem::take(&mut c.home),
+            floor_below_base: c.floor_below_base,
+            fixed_joints: std::mem::take(&mut c.fixed_joints),
+            gripper: c.gripper.take(),
+        };
+        c.arms.insert(c.arm_name().to_owned(), top);
+        c.base_link = arm.base_link;
+        c.tip_link = arm.tip_link;
+        c.tcp = arm.tcp;
+        c.home = arm.home;
+        c.fixed_joints = arm.fixed_joints;
+        c.gripper = arm.gripper;
+        c.floor_below_base = match (arm.floor_below_base, &c.mobile) {
+            (Some(f), _) => Some(f),
+            (None, Some(_)) => None,
+            (None, None) => c.floor_below_base,
+        };
+        if let Some(m) = &mut c.mobile {
+            m.mount = None;
+        }
+        c.arm = Some(name.to_owned());
+        c.other_arm = Some(name.to_owned());
+        self.toml_text.push_str(&format!("\n# arm: {name}\n"));
+        Ok(self)
+    }
 }
 
 impl RobotConfig {
@@ -305,6 +403,19 @@ impl RobotConfig {
         })?;
         config.check(path)?;
         Ok(config)
+    }
+
+    /// The name of the arm the top-level fields describe (`arm`, else [`DEFAULT_ARM`]).
+    pub fn arm_name(&self) -> &str {
+        self.arm.as_deref().unwrap_or(DEFAULT_ARM)
+    }
+
+    /// The robot's arms by name: the top-level arm's (the one loaded), then those of
+    /// `[arms.NAME]` in name order.
+    pub fn arm_names(&self) -> Vec<String> {
+        let mut names = vec![self.arm_name().to_owned()];
+        names.extend(self.arms.keys().cloned());
+        names
     }
 
     /// Checks the ranges of every field; normalises the footprint to counter-clockwise.
@@ -420,16 +531,39 @@ impl RobotConfig {
                 check_mount(mount, "mobile.mount", &field)?;
             }
         }
-        for (i, b) in self.gripper.iter().flat_map(|g| &g.boxes).enumerate() {
-            let name = format!("gripper.boxes[{i}]");
-            finite(&format!("{name}.center"), &b.center)?;
-            finite(&format!("{name}.rpy"), &b.rpy)?;
-            if !b.size.iter().all(|&s| s.is_finite() && s > 0.0) {
+        check_boxes(self.gripper.as_ref(), "gripper", &field)?;
+        if self.arm.as_ref().is_some_and(|a| a.trim().is_empty()) {
+            return Err(field("arm", "must not be empty".into()));
+        }
+        for (name, arm) in &self.arms {
+            let at = |f: &str| format!("arms.{name}.{f}");
+            if name.trim().is_empty() || name == self.arm_name() {
                 return Err(field(
-                    &format!("{name}.size"),
-                    format!("{:?} must be positive", b.size),
+                    "arms",
+                    format!("`{name}`: an arm's name must be new and not empty"),
                 ));
             }
+            for (f, value) in [("base_link", &arm.base_link), ("tip_link", &arm.tip_link)] {
+                if value.trim().is_empty() {
+                    return Err(field(&at(f), "must not be empty".into()));
+                }
+            }
+            finite(&at("tcp.xyz"), &arm.tcp.xyz)?;
+            finite(&at("tcp.rpy"), &arm.tcp.rpy)?;
+            finite(&at("home"), &arm.home)?;
+            if arm.home.is_empty() {
+                return Err(field(
+                    &at("home"),
+                    "must list the arm's joint values".into(),
+                ));
+            }
+            if let Some(f) = arm.floor_below_base {
+                finite(&at("floor_below_base"), &[f])?;
+            }
+            for (j, v) in &arm.fixed_joints {
+                finite(&at(&format!("fixed_joints.{j}")), &[*v])?;
+            }
+            check_boxes(arm.gripper.as_ref(), &at("gripper"), &field)?;
         }
         for (name, sampling) in &self.presets {
             sampling
@@ -438,4 +572,30 @@ impl RobotConfig {
         }
         Ok(())
     }
+}
+
+/// Checks a gripper's boxes (`at`: the dotted field of the gripper): finite, positive sizes.
+fn check_boxes(
+    gripper: Option<&GripperConfig>,
+    at: &str,
+    field: &dyn Fn(&str, String) -> RobotError,
+) -> Result<(), RobotError> {
+    for (i, b) in gripper.iter().flat_map(|g| &g.boxes).enumerate() {
+        let name = format!("{at}.boxes[{i}]");
+        for (f, v) in [("center", &b.center), ("rpy", &b.rpy)] {
+            if let Some(x) = v.iter().find(|x| !x.is_finite()) {
+                return Err(field(
+                    &format!("{name}.{f}"),
+                    format!("{x} is not a finite number"),
+                ));
+            }
+        }
+        if !b.size.iter().all(|&s| s.is_finite() && s > 0.0) {
+            return Err(field(
+                &format!("{name}.size"),
+                format!("{:?} must be positive", b.size),
+            ));
+        }
+    }
+    Ok(())
 }

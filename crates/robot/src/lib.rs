@@ -12,8 +12,9 @@ mod polygon;
 mod robot;
 
 pub use config::{
-    CollisionConfig, DecomposeSetting, GripperBox, GripperConfig, MobileConfig, RADIUS_SIDES,
-    RobotConfig, RobotDescription, UnknownSrdfLinks, XyzRpy, circumscribed_polygon,
+    ArmConfig, CollisionConfig, DEFAULT_ARM, DecomposeSetting, GripperBox, GripperConfig,
+    MobileConfig, RADIUS_SIDES, RobotConfig, RobotDescription, UnknownSrdfLinks, XyzRpy,
+    circumscribed_polygon,
 };
 pub use error::RobotError;
 #[cfg(feature = "kinematics")]

@@ -76,6 +76,17 @@ impl Robot {
         Robot::from_description(RobotDescription::from_dir(dir)?)
     }
 
+    /// The arm `arm` of the robot in `dir` ([`RobotDescription::with_arm`]), as
+    /// [`Robot::from_dir`] loads the top-level one.
+    ///
+    /// # Errors
+    ///
+    /// As [`Robot::from_dir`], and [`RobotError::Field`] naming `arms` for an arm the file does
+    /// not have.
+    pub fn from_dir_arm(dir: impl AsRef<Path>, arm: &str) -> Result<Robot, RobotError> {
+        Robot::from_description(RobotDescription::from_dir(dir)?.with_arm(arm)?)
+    }
+
     /// [`Robot::from_dir`] with `resolver`'s search paths after those of `robot.toml`, instead of
     /// the process environment's.
     ///
@@ -134,6 +145,32 @@ impl Robot {
             RobotSource::Dir { dir } => Robot::from_dir_with(dir, resolver),
             RobotSource::Urdf { .. } => Robot::from_urdf_with(source, resolver),
         }
+    }
+
+    /// [`Robot::from_source_with`] for a table whose `robot_toml_sha256` is `toml_sha256`: of a
+    /// robot directory with several arms (`[arms.NAME]`), the arm whose settings text digests to
+    /// it (each arm's table digests its own, [`RobotDescription::with_arm`]), else the top-level
+    /// one (the table is then stale, which its digests say).
+    ///
+    /// # Errors
+    ///
+    /// As [`Robot::from_source_with`].
+    pub fn from_source_matching(
+        source: &RobotSource,
+        resolver: &PackageResolver,
+        toml_sha256: &str,
+    ) -> Result<Robot, RobotError> {
+        let RobotSource::Dir { dir } = source else {
+            return Robot::from_source_with(source, resolver);
+        };
+        let description = RobotDescription::from_dir(dir)?;
+        for name in description.config.arm_names() {
+            let arm = description.clone().with_arm(&name)?;
+            if graspmap_table::sha256_hex(arm.toml_text.as_bytes()) == toml_sha256 {
+                return Robot::from_description_with(arm, resolver);
+            }
+        }
+        Robot::from_description_with(description, resolver)
     }
 
     /// A bare URDF with no `robot.toml`, from a [`RobotSource::Urdf`]: the chain from `base_link`

@@ -233,12 +233,19 @@ impl Job {
         })?)
     }
 
-    /// `out/ROBOT/TABLE_ID/`.
+    /// `out/ROBOT/TABLE_ID/`; `out/ROBOT-ARM/TABLE_ID/` for an arm of `[arms.ARM]`.
     pub fn table_dir(&self) -> Result<PathBuf, GenError> {
-        Ok(self
-            .out
-            .join(&self.robot.config.name)
-            .join(self.meta()?.table_id))
+        Ok(self.robot_dir().join(self.meta()?.table_id))
+    }
+
+    /// The folder of the robot's tables: `out/ROBOT/`, or `out/ROBOT-ARM/` for an arm of
+    /// `[arms.ARM]`, so that each arm's folder holds its own tables.
+    pub fn robot_dir(&self) -> PathBuf {
+        let c = &self.robot.config;
+        match &c.other_arm {
+            None => self.out.join(&c.name),
+            Some(arm) => self.out.join(format!("{}-{arm}", c.name)),
+        }
     }
 
     /// Checks what the sweep assumes of the robot: every path starts at home, so home must be

@@ -16,7 +16,7 @@ use std::process::ExitCode;
 use anyhow::Context;
 use clap::Parser;
 use graspmap_kinematics::PackageResolver;
-use graspmap_robot::Robot;
+use graspmap_robot::{Robot, RobotDescription};
 use graspmap_table::{RobotSource, Shard};
 use graspmap_table_gen::{
     GenError, Job, Outcome, Overrides, Progress, SolverSettings, origin, pair_list, presets, run,
@@ -55,6 +55,10 @@ struct Args {
     /// Robot directory with robot.toml and its URDF.
     #[arg(long, conflicts_with_all = ["urdf", "floor_z", "home"])]
     robot: Option<PathBuf>,
+    /// With --robot: the arm to sweep, by its name in robot.toml (`arm`, or `[arms.NAME]`);
+    /// default the top-level one. Its table goes to OUT/ROBOT-ARM/ for an arm of [arms.NAME].
+    #[arg(long, requires = "robot")]
+    arm: Option<String>,
     /// A bare URDF (no robot.toml): needs --base-link and --tip-link.
     #[arg(long, requires_all = ["base_link", "tip_link"])]
     urdf: Option<PathBuf>,
@@ -201,6 +205,13 @@ fn load_robot(args: &Args) -> Result<Robot, Failure> {
     let resolver =
         PackageResolver::from_env().with_package_paths(args.package_path.iter().cloned());
     let source = match (&args.robot, &args.urdf) {
+        (Some(dir), None) if args.arm.is_some() => {
+            let arm = args.arm.as_deref().expect("checked");
+            return RobotDescription::from_dir(dir)
+                .and_then(|d| d.with_arm(arm))
+                .and_then(|d| Robot::from_description_with(d, &resolver))
+                .map_err(|e| input(GenError::Robot(e)));
+        }
         (Some(dir), None) => RobotSource::Dir { dir: dir.clone() },
         (None, Some(urdf)) => RobotSource::Urdf {
             urdf: urdf.clone(),

@@ -80,7 +80,7 @@ fn io(path: &Path) -> impl FnOnce(std::io::Error) -> GenError + '_ {
 impl RunOutput {
     /// The files of `job`'s run, whose metadata is `meta`. Touches nothing on disk.
     pub fn new(job: &Job, meta: TableMeta) -> RunOutput {
-        let robot_dir = job.out.join(&job.robot.config.name);
+        let robot_dir = job.robot_dir();
         let table_dir = robot_dir.join(&meta.table_id);
         let staging = robot_dir
             .join(format!(".{}.partial", meta.table_id))

@@ -29,6 +29,7 @@ from ._graspmap import (
     TableMismatchError,
     WholeBody,
     __version__,
+    plan_with_arms,
 )
 
 __all__ = [
@@ -50,4 +51,5 @@ __all__ = [
     "TableMismatchError",
     "WholeBody",
     "__version__",
+    "plan_with_arms",
 ]

@@ -44,8 +44,17 @@ class Robot:
     """A mobile manipulator read from a robot directory (robot.toml with [mobile], the URDF)."""
 
     @staticmethod
-    def from_dir(path: _Path) -> "Robot":
-        """Reads and checks the robot directory. Raises RobotError."""
+    def from_dir(path: _Path, arm: Optional[str] = None) -> "Robot":
+        """Reads and checks the robot directory: its top-level arm, or the arm named. Raises RobotError."""
+    @staticmethod
+    def all_arms(path: _Path) -> List["Robot"]:
+        """Every arm of the robot directory, the top-level one of robot.toml first."""
+    @property
+    def arm(self) -> str:
+        """The arm's name (robot.toml `arm` or `[arms.NAME]`; "arm" when none is named)."""
+    @property
+    def arms(self) -> List[str]:
+        """The names of all the robot's arms, the top-level one first."""
     @property
     def name(self) -> str:
         """The robot's name (robot.toml `name`)."""
@@ -73,6 +82,9 @@ class Robot:
     @property
     def base_height(self) -> float:
         """Height (m) of the base body (the arm mount)."""
+    @property
+    def torso(self) -> Optional[Dict[str, Any]]:
+        """The torso lift the planner chooses: {"joint", "lowest", "highest", "travel"} (m), or None."""
 
 class Table:
     """A grasp table loaded for planning; its rows readable as pyarrow Tables."""
@@ -172,6 +184,12 @@ class WholeBody:
     @property
     def base(self) -> BasePose: ...
     @property
+    def lift(self) -> float:
+        """The refined lift (m) of the arm base above its lowest; 0 without a torso."""
+    @property
+    def torso(self) -> Optional[float]:
+        """The refined torso lift's joint value (m), or None."""
+    @property
     def arm_base_in_world(self) -> _Array: ...
     @property
     def hand_in_arm_base(self) -> _Array: ...
@@ -183,7 +201,7 @@ class WholeBody:
         """q by joint name (the URDF's)."""
     @property
     def configuration(self) -> Dict[str, float]:
-        """The base joints (the refined base's x, y, yaw), the held joints and q, by joint name."""
+        """The base joints (the refined base's x, y, yaw), the torso, the held joints and q, by joint name."""
     @property
     def residual(self) -> Tuple[float, float]:
         """Position (m) and rotation (rad) residuals of q."""
@@ -214,6 +232,12 @@ class Placement:
     @property
     def base(self) -> BasePose: ...
     @property
+    def lift(self) -> float:
+        """How far (m) the torso lifts the arm base above its lowest; 0 without a torso."""
+    @property
+    def torso(self) -> Optional[float]:
+        """The torso lift's joint value (m) at this pose, or None."""
+    @property
     def arm_base_in_world(self) -> _Array: ...
     @property
     def hand_in_world(self) -> _Array: ...
@@ -241,7 +265,7 @@ class Placement:
         """q by joint name (the URDF's); None without refinement."""
     @property
     def configuration(self) -> Optional[Dict[str, float]]:
-        """The base joints (this pose's x, y, yaw), the held joints and q, by joint name; None without refinement."""
+        """The base joints (this pose's x, y, yaw), the torso, the held joints and q, by joint name; None without refinement."""
     @property
     def residual(self) -> Optional[Tuple[float, float]]: ...
     @property
@@ -273,6 +297,15 @@ class Plan:
     @property
     def mode(self) -> str:
         """'single', 'two' or 'none'."""
+    @property
+    def arm(self) -> str:
+        """The arm that serves the plan, by its name in robot.toml."""
+    @property
+    def total(self) -> Optional[float]:
+        """The answer's total score, or None."""
+    @property
+    def torso_joint(self) -> Optional[str]:
+        """The torso lift's joint name whose value each pose gives, or None."""
     @property
     def reason(self) -> Optional[str]: ...
     @property
@@ -326,6 +359,7 @@ class Planner:
         beam: int = 6,
         max_checks: int = 400,
         seeds_per_candidate: int = 4,
+        torso: Optional[float] = None,
     ) -> None: ...
     def plan(self, scene: Scene) -> Plan:
         """Plans the scene; releases the GIL while it runs."""
@@ -333,7 +367,10 @@ class Planner:
     def tolerance(self) -> Tuple[float, float]: ...
     @property
     def options(self) -> Dict[str, Any]: ...
-    def arm_base_in_world(self, base: BasePose) -> _Array: ...
+    def arm_base_in_world(self, base: BasePose, lift: float = 0.0) -> _Array: ...
+
+def plan_with_arms(planners: List[Planner], scene: Scene) -> Plan:
+    """The best plan of the planners of a robot's arms (Plan.arm names the arm)."""
 
 class ArrowStream:
     """An Arrow C stream (the PyCapsule interface), read once."""

@@ -38,8 +38,14 @@ A closed pipe on stdout ends the run quietly with the code it would have had.";
 #[command(name = "base-pose", version, after_help = EXIT_CODES)]
 struct Args {
     /// The table directory (`<out>/<robot>/<table-id>`), or a directory holding exactly one.
+    /// Repeat it with one table per arm of a robot with several (`[arms.NAME]` in robot.toml):
+    /// each table is matched to its arm, and the plan uses the arm that serves best (the output
+    /// names it).
+    #[arg(long, required = true)]
+    table: Vec<PathBuf>,
+    /// Plan with this arm only (its name in robot.toml), of the arms whose tables are given.
     #[arg(long)]
-    table: PathBuf,
+    arm: Option<String>,
     /// The robot directory (robot.toml with a mobile section and optionally a gripper section).
     #[arg(long)]
     robot: PathBuf,
@@ -121,7 +127,17 @@ fn main() -> ExitCode {
 /// Loads the inputs and plans: the plan, or an input error.
 fn plan(args: &Args) -> Result<Plan> {
     let scene = Scene::from_file(&args.scene)?;
-    let robot = MobileRobot::from_dir(&args.robot)?;
+    let arms = MobileRobot::all_arms(&args.robot)?;
+    if let Some(arm) = &args.arm
+        && !arms.iter().any(|r| &r.arm == arm)
+    {
+        anyhow::bail!(
+            "--arm {arm}: robot `{}` has the arms {}",
+            arms[0].name,
+            arms[0].arms.join(", ")
+        );
+    }
+    let robot = &arms[0];
     if let FootprintSource::Collision { links } = &robot.footprint_source {
         let named = match links.len() {
             0..=6 => links.join(", "),
@@ -135,8 +151,30 @@ fn plan(args: &Args) -> Result<Plan> {
             robot.circumscribed_radius()
         );
     }
-    let dir = graspmap_query::find_table(&args.table)?;
-    let index = TableIndex::load(&dir, robot.symmetry())?;
+    // Each table with the arm it was made for (its settings digest), else the top-level arm,
+    // against which a stale table is reported.
+    let mut tables: Vec<(TableIndex, &MobileRobot)> = Vec::new();
+    for table in &args.table {
+        let dir = graspmap_query::find_table(table)?;
+        let digest = TableIndex::settings_sha256(&dir)?;
+        let arm = arms
+            .iter()
+            .find(|r| r.settings_sha256 == digest)
+            .unwrap_or(robot);
+        if args.arm.as_ref().is_some_and(|a| *a != arm.arm) {
+            continue;
+        }
+        if tables.iter().any(|(_, r)| r.arm == arm.arm) {
+            anyhow::bail!("two tables for the arm `{}`: give one per arm", arm.arm);
+        }
+        tables.push((TableIndex::load(&dir, arm.symmetry())?, arm));
+    }
+    if tables.is_empty() {
+        anyhow::bail!(
+            "--arm {}: no --table is that arm's",
+            args.arm.as_deref().unwrap_or_default()
+        );
+    }
     let opts = QueryOptions {
         weights: Weights {
             distance: args.distance_weight,
@@ -160,8 +198,13 @@ fn plan(args: &Args) -> Result<Plan> {
         torso: args.torso,
         ..QueryOptions::default()
     };
-    let planner = Planner::new(&index, &robot, opts)?;
-    Ok(planner.plan(&scene))
+    // In the robot's order of its arms: of equal plans, the earlier arm's.
+    tables.sort_by_key(|(_, arm)| robot.arms.iter().position(|a| *a == arm.arm));
+    let planners = tables
+        .iter()
+        .map(|(index, arm)| Planner::new(index, arm, opts.clone()))
+        .collect::<Result<Vec<_>, _>>()?;
+    Ok(graspmap_query::plan_with_arms(&planners, &scene))
 }
 
 /// Plans and writes the plan; whether one was found.
@@ -219,12 +262,17 @@ fn write_safety(
 }
 
 fn write_text(out: &mut impl Write, plan: &Plan) -> std::io::Result<()> {
-    writeln!(
+    write!(
         out,
         "mode: {}  ({:.2} ms)",
         plan.mode.as_str(),
         plan.elapsed_ms
     )?;
+    // A robot that names its arms: which one serves.
+    if plan.arm != graspmap_robot::DEFAULT_ARM {
+        write!(out, "  arm {}", plan.arm)?;
+    }
+    writeln!(out)?;
     if let Some(r) = &plan.reason {
         writeln!(out, "reason: {r}")?;
     }

@@ -105,6 +105,23 @@ impl TableIndex {
         Self::read(dir.as_ref(), symmetry).map_err(Error::from)
     }
 
+    /// The SHA-256 (lowercase hex) of the robot settings the table in `dir` was made from (its
+    /// `robot_toml_sha256`, `docs/table-format.md` §6), read from its metadata alone: matched
+    /// against [`MobileRobot::settings_sha256`](crate::MobileRobot) it names the arm of a robot
+    /// with several that the table is for, before the table is loaded with that arm's symmetry.
+    ///
+    /// # Errors
+    ///
+    /// As [`TableIndex::load`], for the directory's layout and metadata.
+    pub fn settings_sha256(dir: impl AsRef<Path>) -> Result<String, Error> {
+        let dir = dir.as_ref();
+        let reader = TableReader::open(dir).map_err(|reader| IndexError::Read {
+            path: dir.to_path_buf(),
+            reader,
+        })?;
+        Ok(reader.meta().robot_toml_sha256.clone())
+    }
+
     fn read(dir: &Path, symmetry: Symmetry) -> Result<TableIndex, IndexError> {
         let read_err = |reader| IndexError::Read {
             path: dir.to_path_buf(),

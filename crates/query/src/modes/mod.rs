@@ -65,6 +65,7 @@ pub(crate) fn plan(cx: &Context<'_>, task: &Task<'_>) -> Plan {
         plan.joint_names.held = base.held.iter().map(|(n, v)| (n.clone(), *v)).collect();
     }
     plan.joint_names.torso = cx.robot.torso.as_ref().map(|t| t.joint.clone());
+    plan.arm = cx.robot.arm.clone();
     plan
 }
 
@@ -239,9 +240,11 @@ fn finish(
             pick: None,
             place: None,
             alternatives: Vec::new(),
+            total: None,
             elapsed_ms: 0.0,
             stats: Stats::default(),
             joint_names: Default::default(),
+            arm: String::new(),
         };
     }
     found.sort_by(|a, b| a.total.total_cmp(&b.total));
@@ -253,9 +256,11 @@ fn finish(
         pick: Some(best.pick),
         place: best.place,
         alternatives: found,
+        total: Some(best.total),
         elapsed_ms: 0.0,
         stats: Stats::default(),
         joint_names: Default::default(),
+        arm: String::new(),
     }
 }
 

@@ -74,10 +74,13 @@ pub(crate) fn check(table: &Opened, options: &Options) -> Result<(RobotCheck, Ve
     let robot = match &source {
         Some((s, _)) => {
             Some(
-                Robot::from_source_with(s, &resolver).map_err(|source| Error::Robot {
-                    dir: source_path(s),
-                    source,
-                })?,
+                // Of a robot with several arms, the arm the table was made for.
+                Robot::from_source_matching(s, &resolver, &table.meta.robot_toml_sha256).map_err(
+                    |source| Error::Robot {
+                        dir: source_path(s),
+                        source,
+                    },
+                )?,
             )
         }
         None => None,
