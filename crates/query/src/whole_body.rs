@@ -389,8 +389,8 @@ impl Problem<'_, '_, '_> {
     }
 
     /// Gauss–Newton steps `z += J⁺ e` until every hand is within the hold tolerances, with the
-    /// base's joints and the torso held where `fix_base`; false when they do not converge (a singular arm, or
-    /// a target out of reach).
+    /// base's joints and the torso held where `fix_base`; false when they do not converge (a
+    /// singular arm, or a target out of reach).
     fn hold(&self, data: &mut graspmap_kinematics::Data, z: &mut [f64], fix_base: bool) -> bool {
         for _ in 0..10 {
             let (mut jac, err) = self.linearise(data, z);

@@ -332,13 +332,13 @@ impl RobotDescription {
         self.dir.join(&self.config.urdf)
     }
 
-    /// The description of the arm `name`: the top-level arm's own name gives it unchanged, an
-    /// arm of `[arms.NAME]` the description with that arm's fields in place of the top-level
-    /// ones (which become `arms.OLD`, `OLD` the top-level arm's name) (`base_link`, `tip_link`, `tcp`, `home`, `fixed_joints`, `gripper`, and
-    /// `floor_below_base` when it gives one; for a mobile manipulator `mobile.mount`, which
-    /// describes the top-level arm, is then taken from the URDF). Its `toml_text`, which a
-    /// table's `robot_toml_sha256` digests, is the file's text followed by a line naming the
-    /// arm, so that the tables of two arms differ.
+    /// The description of the arm `name`. The top-level arm's own name gives it unchanged; an
+    /// arm of `[arms.NAME]` gives the description with that arm's `base_link`, `tip_link`,
+    /// `tcp`, `home`, `fixed_joints`, `gripper` and (when it has one) `floor_below_base` in
+    /// place of the top-level ones, which become `arms.OLD` (`OLD`: the top-level arm's name).
+    /// For a mobile manipulator `mobile.mount`, which describes the top-level arm, is then taken
+    /// from the URDF. Its `toml_text`, which a table's `robot_toml_sha256` digests, is the
+    /// file's text followed by the line `# arm: NAME`, so that the tables of two arms differ.
     ///
     /// # Errors
     ///

@@ -164,7 +164,8 @@ fn plan(args: &Args) -> Result<Plan> {
         if args.arm.as_ref().is_some_and(|a| *a != arm.arm) {
             continue;
         }
-        if tables.iter().any(|(_, r)| r.arm == arm.arm) {
+        // (A table of no arm goes with the top-level one, whose planner reports it stale.)
+        if arm.settings_sha256 == digest && tables.iter().any(|(_, r)| r.arm == arm.arm) {
             anyhow::bail!("two tables for the arm `{}`: give one per arm", arm.arm);
         }
         tables.push((TableIndex::load(&dir, arm.symmetry())?, arm));
