@@ -498,6 +498,35 @@ mod unit {
     use crate::scene::Scene;
     use crate::testing::{BLOCK_ON_TABLE, fixture, fixture_without_symmetry};
 
+    /// The pick candidates of grasp `grasp`, keyed without a start (every ring expanded).
+    fn pick_pool(
+        cx: &Context<'_>,
+        task: &Task<'_>,
+        grasp: usize,
+        tally: &mut Tally,
+    ) -> CandidatePool {
+        let mut pool = CandidatePool::default();
+        gather(
+            cx,
+            task,
+            Phase::Pick,
+            grasp,
+            RankKey::beta_only(),
+            tally,
+            &mut pool,
+        );
+        pool
+    }
+
+    /// Whether `bases` holds the base pose of `item` (and, with `same_lift`, at its lift).
+    fn generated(bases: &[(BasePose, f64)], item: &Unscored, same_lift: bool) -> bool {
+        bases.iter().any(|(b, lift)| {
+            b.distance(&item.base) < 1e-9
+                && wrap_angle(b.yaw - item.base.yaw).abs() < 1e-9
+                && (!same_lift || (lift - item.lift).abs() < 1e-12)
+        })
+    }
+
     #[test]
     fn fast_path_candidates_put_the_hand_on_their_ring_at_a_table_sample() {
         let f = fixture();
@@ -564,23 +593,14 @@ mod unit {
         let step = planner.index.beta_step();
         let mut found = 0;
         for grasp in 0..task.grasps.len() {
-            let mut pool = CandidatePool::default();
-            gather(
-                &cx,
-                &task,
-                Phase::Pick,
-                grasp,
-                RankKey::beta_only(),
-                &mut tally,
-                &mut pool,
-            );
+            let pool = pick_pool(&cx, &task, grasp, &mut tally);
             let hand = task.hand(Phase::Pick, grasp);
             assert!(generate(&cx, hand, &mut bases));
             for item in &pool.unscored {
-                let generated = bases.iter().any(|(b, _)| {
-                    b.distance(&item.base) < 1e-9 && wrap_angle(b.yaw - item.base.yaw).abs() < 1e-9
-                });
-                assert!(generated, "grasp {grasp}: {item:?} not generated");
+                assert!(
+                    generated(&bases, item, false),
+                    "grasp {grasp}: {item:?} not generated"
+                );
                 let look = planner.lookup(&item.base, item.lift, hand);
                 assert!(look.feasible, "{item:?}");
                 // On the node's vertical: off it by the hand's height above the ring only.
@@ -610,25 +630,14 @@ mod unit {
         let mut tally = Tally::new(task.grasps.len());
         let mut bases = Vec::new();
         for grasp in [0, 7, 20] {
-            let mut pool = CandidatePool::default();
-            gather(
-                &cx,
-                &task,
-                Phase::Pick,
-                grasp,
-                RankKey::beta_only(),
-                &mut tally,
-                &mut pool,
-            );
+            let pool = pick_pool(&cx, &task, grasp, &mut tally);
             let hand = task.hand(Phase::Pick, grasp);
             assert!(generate(&cx, hand, &mut bases));
             for item in &pool.unscored {
-                let near = bases.iter().any(|(b, lift)| {
-                    b.distance(&item.base) < 1e-9
-                        && wrap_angle(b.yaw - item.base.yaw).abs() < 1e-9
-                        && (lift - item.lift).abs() < 1e-12
-                });
-                assert!(near, "grasp {grasp}: {item:?} not generated");
+                assert!(
+                    generated(&bases, item, true),
+                    "grasp {grasp}: {item:?} not generated"
+                );
             }
         }
     }

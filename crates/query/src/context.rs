@@ -46,6 +46,11 @@ impl<'q> Context<'q> {
         self.index.lookup(&hand, &self.tol)
     }
 
+    /// The torso lift's joint value (m) at lift `lift` (m); `None` without a torso.
+    pub fn torso_at(&self, lift: f64) -> Option<f64> {
+        self.robot.torso.as_ref().map(|t| t.value(lift))
+    }
+
     /// Whether the query chooses a lift (a torso lift that the options do not hold).
     pub fn lifts_vary(&self) -> bool {
         self.lifts.1 > self.lifts.0

@@ -614,7 +614,7 @@ fn refine_placements(
             tolerance,
             base: r.base,
             lift,
-            torso: cx.robot.torso.as_ref().map(|t| t.value(lift)),
+            torso: cx.torso_at(lift),
             arm_base_in_world,
             hand_in_arm_base: arm_base_in_world.inverse() * p.hand_in_world,
             q,

@@ -203,7 +203,7 @@ fn placement(
         phase,
         base: c.base,
         lift,
-        torso: cx.robot.torso.as_ref().map(|t| t.value(lift)),
+        torso: cx.torso_at(lift),
         arm_base_in_world,
         hand_in_world,
         hand_in_arm_base: arm_base_in_world.inverse() * hand_in_world,
