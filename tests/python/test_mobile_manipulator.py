@@ -72,10 +72,15 @@ def test_a_virtual_base_plans_as_base_joints_in_the_urdf(tmp_path):
 SHELF = (REPO / "crates/query/tests/data/shelf.toml").read_text()
 
 
-def shelf(height):
-    """The shelf scene of crates/query/tests/data/shelf.toml, its top `height` m up."""
-    return (SHELF.replace("HALF", repr(height / 2)).replace("GRASP_Z", repr(height + 0.06))
-            .replace("HEIGHT", repr(height)))
+# The shelf's side grasp, by the TCP axis the robot's fingers close along (see shelf.toml).
+SIDE_RPY = {"y": "[0.0, 1.5707963, 0.0]", "x": "[-1.5707963, 0.0, -1.5707963]"}
+
+
+def shelf(height, fingers):
+    """The shelf scene of crates/query/tests/data/shelf.toml, its top `height` m up, its side
+    grasp closing the fingers horizontally for fingers along TCP `fingers` ("x" or "y")."""
+    return (SHELF.replace("SIDE_RPY", SIDE_RPY[fingers]).replace("HALF", repr(height / 2))
+            .replace("GRASP_Z", repr(height + 0.06)).replace("HEIGHT", repr(height)))
 
 
 def test_the_torso_is_chosen_or_held_by_the_planner(tmp_path):
@@ -87,7 +92,7 @@ def test_the_torso_is_chosen_or_held_by_the_planner(tmp_path):
         written_dir(table_gen("--robot", REPO / "robots/mobile-ur5-lift", "--preset", "coarse",
                               "--out", tmp_path)), robot)
     path = tmp_path / "shelf.toml"
-    path.write_text(shelf(1.4))
+    path.write_text(shelf(1.4, "y"))
     scene = graspmap.Scene.from_file(path)
     chosen = graspmap.Planner(table, robot)
     plan = chosen.plan(scene)
@@ -118,7 +123,8 @@ class Pinocchio:
         self.pin = pin
         robot = REPO / "robots/pr2"
         urdf = str(robot / "moveit_resources_pr2_description/urdf/robot.xml")
-        self.fixed = tomllib.loads((robot / "robot.toml").read_text())["fixed_joints"]
+        config = tomllib.loads((robot / "robot.toml").read_text())
+        self.fixed = config["fixed_joints"]
         self.model = pin.buildModelFromUrdf(urdf, pin.JointModelPlanar())
         self.data = self.model.createData()
         self.geom = pin.buildGeomFromUrdf(self.model, urdf, pin.GeometryType.COLLISION,
@@ -151,7 +157,7 @@ class Pinocchio:
             self.geom.addCollisionPair(pin.CollisionPair(a, b))
         self.gdata = pin.GeometryData(self.geom)
         self.tool = self.model.getFrameId("r_gripper_tool_frame")
-        self.tcp = pin.SE3(pin.rpy.rpyToMatrix(0.0, np.pi / 2, 0.0), np.zeros(3))
+        self.tcp = pin.SE3(pin.rpy.rpyToMatrix(*config["tcp"]["rpy"]), np.array(config["tcp"]["xyz"]))
 
     def q(self, config):
         """pinocchio's q for a configuration by name; the joints it does not name at robot.toml's
@@ -194,7 +200,7 @@ def test_the_pr2_answers_hold_by_pinocchio_and_coal(pr2, tmp_path):
     scenes = {}
     for h in (0.3, 0.8, 1.4):
         path = tmp_path / f"shelf-{h}.toml"
-        path.write_text(shelf(h))
+        path.write_text(shelf(h, "x"))
         scenes[h] = path
     scenes["two tables"] = TWO_TABLES
     answered, checked = [], 0
@@ -224,8 +230,46 @@ def test_the_pr2_answers_hold_by_pinocchio_and_coal(pr2, tmp_path):
                       r_wrist_roll_joint=0.0)
         bad = dict(plan["pick"]["configuration"], **folded)
         assert any(a.startswith("l_") or b.startswith("l_") for a, b in pin_robot.contacts(bad)), key
-    assert answered == [0.3, 0.8, "two tables"], answered
+    assert answered == [0.3, 0.8, 1.4, "two tables"], answered
     assert checked >= 6
+
+
+@pytest.mark.parametrize("side, arm", [("r", None), ("l", "left")])
+def test_the_pr2_gripper_boxes_hold_its_meshes(side, arm):
+    """robots/pr2's gripper boxes, in its TCP frame, against the gripper's collision meshes as
+    pinocchio and coal place them with the fingers open 0.5 rad: each box holds its link's
+    vertices and lies within 1.5 mm of their bounds."""
+    import tomllib
+
+    import pinocchio as pin
+
+    robot = REPO / "robots/pr2"
+    urdf = str(robot / "moveit_resources_pr2_description/urdf/robot.xml")
+    config = tomllib.loads((robot / "robot.toml").read_text())
+    config = config if arm is None else config["arms"][arm]
+    model = pin.buildModelFromUrdf(urdf)
+    geom = pin.buildGeomFromUrdf(model, urdf, pin.GeometryType.COLLISION, package_dirs=[str(robot)])
+    data, gdata = model.createData(), pin.GeometryData(geom)
+    q = pin.neutral(model)
+    for finger in ("l_finger", "r_finger", "l_finger_tip", "r_finger_tip"):
+        q[model.joints[model.getJointId(f"{side}_gripper_{finger}_joint")].idx_q] = 0.5
+    pin.framesForwardKinematics(model, data, q)
+    pin.updateGeometryPlacements(model, data, geom, gdata)
+    tcp = data.oMf[model.getFrameId(f"{side}_gripper_tool_frame")] * pin.SE3(
+        pin.rpy.rpyToMatrix(*config["tcp"]["rpy"]), np.array(config["tcp"]["xyz"]))
+    links = {"palm": "palm", "finger_left": "l_finger", "finger_right": "r_finger",
+             "tip_left": "l_finger_tip", "tip_right": "r_finger_tip"}
+    boxes = {b["name"]: b for b in config["gripper"]["boxes"]}
+    assert sorted(boxes) == sorted(links)
+    for name, link in links.items():
+        [k] = [k for k, g in enumerate(geom.geometryObjects)
+               if g.name.rsplit("_", 1)[0] == f"{side}_gripper_{link}_link"]
+        place = tcp.inverse() * gdata.oMg[k]
+        v = np.array(geom.geometryObjects[k].geometry.vertices()) @ place.rotation.T + place.translation
+        centre, half = np.array(boxes[name]["center"]), np.array(boxes[name]["size"]) / 2
+        lo, hi = v.min(axis=0) - (centre - half), (centre + half) - v.max(axis=0)
+        assert (lo >= 0).all() and (hi >= 0).all(), (name, lo, hi)
+        assert (lo < 1.5e-3).all() and (hi < 1.5e-3).all(), (name, lo, hi)
 
 
 def test_the_pr2_plans_with_the_arm_that_serves_best(pr2, tmp_path):

@@ -5,7 +5,7 @@
 
 use super::*;
 
-use crate::replay::{shelf, verify_named};
+use crate::replay::{shelf, verify_named, Fingers};
 
 #[test]
 fn the_pr2_picks_from_shelves_and_between_tables() {
@@ -17,7 +17,7 @@ fn the_pr2_picks_from_shelves_and_between_tables() {
     let planner = Planner::new(&index, &robot, QueryOptions::default()).unwrap();
     let mut answered = Vec::new();
     for height in [0.3, 0.8, 1.4] {
-        let scene = shelf(height);
+        let scene = shelf(height, Fingers::AlongX);
         let plan = planner.plan(&scene);
         if plan.mode != Mode::None {
             assert!(
@@ -37,7 +37,7 @@ fn the_pr2_picks_from_shelves_and_between_tables() {
     );
     assert!(plan.joint_names.held.is_empty());
     assert_eq!(plan.joint_names.torso.as_deref(), Some("torso_lift_joint"));
-    assert_eq!(answered, [0.3, 0.8], "shelves the PR2 served");
+    assert_eq!(answered, [0.3, 0.8, 1.4], "shelves the PR2 served");
 }
 
 #[test]
@@ -139,7 +139,7 @@ fn the_pr2_plans_with_either_arm_and_says_which() {
     let mut served = Vec::new();
     for (what, scene) in [
         ("two tables", scene("two-tables.toml")),
-        ("shelf", shelf(0.8)),
+        ("shelf", shelf(0.8, Fingers::AlongX)),
     ] {
         let best = graspmap_query::plan_with_arms(&planners, &scene);
         let each: Vec<Plan> = planners.iter().map(|p| p.plan(&scene)).collect();

@@ -13,9 +13,24 @@ use super::*;
 use graspmap_kinematics::UrdfTree;
 use serde_json::Value;
 
-/// A shelf whose top is `height` above the floor with the block on it (`data/shelf.toml`).
-pub(super) fn shelf(height: f64) -> Scene {
+/// The TCP axis along which a robot's fingers close: it sets the roll of the shelf's side grasp.
+#[derive(Clone, Copy)]
+pub(super) enum Fingers {
+    /// `robots/mobile-ur5-lift`: the side grasp has the TCP x axis down, no `paper` sample.
+    AlongY,
+    /// The PR2: the side grasp has the TCP y axis down, a `paper` sample at β = 270°.
+    AlongX,
+}
+
+/// A shelf whose top is `height` above the floor with the block on it (`data/shelf.toml`),
+/// grasped from above or from the side with the fingers closing horizontally.
+pub(super) fn shelf(height: f64, fingers: Fingers) -> Scene {
+    let side = match fingers {
+        Fingers::AlongY => "[0.0, 1.5707963, 0.0]",
+        Fingers::AlongX => "[-1.5707963, 0.0, -1.5707963]",
+    };
     let text = include_str!("data/shelf.toml")
+        .replace("SIDE_RPY", side)
         .replace("HALF", &(0.5 * height).to_string())
         .replace("GRASP_Z", &(height + 0.06).to_string())
         .replace("HEIGHT", &height.to_string());

@@ -5,7 +5,7 @@
 
 use super::*;
 
-use crate::replay::{shelf, verify_named};
+use crate::replay::{shelf, verify_named, Fingers};
 use crate::scenes::Lcg;
 
 struct Lift {
@@ -46,7 +46,7 @@ fn the_torso_reaches_shelves_that_the_torso_at_the_bottom_cannot() {
     let bottom = Planner::new(&f.index, &f.robot, bottom).unwrap();
     assert_eq!(bottom.lifts(), (0.0, 0.0));
     for height in [0.3, 0.8, 1.4] {
-        let scene = shelf(height);
+        let scene = shelf(height, Fingers::AlongY);
         let plan = chosen.plan(&scene);
         assert_eq!(plan.mode, Mode::Single, "{height} m: {:?}", plan.reason);
         assert_eq!(plan.joint_names.torso.as_deref(), Some("torso_lift_joint"));
@@ -119,7 +119,7 @@ fn the_chosen_torso_serves_what_brute_force_over_torso_heights_serves() {
     let mut rng = Lcg(20261223);
     let (mut servable, mut served, mut chosen_only) = (0, 0, 0);
     for _ in 0..200 {
-        let scene = shelf(rng.range(0.1, 1.7));
+        let scene = shelf(rng.range(0.1, 1.7), Fingers::AlongY);
         let found = chosen.plan(&scene).mode != Mode::None;
         // Brute force, from the bottom up, stops at the first height that serves.
         let brute = held.iter().any(|p| p.plan(&scene).mode != Mode::None);
