@@ -24,6 +24,11 @@
 //!   its segment less its radius, so those are exact. GJK stops as soon as
 //!   its lower bound clears the margin (free) or its upper bound is inside
 //!   it (contact); a pair closer than [`HULL_SLACK`] counts as touching.
+//! * **a shape against a box obstacle** ([`box_within`], the query's arm check against a
+//!   scene): the bounding sphere, then the bounding capsule against the exact box, which
+//!   decides for spheres and capsules; a cylinder, a box or a hull the capsule does not clear
+//!   goes on to GJK against the box, so that a box-shaped finger above a table top is not
+//!   refused by its capsule's caps. Exact to [`HULL_SLACK`].
 //! * **support of a hull**: a climb over the hull's vertex adjacency from
 //!   the precomputed support of the nearest of 26 directions, a few dozen
 //!   dot products for a hull of a few hundred vertices. It depends on the
@@ -436,10 +441,26 @@ pub fn shape_distance(a: &Collider, pa: &Pose, b: &Collider, pb: &Pose) -> f64 {
 
 /// Whether shape `s`, its body at `to_box` in the frame of the box
 /// `[-half, half]`, comes within `margin` (m) of the box: the bounding
-/// sphere first, then the bounding capsule against the exact box; exact for
-/// spheres and capsules, conservative for cylinders and box-shaped shapes; a
-/// hull by GJK against the box after its bounding capsule (where shapes
-/// closer than [`HULL_SLACK`] count as touching).
+/// sphere first, then the bounding capsule against the exact box, which
+/// decides for spheres and capsules; a cylinder, a box or a hull the capsule
+/// does not clear is decided by GJK against the box (where shapes closer than
+/// [`HULL_SLACK`] count as touching).
+///
+/// A box-shaped finger 2 cm above a table top is clear of it, though its
+/// bounding capsule, which reaches its half-diagonal beyond each end, is not:
+///
+/// ```
+/// use graspmap_geometry::{Collider, Geometry, Pose, box_within};
+/// use nalgebra::Vector3;
+/// let finger = Collider::new(
+///     Geometry::Box { half: Vector3::new(0.005, 0.025, 0.055) },
+///     Pose::from_xyz_rpy([0.0, 0.0, 0.075], [0.0; 3]),
+/// );
+/// let table = Vector3::new(0.4, 0.3, 0.01); // its top at z = 0.01
+/// assert!(!box_within(&finger, &Pose::IDENTITY, &table, 0.0));
+/// assert!(!box_within(&finger, &Pose::IDENTITY, &table, 0.0099));
+/// assert!(box_within(&finger, &Pose::IDENTITY, &table, 0.0101));
+/// ```
 #[inline]
 pub fn box_within(s: &Collider, to_box: &Pose, half: &Vector3<f64>, margin: f64) -> bool {
     // The bounding sphere first: most shapes are far from most boxes.
@@ -461,5 +482,132 @@ pub fn box_within(s: &Collider, to_box: &Pose, half: &Vector3<f64>, margin: f64)
     let p = to_box.transform_point(&s.seg_a);
     let q = to_box.transform_point(&s.seg_b);
     let r = s.radius + margin;
-    segment_box_distance_squared(&p, &q, half) < r * r
+    if segment_box_distance_squared(&p, &q, half) >= r * r {
+        return false;
+    }
+    match s.geometry {
+        // The capsule is the shape (a sphere: one of length 0).
+        Geometry::Sphere { .. } | Geometry::Capsule { .. } => true,
+        // A cylinder or a box (a hull was decided above).
+        _ => {
+            let m = margin.max(0.0) + HULL_SLACK;
+            let boxed = Core::Box {
+                local: Pose::IDENTITY,
+                half: *half,
+            };
+            let (core, radius) = core_of(s);
+            let t = radius + m;
+            core_bounds(&boxed, &Pose::IDENTITY, &core, to_box, Query::Below(t)).lower < t
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rng::SplitMix64;
+
+    /// Points on the surface of a box or cylinder shape, in its body frame, and the farthest any
+    /// surface point lies from the nearest of them (m).
+    fn surface_samples(s: &Collider, n: usize) -> (Vec<Vector3<f64>>, f64) {
+        let mut points = Vec::new();
+        let grid = |k: usize| -1.0 + 2.0 * k as f64 / (n - 1) as f64;
+        let gap = match s.geometry {
+            Geometry::Box { half } => {
+                for i in 0..n {
+                    for j in 0..n {
+                        let (u, v) = (grid(i), grid(j));
+                        for sign in [-1.0, 1.0] {
+                            points.push(Vector3::new(sign, u, v));
+                            points.push(Vector3::new(u, sign, v));
+                            points.push(Vector3::new(u, v, sign));
+                        }
+                    }
+                }
+                for p in &mut points {
+                    *p = p.component_mul(&half);
+                }
+                let step = 2.0 * half.max() / (n - 1) as f64;
+                step * std::f64::consts::FRAC_1_SQRT_2
+            }
+            Geometry::Cylinder { radius, length } => {
+                let turns = 4 * n;
+                for i in 0..n {
+                    let z = 0.5 * length * grid(i);
+                    for k in 0..turns {
+                        let a = std::f64::consts::TAU * k as f64 / turns as f64;
+                        points.push(Vector3::new(radius * a.cos(), radius * a.sin(), z));
+                        for sign in [-1.0, 1.0] {
+                            let r = radius * i as f64 / (n - 1) as f64;
+                            points.push(Vector3::new(r * a.cos(), r * a.sin(), sign * 0.5 * length));
+                        }
+                    }
+                }
+                let along = length / (n - 1) as f64;
+                let around = std::f64::consts::TAU * radius / turns as f64;
+                let across = radius / (n - 1) as f64;
+                0.5 * along.max(across).hypot(around)
+            }
+            _ => unreachable!("a box or a cylinder"),
+        };
+        let points = points.iter().map(|p| s.local.transform_point(p)).collect();
+        (points, gap)
+    }
+
+    #[test]
+    fn a_box_or_cylinder_against_a_box_obstacle_is_decided_by_its_distance() {
+        // Truth: the least point–box distance (closed form) over a dense sample of the shape's
+        // surface is an upper bound of the distance, and less the sampling gap a lower one
+        // (the distance to a convex set is 1-Lipschitz).
+        let mut rng = SplitMix64::new(20261223);
+        let mut u = |lo: f64, hi: f64| lo + (hi - lo) * rng.next_f64();
+        let (mut decided, mut capsule_only) = (0, 0);
+        for case in 0..1500 {
+            let geometry = if case % 2 == 0 {
+                Geometry::Box {
+                    half: Vector3::new(u(0.005, 0.1), u(0.005, 0.1), u(0.005, 0.1)),
+                }
+            } else {
+                Geometry::Cylinder {
+                    radius: u(0.005, 0.06),
+                    length: u(0.01, 0.2),
+                }
+            };
+            let local = Pose::from_xyz_rpy(
+                [u(-0.05, 0.05), u(-0.05, 0.05), u(-0.05, 0.05)],
+                [u(-3.2, 3.2), u(-1.6, 1.6), u(-3.2, 3.2)],
+            );
+            let s = Collider::new(geometry, local);
+            let half = Vector3::new(u(0.05, 0.5), u(0.05, 0.5), u(0.05, 0.5));
+            // The body somewhere about the box, often just beyond one of its faces.
+            let axis = case % 3;
+            let mut at = [u(-0.6, 0.6), u(-0.6, 0.6), u(-0.6, 0.6)];
+            at[axis] = (half[axis] + u(-0.02, 0.15)).copysign(u(-1.0, 1.0));
+            let to_box = Pose::from_xyz_rpy(at, [u(-3.2, 3.2), u(-1.6, 1.6), u(-3.2, 3.2)]);
+            let margin = u(0.0, 0.03);
+            let (points, gap) = surface_samples(&s, 24);
+            let upper = points
+                .iter()
+                .map(|p| point_box_distance_squared(&to_box.transform_point(p), &half).sqrt())
+                .fold(f64::INFINITY, f64::min);
+            let within = box_within(&s, &to_box, &half, margin);
+            if upper < margin {
+                assert!(within, "case {case}: {upper} < margin {margin}, said clear");
+                decided += 1;
+            } else if upper - gap > margin + 1e-9 {
+                assert!(!within, "case {case}: {} > margin {margin}, said within", upper - gap);
+                decided += 1;
+                let p = to_box.transform_point(&s.seg_a);
+                let q = to_box.transform_point(&s.seg_b);
+                let r = s.radius + margin;
+                if segment_box_distance_squared(&p, &q, &half) < r * r {
+                    capsule_only += 1;
+                }
+            }
+        }
+        // Most cases are decided by the truth, and some are clear though their bounding
+        // capsule is not (the cases the capsule alone would refuse).
+        assert!(decided > 1200, "{decided}");
+        assert!(capsule_only > 20, "{capsule_only}");
+    }
 }

@@ -309,10 +309,9 @@ pub struct BoxObstacle {
 /// forward kinematics call. Returns the first `(shape, obstacle)` pair (indices
 /// into [`Model::shapes`] and `obstacles`) closer than `margin`, if any.
 ///
-/// Each shape is tested through its bounding sphere, then its bounding capsule against the
-/// exact box, as [`box_within`] tests one: exact for spheres and capsules,
-/// conservative for cylinders and box-shaped links. A hull is tested by GJK
-/// against the box, after its bounding sphere and capsule.
+/// Each shape is tested as [`box_within`] tests one: its bounding sphere, then its bounding
+/// capsule against the exact box, which decides for spheres and capsules; a cylinder, a
+/// box-shaped link or a hull the capsule does not clear is decided by GJK against the box.
 pub fn check_obstacles(
     model: &Model,
     data: &Data,
