@@ -110,21 +110,23 @@ def test_the_torso_is_chosen_or_held_by_the_planner(tmp_path):
 
 
 class Pinocchio:
-    """The PR2 as pinocchio and coal build it from the same URDF and SRDF, on a planar root
-    joint: the right arm's collision meshes against the rest of the robot (the SRDF's pairs and
-    adjacent links left out, as MoveIt does), the floor and a scene's boxes."""
+    """A robot of robots/ as pinocchio and coal build it from the same URDF and SRDF (robot.toml
+    names them), on a planar root joint: the arm's collision meshes against the rest of the
+    robot (the SRDF's pairs and adjacent links left out, as MoveIt does), the floor and a
+    scene's boxes. `plan` names the arm's and the base's joints."""
 
-    def __init__(self, scene):
+    def __init__(self, name, scene, plan):
         import tomllib
 
         import coal
         import pinocchio as pin
 
         self.pin = pin
-        robot = REPO / "robots/pr2"
-        urdf = str(robot / "moveit_resources_pr2_description/urdf/robot.xml")
+        robot = REPO / "robots" / name
         config = tomllib.loads((robot / "robot.toml").read_text())
-        self.fixed = config["fixed_joints"]
+        urdf = str(robot / config["urdf"])
+        self.fixed = config.get("fixed_joints", {})
+        self.base = plan.base_joint_names
         self.model = pin.buildModelFromUrdf(urdf, pin.JointModelPlanar())
         self.data = self.model.createData()
         self.geom = pin.buildGeomFromUrdf(self.model, urdf, pin.GeometryType.COLLISION,
@@ -135,8 +137,8 @@ class Pinocchio:
         floor = coal.Halfspace(np.array([0.0, 0.0, 1.0]), 0.0)
         self.geom.addGeometryObject(pin.GeometryObject("floor", 0, 0, pin.SE3.Identity(), floor))
         self.geom.addAllCollisionPairs()
-        pin.removeCollisionPairs(self.model, self.geom, str(robot / "pr2.srdf"))
-        shoulder = self.model.getJointId("r_shoulder_pan_joint")
+        pin.removeCollisionPairs(self.model, self.geom, str(robot / config["srdf"]))
+        shoulder = self.model.getJointId(plan.joint_names[0])
 
         def in_arm(j):
             while j > 0 and j != shoulder:
@@ -156,19 +158,20 @@ class Pinocchio:
         for a, b in keep:
             self.geom.addCollisionPair(pin.CollisionPair(a, b))
         self.gdata = pin.GeometryData(self.geom)
-        self.tool = self.model.getFrameId("r_gripper_tool_frame")
+        self.tool = self.model.getFrameId(config["tip_link"])
         self.tcp = pin.SE3(pin.rpy.rpyToMatrix(*config["tcp"]["rpy"]), np.array(config["tcp"]["xyz"]))
 
     def q(self, config):
         """pinocchio's q for a configuration by name; the joints it does not name at robot.toml's
         fixed_joints, else at 0 clamped into their limits (graspmap's rule)."""
         model, q = self.model, self.pin.neutral(self.model)
+        x, y, theta = self.base
         for j in range(1, model.njoints):
             name, jm = model.names[j], model.joints[j]
             i = jm.idx_q
             if name == "root_joint":
-                th = config["world_joint/theta"]
-                q[i:i + 4] = [config["world_joint/x"], config["world_joint/y"], np.cos(th), np.sin(th)]
+                th = config[theta]
+                q[i:i + 4] = [config[x], config[y], np.cos(th), np.sin(th)]
                 continue
             v = config.get(name, self.fixed.get(name))
             if jm.nq == 2:
@@ -190,6 +193,25 @@ class Pinocchio:
                 for k, cp in enumerate(self.geom.collisionPairs)
                 if self.gdata.collisionResults[k].isCollision()]
 
+    def check(self, plan, key):
+        """Every pose of `plan` (the table's and the refined): the hand on the grasp by FK of the
+        named joints, no contact; how many were checked."""
+        plan, checked = plan.to_dict(), 0
+        for phase in ("pick", "place"):
+            p = plan[phase]
+            if p is None:
+                continue
+            for at in (p, p["whole_body"]):
+                if at is None:
+                    continue
+                hand = self.hand(at["configuration"])
+                want = np.array(p["hand_in_world"])
+                assert np.linalg.norm(hand.translation - want[:3, 3]) < 1e-4, (key, phase)
+                assert np.linalg.norm(hand.rotation - want[:3, :3]) < 1e-3, (key, phase)
+                assert self.contacts(at["configuration"]) == [], (key, phase)
+                checked += 1
+        return checked
+
 
 def test_the_pr2_answers_hold_by_pinocchio_and_coal(pr2, tmp_path):
     """Every PR2 configuration returned for shelves at 0.3, 0.8 and 1.4 m and for the two-tables
@@ -205,71 +227,114 @@ def test_the_pr2_answers_hold_by_pinocchio_and_coal(pr2, tmp_path):
     scenes["two tables"] = TWO_TABLES
     answered, checked = [], 0
     for key, path in scenes.items():
-        plan = planner.plan(graspmap.Scene.from_file(path)).to_dict()
-        if plan["mode"] == "none":
+        plan = planner.plan(graspmap.Scene.from_file(path))
+        if plan.mode == "none":
             continue
         answered.append(key)
-        pin_robot = Pinocchio(path)
-        for phase in ("pick", "place"):
-            p = plan[phase]
-            if p is None:
-                continue
-            for at in (p, p["whole_body"]):
-                if at is None:
-                    continue
-                hand = pin_robot.hand(at["configuration"])
-                want = np.array(p["hand_in_world"])
-                assert np.linalg.norm(hand.translation - want[:3, 3]) < 1e-4, (key, phase)
-                assert np.linalg.norm(hand.rotation - want[:3, :3]) < 1e-3, (key, phase)
-                assert pin_robot.contacts(at["configuration"]) == [], (key, phase)
-                checked += 1
+        pin_robot = Pinocchio("pr2", path, plan)
+        checked += pin_robot.check(plan, key)
         # The check can fail: the same pose with the arm folded across the chest meets the
         # tucked left arm.
         folded = dict(r_shoulder_pan_joint=0.7, r_shoulder_lift_joint=0.0, r_upper_arm_roll_joint=0.0,
                       r_elbow_flex_joint=-2.1, r_forearm_roll_joint=0.0, r_wrist_flex_joint=-1.0,
                       r_wrist_roll_joint=0.0)
-        bad = dict(plan["pick"]["configuration"], **folded)
+        bad = dict(plan.pick.configuration, **folded)
         assert any(a.startswith("l_") or b.startswith("l_") for a, b in pin_robot.contacts(bad)), key
     assert answered == [0.3, 0.8, 1.4, "two tables"], answered
-    assert checked >= 6
+    assert checked >= 8
 
 
-@pytest.mark.parametrize("side, arm", [("r", None), ("l", "left")])
-def test_the_pr2_gripper_boxes_hold_its_meshes(side, arm):
-    """robots/pr2's gripper boxes, in its TCP frame, against the gripper's collision meshes as
-    pinocchio and coal place them with the fingers open 0.5 rad: each box holds its link's
-    vertices and lies within 1.5 mm of their bounds."""
+def two_tables_held_above(above):
+    """docs/examples/two-tables.toml with the block grasped from above `above` m over its centre
+    (for TIAGo, whose fingers reach 0.10 m beyond its TCP)."""
+    text = TWO_TABLES.read_text()
+    grasp = "xyz = [0.0, 0.0, 0.0]\nrpy = [3.14159265, 0.0, 0.0]"
+    assert grasp in text
+    return text.replace(grasp, grasp.replace("0.0]\n", f"{above}]\n", 1))
+
+
+def test_tiago_answers_hold_by_pinocchio_and_coal(tmp_path):
+    """robots/tiago (PAL's TIAGo with its parallel gripper, from the vendor's files): shelves at
+    0.3, 0.8 and 1.4 m and the two-tables task with the block held 7 cm above its centre are
+    planned, the torso chosen (raised for 1.4 m); every configuration, set by joint name in
+    pinocchio, has its hand on the grasp and its arm clear of the body, the floor and the scene."""
+    table = written_dir(table_gen("--robot", REPO / "robots/tiago", "--preset", "coarse",
+                                  "--out", tmp_path / "tables"))
+    robot = graspmap.Robot.from_dir(REPO / "robots/tiago")
+    assert robot.torso["joint"] == "torso_lift_joint" and robot.torso["travel"] == pytest.approx(0.35)
+    planner = graspmap.Planner(graspmap.Table.open(table, robot), robot)
+    scenes = {}
+    for h in (0.3, 0.8, 1.4):
+        scenes[h] = tmp_path / f"shelf-{h}.toml"
+        scenes[h].write_text(shelf(h, "x"))
+    scenes["two tables"] = tmp_path / "two-tables.toml"
+    scenes["two tables"].write_text(two_tables_held_above(0.07))
+    checked = 0
+    for key, path in scenes.items():
+        plan = planner.plan(graspmap.Scene.from_file(path))
+        assert plan.mode != "none", (key, plan.reason)
+        assert plan.base_joint_names == ["virtual_joint/x", "virtual_joint/y", "virtual_joint/theta"]
+        if key == 1.4:
+            assert plan.pick.torso > 0.2
+        checked += Pinocchio("tiago", path, plan).check(plan, key)
+    assert checked >= 8
+
+
+def pr2_gripper(side):
+    """The PR2's gripper links by box name and its finger joints open 0.5 rad (side "r" or "l")."""
+    links = {"palm": "palm", "finger_left": "l_finger", "finger_right": "r_finger",
+             "tip_left": "l_finger_tip", "tip_right": "r_finger_tip"}
+    links = {box: f"{side}_gripper_{link}_link" for box, link in links.items()}
+    fingers = {f"{side}_gripper_{f}_joint": 0.5 for f in ("l_finger", "r_finger", "l_finger_tip", "r_finger_tip")}
+    return links, fingers
+
+
+TIAGO_GRIPPER = ({"palm": "gripper_link", "finger_left": "gripper_left_finger_link",
+                  "finger_right": "gripper_right_finger_link"},
+                 {"gripper_left_finger_joint": 0.045, "gripper_right_finger_joint": 0.045})
+
+
+@pytest.mark.parametrize("name, arm, gripper", [("pr2", None, pr2_gripper("r")),
+                                                ("pr2", "left", pr2_gripper("l")),
+                                                ("tiago", None, TIAGO_GRIPPER)])
+def test_the_gripper_boxes_hold_the_gripper_meshes(name, arm, gripper):
+    """A robot's gripper boxes, in its TCP frame, against the gripper's collision geometry as
+    pinocchio and coal place it with the fingers open: each box holds its link's vertices (or
+    box corners) and lies within 1.5 mm of their bounds."""
     import tomllib
 
     import pinocchio as pin
 
-    robot = REPO / "robots/pr2"
-    urdf = str(robot / "moveit_resources_pr2_description/urdf/robot.xml")
+    robot = REPO / "robots" / name
     config = tomllib.loads((robot / "robot.toml").read_text())
+    urdf = str(robot / config["urdf"])
     config = config if arm is None else config["arms"][arm]
+    links, fingers = gripper
     model = pin.buildModelFromUrdf(urdf)
     geom = pin.buildGeomFromUrdf(model, urdf, pin.GeometryType.COLLISION, package_dirs=[str(robot)])
     data, gdata = model.createData(), pin.GeometryData(geom)
     q = pin.neutral(model)
-    for finger in ("l_finger", "r_finger", "l_finger_tip", "r_finger_tip"):
-        q[model.joints[model.getJointId(f"{side}_gripper_{finger}_joint")].idx_q] = 0.5
+    for joint, value in fingers.items():
+        q[model.joints[model.getJointId(joint)].idx_q] = value
     pin.framesForwardKinematics(model, data, q)
     pin.updateGeometryPlacements(model, data, geom, gdata)
-    tcp = data.oMf[model.getFrameId(f"{side}_gripper_tool_frame")] * pin.SE3(
+    tcp = data.oMf[model.getFrameId(config["tip_link"])] * pin.SE3(
         pin.rpy.rpyToMatrix(*config["tcp"]["rpy"]), np.array(config["tcp"]["xyz"]))
-    links = {"palm": "palm", "finger_left": "l_finger", "finger_right": "r_finger",
-             "tip_left": "l_finger_tip", "tip_right": "r_finger_tip"}
     boxes = {b["name"]: b for b in config["gripper"]["boxes"]}
     assert sorted(boxes) == sorted(links)
-    for name, link in links.items():
-        [k] = [k for k, g in enumerate(geom.geometryObjects)
-               if g.name.rsplit("_", 1)[0] == f"{side}_gripper_{link}_link"]
+    for box, link in links.items():
+        [k] = [k for k, g in enumerate(geom.geometryObjects) if g.name.rsplit("_", 1)[0] == link]
+        shape = geom.geometryObjects[k].geometry
+        if hasattr(shape, "halfSide"):
+            v = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)]) * shape.halfSide
+        else:
+            v = np.array(shape.vertices())
         place = tcp.inverse() * gdata.oMg[k]
-        v = np.array(geom.geometryObjects[k].geometry.vertices()) @ place.rotation.T + place.translation
-        centre, half = np.array(boxes[name]["center"]), np.array(boxes[name]["size"]) / 2
+        v = v @ place.rotation.T + place.translation
+        centre, half = np.array(boxes[box]["center"]), np.array(boxes[box]["size"]) / 2
         lo, hi = v.min(axis=0) - (centre - half), (centre + half) - v.max(axis=0)
-        assert (lo >= 0).all() and (hi >= 0).all(), (name, lo, hi)
-        assert (lo < 1.5e-3).all() and (hi < 1.5e-3).all(), (name, lo, hi)
+        assert (lo >= 0).all() and (hi >= 0).all(), (box, lo, hi)
+        assert (lo < 1.5e-3).all() and (hi < 1.5e-3).all(), (box, lo, hi)
 
 
 def test_the_pr2_plans_with_the_arm_that_serves_best(pr2, tmp_path):

@@ -65,6 +65,24 @@ def test_every_readme_command_runs(tmp_path):
     assert list((tmp_path / "tables" / "ur5").iterdir())
 
 
+def test_every_robot_readme_command_runs(tmp_path):
+    """The commands of each robot directory's README.md (robots/pr2, robots/tiago): their tables
+    made and a plan found."""
+    for name in ("robots", "docs"):
+        os.symlink(REPO / name, tmp_path / name)
+    planned = []
+    for readme in sorted((REPO / "robots").glob("*/README.md")):
+        for cmd in sh_commands(readme.read_text()):
+            exe, args = debug_binary(cmd)
+            out = subprocess.run(["bash", "-c", f"{shlex.quote(str(exe))} {args}"], cwd=tmp_path,
+                                 capture_output=True, text=True)
+            assert out.returncode == 0, f"{readme}: {cmd}\n{out.stdout}\n{out.stderr}"
+            if "base-pose" in cmd:
+                assert re.search(r"^mode: (single|two)", out.stdout, flags=re.M), out.stdout
+                planned.append(readme.parent.name)
+    assert planned == ["pr2", "tiago"], planned
+
+
 def test_every_mobile_manipulator_command_runs(tmp_path):
     """The PR2 walk-through: a table per arm, then a plan with the arm that serves best, whose
     every pose names every joint."""

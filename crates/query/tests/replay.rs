@@ -37,6 +37,17 @@ pub(super) fn shelf(height: f64, fingers: Fingers) -> Scene {
     Scene::from_toml_str(&text).unwrap()
 }
 
+/// The two-tables example (`docs/examples/two-tables.toml`) with the block grasped from above
+/// `above` (m) over its centre rather than at it: for a gripper whose fingers reach far beyond
+/// its TCP (TIAGo's, 0.10 m), which would meet the table holding the block by its centre.
+pub(super) fn two_tables_held_above(above: f64) -> Scene {
+    let text = std::fs::read_to_string(repo().join("docs/examples/two-tables.toml")).unwrap();
+    let grasp = "xyz = [0.0, 0.0, 0.0]\nrpy = [3.14159265, 0.0, 0.0]";
+    assert!(text.contains(grasp), "the example's top-down grasp");
+    let text = text.replace(grasp, &grasp.replace("0.0]\n", &format!("{above}]\n")));
+    Scene::from_toml_str(&text).unwrap()
+}
+
 /// Every placement of `plan` that has a `q`, checked (see the module doc); how many were.
 pub(super) fn verify_named(robot: &MobileRobot, scene: &Scene, plan: &Plan) -> usize {
     let kin = robot.kinematics();

@@ -398,4 +398,5 @@ mod pr2;
 mod refinement;
 mod replay;
 mod safety;
+mod tiago;
 mod torso;
