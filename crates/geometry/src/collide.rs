@@ -539,7 +539,11 @@ mod tests {
                         points.push(Vector3::new(radius * a.cos(), radius * a.sin(), z));
                         for sign in [-1.0, 1.0] {
                             let r = radius * i as f64 / (n - 1) as f64;
-                            points.push(Vector3::new(r * a.cos(), r * a.sin(), sign * 0.5 * length));
+                            points.push(Vector3::new(
+                                r * a.cos(),
+                                r * a.sin(),
+                                sign * 0.5 * length,
+                            ));
                         }
                     }
                 }
@@ -595,7 +599,11 @@ mod tests {
                 assert!(within, "case {case}: {upper} < margin {margin}, said clear");
                 decided += 1;
             } else if upper - gap > margin + 1e-9 {
-                assert!(!within, "case {case}: {} > margin {margin}, said within", upper - gap);
+                assert!(
+                    !within,
+                    "case {case}: {} > margin {margin}, said within",
+                    upper - gap
+                );
                 decided += 1;
                 let p = to_box.transform_point(&s.seg_a);
                 let q = to_box.transform_point(&s.seg_b);

@@ -5,7 +5,7 @@
 
 use super::*;
 
-use crate::replay::{shelf, verify_named, Fingers};
+use crate::replay::{Fingers, shelf, verify_named};
 
 #[test]
 fn the_pr2_picks_from_shelves_and_between_tables() {

@@ -20,8 +20,16 @@ fn tiago_picks_from_shelves_and_between_tables_choosing_its_torso() {
     for height in [0.3, 0.8, 1.4] {
         let scene = shelf(height, Fingers::AlongX);
         let plan = planner.plan(&scene);
-        assert_eq!(plan.mode, Mode::Single, "shelf at {height} m: {:?}", plan.reason);
-        assert!(verify_named(&robot, &scene, &plan) >= 1, "shelf at {height} m");
+        assert_eq!(
+            plan.mode,
+            Mode::Single,
+            "shelf at {height} m: {:?}",
+            plan.reason
+        );
+        assert!(
+            verify_named(&robot, &scene, &plan) >= 1,
+            "shelf at {height} m"
+        );
         torsos.push(plan.pick.as_ref().unwrap().torso.unwrap());
     }
     // The 1.4 m shelf needs the torso raised; held at the bottom it is out of reach.

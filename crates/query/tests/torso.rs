@@ -5,7 +5,7 @@
 
 use super::*;
 
-use crate::replay::{shelf, verify_named, Fingers};
+use crate::replay::{Fingers, shelf, verify_named};
 use crate::scenes::Lcg;
 
 struct Lift {
