@@ -104,12 +104,36 @@ fn build_grid(cx: &Context<'_>, task: &Task<'_>) -> DriveGrid {
         let r = b.half.xy().norm();
         grow(b.centre.xy(), r);
     }
+    // The map's free space: its corners.
+    if let Some(map) = &scene.map {
+        let (w, h) = map.size();
+        let info = map.info();
+        let (s, c) = info.origin[2].sin_cos();
+        for (u, v) in [(0.0, 0.0), (1.0, 0.0), (0.0, 1.0), (1.0, 1.0)] {
+            let (x, y) = (
+                u * w as f64 * info.resolution,
+                v * h as f64 * info.resolution,
+            );
+            let corner = Vector2::new(
+                info.origin[0] + c * x - s * y,
+                info.origin[1] + s * x + c * y,
+            );
+            grow(corner, 0.0);
+        }
+    }
     let mut res = cx.opts.grid_resolution;
     while ((hi.x - lo.x) / res) * ((hi.y - lo.y) / res) > 250_000.0 {
         res *= 1.5;
     }
     let inflate = robot.circumscribed_radius() + task.safety.footprint;
-    DriveGrid::new(lo, hi, res, inflate, task.base_obstacles.clone())
+    DriveGrid::new(
+        lo,
+        hi,
+        res,
+        inflate,
+        task.base_obstacles.clone(),
+        scene.map.clone(),
+    )
 }
 
 #[cfg(all(test, feature = "kinematics"))]

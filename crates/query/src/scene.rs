@@ -5,12 +5,14 @@
 //! `R = Rz(yaw) · Ry(pitch) · Rx(roll)`.
 
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 use nalgebra::{Isometry3, Unit, UnitQuaternion, Vector2, Vector3};
 use serde::Deserialize;
 
 use crate::error::{Error, SceneError};
 use crate::geometry::{BasePose, Obb, xyz_rpy};
+use crate::map::{OccupancyMap, UnknownCells};
 
 /// A scene to plan in.
 #[derive(Clone, Debug)]
@@ -25,6 +27,10 @@ pub struct Scene {
     pub grasps: GraspSet,
     /// Margins and base tolerance this scene asks for, over the planner's options.
     pub safety: SceneSafety,
+    /// The occupancy map of the floor, if the scene names one (`map`): its occupied cells (and
+    /// unknown ones, unless it says otherwise) are obstacles for the footprint and the drive.
+    /// Shared, so that scenes on one map hold it once ([`Scene::with_map`]).
+    pub map: Option<std::sync::Arc<crate::map::OccupancyMap>>,
 }
 
 /// The margins and the base tolerance a scene asks for (its `[margins]` and `[base_tolerance]`
@@ -248,6 +254,24 @@ struct SceneFile {
     margins: Option<MarginsFile>,
     #[serde(default)]
     base_tolerance: Option<ToleranceFile>,
+    #[serde(default)]
+    map: Option<MapFile>,
+}
+
+/// `map = "room.yaml"` or `map = { file = "room.yaml", unknown = "free" }`.
+#[derive(Deserialize)]
+#[serde(untagged)]
+enum MapFile {
+    File(String),
+    Table(MapTable),
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct MapTable {
+    file: String,
+    #[serde(default)]
+    unknown: Option<String>,
 }
 
 #[derive(Deserialize)]
@@ -417,6 +441,30 @@ impl Scene {
         } else {
             Scene::parse(&text, Some(path.to_path_buf()))?
         })
+    }
+
+    /// The scene on `map`, instead of the map it names if any: a planner that answers many
+    /// scenes on one map reads it, and builds its distance field, once
+    /// ([`OccupancyMap::load`]).
+    ///
+    /// # Errors
+    ///
+    /// An [`Error`] of kind [`ErrorKind::Scene`](crate::ErrorKind::Scene) when the map does not
+    /// cover the scene's start.
+    pub fn with_map(mut self, map: Arc<OccupancyMap>) -> Result<Scene, Error> {
+        if map.cell_at(self.start.x, self.start.y).is_none() {
+            return Err(SceneError::Invalid {
+                path: map.source().map(Path::to_path_buf),
+                field: "map".into(),
+                problem: format!(
+                    "the map does not cover the start ({}, {})",
+                    self.start.x, self.start.y
+                ),
+            }
+            .into());
+        }
+        self.map = Some(map);
+        Ok(self)
     }
 
     /// Parses and checks a scene from TOML text (see [`Scene::from_file`]).
@@ -675,9 +723,50 @@ impl Scene {
                 yaw: t.yaw_deg.to_radians(),
             });
         }
+        let start = BasePose::new(file.start.x, file.start.y, file.start.yaw);
+        let map = match &file.map {
+            None => None,
+            Some(m) => {
+                let (name, unknown) = match m {
+                    MapFile::File(f) => (f.as_str(), None),
+                    MapFile::Table(t) => (t.file.as_str(), t.unknown.as_deref()),
+                };
+                let unknown = match unknown {
+                    None | Some("occupied") => UnknownCells::Occupied,
+                    Some("free") => UnknownCells::Free,
+                    Some(other) => {
+                        return Err(c.err(
+                            "map.unknown",
+                            format!("{other:?}: expected \"occupied\" or \"free\""),
+                        ));
+                    }
+                };
+                if name.trim().is_empty() {
+                    return Err(c.err("map", "empty: the map's YAML file"));
+                }
+                let dir = path
+                    .as_deref()
+                    .and_then(Path::parent)
+                    .unwrap_or(Path::new(""));
+                let map = OccupancyMap::read(&dir.join(name), unknown)?;
+                if map.cell_at(start.x, start.y).is_none() {
+                    return Err(c.err(
+                        "map",
+                        format!(
+                            "{} does not cover the start ({}, {})",
+                            dir.join(name).display(),
+                            start.x,
+                            start.y
+                        ),
+                    ));
+                }
+                Some(Arc::new(map))
+            }
+        };
         Ok(Scene {
             safety,
-            start: BasePose::new(file.start.x, file.start.y, file.start.yaw),
+            map,
+            start,
             obstacles,
             object: Object {
                 name: ob.name.clone(),

@@ -14,6 +14,9 @@ use crate::options::QueryOptions;
 use crate::plan::{Clearance, Phase};
 use crate::scene::{GraspInstance, ObstacleShape, Scene};
 
+/// How far (m) the footprint's clearance report looks for the map's nearest blocked cell.
+const MAP_CLEARANCE_REACH: f64 = 2.0;
+
 /// The margins (m) and the base tolerance in force for one query: the scene's where it gives
 /// them, the cx's options otherwise.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -147,6 +150,11 @@ impl<'s> Task<'s> {
             .iter()
             .chain(self.object_at_pick.iter().filter(|_| with_object))
             .all(|s| s.plan_distance(&poly) > 0.0)
+            && self
+                .scene
+                .map
+                .as_ref()
+                .is_none_or(|m| m.polygon_clear(&poly))
     }
 
     /// The footprint's smallest clearance at `base` (without its margin) to what
@@ -159,11 +167,19 @@ impl<'s> Task<'s> {
     ) -> Option<Clearance> {
         let poly = cx.robot.footprint_at(base, 0.0);
         let object = self.object_at_pick.iter().filter(|_| with_object);
+        // The map's nearest blocked cell within a reach the report cares for.
+        let map = self
+            .scene
+            .map
+            .as_ref()
+            .and_then(|m| m.polygon_distance(&poly, MAP_CLEARANCE_REACH))
+            .map(|d| (d, "map"));
         self.base_obstacles
             .iter()
             .zip(self.base_obstacle_names.iter().copied())
             .chain(object.map(|s| (s, "object")))
             .map(|(s, to)| (s.plan_distance(&poly), to))
+            .chain(map)
             .fold(None, |best: Option<Clearance>, (distance, to)| {
                 if best.as_ref().is_none_or(|b| distance < b.distance) {
                     Some(Clearance {

@@ -392,6 +392,7 @@ mod brute;
 mod api;
 #[cfg(feature = "cli")]
 mod cli;
+mod maps;
 mod modes;
 mod planar;
 mod pr2;

@@ -1,0 +1,393 @@
+//! Scenes on an occupancy map (`map = "room.yaml"`, `graspmap_query::map`): the example across
+//! two rooms, a closed door, 100 seeded tasks on a generated 20 m × 20 m building, and bad maps.
+//! Every returned footprint is checked against the map by an independent rasterisation: points
+//! every centimetre inside the footprint polygon, none on a blocked cell.
+
+use std::sync::Arc;
+
+use graspmap_query::ErrorKind;
+use graspmap_query::map::{Cell, MapInfo, MapMode, OccupancyMap, UnknownCells};
+
+use super::*;
+
+/// Whether the footprint of `robot` at `base` covers a cell of `map` that blocks the base,
+/// found by sampling the polygon every centimetre (its edges included) and looking each point
+/// up on its own.
+fn footprint_on_blocked_cell(robot: &MobileRobot, map: &OccupancyMap, base: &BasePose) -> bool {
+    let (s, c) = base.yaw.sin_cos();
+    let world =
+        |p: &Vector2<f64>| Vector2::new(base.x + c * p.x - s * p.y, base.y + s * p.x + c * p.y);
+    let poly: Vec<Vector2<f64>> = robot.footprint.iter().map(world).collect();
+    let (mut lo, mut hi) = (poly[0], poly[0]);
+    for p in &poly {
+        lo = lo.inf(p);
+        hi = hi.sup(p);
+    }
+    let inside = |p: Vector2<f64>| {
+        (0..poly.len()).all(|i| {
+            let (a, b) = (poly[i], poly[(i + 1) % poly.len()]);
+            (b - a).perp(&(p - a)) >= -1e-12
+        })
+    };
+    let step = 0.01;
+    let (nx, ny) = (
+        ((hi.x - lo.x) / step).ceil() as usize,
+        ((hi.y - lo.y) / step).ceil() as usize,
+    );
+    for i in 0..=nx {
+        for j in 0..=ny {
+            let p = Vector2::new(
+                (lo.x + i as f64 * step).min(hi.x),
+                (lo.y + j as f64 * step).min(hi.y),
+            );
+            if inside(p) && map.blocked_at(p.x, p.y) {
+                return true;
+            }
+        }
+    }
+    // The vertices themselves.
+    poly.iter().any(|p| map.blocked_at(p.x, p.y))
+}
+
+/// Every base pose of `plan` (the table's and the whole body's).
+fn bases(plan: &Plan) -> Vec<BasePose> {
+    let mut out = Vec::new();
+    for p in [&plan.pick, &plan.place].into_iter().flatten() {
+        out.push(p.base);
+        if let Some(w) = &p.whole_body {
+            out.push(w.base);
+        }
+    }
+    out
+}
+
+#[test]
+fn the_room_example_plans_through_the_doorway_and_its_footprints_are_clear() {
+    let setup = fixture();
+    let planner = planner(QueryOptions::default());
+    let scene = scene("room.toml");
+    let map = scene.map.clone().expect("room.toml names a map");
+    assert_eq!(map.size(), (160, 120));
+    let plan = planner.plan(&scene);
+    assert_eq!(plan.mode, Mode::Two, "{:?}", plan.reason);
+    for b in bases(&plan) {
+        assert!(!footprint_on_blocked_cell(&setup.robot, &map, &b), "{b:?}");
+    }
+    // The drive between the poses goes through the doorway: longer than the straight line.
+    let (pick, place) = (plan.pick.as_ref().unwrap(), plan.place.as_ref().unwrap());
+    let drive = place.path_length.unwrap();
+    let straight = (pick.base.x - place.base.x).hypot(pick.base.y - place.base.y);
+    assert!(drive > straight + 0.05, "{drive} {straight}");
+
+    // The same rooms with the doorway walled up: the place is out of reach of any drive.
+    let (w, h) = map.size();
+    let mut cells = Vec::with_capacity(w * h);
+    for row in 0..h {
+        let y = -1.0 + (h - 1 - row) as f64 * 0.05 + 0.025;
+        for col in 0..w {
+            let x = -1.0 + col as f64 * 0.05 + 0.025;
+            let wall = (3.0..3.1).contains(&x);
+            cells.push(if wall {
+                Cell::Occupied
+            } else {
+                map.cell_at(x, y).unwrap()
+            });
+        }
+    }
+    let closed =
+        OccupancyMap::from_cells(&cells, w, map.info().clone(), UnknownCells::Occupied).unwrap();
+    let walled = scene.clone().with_map(Arc::new(closed)).unwrap();
+    let plan = planner.plan(&walled);
+    assert_eq!(plan.mode, Mode::None);
+    let why = plan.reason.as_ref().unwrap().to_string();
+    assert!(why.contains("cannot drive"), "{why}");
+
+    // Without the map the footprints would stand anywhere the boxes allow; with unknown cells
+    // free the unseen corner is no obstacle.
+    assert_eq!(map.cell_at(6.5, 4.5), Some(Cell::Unknown));
+    assert!(map.blocked_at(6.5, 4.5));
+}
+
+/// A building of 4 × 4 rooms, 5 m square, on a 20 m × 20 m map at 5 cm (400 × 400 cells):
+/// walls 0.1 m thick, a 1.2 m door in the middle of every inner wall, one table (0.8 m × 0.6 m,
+/// 0.72 m high, drawn on the map and given as a box) per room at a seeded place, and unknown
+/// patches in some corners.
+struct Building {
+    map: Arc<OccupancyMap>,
+    tables: Vec<[f64; 2]>,
+}
+
+fn building(seed: u64) -> Building {
+    let mut rng = Rng(seed);
+    let res = 0.05;
+    let n = 400;
+    let mut occupied = vec![false; n * n];
+    let mut unknown = vec![false; n * n];
+    let fill = |grid: &mut Vec<bool>, x0: f64, y0: f64, x1: f64, y1: f64| {
+        for j in 0..n {
+            let y = (j as f64 + 0.5) * res;
+            if !(y0..y1).contains(&y) {
+                continue;
+            }
+            for i in 0..n {
+                let x = (i as f64 + 0.5) * res;
+                if (x0..x1).contains(&x) {
+                    grid[j * n + i] = true;
+                }
+            }
+        }
+    };
+    // Outer walls, then the inner ones with their doors.
+    fill(&mut occupied, 0.0, 0.0, 20.0, 0.1);
+    fill(&mut occupied, 0.0, 19.9, 20.0, 20.0);
+    fill(&mut occupied, 0.0, 0.0, 0.1, 20.0);
+    fill(&mut occupied, 19.9, 0.0, 20.0, 20.0);
+    for k in 1..4 {
+        let w = 5.0 * k as f64;
+        for room in 0..4 {
+            let (a, b) = (5.0 * room as f64, 5.0 * room as f64 + 5.0);
+            let (d0, d1) = (a + 1.9, a + 3.1); // the door
+            fill(&mut occupied, w - 0.05, a, w + 0.05, d0);
+            fill(&mut occupied, w - 0.05, d1, w + 0.05, b);
+            fill(&mut occupied, a, w - 0.05, d0, w + 0.05);
+            fill(&mut occupied, d1, w - 0.05, b, w + 0.05);
+        }
+    }
+    let mut tables = Vec::new();
+    for ry in 0..4 {
+        for rx in 0..4 {
+            let cx = 5.0 * rx as f64 + rng.range(1.2, 3.8);
+            let cy = 5.0 * ry as f64 + rng.range(1.2, 3.8);
+            fill(&mut occupied, cx - 0.4, cy - 0.3, cx + 0.4, cy + 0.3);
+            tables.push([cx, cy]);
+            if rng.range(0.0, 1.0) < 0.3 {
+                let (x0, y0) = (5.0 * rx as f64 + 4.0, 5.0 * ry as f64 + 4.0);
+                fill(&mut unknown, x0, y0, x0 + 0.9, y0 + 0.9);
+            }
+        }
+    }
+    // Image order: row 0 at the top.
+    let mut cells = Vec::with_capacity(n * n);
+    for row in (0..n).rev() {
+        for i in 0..n {
+            let k = row * n + i;
+            cells.push(if occupied[k] {
+                Cell::Occupied
+            } else if unknown[k] {
+                Cell::Unknown
+            } else {
+                Cell::Free
+            });
+        }
+    }
+    let info = MapInfo {
+        image: "building.pgm".into(),
+        resolution: res,
+        origin: [0.0, 0.0, 0.0],
+        negate: false,
+        occupied_thresh: 0.65,
+        free_thresh: 0.196,
+        mode: MapMode::Trinary,
+    };
+    let map = OccupancyMap::from_cells(&cells, n, info, UnknownCells::Occupied).unwrap();
+    Building {
+        map: Arc::new(map),
+        tables,
+    }
+}
+
+struct Rng(u64);
+
+impl Rng {
+    fn range(&mut self, lo: f64, hi: f64) -> f64 {
+        self.0 = self
+            .0
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        lo + (hi - lo) * ((self.0 >> 11) as f64 / (1u64 << 53) as f64)
+    }
+}
+
+/// A task on the building: a block on table `a`'s near edge, to table `b` (or pick only), the
+/// start in the middle of the room of table `a` or of another room.
+fn task_scene(b: &Building, rng: &mut Rng, kind: usize) -> Scene {
+    let k = (rng.range(0.0, 16.0) as usize).min(15);
+    let other = (rng.range(0.0, 16.0) as usize).min(15);
+    let (ta, tb) = (b.tables[k], b.tables[other]);
+    let room_centre = |t: [f64; 2]| {
+        [
+            (t[0] / 5.0).floor() * 5.0 + 2.5,
+            (t[1] / 5.0).floor() * 5.0 + 2.5,
+        ]
+    };
+    // The start: the middle of a room, nudged off its table.
+    let mut start = room_centre(if rng.range(0.0, 1.0) < 0.5 { ta } else { tb });
+    let table_at_start = b
+        .tables
+        .iter()
+        .any(|t| (t[0] - start[0]).abs() < 1.2 && (t[1] - start[1]).abs() < 1.1);
+    if table_at_start {
+        start[1] -= 1.6;
+    }
+    let side = if rng.range(0.0, 1.0) < 0.5 { -1.0 } else { 1.0 };
+    let pick = [ta[0] + 0.2 * side, ta[1], 0.78];
+    let place = [tb[0], tb[1] + 0.15 * side, 0.78];
+    let mut text = format!(
+        "[start]\nx = {}\ny = {}\nyaw = {}\n",
+        start[0],
+        start[1],
+        rng.range(-3.0, 3.0)
+    );
+    for (i, t) in b.tables.iter().enumerate() {
+        text += &format!(
+            "[[obstacles]]\nname = \"table{i}\"\ncenter = [{}, {}, 0.36]\nsize = [0.8, 0.6, 0.72]\n",
+            t[0], t[1]
+        );
+    }
+    let (pick, place) = match kind {
+        0 => (pick, None),
+        1 => ([place[0], place[1], 0.78], None),
+        _ => (pick, Some(place)),
+    };
+    text += &format!(
+        "[object]\nname = \"block\"\nsize = [0.05, 0.05, 0.12]\npick = {{ xyz = [{}, {}, {}] }}\n",
+        pick[0], pick[1], pick[2]
+    );
+    if let Some(p) = place {
+        text += &format!("place = {{ xyz = [{}, {}, {}] }}\n", p[0], p[1], p[2]);
+    }
+    text +=
+        "[[grasps]]\nrpy = [3.14159265, 0.0, 0.0]\nfree_axis = [0.0, 0.0, 1.0]\nstep_deg = 15.0\n";
+    Scene::from_toml_str(&text)
+        .unwrap()
+        .with_map(b.map.clone())
+        .unwrap()
+}
+
+#[test]
+fn on_a_20_m_building_no_returned_footprint_stands_on_a_blocked_cell() {
+    let setup = fixture();
+    let planner = planner(QueryOptions::default());
+    let b = building(7);
+    assert_eq!(b.map.size(), (400, 400));
+    let mut rng = Rng(2026);
+    let (mut answered, mut checked) = (0, 0);
+    for t in 0..100 {
+        let scene = task_scene(&b, &mut rng, t % 3);
+        if b.map.blocked_at(scene.start.x, scene.start.y) {
+            continue;
+        }
+        let plan = planner.plan(&scene);
+        if plan.mode == Mode::None {
+            continue;
+        }
+        answered += 1;
+        for base in bases(&plan) {
+            assert!(
+                !footprint_on_blocked_cell(&setup.robot, &b.map, &base),
+                "task {t}: {base:?}"
+            );
+            checked += 1;
+        }
+    }
+    // Most tasks are served; the figure is printed for the record.
+    eprintln!("building: {answered} of 100 tasks answered, {checked} footprints checked");
+    assert!(answered >= 60, "{answered}");
+}
+
+fn write(dir: &Path, name: &str, bytes: &[u8]) -> PathBuf {
+    let p = dir.join(name);
+    std::fs::write(&p, bytes).unwrap();
+    p
+}
+
+const YAML: &str = "image: m.pgm\nresolution: 0.05\norigin: [-1.0, -1.0, 0.0]\nnegate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n";
+
+#[test]
+fn a_bad_map_is_an_error_naming_its_file_and_field() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let pgm = |w: usize, h: usize, n: usize| {
+        let mut b = format!("P5\n{w} {h}\n255\n").into_bytes();
+        b.extend(std::iter::repeat_n(254u8, n));
+        b
+    };
+    write(d, "m.pgm", &pgm(40, 40, 1600));
+    let scene_text =
+        |map: &str| BLOCK_ON_TABLE.replacen("[start]", &format!("map = {map:?}\n[start]"), 1);
+    let ok = write(d, "ok.yaml", YAML.as_bytes());
+    assert!(OccupancyMap::load(&ok, UnknownCells::Occupied).is_ok());
+    let cases: [(&str, String, &str); 7] = [
+        (
+            "missing-image.yaml",
+            YAML.replace("m.pgm", "gone.pgm"),
+            "gone.pgm",
+        ),
+        (
+            "zero.yaml",
+            YAML.replace("resolution: 0.05", "resolution: 0"),
+            "resolution",
+        ),
+        ("mode.yaml", format!("{YAML}mode: fuzzy\n"), "mode"),
+        (
+            "origin.yaml",
+            YAML.replace("[-1.0, -1.0, 0.0]", "[-1.0, -1.0]"),
+            "origin",
+        ),
+        (
+            "thresh.yaml",
+            YAML.replace("free_thresh: 0.196", "free_thresh: 0.7"),
+            "free_thresh",
+        ),
+        (
+            "short.yaml",
+            YAML.replace("m.pgm", "short.pgm"),
+            "truncated",
+        ),
+        (
+            "nothresh.yaml",
+            YAML.replace("occupied_thresh: 0.65\n", ""),
+            "occupied_thresh",
+        ),
+    ];
+    write(d, "short.pgm", &pgm(40, 40, 1000));
+    for (name, yaml, says) in &cases {
+        let path = write(d, name, yaml.as_bytes());
+        let err = OccupancyMap::load(&path, UnknownCells::Occupied).unwrap_err();
+        assert_eq!(err.kind(), ErrorKind::Scene, "{name}");
+        let msg = err.to_string();
+        assert!(msg.contains(says), "{name}: {msg}");
+        // The file at fault: the image for an image's problem.
+        let file = match *name {
+            "missing-image.yaml" => "gone.pgm",
+            "short.yaml" => "short.pgm",
+            other => other,
+        };
+        assert!(msg.contains(file), "{name}: {msg}");
+        // A scene naming it fails the same way.
+        let scene = write(d, "scene.toml", scene_text(name).as_bytes());
+        let err = Scene::from_file(&scene).unwrap_err();
+        assert!(err.to_string().contains(says), "{name}: {err}");
+    }
+    // 40 × 40 cells of 5 cm from (-1, -1): the start at (0, 0) is on it, (2, 0) is not.
+    let scene = write(d, "scene.toml", scene_text("ok.yaml").as_bytes());
+    assert!(Scene::from_file(&scene).is_ok());
+    let far = scene_text("ok.yaml").replacen("x = 0.0", "x = 2.0", 1);
+    let scene = write(d, "far.toml", far.as_bytes());
+    let err = Scene::from_file(&scene).unwrap_err();
+    assert_eq!(err.field(), Some("map"));
+    assert!(
+        err.to_string().contains("does not cover the start"),
+        "{err}"
+    );
+    let unknown = scene_text("ok.yaml").replacen(
+        "map = \"ok.yaml\"",
+        "map = { file = \"ok.yaml\", unknown = \"maybe\" }",
+        1,
+    );
+    let scene = write(d, "unknown.toml", unknown.as_bytes());
+    assert_eq!(
+        Scene::from_file(&scene).unwrap_err().field(),
+        Some("map.unknown")
+    );
+}
