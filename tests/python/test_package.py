@@ -201,6 +201,29 @@ def test_bad_scenes_raise_scene_error_with_the_cli_message(tmp_path, robot, tabl
     assert e.value.path == str(path)
 
 
+def test_a_scene_on_a_map_plans_and_a_bad_map_raises(tmp_path, robot, table):
+    """docs/examples/room.toml names an occupancy map (map_server / nav2 YAML and PGM): the scene
+    holds it, the plan keeps the footprints off its walls and drives through its door; a map
+    with a bad field raises SceneError naming the file and the field, as base-pose exits 2."""
+    scene = graspmap.Scene.from_file(REPO / "docs/examples/room.toml")
+    m = scene.map
+    assert m["size"] == [160, 120] and m["resolution"] == 0.05 and m["unknown"] == "occupied"
+    assert m["origin"] == [-1.0, -1.0, 0.0] and m["memory_bytes"] == 160 * 120 * 5
+    plan = graspmap.Planner(table, robot).plan(scene)
+    assert plan.mode == "two", plan.reason
+    assert graspmap.Scene.from_file(REPO / "docs/examples/two-tables.toml").map is None
+    # The map with its resolution broken, beside a scene that names it.
+    yaml = (REPO / "docs/examples/room-map.yaml").read_text().replace("resolution: 0.05", "resolution: -0.05")
+    (tmp_path / "room-map.yaml").write_text(yaml)
+    (tmp_path / "room-map.pgm").write_bytes((REPO / "docs/examples/room-map.pgm").read_bytes())
+    bad = tmp_path / "room.toml"
+    bad.write_text((REPO / "docs/examples/room.toml").read_text())
+    with pytest.raises(graspmap.SceneError) as e:
+        graspmap.Scene.from_file(bad)
+    assert str(tmp_path / "room-map.yaml") in str(e.value) and "resolution" in str(e.value)
+    assert cli_error(base_pose("--robot", ROBOT, "--table", TABLES, "--scene", bad)) == str(e.value)
+
+
 def test_bad_dict_scenes_name_the_field(robot):
     cases = {
         "obstacles[0].size": lambda d: d["obstacles"][0].update(size=[0.8, -0.8, 0.72]),

@@ -59,8 +59,9 @@ def test_every_readme_command_runs(tmp_path):
         assert out.returncode == 0, f"{cmd}\n{out.stdout}\n{out.stderr}"
         ran += 1
         if "base-pose" in cmd:
-            assert "mode: single" in out.stdout, out.stdout
-    assert ran >= 4
+            want = "mode: two" if "room.toml" in cmd else "mode: single"
+            assert want in out.stdout, out.stdout
+    assert ran >= 5
     assert list((tmp_path / "figures").glob("*.png")), "the validator wrote no figures"
     assert list((tmp_path / "tables" / "ur5").iterdir())
 

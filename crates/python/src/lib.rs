@@ -447,6 +447,32 @@ impl Scene {
         self.inner.grasps.instances().len()
     }
 
+    /// The scene's occupancy map (`map`), or None: a dict of `source` (its YAML file),
+    /// `resolution` (m), `origin` ([x, y, yaw]), `size` ([cells per row, rows]), `unknown`
+    /// ("occupied" or "free") and `memory_bytes`.
+    #[getter]
+    fn map<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyDict>>> {
+        self.inner
+            .map
+            .as_ref()
+            .map(|m| {
+                let d = PyDict::new(py);
+                d.set_item("source", m.source().map(|p| p.to_path_buf()))?;
+                d.set_item("resolution", m.info().resolution)?;
+                d.set_item("origin", m.info().origin.to_vec())?;
+                let (w, h) = m.size();
+                d.set_item("size", vec![w, h])?;
+                let unknown = match m.unknown_cells() {
+                    q::map::UnknownCells::Occupied => "occupied",
+                    q::map::UnknownCells::Free => "free",
+                };
+                d.set_item("unknown", unknown)?;
+                d.set_item("memory_bytes", m.memory_bytes())?;
+                Ok(d)
+            })
+            .transpose()
+    }
+
     fn __repr__(&self) -> String {
         format!(
             "Scene(object={:?}, obstacles={}, pick_only={})",

@@ -6,9 +6,10 @@
 use std::sync::Arc;
 
 use graspmap_query::ErrorKind;
-use graspmap_query::map::{Cell, MapInfo, MapMode, OccupancyMap, UnknownCells};
+use graspmap_query::map::{Cell, OccupancyMap, UnknownCells};
 
 use super::*;
+use crate::building::{Rng, building, task_scene, write_map};
 
 /// Whether the footprint of `robot` at `base` covers a cell of `map` that blocks the base,
 /// found by sampling the polygon every centimetre (its edges included) and looking each point
@@ -108,168 +109,24 @@ fn the_room_example_plans_through_the_doorway_and_its_footprints_are_clear() {
     assert!(map.blocked_at(6.5, 4.5));
 }
 
-/// A building of 4 × 4 rooms, 5 m square, on a 20 m × 20 m map at 5 cm (400 × 400 cells):
-/// walls 0.1 m thick, a 1.2 m door in the middle of every inner wall, one table (0.8 m × 0.6 m,
-/// 0.72 m high, drawn on the map and given as a box) per room at a seeded place, and unknown
-/// patches in some corners.
-struct Building {
-    map: Arc<OccupancyMap>,
-    tables: Vec<[f64; 2]>,
-}
-
-fn building(seed: u64) -> Building {
-    let mut rng = Rng(seed);
-    let res = 0.05;
-    let n = 400;
-    let mut occupied = vec![false; n * n];
-    let mut unknown = vec![false; n * n];
-    let fill = |grid: &mut Vec<bool>, x0: f64, y0: f64, x1: f64, y1: f64| {
-        for j in 0..n {
-            let y = (j as f64 + 0.5) * res;
-            if !(y0..y1).contains(&y) {
-                continue;
-            }
-            for i in 0..n {
-                let x = (i as f64 + 0.5) * res;
-                if (x0..x1).contains(&x) {
-                    grid[j * n + i] = true;
-                }
-            }
-        }
-    };
-    // Outer walls, then the inner ones with their doors.
-    fill(&mut occupied, 0.0, 0.0, 20.0, 0.1);
-    fill(&mut occupied, 0.0, 19.9, 20.0, 20.0);
-    fill(&mut occupied, 0.0, 0.0, 0.1, 20.0);
-    fill(&mut occupied, 19.9, 0.0, 20.0, 20.0);
-    for k in 1..4 {
-        let w = 5.0 * k as f64;
-        for room in 0..4 {
-            let (a, b) = (5.0 * room as f64, 5.0 * room as f64 + 5.0);
-            let (d0, d1) = (a + 1.9, a + 3.1); // the door
-            fill(&mut occupied, w - 0.05, a, w + 0.05, d0);
-            fill(&mut occupied, w - 0.05, d1, w + 0.05, b);
-            fill(&mut occupied, a, w - 0.05, d0, w + 0.05);
-            fill(&mut occupied, d1, w - 0.05, b, w + 0.05);
-        }
-    }
-    let mut tables = Vec::new();
-    for ry in 0..4 {
-        for rx in 0..4 {
-            let cx = 5.0 * rx as f64 + rng.range(1.2, 3.8);
-            let cy = 5.0 * ry as f64 + rng.range(1.2, 3.8);
-            fill(&mut occupied, cx - 0.4, cy - 0.3, cx + 0.4, cy + 0.3);
-            tables.push([cx, cy]);
-            if rng.range(0.0, 1.0) < 0.3 {
-                let (x0, y0) = (5.0 * rx as f64 + 4.0, 5.0 * ry as f64 + 4.0);
-                fill(&mut unknown, x0, y0, x0 + 0.9, y0 + 0.9);
-            }
-        }
-    }
-    // Image order: row 0 at the top.
-    let mut cells = Vec::with_capacity(n * n);
-    for row in (0..n).rev() {
-        for i in 0..n {
-            let k = row * n + i;
-            cells.push(if occupied[k] {
-                Cell::Occupied
-            } else if unknown[k] {
-                Cell::Unknown
-            } else {
-                Cell::Free
-            });
-        }
-    }
-    let info = MapInfo {
-        image: "building.pgm".into(),
-        resolution: res,
-        origin: [0.0, 0.0, 0.0],
-        negate: false,
-        occupied_thresh: 0.65,
-        free_thresh: 0.196,
-        mode: MapMode::Trinary,
-    };
-    let map = OccupancyMap::from_cells(&cells, n, info, UnknownCells::Occupied).unwrap();
-    Building {
-        map: Arc::new(map),
-        tables,
-    }
-}
-
-struct Rng(u64);
-
-impl Rng {
-    fn range(&mut self, lo: f64, hi: f64) -> f64 {
-        self.0 = self
-            .0
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        lo + (hi - lo) * ((self.0 >> 11) as f64 / (1u64 << 53) as f64)
-    }
-}
-
-/// A task on the building: a block on table `a`'s near edge, to table `b` (or pick only), the
-/// start in the middle of the room of table `a` or of another room.
-fn task_scene(b: &Building, rng: &mut Rng, kind: usize) -> Scene {
-    let k = (rng.range(0.0, 16.0) as usize).min(15);
-    let other = (rng.range(0.0, 16.0) as usize).min(15);
-    let (ta, tb) = (b.tables[k], b.tables[other]);
-    let room_centre = |t: [f64; 2]| {
-        [
-            (t[0] / 5.0).floor() * 5.0 + 2.5,
-            (t[1] / 5.0).floor() * 5.0 + 2.5,
-        ]
-    };
-    // The start: the middle of a room, nudged off its table.
-    let mut start = room_centre(if rng.range(0.0, 1.0) < 0.5 { ta } else { tb });
-    let table_at_start = b
-        .tables
-        .iter()
-        .any(|t| (t[0] - start[0]).abs() < 1.2 && (t[1] - start[1]).abs() < 1.1);
-    if table_at_start {
-        start[1] -= 1.6;
-    }
-    let side = if rng.range(0.0, 1.0) < 0.5 { -1.0 } else { 1.0 };
-    let pick = [ta[0] + 0.2 * side, ta[1], 0.78];
-    let place = [tb[0], tb[1] + 0.15 * side, 0.78];
-    let mut text = format!(
-        "[start]\nx = {}\ny = {}\nyaw = {}\n",
-        start[0],
-        start[1],
-        rng.range(-3.0, 3.0)
-    );
-    for (i, t) in b.tables.iter().enumerate() {
-        text += &format!(
-            "[[obstacles]]\nname = \"table{i}\"\ncenter = [{}, {}, 0.36]\nsize = [0.8, 0.6, 0.72]\n",
-            t[0], t[1]
-        );
-    }
-    let (pick, place) = match kind {
-        0 => (pick, None),
-        1 => ([place[0], place[1], 0.78], None),
-        _ => (pick, Some(place)),
-    };
-    text += &format!(
-        "[object]\nname = \"block\"\nsize = [0.05, 0.05, 0.12]\npick = {{ xyz = [{}, {}, {}] }}\n",
-        pick[0], pick[1], pick[2]
-    );
-    if let Some(p) = place {
-        text += &format!("place = {{ xyz = [{}, {}, {}] }}\n", p[0], p[1], p[2]);
-    }
-    text +=
-        "[[grasps]]\nrpy = [3.14159265, 0.0, 0.0]\nfree_axis = [0.0, 0.0, 1.0]\nstep_deg = 15.0\n";
-    Scene::from_toml_str(&text)
-        .unwrap()
-        .with_map(b.map.clone())
-        .unwrap()
-}
-
 #[test]
 fn on_a_20_m_building_no_returned_footprint_stands_on_a_blocked_cell() {
     let setup = fixture();
     let planner = planner(QueryOptions::default());
-    let b = building(7);
+    let b = building(7, 4);
     assert_eq!(b.map.size(), (400, 400));
+    // The map as files reads back to the same cells.
+    let dir = tempfile::tempdir().unwrap();
+    let read = OccupancyMap::load(write_map(&b, dir.path()), UnknownCells::Occupied).unwrap();
+    for (x, y) in [
+        (0.05, 0.05),
+        (5.0, 2.5),
+        (5.0, 1.0),
+        (10.3, 7.7),
+        (19.97, 19.97),
+    ] {
+        assert_eq!(read.cell_at(x, y), b.map.cell_at(x, y), "({x}, {y})");
+    }
     let mut rng = Rng(2026);
     let (mut answered, mut checked) = (0, 0);
     for t in 0..100 {

@@ -389,6 +389,9 @@ mod scenes;
 #[path = "support/brute.rs"]
 mod brute;
 
+#[path = "support/building.rs"]
+mod building;
+
 mod api;
 #[cfg(feature = "cli")]
 mod cli;

@@ -156,6 +156,9 @@ class Scene:
     @property
     def grasp_count(self) -> int:
         """Concrete grasps (free grasps expanded)."""
+    @property
+    def map(self) -> Optional[Dict[str, Any]]:
+        """The scene's occupancy map (`map`), or None: source, resolution, origin, size, unknown, memory_bytes."""
 
 class BasePose:
     """A base pose on the floor, world frame: x, y (m), yaw (rad)."""
