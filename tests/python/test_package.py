@@ -211,6 +211,16 @@ def test_a_scene_on_a_map_plans_and_a_bad_map_raises(tmp_path, robot, table):
     assert m["origin"] == [-1.0, -1.0, 0.0] and m["memory_bytes"] == 160 * 120 * 5
     plan = graspmap.Planner(table, robot).plan(scene)
     assert plan.mode == "two", plan.reason
+    # The drives as waypoints, the place's through the door (x from 3.0 to 3.1 m).
+    pick, place = plan.pick, plan.place
+    assert pick.drive[0] == (0.0, 0.0, 0.0) and pick.drive[-1] == (pick.base.x, pick.base.y, pick.base.yaw)
+    assert place.drive[0] == pick.drive[-1]
+    crossings = [(a, b) for a, b in zip(place.drive, place.drive[1:]) if (a[0] - 3.05) * (b[0] - 3.05) <= 0]
+    assert len(crossings) == 1, place.drive
+    (a, b), = crossings
+    t = (3.05 - a[0]) / (b[0] - a[0]) if b[0] != a[0] else 0.0
+    assert 1.4 < a[1] + t * (b[1] - a[1]) < 2.6, place.drive
+    assert plan.to_dict()["place"]["drive"] == [list(w) for w in place.drive]
     assert graspmap.Scene.from_file(REPO / "docs/examples/two-tables.toml").map is None
     # The map with its resolution broken, beside a scene that names it.
     yaml = (REPO / "docs/examples/room-map.yaml").read_text().replace("resolution: 0.05", "resolution: -0.05")

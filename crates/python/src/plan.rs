@@ -166,6 +166,13 @@ impl WholeBody {
         self.0.path_length
     }
 
+    /// On a scene with a map, the drive to the refined pose as a list of (x, y, yaw)
+    /// waypoints, or None.
+    #[getter]
+    fn drive(&self) -> Option<Vec<(f64, f64, f64)>> {
+        waypoints(self.0.drive.as_deref())
+    }
+
     /// Descent steps taken.
     #[getter]
     fn steps(&self) -> usize {
@@ -314,6 +321,14 @@ impl Placement {
     #[getter]
     fn path_length(&self) -> Option<f64> {
         self.0.path_length
+    }
+
+    /// On a scene with a map, the drive to this pose (from the start, or from the pick pose for
+    /// the place of a two-pose plan) as a list of (x, y, yaw) waypoints (m, rad), each leg a
+    /// straight move at one heading or a turn in place; None without a map.
+    #[getter]
+    fn drive(&self) -> Option<Vec<(f64, f64, f64)>> {
+        waypoints(self.0.drive.as_deref())
     }
 
     /// The whole-body refinement of this pose, or None.
@@ -575,4 +590,9 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Alternative>()?;
     m.add_class::<Plan>()?;
     Ok(())
+}
+
+/// Waypoints as (x, y, yaw) tuples.
+fn waypoints(drive: Option<&[q::BasePose]>) -> Option<Vec<(f64, f64, f64)>> {
+    drive.map(|w| w.iter().map(|p| (p.x, p.y, p.yaw)).collect())
 }

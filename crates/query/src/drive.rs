@@ -14,6 +14,7 @@ use nalgebra::Vector2;
 
 use crate::context::Context;
 use crate::geometry::BasePose;
+use crate::lattice::{Lattice, Route};
 use crate::path::DriveGrid;
 use crate::task::Task;
 
@@ -22,13 +23,21 @@ use crate::task::Task;
 pub(crate) type Joined = (usize, f64, Vector2<f64>);
 
 /// The drive stage of one query: the grid, built on first use, and where each pose asked about
-/// joins it.
+/// joins it; on a scene with a map, the lattice of base poses at their headings instead
+/// ([`Lattice`]), with the routes found.
 #[derive(Debug, Default)]
 pub(crate) struct Drive {
     grid: Option<DriveGrid>,
     /// Where each pose joins the grid, by the bits of its (x, y, yaw): the start is asked once
     /// per candidate, a pick pose once per place pose paired with it.
     joined: HashMap<[u64; 3], Option<Joined>>,
+    lattice: Option<Lattice>,
+    /// The routes found on the lattice, by the bits of their ends.
+    routes: HashMap<[u64; 6], Option<Route>>,
+}
+
+fn bits(p: &BasePose) -> [u64; 3] {
+    [p.x.to_bits(), p.y.to_bits(), p.yaw.to_bits()]
 }
 
 impl Drive {
@@ -52,11 +61,50 @@ impl Drive {
         j
     }
 
+    /// On a scene with a map, the drive from `from` to `to` on the lattice (its waypoints and
+    /// length), if there is one; `None` without a map.
+    pub fn route(
+        &mut self,
+        cx: &Context<'_>,
+        task: &Task<'_>,
+        from: &BasePose,
+        to: &BasePose,
+    ) -> Option<Route> {
+        let map = task.scene.map.as_ref()?;
+        let key = {
+            let (a, b) = (bits(from), bits(to));
+            [a[0], a[1], a[2], b[0], b[1], b[2]]
+        };
+        if let Some(r) = self.routes.get(&key) {
+            return r.clone();
+        }
+        let margin = task.safety.footprint;
+        let lattice = self.lattice.get_or_insert_with(|| {
+            let scene = task.scene;
+            let mut ends = vec![Vector2::new(scene.start.x, scene.start.y)];
+            ends.extend(
+                std::iter::once(scene.object.pick)
+                    .chain(scene.object.place)
+                    .map(|p| p.translation.vector.xy()),
+            );
+            Lattice::new(
+                map,
+                &task.base_obstacles,
+                &cx.robot.footprint,
+                margin,
+                &ends,
+            )
+        });
+        let r = lattice.route(from, to, |p| task.footprint_clear(cx, p, margin, false));
+        self.routes.insert(key, r.clone());
+        r
+    }
+
     /// Drive length (m) from `from` to `to`: the straight drives to and from the grid and the
     /// shortest path on it; infinite when either pose cannot join the grid or no path joins
     /// them. The path on the grid runs between cell centres, which can make it up to a cell
     /// shorter than the straight line between the poses; no drive is, so the straight line bounds
-    /// it below.
+    /// it below. On a scene with a map, the length of the lattice's route ([`Drive::route`]).
     pub fn length(
         &mut self,
         cx: &Context<'_>,
@@ -64,6 +112,12 @@ impl Drive {
         from: &BasePose,
         to: &BasePose,
     ) -> f64 {
+        if task.scene.map.is_some() {
+            let straight = (Vector2::new(to.x, to.y) - Vector2::new(from.x, from.y)).norm();
+            return self
+                .route(cx, task, from, to)
+                .map_or(f64::INFINITY, |r| r.length.max(straight));
+        }
         let (Some((a, len0, pa)), Some((b, len1, pb))) =
             (self.join(cx, task, from), self.join(cx, task, to))
         else {
@@ -104,36 +158,12 @@ fn build_grid(cx: &Context<'_>, task: &Task<'_>) -> DriveGrid {
         let r = b.half.xy().norm();
         grow(b.centre.xy(), r);
     }
-    // The map's free space: its corners.
-    if let Some(map) = &scene.map {
-        let (w, h) = map.size();
-        let info = map.info();
-        let (s, c) = info.origin[2].sin_cos();
-        for (u, v) in [(0.0, 0.0), (1.0, 0.0), (0.0, 1.0), (1.0, 1.0)] {
-            let (x, y) = (
-                u * w as f64 * info.resolution,
-                v * h as f64 * info.resolution,
-            );
-            let corner = Vector2::new(
-                info.origin[0] + c * x - s * y,
-                info.origin[1] + s * x + c * y,
-            );
-            grow(corner, 0.0);
-        }
-    }
     let mut res = cx.opts.grid_resolution;
     while ((hi.x - lo.x) / res) * ((hi.y - lo.y) / res) > 250_000.0 {
         res *= 1.5;
     }
     let inflate = robot.circumscribed_radius() + task.safety.footprint;
-    DriveGrid::new(
-        lo,
-        hi,
-        res,
-        inflate,
-        task.base_obstacles.clone(),
-        scene.map.clone(),
-    )
+    DriveGrid::new(lo, hi, res, inflate, task.base_obstacles.clone())
 }
 
 #[cfg(all(test, feature = "kinematics"))]

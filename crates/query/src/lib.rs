@@ -4,6 +4,7 @@
 pub mod error;
 mod geometry;
 pub mod index;
+mod lattice;
 pub mod map;
 pub mod options;
 mod path;

@@ -403,13 +403,19 @@ impl OccupancyMap {
 /// to the nearest blocked cell's centre, by the 1-D transform of the squared distances along
 /// each column, then along each row.
 fn distance_field(map: &OccupancyMap) -> Vec<f32> {
-    let (w, h) = (map.width, map.height);
-    let inf = f64::INFINITY;
-    let mut g: Vec<f64> = map
-        .cells
+    let blocked: Vec<bool> = map.cells.iter().map(|&c| map.blocks(c)).collect();
+    let res = map.info.resolution;
+    squared_distances(&blocked, map.width, map.height)
         .iter()
-        .map(|&c| if map.blocks(c) { 0.0 } else { inf })
-        .collect();
+        .map(|&s| (s.sqrt() * res) as f32)
+        .collect()
+}
+
+/// Per cell of a `w` × `h` grid (row by row), the squared distance in cells from its centre to
+/// the nearest `blocked` cell's centre; infinite without one.
+pub(crate) fn squared_distances(blocked: &[bool], w: usize, h: usize) -> Vec<f64> {
+    let inf = f64::INFINITY;
+    let mut g: Vec<f64> = blocked.iter().map(|&b| if b { 0.0 } else { inf }).collect();
     let n = w.max(h);
     let (mut f, mut d) = (vec![0.0; n], vec![0.0; n]);
     let (mut v, mut z) = (vec![0usize; n], vec![0.0; n + 1]);
@@ -427,8 +433,7 @@ fn distance_field(map: &OccupancyMap) -> Vec<f32> {
         transform_1d(&f[..w], &mut d[..w], &mut v, &mut z);
         g[j * w..(j + 1) * w].copy_from_slice(&d[..w]);
     }
-    let res = map.info.resolution;
-    g.iter().map(|&s| (s.sqrt() * res) as f32).collect()
+    g
 }
 
 /// The squared distance transform of the samples `f` (infinite where nothing is) into `d`:

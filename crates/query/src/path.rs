@@ -16,10 +16,7 @@ use std::collections::BinaryHeap;
 
 use nalgebra::Vector2;
 
-use std::sync::Arc;
-
 use crate::geometry::BasePose;
-use crate::map::OccupancyMap;
 use crate::scene::ObstacleShape;
 
 const UNKNOWN: u8 = 0;
@@ -35,7 +32,6 @@ pub struct DriveGrid {
     ny: usize,
     inflate: f64,
     obstacles: Vec<ObstacleShape>,
-    map: Option<Arc<OccupancyMap>>,
     /// Per cell: not yet classified, free or blocked (classified on first use).
     state: Vec<u8>,
 }
@@ -59,15 +55,13 @@ impl PartialOrd for Entry {
 
 impl DriveGrid {
     /// A grid over `[min, max]` (m, world x-y) with square cells of `resolution` (m); a cell is
-    /// blocked when its centre is closer than `inflate` (m) to an obstacle's outline or, by the
-    /// map's distance field (a lower bound), to a blocked cell of `map`.
+    /// blocked when its centre is closer than `inflate` (m) to an obstacle's outline.
     pub fn new(
         min: Vector2<f64>,
         max: Vector2<f64>,
         resolution: f64,
         inflate: f64,
         obstacles: Vec<ObstacleShape>,
-        map: Option<Arc<OccupancyMap>>,
     ) -> DriveGrid {
         let nx = (((max.x - min.x) / resolution).ceil() as usize).max(1);
         let ny = (((max.y - min.y) / resolution).ceil() as usize).max(1);
@@ -78,7 +72,6 @@ impl DriveGrid {
             ny,
             inflate,
             obstacles,
-            map,
             state: vec![UNKNOWN; nx * ny],
         }
     }
@@ -106,11 +99,7 @@ impl DriveGrid {
             let blocked = self
                 .obstacles
                 .iter()
-                .any(|o| o.plan_point_distance(centre) < self.inflate)
-                || self
-                    .map
-                    .as_ref()
-                    .is_some_and(|m| m.point_clearance(centre) < self.inflate);
+                .any(|o| o.plan_point_distance(centre) < self.inflate);
             state[c] = if blocked { BLOCKED } else { FREE };
         }
         state[c] == FREE
@@ -243,7 +232,6 @@ mod unit {
             0.1,
             1e-9,
             vec![wall(1.0, 1.5)],
-            None,
         );
         let a = grid.cell(Vector2::new(0.55, 0.55)).unwrap();
         let b = grid.cell(Vector2::new(1.55, 0.55)).unwrap();
@@ -263,7 +251,6 @@ mod unit {
             0.1,
             1e-9,
             vec![wall(1.0, 3.5)],
-            None,
         );
         assert!(blocked.path_length(a, b).is_infinite());
     }

@@ -276,6 +276,11 @@ pub struct Placement {
     /// Drive length (m) to this pose: from the start for the first pose, from the pick pose for
     /// the place pose of a two-pose plan; 0 for the place of a common pose.
     pub path_length: Option<f64>,
+    /// On a scene with a map, the drive to this pose as waypoints (world x, y, yaw), from the
+    /// start or the pick pose as [`Placement::path_length`], each leg a straight move at one
+    /// heading or a turn in place (`docs/scene-format.md`, "map"); `None` without a map and for
+    /// the place of a common pose.
+    pub drive: Option<Vec<BasePose>>,
     /// The pose refined with the whole-body model ([`QueryOptions::whole_body`](crate::QueryOptions));
     /// `None` when off, or when the robot has no whole-body model.
     pub whole_body: Option<WholeBody>,
@@ -357,6 +362,8 @@ pub struct WholeBody {
     pub gain: f64,
     /// Drive length (m) to the refined pose, as [`Placement::path_length`] for the table's.
     pub path_length: Option<f64>,
+    /// The drive to the refined pose, as [`Placement::drive`] for the table's.
+    pub drive: Option<Vec<BasePose>>,
     /// Descent steps taken.
     pub steps: usize,
     /// Why the descent stopped.
@@ -383,6 +390,7 @@ impl WholeBody {
             "residual": { "position": self.residual.0, "rotation": self.residual.1 },
             "gain": self.gain,
             "path_length": self.path_length,
+            "drive": waypoints_json(self.drive.as_deref()),
             "steps": self.steps,
             "stop": self.stop.as_str(),
             "clearance": self.clearance.to_json(),
@@ -554,11 +562,19 @@ impl Placement {
                 .map(|q| names.configuration(&self.base, self.torso, q)),
             "residual": self.residual.map(|(p, r)| json!({ "position": p, "rotation": r })),
             "path_length": self.path_length,
+            "drive": waypoints_json(self.drive.as_deref()),
             "clearance": self.clearance.to_json(),
             "base_tolerance": self.tolerance.as_ref().map(ToleranceReport::to_json),
             "whole_body": self.whole_body.as_ref().map(|w| w.to_json(names)),
         })
     }
+}
+
+/// Waypoints as JSON: `[[x, y, yaw], ...]`, or null.
+fn waypoints_json(drive: Option<&[BasePose]>) -> Value {
+    drive.map_or(Value::Null, |w| {
+        Value::Array(w.iter().map(|p| json!([p.x, p.y, p.yaw])).collect())
+    })
 }
 
 impl Plan {

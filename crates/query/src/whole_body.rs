@@ -621,6 +621,7 @@ fn refine_placements(
             residual,
             gain,
             path_length,
+            drive: None,
             steps: r.steps,
             stop: r.stop,
         });

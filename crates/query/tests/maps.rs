@@ -5,8 +5,8 @@
 
 use std::sync::Arc;
 
-use graspmap_query::ErrorKind;
 use graspmap_query::map::{Cell, OccupancyMap, UnknownCells};
+use graspmap_query::{ErrorKind, Phase};
 
 use super::*;
 use crate::building::{Rng, building, task_scene, write_map};
@@ -15,6 +15,46 @@ use crate::building::{Rng, building, task_scene, write_map};
 /// found by sampling the polygon every centimetre (its edges included) and looking each point
 /// up on its own.
 fn footprint_on_blocked_cell(robot: &MobileRobot, map: &OccupancyMap, base: &BasePose) -> bool {
+    footprint_on_blocked_cell_at(robot, map, base, 0.01)
+}
+
+/// The first pose along `route` (its waypoints joined by straight moves, the heading turned the
+/// short way) whose footprint covers a blocked cell, sampled every `step` (m, or rad times the
+/// footprint's radius) and rasterised every `step`.
+fn route_on_blocked_cell(
+    robot: &MobileRobot,
+    map: &OccupancyMap,
+    route: &[BasePose],
+    step: f64,
+) -> Option<BasePose> {
+    let radius = robot.footprint.iter().map(|p| p.norm()).fold(0.0, f64::max);
+    for w in route.windows(2) {
+        let (a, b) = (w[0], w[1]);
+        let turn = (b.yaw - a.yaw + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU)
+            - std::f64::consts::PI;
+        let along = (b.x - a.x).hypot(b.y - a.y);
+        let n = ((along.max(turn.abs() * radius)) / step).ceil().max(1.0) as usize;
+        for i in 0..=n {
+            let t = i as f64 / n as f64;
+            let p = BasePose::new(
+                a.x + t * (b.x - a.x),
+                a.y + t * (b.y - a.y),
+                a.yaw + t * turn,
+            );
+            if footprint_on_blocked_cell_at(robot, map, &p, step) {
+                return Some(p);
+            }
+        }
+    }
+    None
+}
+
+fn footprint_on_blocked_cell_at(
+    robot: &MobileRobot,
+    map: &OccupancyMap,
+    base: &BasePose,
+    step: f64,
+) -> bool {
     let (s, c) = base.yaw.sin_cos();
     let world =
         |p: &Vector2<f64>| Vector2::new(base.x + c * p.x - s * p.y, base.y + s * p.x + c * p.y);
@@ -30,7 +70,6 @@ fn footprint_on_blocked_cell(robot: &MobileRobot, map: &OccupancyMap, base: &Bas
             (b - a).perp(&(p - a)) >= -1e-12
         })
     };
-    let step = 0.01;
     let (nx, ny) = (
         ((hi.x - lo.x) / step).ceil() as usize,
         ((hi.y - lo.y) / step).ceil() as usize,
@@ -73,6 +112,37 @@ fn the_room_example_plans_through_the_doorway_and_its_footprints_are_clear() {
     assert_eq!(plan.mode, Mode::Two, "{:?}", plan.reason);
     for b in bases(&plan) {
         assert!(!footprint_on_blocked_cell(&setup.robot, &map, &b), "{b:?}");
+    }
+    // The drives as waypoints: from the start to the pick pose, on to the place pose; each
+    // clear of the map all along, at its headings.
+    for p in [&plan.pick, &plan.place].into_iter().flatten() {
+        let route = p.drive.as_ref().expect("a drive on a map");
+        assert_eq!(route.last(), Some(&p.base));
+        // Through the wall at x = 3.05 once, in the doorway, on the way to the place only.
+        let crossings: Vec<f64> = route
+            .windows(2)
+            .filter(|w| (w[0].x - 3.05) * (w[1].x - 3.05) <= 0.0 && w[0].x != w[1].x)
+            .map(|w| w[0].y + (3.05 - w[0].x) / (w[1].x - w[0].x) * (w[1].y - w[0].y))
+            .collect();
+        assert_eq!(
+            crossings.len(),
+            usize::from(p.phase == Phase::Place),
+            "{route:?}"
+        );
+        assert!(
+            crossings.iter().all(|y| (1.4..2.6).contains(y)),
+            "{crossings:?}"
+        );
+        assert_eq!(route_on_blocked_cell(&setup.robot, &map, route, 0.01), None);
+        let length: f64 = route
+            .windows(2)
+            .map(|w| (w[1].x - w[0].x).hypot(w[1].y - w[0].y))
+            .sum();
+        assert!(
+            (length - p.path_length.unwrap()).abs() < 1e-6,
+            "{length} {:?}",
+            p.path_length
+        );
     }
     // The drive between the poses goes through the doorway: longer than the straight line.
     let (pick, place) = (plan.pick.as_ref().unwrap(), plan.place.as_ref().unwrap());
@@ -128,7 +198,7 @@ fn on_a_20_m_building_no_returned_footprint_stands_on_a_blocked_cell() {
         assert_eq!(read.cell_at(x, y), b.map.cell_at(x, y), "({x}, {y})");
     }
     let mut rng = Rng(2026);
-    let (mut answered, mut checked) = (0, 0);
+    let (mut answered, mut checked, mut routes, mut doors) = (0, 0, 0, 0);
     for t in 0..100 {
         let scene = task_scene(&b, &mut rng, t % 3);
         if b.map.blocked_at(scene.start.x, scene.start.y) {
@@ -146,10 +216,25 @@ fn on_a_20_m_building_no_returned_footprint_stands_on_a_blocked_cell() {
             );
             checked += 1;
         }
+        // Every drive, through the 0.9 m doors, clear at its headings.
+        for p in [&plan.pick, &plan.place].into_iter().flatten() {
+            if let Some(route) = &p.drive {
+                let hit = route_on_blocked_cell(&setup.robot, &b.map, route, 0.02);
+                assert_eq!(hit, None, "task {t}: {route:?}");
+                routes += 1;
+                doors += usize::from(route.windows(2).any(|w| {
+                    let wall = |v: f64| (v / 5.0).floor();
+                    wall(w[0].x) != wall(w[1].x) || wall(w[0].y) != wall(w[1].y)
+                }));
+            }
+        }
     }
     // Most tasks are served; the figure is printed for the record.
-    eprintln!("building: {answered} of 100 tasks answered, {checked} footprints checked");
+    eprintln!(
+        "building: {answered} of 100 tasks answered, {checked} footprints and {routes} drives checked, {doors} through a door"
+    );
     assert!(answered >= 60, "{answered}");
+    assert!(doors >= 10, "{doors}");
 }
 
 fn write(dir: &Path, name: &str, bytes: &[u8]) -> PathBuf {

@@ -214,6 +214,9 @@ class WholeBody:
     @property
     def path_length(self) -> Optional[float]: ...
     @property
+    def drive(self) -> Optional[List[Tuple[float, float, float]]]:
+        """On a scene with a map, the drive to the refined pose as (x, y, yaw) waypoints."""
+    @property
     def steps(self) -> int: ...
     @property
     def stop(self) -> str:
@@ -274,6 +277,9 @@ class Placement:
     @property
     def path_length(self) -> Optional[float]:
         """Drive length (m) to this pose, or None."""
+    @property
+    def drive(self) -> Optional[List[Tuple[float, float, float]]]:
+        """On a scene with a map, the drive to this pose as (x, y, yaw) waypoints (m, rad); None without a map."""
     @property
     def whole_body(self) -> Optional[WholeBody]: ...
     @property

@@ -55,6 +55,9 @@ pub(crate) fn plan(cx: &Context<'_>, task: &Task<'_>) -> Plan {
     if cx.opts.refine && cx.opts.whole_body {
         crate::whole_body::refine_plan(cx, task, &mut state.drive, &mut plan);
     }
+    if task.scene.map.is_some() {
+        attach_drives(cx, task, &mut state.drive, &mut plan);
+    }
     plan.stats = state.tally.stats;
     // The table's joint names: the order of every `q` (the planner checked them against the
     // arm with the `kinematics` feature).
@@ -67,6 +70,33 @@ pub(crate) fn plan(cx: &Context<'_>, task: &Task<'_>) -> Plan {
     plan.joint_names.torso = cx.robot.torso.as_ref().map(|t| t.joint.clone());
     plan.arm = cx.robot.arm.clone();
     plan
+}
+
+/// The drives of the plan's poses as waypoints, on a scene with a map: to the pick pose from the
+/// start, to the place pose of a two-pose plan from the pick pose; the whole-body poses' from
+/// the start and from the refined pick pose.
+fn attach_drives(cx: &Context<'_>, task: &Task<'_>, drive: &mut Drive, plan: &mut Plan) {
+    let start = task.scene.start;
+    let two = plan.mode == Mode::Two;
+    let (table_pick, body_pick) = match &plan.pick {
+        Some(p) => (p.base, p.whole_body.as_ref().map(|w| w.base)),
+        None => return,
+    };
+    if let Some(p) = plan.pick.as_mut() {
+        p.drive = drive.route(cx, task, &start, &p.base).map(|r| r.waypoints);
+        if let Some(w) = p.whole_body.as_mut() {
+            w.drive = drive.route(cx, task, &start, &w.base).map(|r| r.waypoints);
+        }
+    }
+    if two && let Some(p) = plan.place.as_mut() {
+        p.drive = drive
+            .route(cx, task, &table_pick, &p.base)
+            .map(|r| r.waypoints);
+        if let Some(w) = p.whole_body.as_mut() {
+            let from = body_pick.unwrap_or(table_pick);
+            w.drive = drive.route(cx, task, &from, &w.base).map(|r| r.waypoints);
+        }
+    }
 }
 
 /// One common pose when pick and place are close enough and one exists, else two poses.
@@ -218,6 +248,7 @@ fn placement(
         q: accepted.q,
         residual: accepted.residual,
         path_length: None,
+        drive: None,
         whole_body: None,
         clearance,
         tolerance,

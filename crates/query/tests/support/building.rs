@@ -1,6 +1,7 @@
 //! A generated building on an occupancy map, for the map tests and the map bench: `rooms` ×
-//! `rooms` rooms of 5 m on a grid of 5 cm cells, walls 0.1 m thick, a 1.2 m door in the middle
-//! of every inner wall, one table (0.8 m × 0.6 m, drawn on the map; the tests also give it as a
+//! `rooms` rooms of 5 m on a grid of 5 cm cells, walls 0.1 m thick, a 0.9 m door in the middle
+//! of every inner wall (narrower than the 0.88 m disc of `robots/mobile-ur5`'s circumscribed
+//! radius and margin plus a cell: only a base turned to face it passes), one table (0.8 m × 0.6 m, drawn on the map; the tests also give it as a
 //! box) per room at a seeded place, and unknown patches in some rooms' far corners.
 
 use std::sync::Arc;
@@ -59,7 +60,7 @@ pub fn building(seed: u64, rooms: usize) -> Building {
         let w = 5.0 * k as f64;
         for room in 0..rooms {
             let (a, b) = (5.0 * room as f64, 5.0 * room as f64 + 5.0);
-            let (d0, d1) = (a + 1.9, a + 3.1); // the door
+            let (d0, d1) = (a + 2.05, a + 2.95); // the door
             fill(&mut grid, w - 0.05, a, w + 0.05, d0, wall);
             fill(&mut grid, w - 0.05, d1, w + 0.05, b, wall);
             fill(&mut grid, a, w - 0.05, d0, w + 0.05, wall);
