@@ -15,11 +15,13 @@
 //! turns of both bins.
 //!
 //! # The search
-//! A* from the goal's state to the start's, with the length, on cells of the region about the
-//! drive's ends (their bounding box padded by [`REGION_PAD`] m, within the map). The heuristic is
-//! the shortest 8-connected path to the goal over the cells where the disc inscribed in the
-//! footprint (grown by the margin) is clear, by Dijkstra, once per goal: every lattice path's
-//! cells are such cells, so it never overestimates. The ends join the lattice by a straight
+//! Weighted A* (the heuristic times [`HEURISTIC_WEIGHT`], so a drive found is at most that many
+//! times the lattice's shortest) from the drive's end back to its start, on cells of the region
+//! about the drive's ends (their bounding box padded by [`REGION_PAD`] m, within the map). The
+//! heuristic is the shortest 8-connected path to the start over the cells where the disc
+//! inscribed in the footprint (grown by the margin) is clear, by Dijkstra, once per start (the
+//! scene's start serves every candidate): every lattice path's cells are such cells, so it never
+//! overestimates. The ends join the lattice by a straight
 //! drive at their own heading (the footprint checked every centimetre) to a free state whose
 //! cell is within half a diagonal of the point reached.
 //!
@@ -30,6 +32,7 @@
 use std::cmp::Ordering;
 use std::collections::{BinaryHeap, HashMap};
 use std::f64::consts::{SQRT_2, TAU};
+use std::sync::{Arc, Mutex};
 
 use nalgebra::Vector2;
 
@@ -43,8 +46,12 @@ pub const HEADINGS: usize = 16;
 /// The search's cost of turning by one heading bin (m).
 pub const TURN_COST: f64 = 0.01;
 
+/// The weight of the heuristic (weighted A*): a drive found is at most this many times the
+/// shortest one on the lattice, for far fewer states searched than with 1.
+pub const HEURISTIC_WEIGHT: f64 = 1.2;
+
 /// How far (m) the search region reaches beyond the bounding box of a drive's ends.
-pub const REGION_PAD: f64 = 4.0;
+pub const REGION_PAD: f64 = 3.0;
 
 /// The longest straight drive (m) that joins an end to the lattice.
 const JOIN_LENGTH: f64 = 1.0;
@@ -93,7 +100,7 @@ pub(crate) struct Lattice {
     h: usize,
     blocked: Vec<bool>,
     /// Per heading, the cells (di, dj) of the mask.
-    masks: Vec<Vec<(i32, i32)>>,
+    masks: Arc<Vec<Vec<(i32, i32)>>>,
     /// Per state: 0 not known, 1 free, 2 blocked.
     state: Vec<u8>,
     /// The heuristic (m) per cell, per goal cell.
@@ -204,7 +211,7 @@ impl Lattice {
                 }
             }
         }
-        let masks = masks(footprint, margin, res);
+        let masks = cached_masks(footprint, margin, res);
         // The inscribed disc's radius about the base origin, grown by the margin.
         let n = footprint.len();
         let inscribed = if crate::geometry::polygon_contains(footprint, Vector2::zeros()) {
@@ -399,10 +406,10 @@ impl Lattice {
         self.cost[start] = 0.0;
         self.touched.push(start);
         let mut heap = BinaryHeap::new();
-        heap.push(Open(f64::from(hcell[gc]), 0.0, start));
+        heap.push(Open(HEURISTIC_WEIGHT * f64::from(hcell[gc]), 0.0, start));
         let mut found = false;
-        while let Some(Open(f, gu, u)) = heap.pop() {
-            if gu > self.cost[u] + 1e-12 || f.is_nan() {
+        while let Some(Open(_, gu, u)) = heap.pop() {
+            if gu > self.cost[u] + 1e-12 {
                 continue;
             }
             if u == goal {
@@ -439,7 +446,7 @@ impl Lattice {
                 }
                 self.cost[v] = ng;
                 self.parent[v] = u as u32;
-                heap.push(Open(ng + hv, ng, v));
+                heap.push(Open(ng + HEURISTIC_WEIGHT * hv, ng, v));
             }
         }
         if !found {
@@ -520,6 +527,32 @@ fn next_down(r: f32, x: f64) -> f32 {
     } else {
         f32::from_bits(r.to_bits() - 1)
     }
+}
+
+/// The masks of a footprint, margin and cell size, computed once per process: a planner answers
+/// many scenes with one robot on one map.
+fn cached_masks(footprint: &[Vector2<f64>], margin: f64, res: f64) -> Arc<Vec<Vec<(i32, i32)>>> {
+    type Key = Vec<u64>;
+    static CACHE: Mutex<Vec<(Key, Arc<Vec<Vec<(i32, i32)>>>)>> = Mutex::new(Vec::new());
+    let mut key: Key = vec![margin.to_bits(), res.to_bits()];
+    key.extend(
+        footprint
+            .iter()
+            .flat_map(|p| [p.x.to_bits(), p.y.to_bits()]),
+    );
+    let mut cache = CACHE
+        .lock()
+        .unwrap_or_else(std::sync::PoisonError::into_inner);
+    if let Some((_, m)) = cache.iter().find(|(k, _)| *k == key) {
+        return m.clone();
+    }
+    let m = Arc::new(masks(footprint, margin, res));
+    // A handful of robots and margins at most; the oldest goes beyond 16.
+    if cache.len() >= 16 {
+        cache.remove(0);
+    }
+    cache.push((key, m.clone()));
+    m
 }
 
 /// Per heading, the cells (offsets from the state's cell, in the map frame) met by the
