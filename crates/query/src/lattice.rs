@@ -56,6 +56,9 @@ pub const REGION_PAD: f64 = 3.0;
 /// The longest straight drive (m) that joins an end to the lattice.
 const JOIN_LENGTH: f64 = 1.0;
 
+/// Per heading, the cells (di, dj) of a state's mask.
+type Masks = Vec<Vec<(i32, i32)>>;
+
 /// One drive: its waypoints (world x, y, yaw), the ends first and last, and its length (m):
 /// the straight legs and the lattice moves (turns in place add no length).
 #[derive(Clone, Debug, PartialEq)]
@@ -100,7 +103,7 @@ pub(crate) struct Lattice {
     h: usize,
     blocked: Vec<bool>,
     /// Per heading, the cells (di, dj) of the mask.
-    masks: Arc<Vec<Vec<(i32, i32)>>>,
+    masks: Arc<Masks>,
     /// Per state: 0 not known, 1 free, 2 blocked.
     state: Vec<u8>,
     /// The heuristic (m) per cell, per goal cell.
@@ -531,9 +534,9 @@ fn next_down(r: f32, x: f64) -> f32 {
 
 /// The masks of a footprint, margin and cell size, computed once per process: a planner answers
 /// many scenes with one robot on one map.
-fn cached_masks(footprint: &[Vector2<f64>], margin: f64, res: f64) -> Arc<Vec<Vec<(i32, i32)>>> {
+fn cached_masks(footprint: &[Vector2<f64>], margin: f64, res: f64) -> Arc<Masks> {
     type Key = Vec<u64>;
-    static CACHE: Mutex<Vec<(Key, Arc<Vec<Vec<(i32, i32)>>>)>> = Mutex::new(Vec::new());
+    static CACHE: Mutex<Vec<(Key, Arc<Masks>)>> = Mutex::new(Vec::new());
     let mut key: Key = vec![margin.to_bits(), res.to_bits()];
     key.extend(
         footprint
@@ -557,7 +560,7 @@ fn cached_masks(footprint: &[Vector2<f64>], margin: f64, res: f64) -> Arc<Vec<Ve
 
 /// Per heading, the cells (offsets from the state's cell, in the map frame) met by the
 /// footprint grown by `margin` and half a diagonal step, turned over the heading's bin.
-fn masks(footprint: &[Vector2<f64>], margin: f64, res: f64) -> Vec<Vec<(i32, i32)>> {
+fn masks(footprint: &[Vector2<f64>], margin: f64, res: f64) -> Masks {
     let radius = footprint.iter().map(|p| p.norm()).fold(0.0, f64::max);
     let bin = TAU / HEADINGS as f64;
     // Turns every 4° or finer; each turn's polygon grown by the largest chord a vertex skips
