@@ -38,6 +38,7 @@ use nalgebra::Vector2;
 
 use crate::geometry::{BasePose, convex_distance};
 use crate::map::OccupancyMap;
+use crate::path::Entry;
 use crate::scene::ObstacleShape;
 
 /// Headings of the lattice (22.5° apart).
@@ -68,23 +69,6 @@ pub struct Route {
     pub waypoints: Vec<BasePose>,
     /// Length (m).
     pub length: f64,
-}
-
-#[derive(Copy, Clone, PartialEq)]
-struct Entry(f64, usize);
-
-impl Eq for Entry {}
-
-impl Ord for Entry {
-    fn cmp(&self, other: &Self) -> Ordering {
-        other.0.total_cmp(&self.0).then(other.1.cmp(&self.1))
-    }
-}
-
-impl PartialOrd for Entry {
-    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
-        Some(self.cmp(other))
-    }
 }
 
 /// The lattice of one query on one map: its region, the blocked cells, the masks, and what the
@@ -216,19 +200,7 @@ impl Lattice {
         }
         let masks = cached_masks(footprint, margin, res);
         // The inscribed disc's radius about the base origin, grown by the margin.
-        let n = footprint.len();
-        let inscribed = if crate::geometry::polygon_contains(footprint, Vector2::zeros()) {
-            (0..n)
-                .map(|k| {
-                    let (a, b) = (footprint[k], footprint[(k + 1) % n]);
-                    let e = (b - a).normalize();
-                    (a.x * e.y - a.y * e.x).abs()
-                })
-                .fold(f64::INFINITY, f64::min)
-        } else {
-            0.0
-        };
-        let disc = inscribed + margin;
+        let disc = inscribed_radius(footprint).unwrap_or(0.0) + margin;
         // A cell is disc-free when its centre is at least `disc` from every blocked cell's
         // centre (the region's distance transform). A free state's mask holds the disc grown by
         // half a diagonal, so no blocked square comes within `disc` of its cell's centre, nor any
@@ -532,6 +504,24 @@ fn next_down(r: f32, x: f64) -> f32 {
     }
 }
 
+/// The radius (m) of the largest disc about the origin inside the convex `footprint`: its least
+/// distance to an edge's line; `None` when the origin is not inside.
+fn inscribed_radius(footprint: &[Vector2<f64>]) -> Option<f64> {
+    if !crate::geometry::polygon_contains(footprint, Vector2::zeros()) {
+        return None;
+    }
+    let n = footprint.len();
+    Some(
+        (0..n)
+            .map(|k| {
+                let (a, b) = (footprint[k], footprint[(k + 1) % n]);
+                let e = (b - a).normalize();
+                (a.x * e.y - a.y * e.x).abs()
+            })
+            .fold(f64::INFINITY, f64::min),
+    )
+}
+
 /// The masks of a footprint, margin and cell size, computed once per process: a planner answers
 /// many scenes with one robot on one map.
 fn cached_masks(footprint: &[Vector2<f64>], margin: f64, res: f64) -> Arc<Masks> {
@@ -574,19 +564,7 @@ fn masks(footprint: &[Vector2<f64>], margin: f64, res: f64) -> Masks {
     // inside) grown by `grow` are in every mask, cells beyond the circumscribed disc grown by it
     // in none; only the ring between needs the distances.
     let outer = radius + grow;
-    let n = footprint.len();
-    let inner = if crate::geometry::polygon_contains(footprint, Vector2::zeros()) {
-        (0..n)
-            .map(|k| {
-                let (a, b) = (footprint[k], footprint[(k + 1) % n]);
-                let e = (b - a).normalize();
-                (a.x * e.y - a.y * e.x).abs()
-            })
-            .fold(f64::INFINITY, f64::min)
-            + grow
-    } else {
-        0.0
-    };
+    let inner = inscribed_radius(footprint).map_or(0.0, |r| r + grow);
     (0..HEADINGS)
         .map(|k| {
             let mut cells = Vec::new();

@@ -36,8 +36,9 @@ pub struct DriveGrid {
     state: Vec<u8>,
 }
 
+/// A search entry: the priority (m; the least first) and the cell or state.
 #[derive(Copy, Clone, PartialEq)]
-struct Entry(f64, usize);
+pub(crate) struct Entry(pub f64, pub usize);
 
 impl Eq for Entry {}
 
