@@ -91,7 +91,7 @@ pub(crate) struct Lattice {
     /// Per state: 0 not known, 1 free, 2 blocked.
     state: Vec<u8>,
     /// The heuristic (m) per cell, per goal cell.
-    heuristics: HashMap<usize, Vec<f32>>,
+    heuristics: HashMap<usize, Arc<Vec<f32>>>,
     /// Cells where the inscribed disc of the grown footprint is clear.
     disc_free: Vec<bool>,
     /// The search's cost (m) and parent per state, reset after each search (`touched`).
@@ -276,44 +276,47 @@ impl Lattice {
     }
 
     /// The heuristic to goal cell `goal` (computed on first use).
-    fn heuristic(&mut self, goal: usize) -> &Vec<f32> {
+    fn heuristic(&mut self, goal: usize) -> Arc<Vec<f32>> {
         let (w, h, res) = (self.w, self.h, self.res);
         let disc_free = &self.disc_free;
-        self.heuristics.entry(goal).or_insert_with(|| {
-            let mut d = vec![f32::INFINITY; w * h];
-            let mut heap = BinaryHeap::new();
-            d[goal] = 0.0;
-            heap.push(Entry(0.0, goal));
-            while let Some(Entry(neg, u)) = heap.pop() {
-                let du = f64::from(d[u]);
-                if neg > du + 1e-9 {
-                    continue;
-                }
-                let (i, j) = ((u % w) as i32, (u / w) as i32);
-                for (di, dj) in NEIGHBOURS {
-                    let (a, b) = (i + di, j + dj);
-                    if a < 0 || b < 0 || a >= w as i32 || b >= h as i32 {
+        self.heuristics
+            .entry(goal)
+            .or_insert_with(|| {
+                let mut d = vec![f32::INFINITY; w * h];
+                let mut heap = BinaryHeap::new();
+                d[goal] = 0.0;
+                heap.push(Entry(0.0, goal));
+                while let Some(Entry(neg, u)) = heap.pop() {
+                    let du = f64::from(d[u]);
+                    if neg > du + 1e-9 {
                         continue;
                     }
-                    let v = b as usize * w + a as usize;
-                    if !disc_free[v] {
-                        continue;
-                    }
-                    let step = if di != 0 && dj != 0 {
-                        SQRT_2 * res
-                    } else {
-                        res
-                    };
-                    let nd = du + step;
-                    if nd < f64::from(d[v]) - 1e-9 {
-                        // Stored as f32, rounded down: the heuristic stays a lower bound.
-                        d[v] = next_down(nd as f32, nd);
-                        heap.push(Entry(f64::from(d[v]), v));
+                    let (i, j) = ((u % w) as i32, (u / w) as i32);
+                    for (di, dj) in NEIGHBOURS {
+                        let (a, b) = (i + di, j + dj);
+                        if a < 0 || b < 0 || a >= w as i32 || b >= h as i32 {
+                            continue;
+                        }
+                        let v = b as usize * w + a as usize;
+                        if !disc_free[v] {
+                            continue;
+                        }
+                        let step = if di != 0 && dj != 0 {
+                            SQRT_2 * res
+                        } else {
+                            res
+                        };
+                        let nd = du + step;
+                        if nd < f64::from(d[v]) - 1e-9 {
+                            // Stored as f32, rounded down: the heuristic stays a lower bound.
+                            d[v] = next_down(nd as f32, nd);
+                            heap.push(Entry(f64::from(d[v]), v));
+                        }
                     }
                 }
-            }
-            d
-        })
+                Arc::new(d)
+            })
+            .clone()
     }
 
     /// Joins `pose` to a free state: the nearest cell's state at the nearest heading when free,
@@ -366,7 +369,7 @@ impl Lattice {
         let (gc, gk, gp) = self.join(to, &clear)?;
         // The search runs from `to` back to `from` (the moves are reversible), so that the
         // heuristic is to `from`: the start of the scene for every candidate, computed once.
-        let hcell: Vec<f32> = self.heuristic(sc).clone();
+        let hcell = self.heuristic(sc);
         if !hcell[gc].is_finite() {
             return None;
         }
