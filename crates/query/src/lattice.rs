@@ -94,6 +94,9 @@ pub(crate) struct Lattice {
     heuristics: HashMap<usize, Arc<Vec<f32>>>,
     /// Cells where the inscribed disc of the grown footprint is clear.
     disc_free: Vec<bool>,
+    /// Cells free at every heading without looking at their masks: the nearest blocked cell's
+    /// centre lies farther than any mask cell's, and every mask cell lies in the region.
+    open: Vec<bool>,
     /// The search's cost (m) and parent per state, reset after each search (`touched`).
     cost: Vec<f64>,
     parent: Vec<u32>,
@@ -207,6 +210,21 @@ impl Lattice {
         // blocked centre: every free state's cell is disc-free, as the heuristic needs.
         let d2 = crate::map::squared_distances(&blocked, w, h);
         let disc_free: Vec<bool> = d2.iter().map(|&s| s.sqrt() * res >= disc).collect();
+        let cells = masks.iter().flatten();
+        let span = cells
+            .clone()
+            .map(|&(di, dj)| di.abs().max(dj.abs()))
+            .max()
+            .unwrap_or(0) as usize;
+        let far = cells
+            .map(|&(di, dj)| f64::from(di).hypot(f64::from(dj)))
+            .fold(0.0, f64::max);
+        let open: Vec<bool> = (0..w * h)
+            .map(|k| {
+                let (i, j) = (k % w, k / w);
+                d2[k].sqrt() > far && i >= span && j >= span && i + span < w && j + span < h
+            })
+            .collect();
         Lattice {
             res,
             origin,
@@ -221,6 +239,7 @@ impl Lattice {
             state: vec![0; w * h * HEADINGS],
             heuristics: HashMap::new(),
             disc_free,
+            open,
             cost: vec![f64::INFINITY; w * h * HEADINGS],
             parent: vec![u32::MAX; w * h * HEADINGS],
             touched: Vec::new(),
@@ -259,6 +278,9 @@ impl Lattice {
     }
 
     fn free(&mut self, cell: usize, k: usize) -> bool {
+        if self.open[cell] {
+            return true;
+        }
         let s = cell * HEADINGS + k;
         if self.state[s] == 0 {
             let (i, j) = ((cell % self.w) as i32, (cell / self.w) as i32);
@@ -665,6 +687,23 @@ mod tests {
         let ends = [Vector2::new(1.5, 2.0), Vector2::new(4.5, 2.0)];
         let mut lat = Lattice::new(&map, &[], &fp, 0.05, &ends);
         let door = lat.cell_of(Vector2::new(3.05, 2.0)).unwrap();
+        // The cells taken as open at every heading are those whose masks meet no blocked cell.
+        let opened = (0..lat.w * lat.h).filter(|&c| lat.open[c]).count();
+        assert!(3 * opened > lat.w * lat.h, "{opened}");
+        for c in (0..lat.w * lat.h).filter(|&c| lat.open[c]) {
+            let (i, j) = ((c % lat.w) as i32, (c / lat.w) as i32);
+            for mask in lat.masks.iter() {
+                assert!(mask.iter().all(|&(di, dj)| {
+                    let (a, b) = (i + di, j + dj);
+                    a >= 0
+                        && b >= 0
+                        && (a as usize) < lat.w
+                        && (b as usize) < lat.h
+                        && !lat.blocked[b as usize * lat.w + a as usize]
+                }));
+            }
+        }
+        assert!(!lat.open[door]);
         assert!(lat.free(door, 0), "facing the door");
         assert!(!lat.free(door, HEADINGS / 4), "across the door");
         let clear = |p: &BasePose| {
