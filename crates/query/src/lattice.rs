@@ -38,7 +38,7 @@ use nalgebra::Vector2;
 
 use crate::geometry::{BasePose, convex_distance};
 use crate::map::OccupancyMap;
-use crate::path::Entry;
+use crate::path::{Entry, NEIGHBOURS};
 use crate::scene::ObstacleShape;
 
 /// Headings of the lattice (22.5° apart).
@@ -508,17 +508,6 @@ impl Lattice {
         Some(Route { waypoints, length })
     }
 }
-
-const NEIGHBOURS: [(i32, i32); 8] = [
-    (1, 0),
-    (-1, 0),
-    (0, 1),
-    (0, -1),
-    (1, 1),
-    (1, -1),
-    (-1, 1),
-    (-1, -1),
-];
 
 /// The largest `f32` at most `x` (`x ≥ 0`): `r` rounded to nearest may be above it.
 fn next_down(r: f32, x: f64) -> f32 {

@@ -36,6 +36,18 @@ pub struct DriveGrid {
     state: Vec<u8>,
 }
 
+/// The 8 neighbours of a grid cell, as (column, row) steps: the sides first, then the corners.
+pub(crate) const NEIGHBOURS: [(i32, i32); 8] = [
+    (1, 0),
+    (-1, 0),
+    (0, 1),
+    (0, -1),
+    (1, 1),
+    (1, -1),
+    (-1, 1),
+    (-1, -1),
+];
+
 /// A search entry: the priority (m; the least first) and the cell or state.
 #[derive(Copy, Clone, PartialEq)]
 pub(crate) struct Entry(pub f64, pub usize);
@@ -133,16 +145,8 @@ impl DriveGrid {
                 continue;
             }
             let (i, j) = ((u % self.nx) as isize, (u / self.nx) as isize);
-            for (di, dj) in [
-                (1, 0),
-                (-1, 0),
-                (0, 1),
-                (0, -1),
-                (1, 1),
-                (1, -1),
-                (-1, 1),
-                (-1, -1),
-            ] {
+            for (di, dj) in NEIGHBOURS {
+                let (di, dj) = (di as isize, dj as isize);
                 let (a, b) = (i + di, j + dj);
                 if a < 0 || b < 0 || a >= self.nx as isize || b >= self.ny as isize {
                     continue;
