@@ -234,6 +234,43 @@ def test_a_scene_on_a_map_plans_and_a_bad_map_raises(tmp_path, robot, table):
     assert cli_error(base_pose("--robot", ROBOT, "--table", TABLES, "--scene", bad)) == str(e.value)
 
 
+def _box_stl(path, lo, hi):
+    """A binary STL of the closed box from lo to hi (12 triangles)."""
+    import struct
+    v = lambda i: [hi[k] if i >> k & 1 else lo[k] for k in range(3)]
+    faces = [(0, 2, 3), (0, 3, 1), (4, 5, 7), (4, 7, 6), (0, 1, 5), (0, 5, 4),
+             (2, 6, 7), (2, 7, 3), (0, 4, 6), (0, 6, 2), (1, 3, 7), (1, 7, 5)]
+    data = b"\0" * 80 + struct.pack("<I", len(faces))
+    for f in faces:
+        data += struct.pack("<3f", 0, 0, 0) + b"".join(struct.pack("<3f", *v(i)) for i in f) + b"\0\0"
+    path.write_bytes(data)
+
+
+def test_a_mesh_obstacle_plans_as_its_box_and_rank_by_is_read(tmp_path, robot, table):
+    """A scene's table given as an STL mesh (mesh, scale, xyz) plans as the same table given as a
+    box; rank_by = "path" is read, and an unknown rank_by raises SceneError naming the field."""
+    _box_stl(tmp_path / "cube.stl", [-0.5] * 3, [0.5] * 3)
+    text = (REPO / "docs/examples/far-table.toml").read_text()
+    meshed = text.replace(
+        'name = "left_table"\ncenter = [1.5, 1.0, 0.36]\nsize = [0.8, 0.6, 0.72]',
+        'name = "left_table"\nmesh = "cube.stl"\nscale = [0.8, 0.6, 0.72]\nxyz = [1.5, 1.0, 0.36]',
+    )
+    assert meshed != text
+    (tmp_path / "mesh.toml").write_text(meshed)
+    planner = graspmap.Planner(table, robot)
+    boxes = planner.plan(graspmap.Scene.from_file(REPO / "docs/examples/far-table.toml"))
+    mesh = planner.plan(graspmap.Scene.from_file(tmp_path / "mesh.toml"))
+    assert mesh.mode == boxes.mode == "two"
+    for a, b in [(boxes.pick, mesh.pick), (boxes.place, mesh.place)]:
+        assert (a.base.x, a.base.y, a.base.yaw) == (b.base.x, b.base.y, b.base.yaw)
+    ranked = graspmap.Scene.from_toml('rank_by = "path"\n' + text)
+    assert ranked.rank_by == "path" and graspmap.Scene.from_toml(text).rank_by == "straight"
+    assert planner.plan(ranked).mode == "two"
+    with pytest.raises(graspmap.SceneError) as e:
+        graspmap.Scene.from_toml('rank_by = "time"\n' + text)
+    assert "rank_by" in str(e.value)
+
+
 def test_bad_dict_scenes_name_the_field(robot):
     cases = {
         "obstacles[0].size": lambda d: d["obstacles"][0].update(size=[0.8, -0.8, 0.72]),

@@ -4,11 +4,16 @@
 //!
 //! [`decompose`] splits the mesh's triangles recursively by planes: each
 //! triangle is clipped into the two sides (the pieces of a triangle cut by
-//! a plane go to both), and each side gets the hull of its part. The union
-//! of the pieces' hulls **contains the mesh**: every point of every
-//! triangle lies in some piece, and, for a closed mesh, the solid too (a
-//! piece's solid is bounded by its surface and by cut faces whose edges lie
-//! on that surface, so the hull of the surface holds it).
+//! a plane go to both), the cut face joins both sides as one more polygon
+//! (the convex outline of the points where the plane meets the surface,
+//! which covers the solid's cross-section), and each side gets the hull of
+//! its part. The union of the pieces' hulls **contains the mesh**: every
+//! point of every triangle lies in some piece, and, for a closed mesh, the
+//! solid too (a piece's solid is bounded by its surface and its cut faces,
+//! all among its polygons, so the hull of its polygons holds it). Without
+//! the cut faces a later cut could leave a piece only part of its boundary
+//! (a slab's underside between two cuts) and its hull flat, the solid above
+//! it in no piece.
 //!
 //! Choice of plane: for each piece, planes across the three axes of the
 //! body frame and the three principal axes of the piece's points, at
@@ -113,10 +118,15 @@ fn clip(poly: &[V], n: &V, d: f64) -> (Vec<V>, Vec<V>) {
 
 fn split(polys: &[Vec<V>], n: &V, d: f64) -> (Vec<Vec<V>>, Vec<Vec<V>>) {
     let (mut a, mut b) = (Vec::new(), Vec::new());
+    // The points of the polygons on the plane: where the cut meets the surface.
+    let mut cut = Vec::new();
     for p in polys {
         // A polygon touching the plane at a vertex or an edge leaves those
         // points on the other side too: harmless, they are on the plane.
         let (lo, hi) = clip(p, n, d);
+        if !lo.is_empty() && !hi.is_empty() {
+            cut.extend(lo.iter().filter(|x| hi.contains(x)).copied());
+        }
         if !lo.is_empty() {
             a.push(lo);
         }
@@ -124,7 +134,49 @@ fn split(polys: &[Vec<V>], n: &V, d: f64) -> (Vec<Vec<V>>, Vec<Vec<V>>) {
             b.push(hi);
         }
     }
+    // The cut face: the solid's cross-section is bounded by the cut points,
+    // so their convex outline in the plane covers it. Both sides get it as a
+    // polygon of their surface, so that a later cut of either side, through
+    // the cross-section, still finds surface there (a piece whose surface is
+    // only a table top's underside would otherwise leave out the solid above
+    // it, bounded by cut faces alone).
+    if let Some(cap) = outline_in_plane(&cut, n) {
+        a.push(cap.clone());
+        b.push(cap);
+    }
     (a, b)
+}
+
+/// The convex outline, in order, of points lying in a plane of normal `n`;
+/// `None` for fewer than three points off one line.
+fn outline_in_plane(pts: &[V], n: &V) -> Option<Vec<V>> {
+    let u = if n.x.abs() < 0.9 { V::x() } else { V::y() };
+    let u = (u - n * n.dot(&u)).normalize();
+    let v = n.cross(&u);
+    let mut p: Vec<(f64, f64, V)> = pts.iter().map(|x| (u.dot(x), v.dot(x), *x)).collect();
+    p.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)));
+    p.dedup_by(|a, b| a.0 == b.0 && a.1 == b.1);
+    if p.len() < 3 {
+        return None;
+    }
+    let cross = |o: &(f64, f64, V), a: &(f64, f64, V), b: &(f64, f64, V)| {
+        (a.0 - o.0) * (b.1 - o.1) - (a.1 - o.1) * (b.0 - o.0)
+    };
+    let mut hull: Vec<(f64, f64, V)> = Vec::with_capacity(p.len() + 1);
+    for pass in 0..2 {
+        let floor = hull.len();
+        for k in 0..p.len() {
+            let q = if pass == 0 { p[k] } else { p[p.len() - 1 - k] };
+            while hull.len() >= floor + 2
+                && cross(&hull[hull.len() - 2], &hull[hull.len() - 1], &q) <= 0.0
+            {
+                hull.pop();
+            }
+            hull.push(q);
+        }
+        hull.pop();
+    }
+    (hull.len() >= 3).then(|| hull.into_iter().map(|h| h.2).collect())
 }
 
 /// The six directions tried: the axes and the principal axes of `pts`.
@@ -238,13 +290,17 @@ mod tests {
 
     /// A closed U: a base slab and two arms.
     fn u_shape() -> TriMesh {
-        let mut mesh = TriMesh::default();
-        let boxes = [
+        boxes(&[
             (V::new(0.0, 0.0, 0.0), V::new(1.0, 0.2, 0.2)),
             (V::new(0.0, 0.0, 0.2), V::new(0.2, 0.2, 1.0)),
             (V::new(0.8, 0.0, 0.2), V::new(1.0, 0.2, 1.0)),
-        ];
-        for (lo, hi) in boxes {
+        ])
+    }
+
+    /// The closed boxes `(lo, hi)` as one mesh.
+    fn boxes(boxes: &[(V, V)]) -> TriMesh {
+        let mut mesh = TriMesh::default();
+        for &(lo, hi) in boxes {
             let base = mesh.vertices.len() as u32;
             for i in 0..8 {
                 mesh.vertices.push(V::new(
@@ -310,6 +366,40 @@ mod tests {
         // The gap between the arms is mostly free.
         let gap = V::new(0.5, 0.1, 0.7);
         assert!(pieces.iter().all(|h| h.depth(&gap) < 0.0));
+    }
+
+    #[test]
+    fn pieces_contain_a_table_top_cut_across_its_legs() {
+        // A top 4 cm thick on four legs: cuts below the top, across it and between the legs
+        // leave pieces whose only surface would be the top's underside, without the cut faces.
+        let mut parts = vec![(V::new(-0.5, -0.3, 0.72), V::new(0.5, 0.3, 0.76))];
+        for (x, y) in [(-0.46, -0.26), (0.46, -0.26), (-0.46, 0.26), (0.46, 0.26)] {
+            parts.push((
+                V::new(x - 0.02, y - 0.02, 0.0),
+                V::new(x + 0.02, y + 0.02, 0.72),
+            ));
+        }
+        let mesh = boxes(&parts);
+        let opts = DecomposeOptions {
+            max_pieces: 16,
+            ..DecomposeOptions::default()
+        };
+        let pieces = decompose(&mesh, &opts);
+        assert!(pieces.len() >= 5, "{} pieces", pieces.len());
+        let mut r = SplitMix64::new(9);
+        for &(lo, hi) in &parts {
+            for _ in 0..3_000 {
+                let p = V::new(
+                    r.uniform(lo.x, hi.x),
+                    r.uniform(lo.y, hi.y),
+                    r.uniform(lo.z, hi.z),
+                );
+                assert!(
+                    pieces.iter().any(|h| h.depth(&p) >= -1e-9),
+                    "{p:?} is in no piece"
+                );
+            }
+        }
     }
 
     #[test]

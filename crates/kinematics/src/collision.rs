@@ -1,11 +1,12 @@
 //! Collision checks of a chain along a path: the floor plane, self-collision
-//! and box obstacles, for URDF primitives and for the convex hulls of
+//! and box or convex obstacles, for URDF primitives and for the convex hulls of
 //! collision meshes.
 //!
 //! Entry points: [`check_floor`], [`check_self`] and [`check_collisions`]
 //! at a configuration; [`check_floor_at_tcp`] and [`check_self_at_tcp`] for
 //! a TCP pose before any solve; [`check_obstacles`] against boxes of the
-//! scene. The exact checks of the meshes themselves are in
+//! scene, [`check_convex_obstacles`] against convex pieces of its meshes.
+//! The exact checks of the meshes themselves are in
 //! [`exact`](crate::exact).
 //!
 //! A [`Shape`] is a [`Collider`](graspmap_geometry::Collider) of `graspmap-geometry` attached to a body of
@@ -40,7 +41,9 @@
 //! [`ChainSpec`](crate::ChainSpec), by name or through an SRDF
 //! ([`Srdf`](crate::Srdf)).
 
-use graspmap_geometry::{box_within, hull_pair_within, hulls_surely_within, primitives_within};
+use graspmap_geometry::{
+    Collider, box_within, hull_pair_within, hulls_surely_within, primitives_within,
+};
 use nalgebra::Vector3;
 
 pub use graspmap_geometry::distance::{
@@ -326,6 +329,40 @@ pub fn check_obstacles(
             }
             let to_box = inv.mul(&data.bodies[s.body]);
             if box_within(s, &to_box, &ob.half, margin) {
+                return Some((i, k));
+            }
+        }
+    }
+    None
+}
+
+/// A convex obstacle for [`check_convex_obstacles`]: a convex shape placed in the chain's base
+/// frame, as one piece of a scene mesh's convex decomposition is (a table from CAD, a scanned
+/// shelf).
+#[derive(Clone, Copy, Debug)]
+pub struct ConvexObstacle<'a> {
+    /// The shape's body frame in the chain's base frame.
+    pub pose: Pose,
+    /// The shape, in its body frame.
+    pub shape: &'a Collider,
+    /// As [`BoxObstacle::min_body`].
+    pub min_body: usize,
+}
+
+/// Checks the shapes against convex obstacles, from the body frames of the last forward
+/// kinematics call, as [`check_obstacles`] checks boxes: the first `(shape, obstacle)` pair
+/// closer than `margin`, by the bounding spheres, then GJK ([`shapes_within`]).
+pub fn check_convex_obstacles(
+    model: &Model,
+    data: &Data,
+    obstacles: &[ConvexObstacle<'_>],
+    margin: f64,
+) -> Option<(usize, usize)> {
+    for (k, ob) in obstacles.iter().enumerate() {
+        for (i, s) in model.shapes.iter().enumerate() {
+            if s.body >= ob.min_body
+                && shapes_within(s, &data.bodies[s.body], ob.shape, &ob.pose, margin)
+            {
                 return Some((i, k));
             }
         }

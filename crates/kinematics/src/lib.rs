@@ -30,8 +30,9 @@ pub use algorithm::{
 };
 pub use analytic::{AnalyticIk, Family, NotAnalytic};
 pub use collision::{
-    BoxObstacle, Contact, Geometry, Shape, check_collisions, check_floor, check_floor_at_tcp,
-    check_obstacles, check_self, check_self_at_tcp, shape_distance,
+    BoxObstacle, Contact, ConvexObstacle, Geometry, Shape, check_collisions,
+    check_convex_obstacles, check_floor, check_floor_at_tcp, check_obstacles, check_self,
+    check_self_at_tcp, shape_distance,
 };
 pub use data::{Data, JointVec};
 pub use decompose::DecomposeOptions;

@@ -447,6 +447,15 @@ impl Scene {
         self.inner.grasps.instances().len()
     }
 
+    /// What the ranking's distance term measures (`rank_by`): "straight" or "path".
+    #[getter]
+    fn rank_by(&self) -> &'static str {
+        match self.inner.rank_by {
+            q::RankBy::Straight => "straight",
+            q::RankBy::Path => "path",
+        }
+    }
+
     /// The scene's occupancy map (`map`), or None: a dict of `source` (its YAML file),
     /// `resolution` (m), `origin` ([x, y, yaw]), `size` ([cells per row, rows]), `unknown`
     /// ("occupied" or "free") and `memory_bytes`.

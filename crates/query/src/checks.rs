@@ -124,7 +124,7 @@ impl Checks {
         c: &Candidate,
         phase: Phase,
     ) -> (Result<Accepted, Rejection>, bool) {
-        use graspmap_kinematics::{RmrcOptions, Stop, check_obstacles, forward_kinematics, rmrc};
+        use graspmap_kinematics::{RmrcOptions, Stop, forward_kinematics, rmrc};
 
         use crate::tolerance::{arm_obstacles, holds, target_pose};
 
@@ -176,7 +176,7 @@ impl Checks {
         let mut body = crate::body::BodyCheck::new(cx);
         for (q, pos_err, rot_err) in solutions.iter() {
             forward_kinematics(model, &mut data, q);
-            if check_obstacles(model, &data, &obstacles, task.safety.arm).is_some() {
+            if obstacles.hit(model, &data, task.safety.arm) {
                 continue;
             }
             if body.as_mut().is_some_and(|b| b.hits(&c.base, lift, q)) {

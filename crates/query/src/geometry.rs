@@ -199,6 +199,14 @@ impl Obb {
         }
     }
 
+    /// The box with `by` (m) taken off every side (no half extent below 0).
+    pub(crate) fn shrunk(&self, by: f64) -> Obb {
+        Obb {
+            half: self.half.map(|h| (h - by).max(0.0)),
+            ..*self
+        }
+    }
+
     /// The lowest z of the box (m).
     pub fn lowest_z(&self) -> f64 {
         let row = self.rot.row(2);

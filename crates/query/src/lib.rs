@@ -41,4 +41,6 @@ pub use plan::{
 };
 pub use planner::{BaseTolerance, Planner, QueryOptions, Weights, plan_with_arms};
 pub use robot::{FootprintSource, MobileRobot, TorsoLift};
-pub use scene::{Grasp, GraspSet, Object, Obstacle, ObstacleShape, Scene, SceneSafety};
+pub use scene::{
+    Grasp, GraspSet, MeshObstacle, Object, Obstacle, ObstacleShape, RankBy, Scene, SceneSafety,
+};

@@ -146,6 +146,47 @@ impl<U: Keyed, G: Bounded + Copy, C: Scored + Copy> Ranker<U, G, C> {
     }
 }
 
+/// Items whose exact scores are known only after the [`Ranker`] returned them in the order of a
+/// lower bound of those scores (a straight-line distance below a drive length): each is held
+/// until no item still to come can beat it, so that they leave in exact score order. Ties leave
+/// in the order they came.
+pub(crate) struct Settle<T> {
+    heap: BinaryHeap<Entry>,
+    items: Vec<Option<T>>,
+}
+
+impl<T> Default for Settle<T> {
+    fn default() -> Self {
+        Settle {
+            heap: BinaryHeap::new(),
+            items: Vec::new(),
+        }
+    }
+}
+
+impl<T> Settle<T> {
+    /// Holds `item` of exact score `score`.
+    pub fn push(&mut self, score: f64, item: T) {
+        self.heap.push(Entry {
+            key: score,
+            kind: EntryKind::Unscored,
+            index: self.items.len(),
+        });
+        self.items.push(Some(item));
+    }
+
+    /// The held item of least score when that score is at most `bound`, the least score any
+    /// item still to come can have (infinite when none is to come).
+    pub fn pop_settled(&mut self, bound: f64) -> Option<T> {
+        let best = *self.heap.peek()?;
+        if best.key > bound {
+            return None;
+        }
+        self.heap.pop();
+        self.items[best.index].take()
+    }
+}
+
 #[cfg(test)]
 mod unit {
     use super::*;
@@ -303,5 +344,40 @@ mod unit {
         assert!((c.score - 0.055).abs() < 1e-12);
         // Keys 0.00 ..= 0.05 were scored to be sure that none beats 0.055.
         assert_eq!(source.0, 6);
+    }
+    #[test]
+    fn settled_items_leave_in_the_order_of_their_exact_scores() {
+        // Items come in the order of a lower bound (a straight line); each exact score (a drive)
+        // is at or above its bound. Settling each against the next bound gives a full sort.
+        let mut rng = Lcg(7);
+        for case in 0..300 {
+            let n = (rng.next() * 40.0) as usize;
+            let mut bounds: Vec<f64> = (0..n).map(|_| rng.next() * 3.0).collect();
+            bounds.sort_by(f64::total_cmp);
+            let exact: Vec<f64> = bounds
+                .iter()
+                .map(|b| {
+                    if rng.next() < 0.3 {
+                        *b
+                    } else {
+                        b + rng.next() * 2.0
+                    }
+                })
+                .collect();
+            let mut settle = Settle::default();
+            let mut out = Vec::new();
+            for k in 0..=n {
+                let bound = bounds.get(k).copied().unwrap_or(f64::INFINITY);
+                while let Some(id) = settle.pop_settled(bound) {
+                    out.push(id);
+                }
+                if k < n {
+                    settle.push(exact[k], k);
+                }
+            }
+            let mut full: Vec<usize> = (0..n).collect();
+            full.sort_by(|&a, &b| exact[a].total_cmp(&exact[b]).then(a.cmp(&b)));
+            assert_eq!(out, full, "case {case}");
+        }
     }
 }

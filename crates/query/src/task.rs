@@ -5,6 +5,7 @@
 //! that reach into the base's height band, and the object at the pick as an obstacle of the
 //! footprint.
 
+use graspmap_geometry::{Collider, Geometry, Pose, shapes_within};
 use nalgebra::Isometry3;
 
 use crate::BaseTolerance;
@@ -12,7 +13,7 @@ use crate::context::Context;
 use crate::geometry::{BasePose, Obb};
 use crate::options::QueryOptions;
 use crate::plan::{Clearance, Phase};
-use crate::scene::{GraspInstance, ObstacleShape, Scene};
+use crate::scene::{GraspInstance, ObstacleShape, Part, Scene};
 
 /// How far (m) the footprint's clearance report looks for the map's nearest blocked cell.
 const MAP_CLEARANCE_REACH: f64 = 2.0;
@@ -110,8 +111,7 @@ impl<'s> Task<'s> {
         let (base_obstacles, base_obstacle_names) = scene
             .obstacles
             .iter()
-            .filter(|o| o.shape.z_range().0 < robot.base_height)
-            .map(|o| (o.shape, o.name.as_str()))
+            .filter_map(|o| Some((o.shape.below(robot.base_height)?, o.name.as_str())))
             .unzip();
         let t = scene.object.pick.translation.vector;
         let s = scene.object.size;
@@ -227,12 +227,17 @@ fn gripper_hit(
             return Some("floor".to_string());
         }
         for (i, o) in scene.obstacles.iter().enumerate() {
-            let other = o.shape.bounding_box();
-            let hit = if Some(i) == support {
-                obb.penetration(&other).is_some_and(|depth| depth > allow)
-            } else {
-                obb.within(&other, margin)
-            };
+            let on_support = Some(i) == support;
+            let hit = o.shape.parts().into_iter().any(|part| match part {
+                Part::Box(other) if on_support => {
+                    obb.penetration(&other).is_some_and(|depth| depth > allow)
+                }
+                Part::Box(other) => obb.within(&other, margin),
+                // A mesh support lets the box sink by the tolerance: the box shrunk by it on
+                // every side must stay clear of every piece.
+                Part::Hull(piece) if on_support => obb_within_hull(&obb.shrunk(allow), piece, 0.0),
+                Part::Hull(piece) => obb_within_hull(&obb, piece, margin),
+            });
             if hit {
                 return Some(o.name.clone());
             }
@@ -264,12 +269,36 @@ pub(crate) fn gripper_clearance(
             keep(obb.lowest_z().max(0.0), "floor");
         }
         for (i, o) in scene.obstacles.iter().enumerate() {
-            if Some(i) != support {
-                keep(obb.distance(&o.shape.bounding_box()), &o.name);
+            if Some(i) == support {
+                continue;
+            }
+            for part in o.shape.parts() {
+                let d = match part {
+                    Part::Box(other) => obb.distance(&other),
+                    Part::Hull(piece) => {
+                        let (shape, pose) = obb_collider(&obb);
+                        graspmap_geometry::shape_distance(&shape, &pose, piece, &Pose::IDENTITY)
+                    }
+                };
+                keep(d, &o.name);
             }
         }
     }
     best
+}
+
+/// A box as a collider and its pose (world), for the pair tests against a mesh's pieces.
+fn obb_collider(obb: &Obb) -> (Collider, Pose) {
+    (
+        Collider::new(Geometry::Box { half: obb.half }, Pose::IDENTITY),
+        Pose::new(obb.rot, obb.centre),
+    )
+}
+
+/// Whether box `obb` (world) comes within `margin` (m) of a mesh piece (world).
+fn obb_within_hull(obb: &Obb, piece: &Collider, margin: f64) -> bool {
+    let (shape, pose) = obb_collider(obb);
+    shapes_within(&shape, &pose, piece, &Pose::IDENTITY, margin)
 }
 
 #[cfg(all(test, feature = "kinematics"))]

@@ -21,14 +21,16 @@
 use nalgebra::Isometry3;
 
 use graspmap_kinematics::{
-    BoxObstacle, Geometry, Pose, RmrcOptions, Shape, Stop, check_obstacles, forward_kinematics,
-    manipulability, rmrc, shape_distance,
+    BoxObstacle, ConvexObstacle, Data, Geometry, Model, Pose, RmrcOptions, Shape, Stop,
+    check_convex_obstacles, check_obstacles, forward_kinematics, manipulability, rmrc,
+    shape_distance,
 };
 
 use crate::BaseTolerance;
 use crate::context::Context;
 use crate::geometry::{BasePose, Obb};
 use crate::plan::Clearance;
+use crate::scene::Part;
 use crate::task::Task;
 
 /// The points of the tolerance box in units of its half-widths (along the heading, across it,
@@ -73,28 +75,102 @@ fn resolve_options() -> RmrcOptions {
     }
 }
 
-/// The scene's obstacles as boxes in the arm base frame (`world_to_arm`), checked against the
-/// bodies from index 1 up (body 0, the arm base link and what hangs from it by fixed joints,
-/// stands on the base, whose footprint check covers it), and with a torso lift from body 0 (the
-/// torso top and what it carries, a head, rise above the base's height band).
-pub(crate) fn arm_obstacles(
-    cx: &Context<'_>,
-    task: &Task<'_>,
-    world_to_arm: &Isometry3<f64>,
-) -> Vec<BoxObstacle> {
-    let min_body = usize::from(cx.robot.torso.is_none());
-    task.scene
-        .obstacles
-        .iter()
-        .map(|o| {
-            let placed = Obb::placed(world_to_arm, &o.shape.bounding_box());
-            BoxObstacle {
-                pose: Pose::new(placed.rot, placed.centre),
-                half: placed.half,
-                min_body,
+/// The scene's obstacles in one frame as the arm checks take them: boxes (a cylinder as its
+/// bounding box) and the convex pieces of meshes, each knowing its obstacle's index in the scene.
+pub(crate) struct ArmObstacles<'s> {
+    boxes: Vec<BoxObstacle>,
+    box_of: Vec<usize>,
+    hulls: Vec<ConvexObstacle<'s>>,
+    hull_of: Vec<usize>,
+}
+
+impl<'s> ArmObstacles<'s> {
+    /// The obstacles of `scene` placed by `world_to_frame` (world to the chain's base frame),
+    /// checked against the bodies from index `min_body` up.
+    pub fn new(
+        scene: &'s crate::scene::Scene,
+        world_to_frame: &Isometry3<f64>,
+        min_body: usize,
+    ) -> ArmObstacles<'s> {
+        let to_frame = Pose::from_isometry(world_to_frame);
+        let mut out = ArmObstacles {
+            boxes: Vec::new(),
+            box_of: Vec::new(),
+            hulls: Vec::new(),
+            hull_of: Vec::new(),
+        };
+        for (i, o) in scene.obstacles.iter().enumerate() {
+            for part in o.shape.parts() {
+                match part {
+                    Part::Box(b) => {
+                        let placed = Obb::placed(world_to_frame, &b);
+                        out.boxes.push(BoxObstacle {
+                            pose: Pose::new(placed.rot, placed.centre),
+                            half: placed.half,
+                            min_body,
+                        });
+                        out.box_of.push(i);
+                    }
+                    Part::Hull(shape) => {
+                        // A piece's body frame is the world.
+                        out.hulls.push(ConvexObstacle {
+                            pose: to_frame,
+                            shape,
+                            min_body,
+                        });
+                        out.hull_of.push(i);
+                    }
+                }
             }
-        })
-        .collect()
+        }
+        out
+    }
+
+    /// Whether a shape of `model`, its bodies where the last forward kinematics put them, comes
+    /// within `margin` (m) of an obstacle.
+    pub fn hit(&self, model: &Model, data: &Data, margin: f64) -> bool {
+        check_obstacles(model, data, &self.boxes, margin).is_some()
+            || check_convex_obstacles(model, data, &self.hulls, margin).is_some()
+    }
+
+    /// The smallest distance (m) from a shape of `model` (bodies where the last forward
+    /// kinematics put them) to an obstacle, with that obstacle's index in the scene.
+    pub fn nearest(&self, model: &Model, data: &Data) -> Option<(f64, usize)> {
+        let mut best: Option<(f64, usize)> = None;
+        let mut keep = |d: f64, i: usize| {
+            if best.is_none_or(|(b, _)| d < b) {
+                best = Some((d, i));
+            }
+        };
+        for (ob, &i) in self.boxes.iter().zip(&self.box_of) {
+            let boxed = Shape::new_detached(Geometry::Box { half: ob.half }, Pose::IDENTITY);
+            for s in model.shapes().iter().filter(|s| s.body >= ob.min_body) {
+                keep(shape_distance(s, data.body(s.body), &boxed, &ob.pose), i);
+            }
+        }
+        for (ob, &i) in self.hulls.iter().zip(&self.hull_of) {
+            for s in model.shapes().iter().filter(|s| s.body >= ob.min_body) {
+                keep(shape_distance(s, data.body(s.body), ob.shape, &ob.pose), i);
+            }
+        }
+        best
+    }
+}
+
+/// The scene's obstacles in the arm base frame (`world_to_arm`), checked against the bodies from
+/// index 1 up (body 0, the arm base link and what hangs from it by fixed joints, stands on the
+/// base, whose footprint check covers it), and with a torso lift from body 0 (the torso top and
+/// what it carries, a head, rise above the base's height band).
+pub(crate) fn arm_obstacles<'s>(
+    cx: &Context<'_>,
+    task: &Task<'s>,
+    world_to_arm: &Isometry3<f64>,
+) -> ArmObstacles<'s> {
+    ArmObstacles::new(
+        task.scene,
+        world_to_arm,
+        usize::from(cx.robot.torso.is_none()),
+    )
 }
 
 /// A hand pose in the arm base frame as the kinematics crate's pose.
@@ -200,8 +276,7 @@ pub(crate) fn holds(
             return false;
         }
         forward_kinematics(model, &mut data, &out.q);
-        let obstacles = arm_obstacles(cx, task, world_to_arm);
-        check_obstacles(model, &data, &obstacles, task.safety.arm).is_none()
+        !arm_obstacles(cx, task, world_to_arm).hit(model, &data, task.safety.arm)
     })
 }
 
@@ -236,7 +311,7 @@ pub(crate) fn max_tolerance(
 
 /// The arm's smallest clearance at `q` from `base` (the arm base lifted `lift`, m) to the scene's
 /// obstacles (the bodies [`arm_obstacles`] checks), by GJK on the collision shapes and the
-/// obstacles' boxes; `None` without obstacles or shapes.
+/// obstacles' boxes and mesh pieces; `None` without obstacles or shapes.
 pub(crate) fn arm_clearance(
     cx: &Context<'_>,
     task: &Task<'_>,
@@ -248,19 +323,9 @@ pub(crate) fn arm_clearance(
     let mut data = model.new_data();
     forward_kinematics(model, &mut data, q);
     let world_to_arm = cx.arm_base_in_world(base, lift).inverse();
-    let obstacles = arm_obstacles(cx, task, &world_to_arm);
-    let mut best: Option<Clearance> = None;
-    for (ob, o) in obstacles.iter().zip(&task.scene.obstacles) {
-        let boxed = Shape::new_detached(Geometry::Box { half: ob.half }, Pose::IDENTITY);
-        for s in model.shapes().iter().filter(|s| s.body >= ob.min_body) {
-            let d = shape_distance(s, data.body(s.body), &boxed, &ob.pose);
-            if best.as_ref().is_none_or(|b| d < b.distance) {
-                best = Some(Clearance {
-                    distance: d,
-                    to: o.name.clone(),
-                });
-            }
-        }
-    }
-    best
+    let (distance, i) = arm_obstacles(cx, task, &world_to_arm).nearest(model, &data)?;
+    Some(Clearance {
+        distance,
+        to: task.scene.obstacles[i].name.clone(),
+    })
 }

@@ -34,8 +34,8 @@ use nalgebra::{DMatrix, DVector, Isometry3, Matrix3, Vector2, Vector3};
 
 use graspmap_kinematics::spatial::log_so3;
 use graspmap_kinematics::{
-    BoxObstacle, Contact, Model, Pose, RmrcOptions, check_collisions, check_obstacles,
-    forward_kinematics, jacobian, manipulability, manipulability_gradient,
+    Contact, Model, Pose, RmrcOptions, check_collisions, forward_kinematics, jacobian,
+    manipulability, manipulability_gradient,
 };
 
 use crate::context::Context;
@@ -43,6 +43,7 @@ use crate::drive::Drive;
 use crate::geometry::{BasePose, wrap_angle};
 use crate::plan::{Mode, Phase, Placement, Plan, WholeBody, WholeBodyStop};
 use crate::task::Task;
+use crate::tolerance::ArmObstacles;
 
 /// Longest base step (m) of the descent, and the shortest before it stops.
 const MAX_STEP: f64 = 0.05;
@@ -92,7 +93,7 @@ struct Problem<'a, 'p, 's> {
     /// The torso lift when the whole-body model has it (its joint follows the base's three), and
     /// whether the descent may move it (the options do not hold it).
     torso: Option<(&'a crate::robot::TorsoLift, bool)>,
-    obstacles: Vec<BoxObstacle>,
+    obstacles: ArmObstacles<'s>,
     goal: Vector2<f64>,
     singular: f64,
     with_object: bool,
@@ -122,22 +123,10 @@ pub(crate) fn refine(
     if model.dof() != dof + 3 + lifted || holds.iter().any(|h| h.q.len() != dof) {
         return None;
     }
-    let obstacles = task
-        .scene
-        .obstacles
-        .iter()
-        .map(|o| {
-            let b = o.shape.bounding_box();
-            BoxObstacle {
-                pose: Pose::new(b.rot, b.centre),
-                half: b.half,
-                // Bodies 0–3 are the floor-level root and the base, whose footprint check
-                // covers it against the obstacles; body 4 is a torso's top (checked as the arm
-                // model's body 0 is with a torso) or the arm's first link.
-                min_body: 4,
-            }
-        })
-        .collect();
+    // Bodies 0–3 are the floor-level root and the base, whose footprint check covers it against
+    // the obstacles; body 4 is a torso's top (checked as the arm model's body 0 is with a torso)
+    // or the arm's first link.
+    let obstacles = ArmObstacles::new(task.scene, &Isometry3::identity(), 4);
     let p = Problem {
         cx,
         task,
@@ -475,7 +464,7 @@ impl Problem<'_, '_, '_> {
                 return Some(WholeBodyStop::Manipulability);
             }
             forward_kinematics(self.model, data, &q);
-            if check_obstacles(self.model, data, &self.obstacles, self.task.safety.arm).is_some() {
+            if self.obstacles.hit(self.model, data, self.task.safety.arm) {
                 return Some(WholeBodyStop::ArmCollision);
             }
             if !matches!(check_collisions(self.model, data), Contact::Free) {

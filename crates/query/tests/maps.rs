@@ -197,12 +197,44 @@ fn on_a_20_m_building_no_returned_footprint_stands_on_a_blocked_cell() {
     ] {
         assert_eq!(read.cell_at(x, y), b.map.cell_at(x, y), "({x}, {y})");
     }
+    // The common-pose recall: the query with the brute force's checks (no arm or gripper
+    // margin, no base tolerance) against a brute force over base poses every 5 cm and 10°.
+    let brute_planner = super::planner(brute::brute_force_options());
+    let (mut brute_found, mut query_found) = (0, 0);
     let mut rng = Rng(2026);
     let (mut answered, mut checked, mut routes, mut doors) = (0, 0, 0, 0);
     for t in 0..100 {
-        let scene = task_scene(&b, &mut rng, t % 3);
+        let scene = task_scene(&b, &mut rng, t % 4);
         if b.map.blocked_at(scene.start.x, scene.start.y) {
             continue;
+        }
+        if let Some(place) = scene.object.place
+            && (place.translation.vector - scene.object.pick.translation.vector).norm() < 1.5
+        {
+            let hands = [scene.object.pick, place].map(|o| o * scene.grasps.instances()[0].pose);
+            let brute = brute::nearest_base_every(
+                &brute_planner,
+                &setup.robot,
+                &scene,
+                &hands,
+                1.0,
+                0.05,
+                10.0,
+            );
+            if brute.is_some() {
+                brute_found += 1;
+                let plan = brute_planner.plan(&scene);
+                let common = plan.mode == Mode::Single;
+                query_found += usize::from(common);
+                if !common {
+                    eprintln!(
+                        "task {t}: brute force {:?}, query {:?} {:?}",
+                        brute.map(|b| b.base),
+                        plan.mode,
+                        plan.reason
+                    );
+                }
+            }
         }
         let plan = planner.plan(&scene);
         if plan.mode == Mode::None {
@@ -233,8 +265,16 @@ fn on_a_20_m_building_no_returned_footprint_stands_on_a_blocked_cell() {
     eprintln!(
         "building: {answered} of 100 tasks answered, {checked} footprints and {routes} drives checked, {doors} through a door"
     );
+    eprintln!(
+        "building: the query found a common pose in {query_found} of the {brute_found} tasks the brute force found one in"
+    );
     assert!(answered >= 60, "{answered}");
     assert!(doors >= 10, "{doors}");
+    assert!(brute_found >= 15, "{brute_found}");
+    assert!(
+        query_found as f64 >= 0.95 * brute_found as f64,
+        "{query_found} of {brute_found}"
+    );
 }
 
 fn write(dir: &Path, name: &str, bytes: &[u8]) -> PathBuf {

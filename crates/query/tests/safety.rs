@@ -89,6 +89,7 @@ fn outline_distance(o: &ObstacleShape, p: Vector2<f64>) -> f64 {
         ObstacleShape::Cylinder { center, radius, .. } => {
             ((p - Vector2::new(center[0], center[1])).norm() - radius).max(0.0)
         }
+        _ => unreachable!("the scenes checked here have no mesh obstacle"),
     }
 }
 

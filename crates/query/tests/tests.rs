@@ -112,6 +112,28 @@ fn inside_outline(shape: &ObstacleShape, p: Vector2<f64>) -> bool {
         ObstacleShape::Cylinder { center, radius, .. } => {
             (p - Vector2::new(center[0], center[1])).norm() <= radius
         }
+        ObstacleShape::Mesh(ref m) => m.piece_vertices().any(|v| {
+            // A piece below the base's top, by the convex outline of its vertices: `p` is
+            // inside when no edge between two vertices has every vertex on one side and `p`
+            // strictly on the other.
+            let low =
+                v.iter().map(|q| q.z).fold(f64::INFINITY, f64::min) < fixture().robot.base_height;
+            low && v.iter().all(|a| {
+                v.iter().all(|b| {
+                    let e = (b - a).xy();
+                    if e.norm() < 1e-12 {
+                        return true;
+                    }
+                    let side = |q: Vector2<f64>| e.perp(&(q - a.xy()));
+                    let (lo, hi) = v.iter().fold((0.0f64, 0.0f64), |(lo, hi), q| {
+                        let s = side(q.xy());
+                        (lo.min(s), hi.max(s))
+                    });
+                    let sp = side(p);
+                    !((lo >= -1e-12 && sp < -1e-9) || (hi <= 1e-12 && sp > 1e-9))
+                })
+            })
+        }),
     }
 }
 
@@ -396,6 +418,7 @@ mod api;
 #[cfg(feature = "cli")]
 mod cli;
 mod maps;
+mod meshes;
 mod modes;
 mod planar;
 mod pr2;

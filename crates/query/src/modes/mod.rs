@@ -20,7 +20,8 @@ use crate::checks::{Accepted, Checks};
 use crate::context::Context;
 use crate::drive::Drive;
 use crate::plan::{Alternative, Mode, Phase, Placement, Plan, Reason, Score, Stats};
-use crate::rank::Ranker;
+use crate::rank::{Ranker, Settle};
+use crate::scene::RankBy;
 use crate::tally::Tally;
 use crate::task::Task;
 
@@ -171,18 +172,31 @@ fn best_from_start(
     phases: &[Phase],
     want: usize,
 ) -> Vec<Found> {
+    let start = task.scene.start;
+    let by_path = task.scene.rank_by == RankBy::Path;
     let mut ranker = Ranker::new(pool.unscored, pool.groups);
     let mut found = Vec::new();
+    // With `rank_by = "path"`, the checked, drivable candidates wait here until no candidate
+    // still to come can have a lower score by its drive than theirs (a drive is never shorter
+    // than the straight line the ranker's scores measure).
+    let mut settle = Settle::default();
     while found.len() < want && budget_left(cx, &state.checks) {
         let mut scorer = Scorer {
             cx,
             task,
             fans: &pool.fans,
             phases,
-            from: task.scene.start,
+            from: start,
             tally: &mut state.tally,
         };
-        let Some((_, c)) = ranker.next(&mut scorer) else {
+        let next = ranker.next(&mut scorer);
+        let bound = next.as_ref().map_or(f64::INFINITY, |(_, c)| c.score);
+        while found.len() < want
+            && let Some(f) = settle.pop_settled(bound)
+        {
+            found.push(f);
+        }
+        let Some((_, c)) = next.filter(|_| found.len() < want) else {
             break;
         };
         let Some(accepted) = state.checks.check(cx, task, &c, phases, &mut state.tally) else {
@@ -193,11 +207,23 @@ fn best_from_start(
             state.tally.undrivable();
             continue;
         }
-        found.push(Found {
+        let f = Found {
             candidate: c,
             accepted,
             drive,
-        });
+        };
+        if by_path {
+            let detour = drive - start.distance(&c.base);
+            settle.push(c.score + cx.opts.weights.distance * detour, f);
+        } else {
+            found.push(f);
+        }
+    }
+    // Out of candidates or of checks: the rest in their order.
+    while found.len() < want
+        && let Some(f) = settle.pop_settled(f64::INFINITY)
+    {
+        found.push(f);
     }
     found
 }

@@ -9,7 +9,8 @@ use crate::candidates::{CandidatePool, RankKey, Scorer, Unscored, gather};
 use crate::checks::Accepted;
 use crate::context::Context;
 use crate::plan::{Alternative, Phase, Reason};
-use crate::rank::Ranker;
+use crate::rank::{Ranker, Settle};
+use crate::scene::RankBy;
 use crate::tally::Rejection;
 use crate::task::Task;
 
@@ -57,6 +58,7 @@ pub(crate) fn two_poses(cx: &Context<'_>, task: &Task<'_>, state: &mut SearchSta
     let mut pairs = Vec::new();
     let mut any_place = false;
     let w = cx.opts.weights;
+    let by_path = task.scene.rank_by == RankBy::Path;
     for pick in &valid {
         let pc = &pick.candidate;
         let unscored: Vec<Unscored> = places[pc.grasp]
@@ -70,6 +72,13 @@ pub(crate) fn two_poses(cx: &Context<'_>, task: &Task<'_>, state: &mut SearchSta
             .collect();
         let mut ranker = Ranker::new(unscored, Vec::new());
         let mut taken = 0;
+        // With `rank_by = "path"`, the drivable place poses wait until no place pose still to
+        // come can have a lower score by its drive (see `best_from_start`).
+        let mut settle = Settle::default();
+        let mut take = |pair: Alternative, taken: &mut usize| {
+            *taken += 1;
+            pairs.push(pair);
+        };
         while taken < cx.opts.top_k && state.checks.refinements(Phase::Place) < cx.opts.max_checks {
             let mut scorer = Scorer {
                 cx,
@@ -79,7 +88,14 @@ pub(crate) fn two_poses(cx: &Context<'_>, task: &Task<'_>, state: &mut SearchSta
                 from: pc.base,
                 tally: &mut state.tally,
             };
-            let Some((i, qc)) = ranker.next(&mut scorer) else {
+            let next = ranker.next(&mut scorer);
+            let bound = next.as_ref().map_or(f64::INFINITY, |(_, c)| c.score);
+            while taken < cx.opts.top_k
+                && let Some(pair) = settle.pop_settled(bound)
+            {
+                take(pair, &mut taken);
+            }
+            let Some((i, qc)) = next.filter(|_| taken < cx.opts.top_k) else {
                 break;
             };
             let result = match place_checks.get(&(pc.grasp, i)) {
@@ -101,17 +117,27 @@ pub(crate) fn two_poses(cx: &Context<'_>, task: &Task<'_>, state: &mut SearchSta
             if !leg.is_finite() {
                 continue;
             }
-            taken += 1;
             let pick_accepted = pick.accepted[0].clone();
             let mut a = placement(cx, task, pc, Phase::Pick, pick_accepted, pick.drive);
             a.path_length = Some(pick.drive);
             let b = placement(cx, task, &qc, Phase::Place, place_accepted, leg);
             let total = w.score(pick.drive + leg, 0.5 * (pc.beta_width + qc.beta_width));
-            pairs.push(Alternative {
+            let pair = Alternative {
                 pick: a,
                 place: Some(b),
                 total,
-            });
+            };
+            if by_path {
+                let detour = leg - pc.base.distance(&qc.base);
+                settle.push(qc.score + w.distance * detour, pair);
+            } else {
+                take(pair, &mut taken);
+            }
+        }
+        while taken < cx.opts.top_k
+            && let Some(pair) = settle.pop_settled(f64::INFINITY)
+        {
+            take(pair, &mut taken);
         }
     }
     let failure = if !pairs.is_empty() {

@@ -89,7 +89,8 @@ fn arm_config(
 }
 
 /// The nearest base pose to the start from which the arm holds every hand of `hands` (world),
-/// searching arm base positions within `radius` (m) of the first hand.
+/// searching arm base positions within `radius` (m) of every hand, every centimetre, the base
+/// yaw every degree.
 pub fn nearest_base(
     planner: &Planner<'_>,
     robot: &MobileRobot,
@@ -97,18 +98,34 @@ pub fn nearest_base(
     hands: &[Isometry3<f64>],
     radius: f64,
 ) -> Option<BruteForce> {
+    nearest_base_every(planner, robot, scene, hands, radius, 0.01, 1.0)
+}
+
+/// [`nearest_base`] with arm base positions every `step` (m) and the base yaw every `yaw_deg`
+/// degrees: each base pose of that grid is an arm base position and a yaw about it.
+pub fn nearest_base_every(
+    planner: &Planner<'_>,
+    robot: &MobileRobot,
+    scene: &Scene,
+    hands: &[Isometry3<f64>],
+    radius: f64,
+    step: f64,
+    yaw_deg: f64,
+) -> Option<BruteForce> {
     let model = &robot.kinematics().arm;
     let mount = robot.mount;
     let mount_xy = mount.translation.vector.xy();
     let h = hands[0].translation.vector.xy();
     let start = Vector2::new(scene.start.x, scene.start.y);
-    let step = 0.01;
     let n = (radius / step).ceil() as i64;
     let mut grid: Vec<(f64, Vector2<f64>)> = Vec::new();
     for i in -n..=n {
         for j in -n..=n {
             let a = h + Vector2::new(i as f64 * step, j as f64 * step);
-            if (a - h).norm() <= radius {
+            if hands
+                .iter()
+                .all(|w| (a - w.translation.vector.xy()).norm() <= radius)
+            {
                 grid.push(((a - start).norm() - mount_xy.norm(), a));
             }
         }
@@ -149,8 +166,9 @@ pub fn nearest_base(
         }
         // The base yaw every degree: the base centre turns about `a` by the mount offset.
         let mut here: Option<(f64, BasePose)> = None;
-        for k in 0..360 {
-            let yaw = f64::from(k).to_radians();
+        let yaws = (360.0 / yaw_deg).round() as u32;
+        for k in 0..yaws {
+            let yaw = (f64::from(k) * yaw_deg).to_radians();
             let (s, c) = yaw.sin_cos();
             let centre = a - Vector2::new(
                 c * mount_xy.x - s * mount_xy.y,

@@ -123,8 +123,9 @@ pub fn write_map(b: &Building, dir: &std::path::Path) -> std::path::PathBuf {
     yaml
 }
 
-/// A task on the building: a block on table `a`'s near edge, to table `b` (or pick only), the
-/// start in the middle of the room of table `a` or of another room.
+/// A task on the building: a block on table `a`'s near edge, to table `b` (kind 2), to a seeded
+/// spot on table `a` itself (kind 3), or pick only (kind 0 from table `a`, kind 1 from table
+/// `b`); the start in the middle of the room of table `a` or of table `b`.
 pub fn task_scene(b: &Building, rng: &mut Rng, kind: usize) -> Scene {
     let n = b.tables.len();
     let k = (rng.range(0.0, n as f64) as usize).min(n - 1);
@@ -163,7 +164,15 @@ pub fn task_scene(b: &Building, rng: &mut Rng, kind: usize) -> Scene {
     let (pick, place) = match kind {
         0 => (pick, None),
         1 => ([place[0], place[1], 0.78], None),
-        _ => (pick, Some(place)),
+        2 => (pick, Some(place)),
+        _ => (
+            pick,
+            Some([
+                ta[0] + rng.range(-0.3, 0.3),
+                ta[1] + rng.range(-0.2, 0.2),
+                0.78,
+            ]),
+        ),
     };
     text += &format!(
         "[object]\nname = \"block\"\nsize = [0.05, 0.05, 0.12]\npick = {{ xyz = [{}, {}, {}] }}\n",

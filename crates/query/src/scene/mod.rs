@@ -14,6 +14,10 @@ use crate::error::{Error, SceneError};
 use crate::geometry::{BasePose, Obb, xyz_rpy};
 use crate::map::{OccupancyMap, UnknownCells};
 
+pub mod mesh;
+
+pub use mesh::MeshObstacle;
+
 /// A scene to plan in.
 #[derive(Clone, Debug)]
 pub struct Scene {
@@ -31,6 +35,22 @@ pub struct Scene {
     /// unknown ones, unless it says otherwise) are obstacles for the footprint and the drive.
     /// Shared, so that scenes on one map hold it once ([`Scene::with_map`]).
     pub map: Option<std::sync::Arc<crate::map::OccupancyMap>>,
+    /// What the distance term of the ranking measures (`rank_by`).
+    pub rank_by: RankBy,
+}
+
+/// What the distance term of a query's ranking measures (a scene's `rank_by`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum RankBy {
+    /// `"straight"`: candidates are checked in the order of their scores by the straight-line
+    /// distance (from the start; a place pose's from its pick pose), and the `top_k` found are
+    /// ordered by their totals with their drive lengths. The paper's ranking.
+    #[default]
+    Straight,
+    /// `"path"`: by the drive length itself, exactly: every answer's score counts its drive, and
+    /// no candidate the search passed over has a lower one. Each candidate checked then costs a
+    /// drive search; worth it where the drive goes round walls (a map).
+    Path,
 }
 
 /// The margins and the base tolerance a scene asks for (its `[margins]` and `[base_tolerance]`
@@ -58,7 +78,7 @@ pub struct Obstacle {
 }
 
 /// The solid shape of an obstacle, world frame.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub enum ObstacleShape {
     /// A box turned about the world z axis.
     Box {
@@ -78,25 +98,68 @@ pub enum ObstacleShape {
         /// Height along z (m).
         height: f64,
     },
+    /// A mesh (`mesh = "table.stl"`), as its convex pieces.
+    Mesh(MeshObstacle),
+}
+
+/// One convex part of an obstacle, as the 3-D checks take it: a box (a box obstacle, or a
+/// cylinder's bounding box), or a convex piece of a mesh.
+pub(crate) enum Part<'a> {
+    Box(Obb),
+    Hull(&'a graspmap_geometry::Collider),
 }
 
 impl ObstacleShape {
     /// Lowest and highest z (m).
     pub fn z_range(&self) -> (f64, f64) {
-        match *self {
+        match self {
             ObstacleShape::Box { center, size, .. } => {
                 (center[2] - 0.5 * size[2], center[2] + 0.5 * size[2])
             }
             ObstacleShape::Cylinder { center, height, .. } => {
                 (center[2] - 0.5 * height, center[2] + 0.5 * height)
             }
+            ObstacleShape::Mesh(m) => m.z_range(),
+        }
+    }
+
+    /// The convex parts the 3-D checks take (the arm, the gripper): the box itself, a
+    /// cylinder's [`bounding_box`](ObstacleShape::bounding_box), or each piece of a mesh.
+    pub(crate) fn parts(&self) -> Vec<Part<'_>> {
+        match self {
+            ObstacleShape::Mesh(m) => m.pieces().iter().map(|p| Part::Hull(&p.collider)).collect(),
+            _ => vec![Part::Box(self.bounding_box())],
+        }
+    }
+
+    /// The part of the shape that reaches below height `z` (m): the shape itself, or the
+    /// pieces of a mesh that do; `None` when nothing does. What of it stands in the base's band.
+    pub(crate) fn below(&self, z: f64) -> Option<ObstacleShape> {
+        match self {
+            ObstacleShape::Mesh(m) => m.below(z).map(ObstacleShape::Mesh),
+            _ => (self.z_range().0 < z).then(|| self.clone()),
+        }
+    }
+
+    /// The top (m) of the shape where an object whose lowest point is `bottom` (m) and whose
+    /// centre is `c` (world x-y) rests on it: within `tolerance` of its top, over its outline.
+    pub(crate) fn rest_top(&self, bottom: f64, c: Vector2<f64>, tolerance: f64) -> Option<f64> {
+        match self {
+            ObstacleShape::Mesh(m) => m.rest_top(bottom, c, tolerance),
+            _ => {
+                let (_, top) = self.z_range();
+                ((top - bottom).abs() <= tolerance && self.plan_point_distance(c) == 0.0)
+                    .then_some(top)
+            }
         }
     }
 
     /// The box, or the smallest vertical-axis box around the cylinder (3-D checks treat a
-    /// cylinder as this box: conservative by at most `(√2 − 1) · radius` at the corners).
+    /// cylinder as this box: conservative by at most `(√2 − 1) · radius` at the corners), or the
+    /// world-aligned box around a mesh.
     pub fn bounding_box(&self) -> Obb {
         match *self {
+            ObstacleShape::Mesh(ref m) => m.bounding_box(),
             ObstacleShape::Box { center, size, yaw } => Obb {
                 centre: Vector3::from(center),
                 rot: nalgebra::Rotation3::from_axis_angle(&Vector3::z_axis(), yaw).into_inner(),
@@ -115,9 +178,10 @@ impl ObstacleShape {
     }
 
     /// Distance (m) in the floor plane from the shape's outline to convex polygon `poly` (world
-    /// x-y); 0 when they overlap. Exact for both shapes.
+    /// x-y); 0 when they overlap. Exact for boxes and cylinders; for a mesh, its pieces' shadows.
     pub fn plan_distance(&self, poly: &[Vector2<f64>]) -> f64 {
         match *self {
+            ObstacleShape::Mesh(ref m) => m.plan_distance(poly),
             ObstacleShape::Box { center, size, yaw } => {
                 let (s, c) = yaw.sin_cos();
                 let (hx, hy) = (0.5 * size[0], 0.5 * size[1]);
@@ -139,6 +203,7 @@ impl ObstacleShape {
     /// Distance (m) in the floor plane from point `p` to the shape's outline; 0 inside.
     pub fn plan_point_distance(&self, p: Vector2<f64>) -> f64 {
         match *self {
+            ObstacleShape::Mesh(ref m) => m.plan_point_distance(p),
             ObstacleShape::Box { center, size, yaw } => {
                 let (s, c) = yaw.sin_cos();
                 let d = p - Vector2::new(center[0], center[1]);
@@ -256,6 +321,8 @@ struct SceneFile {
     base_tolerance: Option<ToleranceFile>,
     #[serde(default)]
     map: Option<MapFile>,
+    #[serde(default)]
+    rank_by: Option<String>,
 }
 
 /// `map = "room.yaml"` or `map = { file = "room.yaml", unknown = "free" }`.
@@ -307,7 +374,18 @@ struct ObstacleFile {
     name: String,
     #[serde(default)]
     shape: Option<String>,
-    center: [f64; 3],
+    #[serde(default)]
+    center: Option<[f64; 3]>,
+    #[serde(default)]
+    mesh: Option<String>,
+    #[serde(default)]
+    scale: Option<ScaleFile>,
+    #[serde(default)]
+    xyz: Option<[f64; 3]>,
+    #[serde(default)]
+    rpy: Option<[f64; 3]>,
+    #[serde(default)]
+    pieces: Option<usize>,
     #[serde(default)]
     size: Option<[f64; 3]>,
     #[serde(default)]
@@ -316,6 +394,14 @@ struct ObstacleFile {
     radius: Option<f64>,
     #[serde(default)]
     height: Option<f64>,
+}
+
+/// A mesh's `scale`: one factor, or one per axis.
+#[derive(Deserialize)]
+#[serde(untagged)]
+enum ScaleFile {
+    All(f64),
+    Axes([f64; 3]),
 }
 
 #[derive(Deserialize)]
@@ -578,8 +664,102 @@ impl Scene {
             if o.name.trim().is_empty() {
                 return Err(c.err(f("name"), "must not be empty"));
             }
-            c.length(&f("center"), &o.center)?;
-            let shape = match o.shape.as_deref().unwrap_or("box") {
+            let kind = o
+                .shape
+                .as_deref()
+                .unwrap_or(if o.mesh.is_some() { "mesh" } else { "box" });
+            if kind != "mesh" {
+                if let Some(field) = [
+                    ("mesh", o.mesh.is_some()),
+                    ("scale", o.scale.is_some()),
+                    ("xyz", o.xyz.is_some()),
+                    ("rpy", o.rpy.is_some()),
+                    ("pieces", o.pieces.is_some()),
+                ]
+                .iter()
+                .find_map(|&(name, given)| given.then_some(name))
+                {
+                    return Err(c.err(
+                        f(field),
+                        format!(
+                            "belongs to a mesh obstacle (mesh = \"FILE\"), not to shape = {kind:?}"
+                        ),
+                    ));
+                }
+            }
+            let center = match (kind, o.center) {
+                ("mesh", _) => [0.0; 3],
+                (_, Some(center)) => center,
+                (_, None) => {
+                    return Err(c.err(f("center"), format!("missing (a {kind} needs center)")));
+                }
+            };
+            c.length(&f("center"), &center)?;
+            let shape = match kind {
+                "mesh" => {
+                    if o.center.is_some()
+                        || o.size.is_some()
+                        || o.yaw.is_some()
+                        || o.radius.is_some()
+                        || o.height.is_some()
+                    {
+                        return Err(c.err(
+                            f("center"),
+                            "a mesh obstacle is placed by xyz and rpy and sized by scale, not by center, size, yaw, radius or height",
+                        ));
+                    }
+                    let file = o
+                        .mesh
+                        .as_deref()
+                        .filter(|m| !m.trim().is_empty())
+                        .ok_or_else(|| {
+                            c.err(f("mesh"), "missing (shape = \"mesh\" needs the mesh file)")
+                        })?;
+                    let scale = match o.scale {
+                        None => [1.0; 3],
+                        Some(ScaleFile::All(k)) => [k; 3],
+                        Some(ScaleFile::Axes(k)) => k,
+                    };
+                    c.positive(&f("scale"), &scale)?;
+                    let xyz = o.xyz.unwrap_or_default();
+                    let rpy = o.rpy.unwrap_or_default();
+                    c.length(&f("xyz"), &xyz)?;
+                    c.finite(&f("rpy"), &rpy)?;
+                    let pieces = o.pieces.unwrap_or(mesh::DEFAULT_PIECES);
+                    if !(1..=mesh::MAX_PIECES).contains(&pieces) {
+                        return Err(c.err(
+                            f("pieces"),
+                            format!("must be an integer in [1, {}]", mesh::MAX_PIECES),
+                        ));
+                    }
+                    let dir = path
+                        .as_deref()
+                        .and_then(Path::parent)
+                        .unwrap_or(Path::new(""));
+                    let m = MeshObstacle::load(&dir.join(file), scale, &xyz_rpy(xyz, rpy), pieces)
+                        .map_err(|e| c.err(f("mesh"), e.to_string()))?;
+                    if !m.encloses_volume() {
+                        return Err(c.err(
+                            f("mesh"),
+                            format!(
+                                "{}: its triangles enclose no volume (flat or degenerate)",
+                                m.source().display()
+                            ),
+                        ));
+                    }
+                    let b = m.bounding_box();
+                    let far = (b.centre.abs() + b.half).max();
+                    if !far.is_finite() || far > MAX_LENGTH {
+                        return Err(c.err(
+                            f("mesh"),
+                            format!(
+                                "{} reaches beyond ±{MAX_LENGTH} m once scaled and placed",
+                                m.source().display()
+                            ),
+                        ));
+                    }
+                    ObstacleShape::Mesh(m)
+                }
                 "box" => {
                     if o.radius.is_some() || o.height.is_some() {
                         return Err(c.err(
@@ -593,11 +773,7 @@ impl Scene {
                     c.positive(&f("size"), &size)?;
                     let yaw = o.yaw.unwrap_or(0.0);
                     c.finite(&f("yaw"), &[yaw])?;
-                    ObstacleShape::Box {
-                        center: o.center,
-                        size,
-                        yaw,
-                    }
+                    ObstacleShape::Box { center, size, yaw }
                 }
                 "cylinder" => {
                     if o.size.is_some() || o.yaw.is_some() {
@@ -615,7 +791,7 @@ impl Scene {
                     c.positive(&f("radius"), &[radius])?;
                     c.positive(&f("height"), &[height])?;
                     ObstacleShape::Cylinder {
-                        center: o.center,
+                        center,
                         radius,
                         height,
                     }
@@ -623,7 +799,9 @@ impl Scene {
                 other => {
                     return Err(c.err(
                         f("shape"),
-                        format!("unknown shape {other:?}; expected \"box\" or \"cylinder\""),
+                        format!(
+                            "unknown shape {other:?}; expected \"box\", \"cylinder\" or \"mesh\""
+                        ),
                     ));
                 }
             };
@@ -763,9 +941,20 @@ impl Scene {
                 Some(Arc::new(map))
             }
         };
+        let rank_by = match file.rank_by.as_deref() {
+            None | Some("straight") => RankBy::Straight,
+            Some("path") => RankBy::Path,
+            Some(other) => {
+                return Err(c.err(
+                    "rank_by",
+                    format!("must be \"straight\" or \"path\", not {other:?}"),
+                ));
+            }
+        };
         Ok(Scene {
             safety,
             map,
+            rank_by,
             start,
             obstacles,
             object: Object {
@@ -786,9 +975,7 @@ impl Scene {
         let c = Vector2::new(pose.translation.x, pose.translation.y);
         let mut best: Option<(usize, f64)> = None;
         for (i, o) in self.obstacles.iter().enumerate() {
-            let (_, top) = o.shape.z_range();
-            if (top - bottom).abs() <= tolerance
-                && o.shape.plan_point_distance(c) == 0.0
+            if let Some(top) = o.shape.rest_top(bottom, c, tolerance)
                 && best.is_none_or(|(_, t)| top > t)
             {
                 best = Some((i, top));
