@@ -277,6 +277,48 @@ fn on_a_20_m_building_no_returned_footprint_stands_on_a_blocked_cell() {
     );
 }
 
+#[test]
+fn ranked_by_path_the_answer_is_the_best_by_its_drive() {
+    // Pick-only tasks across the building's walls: ranked by drive length, the answer's total is
+    // never above the straight-line ranking's (which checks the same candidates first), its
+    // distance term is its drive, and where walls make the nearest poses a detour it is lower.
+    let planner = planner(QueryOptions {
+        top_k: 3,
+        ..QueryOptions::default()
+    });
+    let b = building(7, 4);
+    let mut rng = Rng(77);
+    let (mut compared, mut better) = (0, 0);
+    for t in 0..40 {
+        let straight = task_scene(&b, &mut rng, t % 2);
+        if b.map.blocked_at(straight.start.x, straight.start.y) {
+            continue;
+        }
+        let mut by_path = straight.clone();
+        by_path.rank_by = graspmap_query::RankBy::Path;
+        let (a, p) = (planner.plan(&straight), planner.plan(&by_path));
+        assert_eq!(a.mode == Mode::None, p.mode == Mode::None, "task {t}");
+        let (Some(ta), Some(tp)) = (a.total, p.total) else {
+            continue;
+        };
+        compared += 1;
+        assert!(tp <= ta + 1e-9, "task {t}: by path {tp}, straight {ta}");
+        better += usize::from(tp < ta - 1e-6);
+        let pick = p.pick.as_ref().unwrap();
+        assert_eq!(pick.score.distance, pick.path_length.unwrap(), "task {t}");
+        let totals: Vec<f64> = std::iter::once(tp)
+            .chain(p.alternatives.iter().map(|x| x.total))
+            .collect();
+        assert!(
+            totals.windows(2).all(|w| w[0] <= w[1]),
+            "task {t}: {totals:?}"
+        );
+    }
+    eprintln!("rank_by path: {better} of {compared} answers better by their drive");
+    assert!(compared >= 25, "{compared}");
+    assert!(better >= 1, "{better} of {compared}");
+}
+
 fn write(dir: &Path, name: &str, bytes: &[u8]) -> PathBuf {
     let p = dir.join(name);
     std::fs::write(&p, bytes).unwrap();
