@@ -128,4 +128,31 @@ fn main() {
         m.memory_bytes() as f64 / 1e6,
         machine::peak_rss_mib()
     );
+    // Queries on it: pick-only and pick-and-place tasks whose start may be a room or more away
+    // from the table (the drive's search region grows with the distance).
+    let big = building::building(3, 40);
+    let m = std::sync::Arc::new(m);
+    let mut rng = building::Rng(5);
+    let (mut times, mut answered, mut farthest) = (Vec::new(), 0, 0.0f64);
+    while times.len() < 10 {
+        let kind = 1 + times.len() % 2;
+        let scene = building::task_scene(&big, &mut rng, kind)
+            .with_map(m.clone())
+            .expect("on the map");
+        if m.blocked_at(scene.start.x, scene.start.y) {
+            continue;
+        }
+        let plan = planner.plan(&scene);
+        times.push(plan.elapsed_ms);
+        if let Some(p) = &plan.pick {
+            answered += 1;
+            farthest = farthest.max(p.base.distance(&scene.start));
+        }
+    }
+    println!(
+        "maps: {w} x {h} map: 10 tasks median {:.1} ms (max {:.1}), {answered} answered, the farthest pick pose {farthest:.1} m from its start; peak RSS {:.0} MiB",
+        median(times.clone()),
+        times.iter().cloned().fold(0.0, f64::max),
+        machine::peak_rss_mib()
+    );
 }

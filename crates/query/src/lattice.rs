@@ -19,9 +19,9 @@
 //! times the lattice's shortest) from the drive's end back to its start, on cells of the region
 //! about the drive's ends (their bounding box padded by [`REGION_PAD`] m, within the map). The
 //! heuristic is the shortest 8-connected path to the start over the cells where the disc
-//! inscribed in the footprint (grown by the margin) is clear, by Dijkstra, once per start (the
-//! scene's start serves every candidate): every lattice path's cells are such cells, so it never
-//! overestimates. The ends join the lattice by a straight
+//! inscribed in the footprint (grown by the margin) is clear, its diagonal steps costing 1.4
+//! cells (below √2), by Dijkstra with Dial's buckets, once per start (the scene's start serves
+//! every candidate): every lattice path's cells are such cells, so it never overestimates. The ends join the lattice by a straight
 //! drive at their own heading (the footprint checked every centimetre) to a free state whose
 //! cell is within half a diagonal of the point reached.
 //!
@@ -32,13 +32,14 @@
 use std::cmp::Ordering;
 use std::collections::{BinaryHeap, HashMap};
 use std::f64::consts::{SQRT_2, TAU};
+use std::hash::BuildHasherDefault;
 use std::sync::{Arc, Mutex};
 
 use nalgebra::Vector2;
 
 use crate::geometry::{BasePose, convex_distance};
 use crate::map::OccupancyMap;
-use crate::path::{Entry, NEIGHBOURS};
+use crate::path::NEIGHBOURS;
 use crate::scene::ObstacleShape;
 
 /// Headings of the lattice (22.5° apart).
@@ -98,9 +99,10 @@ pub(crate) struct Lattice {
     /// centre lies farther than any mask cell's, and every mask cell lies in the region.
     open: Vec<bool>,
     /// The search's cost (m) and parent per state, reset after each search (`touched`).
-    cost: Vec<f64>,
-    parent: Vec<u32>,
-    touched: Vec<usize>,
+    /// The search's cost (m) and parent per state it reached, cleared before each search: a
+    /// search reaches a small share of the region's states, which would cost more to lay out
+    /// and reset as arrays than to hash.
+    reached: HashMap<usize, (f64, u32), BuildHasherDefault<StateHash>>,
 }
 
 /// A search entry: `f`, then the larger `g` first among equal `f` (deeper states first, which
@@ -158,18 +160,34 @@ impl Lattice {
             (i1 + 1).saturating_sub(i0).max(1),
             (j1 + 1).saturating_sub(j0).max(1),
         );
-        // The region's blocked cells: the map's, then the obstacles' outlines.
-        let centre = |i: usize, j: usize| {
-            let (x, y) = ((i as f64 + 0.5) * res, (j as f64 + 0.5) * res);
-            origin + Vector2::new(c * x - s * y, s * x + c * y)
-        };
+        // The region's blocked cells and distance field (m, from each cell's centre to the
+        // nearest blocked centre), the map's own; then the obstacles' outlines, each new blocked
+        // cell lowering the field about it as far as the field is read (the disc and the masks'
+        // reach).
+        let masks = cached_masks(footprint, margin, res);
+        // The inscribed disc's radius about the base origin, grown by the margin.
+        let disc = inscribed_radius(footprint).unwrap_or(0.0) + margin;
+        let cells = masks.iter().flatten();
+        let span = cells
+            .clone()
+            .map(|&(di, dj)| di.abs().max(dj.abs()))
+            .max()
+            .unwrap_or(0) as usize;
+        let far = cells
+            .map(|&(di, dj)| f64::from(di).hypot(f64::from(dj)))
+            .fold(0.0, f64::max)
+            * res;
         let mut blocked = vec![false; w * h];
+        let mut field = vec![0.0f32; w * h];
         for jj in 0..h {
             for ii in 0..w {
-                let p = centre(i0 + ii, j0 + jj);
-                blocked[jj * w + ii] = map.blocked_at(p.x, p.y);
+                let (b, d) = map.grid_cell(i0 + ii, j0 + jj);
+                blocked[jj * w + ii] = b;
+                field[jj * w + ii] = d;
             }
         }
+        let reach = disc.max(far) + res;
+        let around = (reach / res).ceil() as i64;
         for o in obstacles {
             let b = o.bounding_box();
             let r = b.half.xy().norm();
@@ -186,6 +204,9 @@ impl Lattice {
             let (ja, jb) = range(p.y, j0, h);
             for jj in ja..jb {
                 for ii in ia..ib {
+                    if blocked[jj * w + ii] {
+                        continue;
+                    }
                     let (x0, y0) = ((i0 + ii) as f64 * res, (j0 + jj) as f64 * res);
                     let square: Vec<Vector2<f64>> =
                         [(0.0, 0.0), (res, 0.0), (res, res), (0.0, res)]
@@ -195,34 +216,40 @@ impl Lattice {
                                 origin + Vector2::new(c * x - s * y, s * x + c * y)
                             })
                             .collect();
-                    if o.plan_distance(&square) <= 0.0 {
-                        blocked[jj * w + ii] = true;
+                    if o.plan_distance(&square) > 0.0 {
+                        continue;
+                    }
+                    blocked[jj * w + ii] = true;
+                    for dj in -around..=around {
+                        for di in -around..=around {
+                            let (a, b) = (ii as i64 + di, jj as i64 + dj);
+                            if a < 0 || b < 0 || a >= w as i64 || b >= h as i64 {
+                                continue;
+                            }
+                            let d = ((di * di + dj * dj) as f64).sqrt() * res;
+                            let k = b as usize * w + a as usize;
+                            field[k] = field[k].min(d as f32);
+                        }
                     }
                 }
             }
         }
-        let masks = cached_masks(footprint, margin, res);
-        // The inscribed disc's radius about the base origin, grown by the margin.
-        let disc = inscribed_radius(footprint).unwrap_or(0.0) + margin;
         // A cell is disc-free when its centre is at least `disc` from every blocked cell's
-        // centre (the region's distance transform). A free state's mask holds the disc grown by
-        // half a diagonal, so no blocked square comes within `disc` of its cell's centre, nor any
-        // blocked centre: every free state's cell is disc-free, as the heuristic needs.
-        let d2 = crate::map::squared_distances(&blocked, w, h);
-        let disc_free: Vec<bool> = d2.iter().map(|&s| s.sqrt() * res >= disc).collect();
-        let cells = masks.iter().flatten();
-        let span = cells
-            .clone()
-            .map(|&(di, dj)| di.abs().max(dj.abs()))
-            .max()
-            .unwrap_or(0) as usize;
-        let far = cells
-            .map(|&(di, dj)| f64::from(di).hypot(f64::from(dj)))
-            .fold(0.0, f64::max);
+        // centre. A free state's mask holds the disc grown by half a diagonal, so no blocked
+        // square comes within `disc` of its cell's centre, nor any blocked centre: every free
+        // state's cell is disc-free, as the heuristic needs. (The field is the map's, over all
+        // its cells: at least as near a blocked cell as the region's own would be.)
+        let disc_free: Vec<bool> = field.iter().map(|&d| f64::from(d) >= disc).collect();
+        // Open: every mask cell nearer than the nearest blocked centre (with a hair for the
+        // field's f32 rounding), and inside the region.
         let open: Vec<bool> = (0..w * h)
             .map(|k| {
                 let (i, j) = (k % w, k / w);
-                d2[k].sqrt() > far && i >= span && j >= span && i + span < w && j + span < h
+                f64::from(field[k]) > far + 1e-4
+                    && i >= span
+                    && j >= span
+                    && i + span < w
+                    && j + span < h
             })
             .collect();
         Lattice {
@@ -240,10 +267,13 @@ impl Lattice {
             heuristics: HashMap::new(),
             disc_free,
             open,
-            cost: vec![f64::INFINITY; w * h * HEADINGS],
-            parent: vec![u32::MAX; w * h * HEADINGS],
-            touched: Vec::new(),
+            reached: HashMap::default(),
         }
+    }
+
+    /// The search's cost (m) of state `s`: infinite when not reached.
+    fn cost(&self, s: usize) -> f64 {
+        self.reached.get(&s).map_or(f64::INFINITY, |r| r.0)
     }
 
     /// The region cell holding world point `p`, if inside.
@@ -297,47 +327,15 @@ impl Lattice {
         self.state[s] == 1
     }
 
-    /// The heuristic to goal cell `goal` (computed on first use).
+    /// The heuristic to goal cell `goal` (computed on first use): the shortest 8-connected path
+    /// over the disc-free cells with straight steps of 5 and diagonal ones of 7 units of a fifth
+    /// of a cell (7/5 < √2, so it never exceeds the lattice's path), by Dial's buckets.
     fn heuristic(&mut self, goal: usize) -> Arc<Vec<f32>> {
         let (w, h, res) = (self.w, self.h, self.res);
         let disc_free = &self.disc_free;
         self.heuristics
             .entry(goal)
-            .or_insert_with(|| {
-                let mut d = vec![f32::INFINITY; w * h];
-                let mut heap = BinaryHeap::new();
-                d[goal] = 0.0;
-                heap.push(Entry(0.0, goal));
-                while let Some(Entry(neg, u)) = heap.pop() {
-                    let du = f64::from(d[u]);
-                    if neg > du + 1e-9 {
-                        continue;
-                    }
-                    let (i, j) = ((u % w) as i32, (u / w) as i32);
-                    for (di, dj) in NEIGHBOURS {
-                        let (a, b) = (i + di, j + dj);
-                        if a < 0 || b < 0 || a >= w as i32 || b >= h as i32 {
-                            continue;
-                        }
-                        let v = b as usize * w + a as usize;
-                        if !disc_free[v] {
-                            continue;
-                        }
-                        let step = if di != 0 && dj != 0 {
-                            SQRT_2 * res
-                        } else {
-                            res
-                        };
-                        let nd = du + step;
-                        if nd < f64::from(d[v]) - 1e-9 {
-                            // Stored as f32, rounded down: the heuristic stays a lower bound.
-                            d[v] = next_down(nd as f32, nd);
-                            heap.push(Entry(f64::from(d[v]), v));
-                        }
-                    }
-                }
-                Arc::new(d)
-            })
+            .or_insert_with(|| Arc::new(chamfer_distances(disc_free, w, h, goal, res)))
             .clone()
     }
 
@@ -398,18 +396,13 @@ impl Lattice {
         let index = |c: usize, k: usize| c * HEADINGS + k;
         let start = index(gc, gk);
         let goal = index(sc, sk);
-        for &s in &self.touched {
-            self.cost[s] = f64::INFINITY;
-            self.parent[s] = u32::MAX;
-        }
-        self.touched.clear();
-        self.cost[start] = 0.0;
-        self.touched.push(start);
+        self.reached.clear();
+        self.reached.insert(start, (0.0, u32::MAX));
         let mut heap = BinaryHeap::new();
         heap.push(Open(HEURISTIC_WEIGHT * f64::from(hcell[gc]), 0.0, start));
         let mut found = false;
         while let Some(Open(_, gu, u)) = heap.pop() {
-            if gu > self.cost[u] + 1e-12 {
+            if gu > self.cost(u) + 1e-12 {
                 continue;
             }
             if u == goal {
@@ -438,14 +431,10 @@ impl Lattice {
                 let (vc, vk) = (v / HEADINGS, v % HEADINGS);
                 let hv = f64::from(hcell[vc]);
                 let ng = gu + step;
-                if !hv.is_finite() || ng >= self.cost[v] - 1e-12 || !self.free(vc, vk) {
+                if !hv.is_finite() || ng >= self.cost(v) - 1e-12 || !self.free(vc, vk) {
                     continue;
                 }
-                if self.cost[v].is_infinite() {
-                    self.touched.push(v);
-                }
-                self.cost[v] = ng;
-                self.parent[v] = u as u32;
+                self.reached.insert(v, (ng, u as u32));
                 heap.push(Open(ng + HEURISTIC_WEIGHT * hv, ng, v));
             }
         }
@@ -455,8 +444,10 @@ impl Lattice {
         // The states from `from`'s back to `to`'s by the parents, then the waypoints: the legs'
         // ends, the states where the move changes, and the ends.
         let mut states = vec![goal];
-        while self.parent[*states.last().unwrap()] != u32::MAX {
-            states.push(self.parent[*states.last().unwrap()] as usize);
+        while let Some(&(_, p)) = self.reached.get(states.last().unwrap())
+            && p != u32::MAX
+        {
+            states.push(p as usize);
         }
         // The lattice's length: its moves, turns in place adding none.
         let lattice_len: f64 = states
@@ -506,6 +497,84 @@ impl Lattice {
         }
         waypoints.push(*to);
         Some(Route { waypoints, length })
+    }
+}
+
+/// The shortest 8-connected path (m) from every cell of a `w` × `h` grid of cells `res` wide to
+/// cell `goal` over the cells `free` holds, straight steps costing 5 and diagonal ones 7 in units
+/// of `res / 5` (a lower bound of the path with steps of `res` and `√2 res`); infinite where no
+/// path reaches. Dijkstra with Dial's buckets: the costs are small integers, so a ring of 8
+/// buckets replaces the heap.
+fn chamfer_distances(free: &[bool], w: usize, h: usize, goal: usize, res: f64) -> Vec<f32> {
+    const STRAIGHT: u32 = 5;
+    const DIAGONAL: u32 = 7;
+    let mut d = vec![u32::MAX; w * h];
+    let mut buckets: [Vec<usize>; 8] = Default::default();
+    d[goal] = 0;
+    buckets[0].push(goal);
+    let mut pending = 1usize;
+    let mut cur = 0u32;
+    while pending > 0 {
+        let mut bucket = std::mem::take(&mut buckets[(cur % 8) as usize]);
+        pending -= bucket.len();
+        for u in bucket.drain(..) {
+            if d[u] != cur {
+                continue;
+            }
+            let (i, j) = ((u % w) as i32, (u / w) as i32);
+            for (di, dj) in NEIGHBOURS {
+                let (a, b) = (i + di, j + dj);
+                if a < 0 || b < 0 || a >= w as i32 || b >= h as i32 {
+                    continue;
+                }
+                let v = b as usize * w + a as usize;
+                let nd = cur
+                    + if di != 0 && dj != 0 {
+                        DIAGONAL
+                    } else {
+                        STRAIGHT
+                    };
+                if free[v] && nd < d[v] {
+                    d[v] = nd;
+                    buckets[(nd % 8) as usize].push(v);
+                    pending += 1;
+                }
+            }
+        }
+        // Keep the bucket's allocation.
+        buckets[(cur % 8) as usize] = bucket;
+        cur += 1;
+    }
+    let unit = res / f64::from(STRAIGHT);
+    d.iter()
+        .map(|&k| {
+            if k == u32::MAX {
+                f32::INFINITY
+            } else {
+                let x = f64::from(k) * unit;
+                // Stored as f32, rounded down: the heuristic stays a lower bound.
+                next_down(x as f32, x)
+            }
+        })
+        .collect()
+}
+
+/// The hash of a lattice state's index: Fibonacci hashing, one multiplication (the indices are
+/// the search's own, not an adversary's).
+#[derive(Default)]
+struct StateHash(u64);
+
+impl std::hash::Hasher for StateHash {
+    fn finish(&self) -> u64 {
+        self.0
+    }
+    fn write(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.0 = (self.0.rotate_left(8) ^ u64::from(b)).wrapping_mul(0x9E37_79B9_7F4A_7C15);
+        }
+    }
+    fn write_usize(&mut self, i: usize) {
+        self.0 = (i as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15);
     }
 }
 
@@ -717,5 +786,83 @@ mod tests {
         let closed = door_map(0.0);
         let mut lat = Lattice::new(&closed, &[], &fp, 0.05, &ends);
         assert!(lat.route(&from, &to, |_| true).is_none());
+        // A post in the doorway, a scene obstacle the map does not have: no route either, and
+        // the cells taken as open about it still have masks clear of it.
+        let post = ObstacleShape::Cylinder {
+            center: [3.05, 2.0, 0.5],
+            radius: 0.15,
+            height: 1.0,
+        };
+        let mut lat = Lattice::new(&map, &[post], &fp, 0.05, &ends);
+        assert!(lat.blocked[lat.cell_of(Vector2::new(3.05, 2.0)).unwrap()]);
+        for c in (0..lat.w * lat.h).filter(|&c| lat.open[c]) {
+            let (i, j) = ((c % lat.w) as i32, (c / lat.w) as i32);
+            for mask in lat.masks.iter() {
+                assert!(mask.iter().all(|&(di, dj)| {
+                    let (a, b) = ((i + di) as usize, (j + dj) as usize);
+                    !lat.blocked[b * lat.w + a]
+                }));
+            }
+        }
+        assert!(lat.route(&from, &to, |_| true).is_none());
+    }
+
+    #[test]
+    fn the_heuristic_is_a_close_lower_bound_of_the_grid_path() {
+        // Random walls on a 60 × 40 grid: the 5/7 distances against Dijkstra with steps of 1 and
+        // √2 cells.
+        let (w, h, res) = (60, 40, 0.05);
+        let mut state = 11u64;
+        let free: Vec<bool> = (0..w * h)
+            .map(|_| {
+                state = state
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                (state >> 33) % 7 != 0
+            })
+            .collect();
+        let goal = 20 * w + 30;
+        let fast = chamfer_distances(&free, w, h, goal, res);
+        let mut exact = vec![f64::INFINITY; w * h];
+        let mut heap = BinaryHeap::new();
+        exact[goal] = 0.0;
+        heap.push(crate::path::Entry(0.0, goal));
+        while let Some(crate::path::Entry(du, u)) = heap.pop() {
+            if du > exact[u] {
+                continue;
+            }
+            let (i, j) = ((u % w) as i32, (u / w) as i32);
+            for (di, dj) in NEIGHBOURS {
+                let (a, b) = (i + di, j + dj);
+                if a < 0
+                    || b < 0
+                    || a >= w as i32
+                    || b >= h as i32
+                    || !free[b as usize * w + a as usize]
+                {
+                    continue;
+                }
+                let v = b as usize * w + a as usize;
+                let nd = du + if di != 0 && dj != 0 { SQRT_2 } else { 1.0 } * res;
+                if nd < exact[v] {
+                    exact[v] = nd;
+                    heap.push(crate::path::Entry(nd, v));
+                }
+            }
+        }
+        let mut reached = 0;
+        for k in 0..w * h {
+            assert_eq!(fast[k].is_finite(), exact[k].is_finite(), "cell {k}");
+            if exact[k].is_finite() {
+                reached += 1;
+                let f = f64::from(fast[k]);
+                assert!(
+                    f <= exact[k] && f >= 0.98 * exact[k] - 1e-9,
+                    "cell {k}: {f} vs {}",
+                    exact[k]
+                );
+            }
+        }
+        assert!(reached > w * h / 2, "{reached}");
     }
 }

@@ -6,7 +6,7 @@
 //! footprint.
 
 use graspmap_geometry::{Collider, Geometry, Pose, shapes_within};
-use nalgebra::Isometry3;
+use nalgebra::{Isometry3, Vector2};
 
 use crate::BaseTolerance;
 use crate::context::Context;
@@ -75,6 +75,9 @@ pub(crate) struct Task<'s> {
     pub base_obstacles: Vec<ObstacleShape>,
     /// The names of `base_obstacles`, in their order.
     base_obstacle_names: Vec<&'s str>,
+    /// Per base obstacle, a disc around its floor outline (world x-y centre, radius in m): what
+    /// a footprint check skips the exact distance by.
+    base_discs: Vec<(Vector2<f64>, f64)>,
     /// The object at the pick as a cylinder, when it reaches into the base's height band.
     pub object_at_pick: Option<ObstacleShape>,
 }
@@ -108,7 +111,7 @@ impl<'s> Task<'s> {
                 out.gripper_free.push(hit.is_none());
             }
         }
-        let (base_obstacles, base_obstacle_names) = scene
+        let (base_obstacles, base_obstacle_names): (Vec<ObstacleShape>, Vec<&str>) = scene
             .obstacles
             .iter()
             .filter_map(|o| Some((o.shape.below(robot.base_height)?, o.name.as_str())))
@@ -122,6 +125,20 @@ impl<'s> Task<'s> {
                 height: s[2],
             },
         );
+        let base_discs = base_obstacles
+            .iter()
+            .map(|o| {
+                let b = o.bounding_box();
+                // The box's floor outline lies within its half diagonal of the centre, whatever
+                // its turn about z (a tilted mesh box: its half extents' full norm).
+                let reach = if b.rot[(2, 2)] == 1.0 {
+                    b.half.xy().norm()
+                } else {
+                    b.half.norm()
+                };
+                (b.centre.xy(), reach)
+            })
+            .collect();
         Task {
             scene,
             safety,
@@ -130,6 +147,7 @@ impl<'s> Task<'s> {
             phases,
             base_obstacles,
             base_obstacle_names,
+            base_discs,
             object_at_pick,
         }
     }
@@ -146,10 +164,18 @@ impl<'s> Task<'s> {
         with_object: bool,
     ) -> bool {
         let poly = cx.robot.footprint_at(base, margin);
+        // A disc around the grown footprint: an obstacle whose disc it does not meet is clear.
+        let centre = Vector2::new(base.x, base.y);
+        let reach = poly.iter().map(|p| (p - centre).norm()).fold(0.0, f64::max);
         self.base_obstacles
             .iter()
-            .chain(self.object_at_pick.iter().filter(|_| with_object))
-            .all(|s| s.plan_distance(&poly) > 0.0)
+            .zip(&self.base_discs)
+            .all(|(s, (c, r))| (c - centre).norm() > r + reach || s.plan_distance(&poly) > 0.0)
+            && self
+                .object_at_pick
+                .iter()
+                .filter(|_| with_object)
+                .all(|s| s.plan_distance(&poly) > 0.0)
             && self
                 .scene
                 .map

@@ -17,7 +17,7 @@ pub(super) fn distance_field(map: &OccupancyMap) -> Vec<f32> {
 
 /// Per cell of a `w` × `h` grid (row by row), the squared distance in cells from its centre to
 /// the nearest `blocked` cell's centre; infinite without one.
-pub(crate) fn squared_distances(blocked: &[bool], w: usize, h: usize) -> Vec<f64> {
+fn squared_distances(blocked: &[bool], w: usize, h: usize) -> Vec<f64> {
     let inf = f64::INFINITY;
     let mut g: Vec<f64> = blocked.iter().map(|&b| if b { 0.0 } else { inf }).collect();
     let n = w.max(h);

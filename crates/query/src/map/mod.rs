@@ -41,7 +41,6 @@ mod field;
 mod file;
 
 use field::distance_field;
-pub(crate) use field::squared_distances;
 use file::{Image, classify, decode_image, parse_yaml};
 
 /// The largest map the reader accepts (cells): 20,000 × 20,000 (1 km at 5 cm), 2 GB of memory.
@@ -285,6 +284,14 @@ impl OccupancyMap {
         }
     }
 
+    /// Whether cell `(i, j)` of the map's grid (column `i` and row `j` from its origin, rows
+    /// upward) blocks the base, and the distance field there (m): what a search over the map's
+    /// own cells reads without a world point.
+    pub(crate) fn grid_cell(&self, i: usize, j: usize) -> (bool, f32) {
+        let k = j * self.width + i;
+        (self.blocks(self.cells[k]), self.field[k])
+    }
+
     /// Whether the base may not stand on world point `(x, y)` (m): an occupied cell, or an
     /// unknown one or outside the map unless unknown cells are free.
     pub fn blocked_at(&self, x: f64, y: f64) -> bool {
@@ -379,12 +386,21 @@ impl OccupancyMap {
             clamp(lo.y - grow, self.height),
             clamp(hi.y + grow, self.height - 1),
         );
+        // No point of a cell's square is nearer the polygon than its centre's distance from the
+        // polygon's circle less half the cell's diagonal: cells that cannot beat the limit, or
+        // the nearest found, are passed over without the exact test.
+        let half_diagonal = std::f64::consts::FRAC_1_SQRT_2 * res;
         for j in j0..=j1.min(self.height - 1) {
             for i in i0..=i1.min(self.width - 1) {
                 if !self.blocks(self.cells[j * self.width + i]) {
                     continue;
                 }
                 let (x0, y0) = (i as f64 * res, j as f64 * res);
+                let mid = Vector2::new(x0 + 0.5 * res, y0 + 0.5 * res);
+                let bound = (mid - centre).norm() - radius - half_diagonal;
+                if bound > grow || best.is_some_and(|b| bound >= b) {
+                    continue;
+                }
                 let square = [
                     Vector2::new(x0, y0),
                     Vector2::new(x0 + res, y0),
