@@ -262,7 +262,7 @@ fn bad_json_scenes_name_the_field_path() {
                 v["obstacles"][0]["colour"] = serde_json::json!("red");
                 v
             },
-            "obstacles[0].colour: unknown field `colour`, expected one of `name`, `shape`, `center`, `size`, `yaw`, `radius`, `height`",
+            "obstacles[0].colour: unknown field `colour`, expected one of `name`, `shape`, `center`, `size`, `yaw`, `radius`, `height`, `mesh`, `scale`, `xyz`, `rpy`, `pieces`",
         ),
         (
             {

@@ -377,6 +377,14 @@ struct ObstacleFile {
     #[serde(default)]
     center: Option<[f64; 3]>,
     #[serde(default)]
+    size: Option<[f64; 3]>,
+    #[serde(default)]
+    yaw: Option<f64>,
+    #[serde(default)]
+    radius: Option<f64>,
+    #[serde(default)]
+    height: Option<f64>,
+    #[serde(default)]
     mesh: Option<String>,
     #[serde(default)]
     scale: Option<ScaleFile>,
@@ -386,14 +394,6 @@ struct ObstacleFile {
     rpy: Option<[f64; 3]>,
     #[serde(default)]
     pieces: Option<usize>,
-    #[serde(default)]
-    size: Option<[f64; 3]>,
-    #[serde(default)]
-    yaw: Option<f64>,
-    #[serde(default)]
-    radius: Option<f64>,
-    #[serde(default)]
-    height: Option<f64>,
 }
 
 /// A mesh's `scale`: one factor, or one per axis.
