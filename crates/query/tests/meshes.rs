@@ -259,6 +259,34 @@ fn in_triangle(p: Vector2<f64>, t: &[[f64; 3]; 3]) -> bool {
 }
 
 #[test]
+fn the_mesh_table_example_is_the_table_of_the_test_in_millimetres() {
+    // docs/examples/table.stl (make_table_mesh.py) scaled by 0.001 and placed 1.6 m ahead: the
+    // table of `table_triangles`, and the same plan.
+    let example = scene("mesh-table.toml");
+    let ObstacleShape::Mesh(m) = &example.obstacles[0].shape else {
+        panic!("a mesh obstacle")
+    };
+    assert_eq!(m.piece_count(), 5);
+    let dir = tempfile::tempdir().unwrap();
+    write_stl(&dir.path().join("table.stl"), &table_triangles());
+    let path = dir.path().join("scene.toml");
+    std::fs::write(&path, TABLE_SCENE).unwrap();
+    let test = Scene::from_file(&path).unwrap();
+    let (a, b) = (
+        example.obstacles[0].shape.bounding_box(),
+        test.obstacles[0].shape.bounding_box(),
+    );
+    assert!(
+        (a.centre - b.centre).norm() < 1e-6 && (a.half - b.half).norm() < 1e-6,
+        "{a:?} {b:?}"
+    );
+    let planner = planner(QueryOptions::default());
+    let plan = planner.plan(&example);
+    assert_eq!(plan.mode, Mode::Single, "{:?}", plan.reason);
+    verify_plan(&example, &planner, &plan);
+}
+
+#[test]
 fn a_bad_mesh_obstacle_is_an_error_naming_its_field() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
