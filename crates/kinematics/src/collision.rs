@@ -9,7 +9,7 @@
 //! The exact checks of the meshes themselves are in
 //! [`exact`](crate::exact).
 //!
-//! A [`Shape`] is a [`Collider`](graspmap_geometry::Collider) of `graspmap-geometry` attached to a body of
+//! A [`Shape`] is a [`Collider`] of `graspmap-geometry` attached to a body of
 //! the chain (it dereferences to it, so its shape, bounds and pair tests are
 //! the geometry crate's): the pair tests, their specialised primitives and
 //! why they are not a general library are documented in

@@ -818,7 +818,7 @@ mod tests {
                 state = state
                     .wrapping_mul(6364136223846793005)
                     .wrapping_add(1442695040888963407);
-                (state >> 33) % 7 != 0
+                !(state >> 33).is_multiple_of(7)
             })
             .collect();
         let goal = 20 * w + 30;

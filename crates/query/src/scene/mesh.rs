@@ -2,7 +2,7 @@
 //!
 //! The mesh is read by the geometry crate's loaders (STL, OBJ, Collada), scaled, placed in the
 //! world, split into its connected parts (triangles that share a vertex), and each part into
-//! convex pieces by the geometry crate's convex decomposition ([`graspmap_geometry::decompose`]),
+//! convex pieces by the geometry crate's convex decomposition ([`mod@graspmap_geometry::decompose`]),
 //! whose union contains the part; a convex part is one piece, its hull. Every check takes the
 //! pieces: the arm's links and the gripper's boxes by GJK against each piece's hull, the
 //! footprint against each piece's shadow on the floor (the convex outline of its vertices) for
