@@ -13,8 +13,12 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use graspmap_geometry::{
-    Collider, ConvexHull, DecomposeOptions, Geometry, MeshError, Pose, TriMesh, decompose,
+    Collider, ConvexHull, DecomposeOptions, Geometry, Pose, TriMesh, decompose,
 };
+
+/// Why a mesh file cannot be read: the geometry crate's error, re-exported on purpose (its
+/// message names the file).
+pub use graspmap_geometry::MeshError;
 use nalgebra::{Isometry3, Vector2, Vector3};
 
 use crate::geometry::{Obb, convex_distance, polygon_contains};
@@ -95,7 +99,11 @@ impl MeshObstacle {
     /// The obstacle of a mesh whose vertices are in the world (m), named `source`: each of its
     /// connected parts split into at most `max_pieces` convex pieces. A mesh without triangles
     /// has no piece.
-    pub fn from_world_mesh(mesh: &TriMesh, source: PathBuf, max_pieces: usize) -> MeshObstacle {
+    pub(crate) fn from_world_mesh(
+        mesh: &TriMesh,
+        source: PathBuf,
+        max_pieces: usize,
+    ) -> MeshObstacle {
         let opts = DecomposeOptions {
             max_pieces: max_pieces.max(1),
             ..DecomposeOptions::default()
