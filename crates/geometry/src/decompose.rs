@@ -153,30 +153,9 @@ fn outline_in_plane(pts: &[V], n: &V) -> Option<Vec<V>> {
     let u = if n.x.abs() < 0.9 { V::x() } else { V::y() };
     let u = (u - n * n.dot(&u)).normalize();
     let v = n.cross(&u);
-    let mut p: Vec<(f64, f64, V)> = pts.iter().map(|x| (u.dot(x), v.dot(x), *x)).collect();
-    p.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)));
-    p.dedup_by(|a, b| a.0 == b.0 && a.1 == b.1);
-    if p.len() < 3 {
-        return None;
-    }
-    let cross = |o: &(f64, f64, V), a: &(f64, f64, V), b: &(f64, f64, V)| {
-        (a.0 - o.0) * (b.1 - o.1) - (a.1 - o.1) * (b.0 - o.0)
-    };
-    let mut hull: Vec<(f64, f64, V)> = Vec::with_capacity(p.len() + 1);
-    for pass in 0..2 {
-        let floor = hull.len();
-        for k in 0..p.len() {
-            let q = if pass == 0 { p[k] } else { p[p.len() - 1 - k] };
-            while hull.len() >= floor + 2
-                && cross(&hull[hull.len() - 2], &hull[hull.len() - 1], &q) <= 0.0
-            {
-                hull.pop();
-            }
-            hull.push(q);
-        }
-        hull.pop();
-    }
-    (hull.len() >= 3).then(|| hull.into_iter().map(|h| h.2).collect())
+    let flat: Vec<[f64; 2]> = pts.iter().map(|x| [u.dot(x), v.dot(x)]).collect();
+    let outline = crate::hull::outline_2d(&flat);
+    (outline.len() >= 3).then(|| outline.iter().map(|&i| pts[i]).collect())
 }
 
 /// The six directions tried: the axes and the principal axes of `pts`.

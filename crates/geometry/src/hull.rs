@@ -386,26 +386,44 @@ fn flat_extremes(points: &[Vector3<f64>]) -> Vec<Vector3<f64>> {
     }
     let u = ab;
     let w = off.normalize();
-    let to2 = |p: &Vector3<f64>| ((p - a).dot(&u), (p - a).dot(&w));
-    let mut q: Vec<(f64, f64, usize)> = points
+    let flat: Vec<[f64; 2]> = points
         .iter()
-        .enumerate()
-        .map(|(i, p)| {
-            let (x, y) = to2(p);
-            (x, y, i)
-        })
+        .map(|p| [(p - a).dot(&u), (p - a).dot(&w)])
         .collect();
-    q.sort_by(|m, n| m.0.total_cmp(&n.0).then(m.1.total_cmp(&n.1)));
-    let cross = |o: &(f64, f64, usize), p: &(f64, f64, usize), r: &(f64, f64, usize)| {
-        (p.0 - o.0) * (r.1 - o.1) - (p.1 - o.1) * (r.0 - o.0)
+    outline_2d(&flat).iter().map(|&i| points[i]).collect()
+}
+
+/// The convex outline of points in a plane, by Andrew's monotone chain: the indices of its
+/// vertices in counter-clockwise order, no three in a line (points on an edge, and repeated
+/// points, are left out); the two ends when the points are collinear, one point when they are
+/// all one.
+///
+/// ```
+/// use graspmap_geometry::outline_2d;
+/// let square = [[0.0, 0.0], [1.0, 0.0], [0.5, 0.5], [1.0, 1.0], [0.0, 1.0], [0.5, 0.0]];
+/// assert_eq!(outline_2d(&square), vec![0, 1, 3, 4]);
+/// ```
+pub fn outline_2d(points: &[[f64; 2]]) -> Vec<usize> {
+    let mut order: Vec<usize> = (0..points.len()).collect();
+    order.sort_by(|&m, &n| {
+        let (m, n) = (points[m], points[n]);
+        m[0].total_cmp(&n[0]).then(m[1].total_cmp(&n[1]))
+    });
+    let cross = |o: usize, p: usize, r: usize| {
+        let (o, p, r) = (points[o], points[p], points[r]);
+        (p[0] - o[0]) * (r[1] - o[1]) - (p[1] - o[1]) * (r[0] - o[0])
     };
-    let mut chain: Vec<(f64, f64, usize)> = Vec::new();
+    let mut chain: Vec<usize> = Vec::new();
     for pass in 0..2 {
         let start = chain.len();
-        for k in 0..q.len() {
-            let p = if pass == 0 { q[k] } else { q[q.len() - 1 - k] };
+        for k in 0..order.len() {
+            let p = if pass == 0 {
+                order[k]
+            } else {
+                order[order.len() - 1 - k]
+            };
             while chain.len() >= start + 2
-                && cross(&chain[chain.len() - 2], &chain[chain.len() - 1], &p) <= 0.0
+                && cross(chain[chain.len() - 2], chain[chain.len() - 1], p) <= 0.0
             {
                 chain.pop();
             }
@@ -413,7 +431,11 @@ fn flat_extremes(points: &[Vector3<f64>]) -> Vec<Vector3<f64>> {
         }
         chain.pop();
     }
-    chain.iter().map(|c| points[c.2]).collect()
+    if chain.is_empty() && !order.is_empty() {
+        // Every point the same.
+        chain.push(order[0]);
+    }
+    chain
 }
 
 struct Face {

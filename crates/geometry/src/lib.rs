@@ -19,7 +19,7 @@ pub use collide::{
     shapes_within, support_distance,
 };
 pub use decompose::{DecomposeOptions, decompose};
-pub use hull::ConvexHull;
+pub use hull::{ConvexHull, outline_2d};
 pub use mesh::{MeshError, MeshFormat, TriMesh};
 pub use shape::{Collider, Geometry, HULL_SLACK};
 pub use spatial::Pose;

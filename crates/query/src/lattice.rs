@@ -21,9 +21,9 @@
 //! heuristic is the shortest 8-connected path to the start over the cells where the disc
 //! inscribed in the footprint (grown by the margin) is clear, its diagonal steps costing 1.4
 //! cells (below √2), by Dijkstra with Dial's buckets, once per start (the scene's start serves
-//! every candidate): every lattice path's cells are such cells, so it never overestimates. The ends join the lattice by a straight
-//! drive at their own heading (the footprint checked every centimetre) to a free state whose
-//! cell is within half a diagonal of the point reached.
+//! every candidate): every lattice path's cells are such cells, so it never overestimates. The
+//! ends join the lattice by a straight drive at their own heading (the footprint checked every
+//! centimetre) to a free state whose cell is within half a diagonal of the point reached.
 //!
 //! The scene's boxes and cylinders in the base's height band are drawn into the lattice's cells
 //! (every cell whose square meets their floor outline is blocked), beside the map's blocked
@@ -98,7 +98,6 @@ pub(crate) struct Lattice {
     /// Cells free at every heading without looking at their masks: the nearest blocked cell's
     /// centre lies farther than any mask cell's, and every mask cell lies in the region.
     open: Vec<bool>,
-    /// The search's cost (m) and parent per state, reset after each search (`touched`).
     /// The search's cost (m) and parent per state it reached, cleared before each search: a
     /// search reaches a small share of the region's states, which would cost more to lay out
     /// and reset as arrays than to hash.

@@ -296,34 +296,14 @@ fn components(mesh: &TriMesh) -> Vec<TriMesh> {
     parts
 }
 
-/// The convex outline of `points` (counter-clockwise, no three in a line), by Andrew's monotone
-/// chain; a single point or a segment when they are degenerate.
-pub(crate) fn convex_outline(mut points: Vec<Vector2<f64>>) -> Vec<Vector2<f64>> {
-    points.sort_by(|a, b| a.x.total_cmp(&b.x).then(a.y.total_cmp(&b.y)));
-    points.dedup();
-    if points.len() < 3 {
-        return points;
-    }
-    let cross = |o: Vector2<f64>, a: Vector2<f64>, b: Vector2<f64>| (a - o).perp(&(b - o));
-    let mut hull: Vec<Vector2<f64>> = Vec::with_capacity(points.len() + 1);
-    for pass in 0..2 {
-        let floor = hull.len();
-        let ordered: Box<dyn Iterator<Item = &Vector2<f64>>> = if pass == 0 {
-            Box::new(points.iter())
-        } else {
-            Box::new(points.iter().rev())
-        };
-        for &p in ordered {
-            while hull.len() >= floor + 2
-                && cross(hull[hull.len() - 2], hull[hull.len() - 1], p) <= 0.0
-            {
-                hull.pop();
-            }
-            hull.push(p);
-        }
-        hull.pop();
-    }
-    hull
+/// The convex outline of `points` (counter-clockwise, no three in a line); a single point or a
+/// segment when they are degenerate.
+pub(crate) fn convex_outline(points: Vec<Vector2<f64>>) -> Vec<Vector2<f64>> {
+    let flat: Vec<[f64; 2]> = points.iter().map(|p| [p.x, p.y]).collect();
+    graspmap_geometry::outline_2d(&flat)
+        .iter()
+        .map(|&i| points[i])
+        .collect()
 }
 
 #[cfg(test)]
