@@ -287,6 +287,51 @@ fn the_mesh_table_example_is_the_table_of_the_test_in_millimetres() {
 }
 
 #[test]
+fn the_table_as_obj_and_as_ascii_stl_is_the_table_as_binary_stl() {
+    // The same triangles in the three text and binary forms CAD tools export: the same pieces.
+    let dir = tempfile::tempdir().unwrap();
+    let triangles = table_triangles();
+    write_stl(&dir.path().join("table.stl"), &triangles);
+    let mut obj = String::from("# the test table\no table\n");
+    let mut ascii = String::from("solid table\n");
+    for t in &triangles {
+        for p in t {
+            obj += &format!("v {} {} {}\n", p[0], p[1], p[2]);
+        }
+        ascii += "facet normal 0 0 0\n outer loop\n";
+        for p in t {
+            ascii += &format!("  vertex {} {} {}\n", p[0], p[1], p[2]);
+        }
+        ascii += " endloop\nendfacet\n";
+    }
+    for k in 0..triangles.len() {
+        obj += &format!("f {} {} {}\n", 3 * k + 1, 3 * k + 2, 3 * k + 3);
+    }
+    ascii += "endsolid table\n";
+    std::fs::write(dir.path().join("table.obj"), obj).unwrap();
+    std::fs::write(dir.path().join("ascii.stl"), ascii).unwrap();
+    let load = |name: &str| {
+        MeshObstacle::load(&dir.path().join(name), [1.0; 3], &Isometry3::identity(), 8).unwrap()
+    };
+    let binary = load("table.stl");
+    assert_eq!(binary.piece_count(), 5);
+    for other in [load("table.obj"), load("ascii.stl")] {
+        assert_eq!(other.piece_count(), 5, "{}", other.source().display());
+        // Binary STL stores f32: the same table to its rounding.
+        for (a, b) in binary.piece_vertices().zip(other.piece_vertices()) {
+            let (mut a, mut b) = (a.to_vec(), b.to_vec());
+            let key = |v: &Vector3<f64>| [v.x, v.y, v.z];
+            a.sort_by(|p, q| key(p).partial_cmp(&key(q)).unwrap());
+            b.sort_by(|p, q| key(p).partial_cmp(&key(q)).unwrap());
+            assert_eq!(a.len(), b.len());
+            for (p, q) in a.iter().zip(&b) {
+                assert!((p - q).norm() < 1e-6, "{p:?} {q:?}");
+            }
+        }
+    }
+}
+
+#[test]
 fn a_bad_mesh_obstacle_is_an_error_naming_its_field() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
