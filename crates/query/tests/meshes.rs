@@ -362,6 +362,11 @@ fn a_bad_mesh_obstacle_is_an_error_naming_its_field() {
             "xyz",
         ),
         (
+            "mesh = \"table.stl\"\nsize = [1.0, 1.0, 1.0]",
+            "obstacles[0].size",
+            "xyz",
+        ),
+        (
             "mesh = \"table.stl\"\npieces = 0",
             "obstacles[0].pieces",
             "[1, 256]",

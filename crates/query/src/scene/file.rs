@@ -280,14 +280,18 @@ impl Scene {
             c.length(&f("center"), &center)?;
             let shape = match kind {
                 "mesh" => {
-                    if o.center.is_some()
-                        || o.size.is_some()
-                        || o.yaw.is_some()
-                        || o.radius.is_some()
-                        || o.height.is_some()
-                    {
+                    let shape_field = [
+                        ("center", o.center.is_some()),
+                        ("size", o.size.is_some()),
+                        ("yaw", o.yaw.is_some()),
+                        ("radius", o.radius.is_some()),
+                        ("height", o.height.is_some()),
+                    ]
+                    .iter()
+                    .find_map(|&(name, given)| given.then_some(name));
+                    if let Some(field) = shape_field {
                         return Err(c.err(
-                            f("center"),
+                            f(field),
                             "a mesh obstacle is placed by xyz and rpy and sized by scale, not by center, size, yaw, radius or height",
                         ));
                     }
