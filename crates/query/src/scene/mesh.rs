@@ -2,8 +2,9 @@
 //!
 //! The mesh is read by the geometry crate's loaders (STL, OBJ, Collada), scaled, placed in the
 //! world, split into its connected parts (triangles that share a vertex), and each part into
-//! convex pieces by the geometry crate's convex decomposition ([`mod@graspmap_geometry::decompose`]),
-//! whose union contains the part; a convex part is one piece, its hull. Every check takes the
+//! convex pieces by the geometry crate's convex decomposition
+//! ([`mod@graspmap_geometry::decompose`]), whose union contains the part; a convex part is one
+//! piece, its hull. Every check takes the
 //! pieces: the arm's links and the gripper's boxes by GJK against each piece's hull, the
 //! footprint against each piece's shadow on the floor (the convex outline of its vertices) for
 //! the pieces that reach into the base's height band, so a base may stand under a table top that
@@ -15,13 +16,13 @@ use std::sync::Arc;
 use graspmap_geometry::{
     Collider, ConvexHull, DecomposeOptions, Geometry, Pose, TriMesh, decompose,
 };
+use nalgebra::{Isometry3, Vector2, Vector3};
+
+use crate::geometry::{Obb, convex_distance, polygon_contains};
 
 /// Why a mesh file cannot be read: the geometry crate's error, re-exported on purpose (its
 /// message names the file).
 pub use graspmap_geometry::MeshError;
-use nalgebra::{Isometry3, Vector2, Vector3};
-
-use crate::geometry::{Obb, convex_distance, polygon_contains};
 
 /// The default largest number of convex pieces each connected part of a mesh obstacle is split
 /// into (`pieces`).
@@ -252,7 +253,14 @@ impl MeshObstacle {
 /// each convex, so each is then one piece, its own hull.
 fn components(mesh: &TriMesh) -> Vec<TriMesh> {
     use std::collections::HashMap;
-    let key = |v: &Vector3<f64>| [v.x.to_bits(), v.y.to_bits(), v.z.to_bits()];
+    // `+ 0.0` makes -0.0 the same position as 0.0.
+    let key = |v: &Vector3<f64>| {
+        [
+            (v.x + 0.0).to_bits(),
+            (v.y + 0.0).to_bits(),
+            (v.z + 0.0).to_bits(),
+        ]
+    };
     let mut first: HashMap<[u64; 3], usize> = HashMap::new();
     // Union-find over the welded vertices.
     let welded: Vec<usize> = mesh
