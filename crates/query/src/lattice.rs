@@ -25,9 +25,9 @@
 //! ends join the lattice by a straight drive at their own heading (the footprint checked every
 //! centimetre) to a free state whose cell is within half a diagonal of the point reached.
 //!
-//! The scene's boxes and cylinders in the base's height band are drawn into the lattice's cells
-//! (every cell whose square meets their floor outline is blocked), beside the map's blocked
-//! cells.
+//! The scene's obstacles in the base's height band (boxes, cylinders, the pieces of meshes that
+//! reach into it) are drawn into the lattice's cells (every cell whose square meets their floor
+//! outline is blocked), beside the map's blocked cells.
 
 use std::cmp::Ordering;
 use std::collections::{BinaryHeap, HashMap};
