@@ -103,6 +103,16 @@ fn point_segment_distance(p: Vector2<f64>, a: Vector2<f64>, b: Vector2<f64>) -> 
     (p - (a + d * t)).norm()
 }
 
+/// The square cell of side `res` (m) whose lowest corner is `(x0, y0)`, counter-clockwise.
+pub(crate) fn cell_square(x0: f64, y0: f64, res: f64) -> [Vector2<f64>; 4] {
+    [
+        Vector2::new(x0, y0),
+        Vector2::new(x0 + res, y0),
+        Vector2::new(x0 + res, y0 + res),
+        Vector2::new(x0, y0 + res),
+    ]
+}
+
 /// Whether convex polygon `poly` (vertices in order, either direction) contains `p`.
 pub(crate) fn polygon_contains(poly: &[Vector2<f64>], p: Vector2<f64>) -> bool {
     let n = poly.len();

@@ -37,7 +37,7 @@ use std::sync::{Arc, Mutex};
 
 use nalgebra::Vector2;
 
-use crate::geometry::{BasePose, convex_distance};
+use crate::geometry::{BasePose, cell_square, convex_distance};
 use crate::map::OccupancyMap;
 use crate::path::NEIGHBOURS;
 use crate::scene::ObstacleShape;
@@ -207,14 +207,9 @@ impl Lattice {
                         continue;
                     }
                     let (x0, y0) = ((i0 + ii) as f64 * res, (j0 + jj) as f64 * res);
-                    let square: Vec<Vector2<f64>> =
-                        [(0.0, 0.0), (res, 0.0), (res, res), (0.0, res)]
-                            .iter()
-                            .map(|(dx, dy)| {
-                                let (x, y) = (x0 + dx, y0 + dy);
-                                origin + Vector2::new(c * x - s * y, s * x + c * y)
-                            })
-                            .collect();
+                    // The cell's square in the world.
+                    let square = cell_square(x0, y0, res)
+                        .map(|q| origin + Vector2::new(c * q.x - s * q.y, s * q.x + c * q.y));
                     if o.plan_distance(&square) > 0.0 {
                         continue;
                     }
@@ -682,12 +677,7 @@ fn masks(footprint: &[Vector2<f64>], margin: f64, res: f64) -> Masks {
                         cells.push((di, dj));
                         continue;
                     }
-                    let square = [
-                        Vector2::new(x0, y0),
-                        Vector2::new(x0 + res, y0),
-                        Vector2::new(x0 + res, y0 + res),
-                        Vector2::new(x0, y0 + res),
-                    ];
+                    let square = cell_square(x0, y0, res);
                     // Within `grow` of a turn of the footprint: its exact offset, corners
                     // rounded (a mitred offset would reach further at the corners).
                     if polys.iter().any(|p| convex_distance(p, &square) <= grow) {

@@ -254,7 +254,7 @@ fn gripper_hit(
         }
         for (i, o) in scene.obstacles.iter().enumerate() {
             let on_support = Some(i) == support;
-            let hit = o.shape.parts().into_iter().any(|part| match part {
+            let hit = o.shape.parts().any(|part| match part {
                 Part::Box(other) if on_support => {
                     obb.penetration(&other).is_some_and(|depth| depth > allow)
                 }

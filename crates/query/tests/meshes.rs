@@ -215,21 +215,28 @@ fn a_table_mesh_serves_a_pick_with_the_arm_clear_of_its_triangles() {
     }
 }
 
-/// Points every centimetre over the footprint at `base` grown by `margin` (its outline pushed
-/// out along the vertex directions: a superset of the grown polygon's points near the legs).
+/// Points every centimetre over the footprint at `base` grown by `margin`: the points of the
+/// base frame within `margin` of the footprint polygon (inside it, or nearer than `margin` to
+/// an edge), in the world.
 fn footprint_samples(robot: &MobileRobot, base: &BasePose, margin: f64) -> Vec<Vector2<f64>> {
-    let poly: Vec<Vector2<f64>> = robot
-        .footprint
-        .iter()
-        .map(|p| p * (1.0 + margin / p.norm()))
-        .collect();
+    let poly = &robot.footprint;
+    let n = poly.len();
     let (mut lo, mut hi) = (poly[0], poly[0]);
-    for p in &poly {
+    for p in poly {
         lo = lo.inf(p);
         hi = hi.sup(p);
     }
-    let inside = |p: Vector2<f64>| {
-        (0..poly.len()).all(|i| (poly[(i + 1) % poly.len()] - poly[i]).perp(&(p - poly[i])) >= 0.0)
+    let (lo, hi) = (lo.add_scalar(-margin), hi.add_scalar(margin));
+    let inside =
+        |p: Vector2<f64>| (0..n).all(|i| (poly[(i + 1) % n] - poly[i]).perp(&(p - poly[i])) >= 0.0);
+    let to_edge = |p: Vector2<f64>| {
+        (0..n)
+            .map(|i| {
+                let (a, b) = (poly[i], poly[(i + 1) % n]);
+                let t = ((p - a).dot(&(b - a)) / (b - a).norm_squared()).clamp(0.0, 1.0);
+                (p - (a + (b - a) * t)).norm()
+            })
+            .fold(f64::INFINITY, f64::min)
     };
     let (s, c) = base.yaw.sin_cos();
     let mut out = Vec::new();
@@ -238,7 +245,7 @@ fn footprint_samples(robot: &MobileRobot, base: &BasePose, margin: f64) -> Vec<V
         let mut y = lo.y;
         while y <= hi.y {
             let p = Vector2::new(x, y);
-            if inside(p) {
+            if inside(p) || to_edge(p) <= margin {
                 out.push(Vector2::new(base.x + c * x - s * y, base.y + s * x + c * y));
             }
             y += 0.01;

@@ -35,7 +35,7 @@ use std::path::{Path, PathBuf};
 use nalgebra::Vector2;
 
 use crate::error::{Error, SceneError};
-use crate::geometry::convex_distance;
+use crate::geometry::{cell_square, convex_distance};
 
 mod field;
 mod file;
@@ -401,13 +401,7 @@ impl OccupancyMap {
                 if bound > grow || best.is_some_and(|b| bound >= b) {
                     continue;
                 }
-                let square = [
-                    Vector2::new(x0, y0),
-                    Vector2::new(x0 + res, y0),
-                    Vector2::new(x0 + res, y0 + res),
-                    Vector2::new(x0, y0 + res),
-                ];
-                let d = convex_distance(&local, &square);
+                let d = convex_distance(&local, &cell_square(x0, y0, res));
                 // Touching within the rounding of the map's frame counts as meeting.
                 if d <= CONTACT_SLACK {
                     return Some(0.0);

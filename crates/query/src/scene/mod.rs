@@ -125,11 +125,14 @@ impl ObstacleShape {
 
     /// The convex parts the 3-D checks take (the arm, the gripper): the box itself, a
     /// cylinder's [`bounding_box`](ObstacleShape::bounding_box), or each piece of a mesh.
-    pub(crate) fn parts(&self) -> Vec<Part<'_>> {
-        match self {
-            ObstacleShape::Mesh(m) => m.pieces().iter().map(|p| Part::Hull(&p.collider)).collect(),
-            _ => vec![Part::Box(self.bounding_box())],
-        }
+    pub(crate) fn parts(&self) -> impl Iterator<Item = Part<'_>> {
+        let (boxed, pieces) = match self {
+            ObstacleShape::Mesh(m) => (None, m.pieces()),
+            _ => (Some(Part::Box(self.bounding_box())), &[][..]),
+        };
+        boxed
+            .into_iter()
+            .chain(pieces.iter().map(|p| Part::Hull(&p.collider)))
     }
 
     /// The part of the shape that reaches below height `z` (m): the shape itself, or the
