@@ -13,6 +13,9 @@ pub mod planner;
 pub mod robot;
 pub mod scene;
 pub mod search;
+pub mod survey;
+#[cfg(feature = "kinematics")]
+pub mod view;
 
 #[cfg(feature = "kinematics")]
 mod body;
@@ -41,6 +44,7 @@ pub use plan::{
 };
 pub use planner::{BaseTolerance, Planner, QueryOptions, Weights, plan_with_arms};
 pub use robot::{FootprintSource, MobileRobot, TorsoLift};
+pub use survey::{Surveyed, Verdict};
 pub use scene::{
     Grasp, GraspSet, MeshObstacle, Object, Obstacle, ObstacleShape, RankBy, Scene, SceneSafety,
 };

@@ -6,6 +6,8 @@ mod error;
 #[cfg(feature = "kinematics")]
 mod home;
 #[cfg(feature = "kinematics")]
+pub mod looks;
+#[cfg(feature = "kinematics")]
 mod mobile;
 mod polygon;
 #[cfg(feature = "kinematics")]

@@ -34,6 +34,11 @@ pub struct Robot {
     pub toml_text: String,
     /// The bytes of the URDF (for hashing).
     pub urdf_text: String,
+    /// The URDF file read.
+    pub urdf_path: PathBuf,
+    /// Where its `package://` paths are looked up: `robot.toml`'s `package_paths`, then the
+    /// caller's resolver (the visual meshes of a 3D view are found this way).
+    pub resolver: PackageResolver,
     /// The SRDF named by `srdf`, if any (its `path` is the file read).
     pub srdf: Option<Srdf>,
     /// The robot's other files whose bytes shape a table — every collision mesh the URDF names
@@ -320,6 +325,7 @@ impl Robot {
         let resolver = resolver
             .clone()
             .with_package_paths(config.package_paths.iter().map(in_dir));
+        let view_resolver = resolver.clone();
         // The URDF is parsed once; a mobile base is worked out on its tree first, since it
         // gives the arm base height.
         let tree = UrdfTree::parse(&urdf_text).map_err(urdf_err)?;
@@ -474,6 +480,8 @@ impl Robot {
             config,
             toml_text,
             urdf_text,
+            urdf_path,
+            resolver: view_resolver,
             srdf,
             files,
             auto_disabled,

@@ -49,6 +49,15 @@ pub enum Error {
         /// What is wrong.
         reason: String,
     },
+    /// A 3D view cannot be made or written (a row that does not decode while it is read, an
+    /// I/O error).
+    #[error("cannot write the 3D view {}: {reason}", path.display())]
+    View {
+        /// The file.
+        path: PathBuf,
+        /// What went wrong.
+        reason: String,
+    },
     /// A figure cannot be drawn or written.
     #[error("cannot write the figure {}: {reason}", path.display())]
     Plot {

@@ -16,6 +16,7 @@ mod scan;
 pub mod stats;
 mod validate;
 mod verdict;
+pub mod view;
 
 pub use checks::fk::{MANIPULABILITY_RTOL, TOLERANCE_SLACK};
 pub use checks::rows::LIMIT_SLACK;
@@ -26,3 +27,4 @@ pub use plot::write_figures;
 pub use progress::{NoProgress, Progress};
 pub use report::{CheckStatus, Report, Verdict};
 pub use validate::validate;
+pub use view::{TableViewOptions, table_view};

@@ -21,7 +21,8 @@ use std::sync::Mutex;
 use anyhow::Context;
 use clap::Parser;
 use graspmap_validator::{
-    Error, EstimatorChoice, NoProgress, Options, Progress, Report, validate, write_figures,
+    Error, EstimatorChoice, NoProgress, Options, Progress, Report, TableViewOptions, table_view,
+    validate, write_figures,
 };
 use indicatif::{ProgressBar, ProgressStyle};
 
@@ -118,6 +119,13 @@ struct Args {
     /// reached nodes.
     #[arg(long, value_name = "M", allow_negative_numbers = true)]
     plot_height: Option<f64>,
+    /// Write the table in 3D as a glTF binary (`.glb`): the robot at home and the nodes coloured
+    /// by their reachability index (`docs/analysis.md`, "3D views").
+    #[arg(long, value_name = "FILE")]
+    glb: Option<PathBuf>,
+    /// With --glb: also one point per reachable pose, off its node along its approach direction.
+    #[arg(long, requires = "glb")]
+    glb_poses: bool,
     /// Worker threads (0: one per core).
     #[arg(long, default_value_t = 0)]
     threads: usize,
@@ -220,6 +228,19 @@ fn run(args: &Args) -> Result<Outcome, Failure> {
         write_figures(&report.coverage, dir, args.plot_height)
             .with_context(|| format!("cannot write the figures into {}", dir.display()))
             .map_err(Failure::Run)?;
+    }
+    if let Some(path) = &args.glb {
+        let view_options = TableViewOptions {
+            poses: args.glb_poses,
+        };
+        table_view(&args.table, &options, view_options, path)
+            .and_then(|v| {
+                v.write_glb(path).map_err(|e| Error::View {
+                    path: path.clone(),
+                    reason: e.to_string(),
+                })
+            })
+            .map_err(|e| Failure::Run(e.into()))?;
     }
     Ok(Outcome::Report(Box::new(report)))
 }

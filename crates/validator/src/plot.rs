@@ -30,8 +30,11 @@ const FAMILY: &str = "sans-serif";
 const SIZE: (u32, u32) = (960, 720);
 /// Width of the colour bar beside the index figures (px).
 const BAR_WIDTH: u32 = 130;
-/// The colour of index 0 (no reachable orientation).
-const ZERO: RGBColor = RGBColor(215, 215, 215);
+/// The colour of index 0 (no reachable orientation): the 3D views' too.
+const ZERO: RGBColor = {
+    let c = crate::view::ZERO;
+    RGBColor(c.r, c.g, c.b)
+};
 
 fn register_font() {
     static ONCE: Once = Once::new();
@@ -42,25 +45,11 @@ fn register_font() {
     });
 }
 
-/// Viridis (matplotlib's perceptually uniform map), linear between nine stops; `v` in `[0, 1]`.
+/// Viridis (matplotlib's perceptually uniform map), linear between nine stops; `v` in `[0, 1]`:
+/// [`graspmap_view::viridis`], the scale the 3D views share.
 pub fn viridis(v: f64) -> RGBColor {
-    const STOPS: [(u8, u8, u8); 9] = [
-        (68, 1, 84),
-        (71, 44, 122),
-        (59, 81, 139),
-        (44, 113, 142),
-        (33, 144, 141),
-        (39, 173, 129),
-        (92, 200, 99),
-        (170, 220, 50),
-        (253, 231, 37),
-    ];
-    let x = v.clamp(0.0, 1.0) * (STOPS.len() - 1) as f64;
-    let i = (x.floor() as usize).min(STOPS.len() - 2);
-    let t = x - i as f64;
-    let lerp = |a: u8, b: u8| (f64::from(a) + t * (f64::from(b) - f64::from(a))).round() as u8;
-    let (a, b) = (STOPS[i], STOPS[i + 1]);
-    RGBColor(lerp(a.0, b.0), lerp(a.1, b.1), lerp(a.2, b.2))
+    let c = graspmap_view::viridis(v);
+    RGBColor(c.r, c.g, c.b)
 }
 
 fn index_colour(v: f64) -> RGBColor {

@@ -18,6 +18,9 @@ use std::process::ExitCode;
 
 use anyhow::{Context, Result};
 use clap::Parser;
+use graspmap_robot::looks::RobotLooks;
+use graspmap_view::View;
+use graspmap_query::view::{ViewOptions, plan_view};
 use graspmap_query::{
     BaseTolerance, Clearances, FootprintSource, MobileRobot, Mode, Placement, Plan, Planner,
     QueryOptions, Scene, TableIndex, ToleranceReport, Weights,
@@ -99,6 +102,14 @@ struct Args {
     /// Hold the robot's torso lift at this joint value (m) instead of choosing it for each pose.
     #[arg(long, allow_hyphen_values = true)]
     torso: Option<f64>,
+    /// Also write the plan in 3D as a glTF binary (`.glb`): the scene, the robot at each pose,
+    /// the grasp frames, the start, the drive and the candidates weighed
+    /// (`docs/analysis.md`, "3D views"). Written even when no plan is found.
+    #[arg(long, value_name = "FILE")]
+    glb: Option<PathBuf>,
+    /// With --glb: leave the candidates out (their survey checks every candidate).
+    #[arg(long, requires = "glb")]
+    glb_no_candidates: bool,
 }
 
 /// Why a run failed: its input (exit code 2) or while running (3).
@@ -124,8 +135,9 @@ fn main() -> ExitCode {
     }
 }
 
-/// Loads the inputs and plans: the plan, or an input error.
-fn plan(args: &Args) -> Result<Plan> {
+/// Loads the inputs and plans: the plan and, with --glb, its view (or why the view could not be
+/// made), or an input error.
+fn plan(args: &Args) -> Result<(Plan, Option<Result<View>>)> {
     let scene = Scene::from_file(&args.scene)?;
     let arms = MobileRobot::all_arms(&args.robot)?;
     if let Some(arm) = &args.arm
@@ -205,12 +217,38 @@ fn plan(args: &Args) -> Result<Plan> {
         .iter()
         .map(|(index, arm)| Planner::new(index, arm, opts.clone()))
         .collect::<Result<Vec<_>, _>>()?;
-    Ok(graspmap_query::plan_with_arms(&planners, &scene))
+    let plan = graspmap_query::plan_with_arms(&planners, &scene);
+    let view = args.glb.as_ref().map(|_| {
+        let planner = planners
+            .iter()
+            .find(|p| p.robot().arm == plan.arm)
+            .unwrap_or(&planners[0]);
+        let robot = planner.robot().kinematics();
+        let model = &robot
+            .mobile
+            .as_ref()
+            .context("the robot has no mobile base")?
+            .model;
+        let looks = RobotLooks::load(robot, model);
+        for note in &looks.notes {
+            eprintln!("base-pose: note: {note}");
+        }
+        let options = ViewOptions {
+            candidates: !args.glb_no_candidates,
+        };
+        Ok(plan_view(planner, &scene, &plan, &looks, options)?)
+    });
+    Ok((plan, view))
 }
 
 /// Plans and writes the plan; whether one was found.
 fn run(args: &Args) -> Result<bool, Failure> {
-    let plan = plan(args).map_err(Failure::Input)?;
+    let (plan, view) = plan(args).map_err(Failure::Input)?;
+    if let (Some(path), Some(view)) = (&args.glb, view) {
+        view.and_then(|v| Ok(v.write_glb(path)?))
+            .with_context(|| format!("cannot write the 3D view {}", path.display()))
+            .map_err(Failure::Running)?;
+    }
     let found = plan.mode != Mode::None;
     let mut out = std::io::stdout().lock();
     let written = if args.json {

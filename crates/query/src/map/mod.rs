@@ -292,6 +292,16 @@ impl OccupancyMap {
         (self.blocks(self.cells[k]), self.field[k])
     }
 
+    /// Cell `(i, j)` of the map's grid (column `i` and row `j` from its origin, rows upward).
+    ///
+    /// # Panics
+    ///
+    /// Outside the grid ([`OccupancyMap::size`]).
+    pub fn cell(&self, i: usize, j: usize) -> Cell {
+        assert!(i < self.width && j < self.height, "cell ({i}, {j}) is outside the map");
+        self.cells[j * self.width + i]
+    }
+
     /// Whether the base may not stand on world point `(x, y)` (m): an occupied cell, or an
     /// unknown one or outside the map unless unknown cells are free.
     pub fn blocked_at(&self, x: f64, y: f64) -> bool {

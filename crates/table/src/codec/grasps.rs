@@ -148,6 +148,12 @@ impl<'a> GraspColumns<'a> {
         Ok(column::<UInt32Array>(self.batch, col::ORIENT_ID)?.values())
     }
 
+    /// A required `Float64` column by name (`x`, `y`, `z`, `r`, `pan`, `tilt`, `qx` … `qw`: no
+    /// nulls), as its values.
+    pub fn float(&self, name: &str) -> Result<&'a [f64], DecodeError> {
+        Ok(column::<Float64Array>(self.batch, name)?.values())
+    }
+
     /// `reachable` (required, so no nulls).
     pub fn reachable(&self) -> Result<&'a BooleanArray, DecodeError> {
         column::<BooleanArray>(self.batch, col::REACHABLE)
