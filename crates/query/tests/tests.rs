@@ -427,3 +427,4 @@ mod replay;
 mod safety;
 mod tiago;
 mod torso;
+mod views;
