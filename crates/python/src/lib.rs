@@ -13,6 +13,7 @@ use pyo3::types::PyDict;
 mod convert;
 mod errors;
 mod plan;
+mod view;
 
 use convert::{matrix, vector};
 use plan::Plan;
@@ -190,6 +191,31 @@ impl Robot {
 #[pyclass(frozen, module = "graspmap")]
 pub struct Table {
     inner: Arc<q::TableIndex>,
+    /// The robot it was opened for.
+    robot: Arc<q::MobileRobot>,
+}
+
+impl Table {
+    /// The table in 3D (`graspmap_robot::table_view`) with the arm at home.
+    fn view(&self, py: Python<'_>, poses: bool) -> PyResult<graspmap_view::View> {
+        use graspmap_robot::table_view::{TableViewOptions, table_view};
+        let dir = self.inner.dir().to_path_buf();
+        let robot = Arc::clone(&self.robot);
+        py.detach(|| {
+            let reader = TableReader::open(&dir).map_err(|e| e.to_string())?;
+            table_view(&reader, Some(robot.kinematics()), TableViewOptions { poses })
+                .map_err(|e| e.to_string())
+        })
+        .map_err(|e| {
+            errors::raise(
+                py,
+                Some(q::ErrorKind::Table),
+                e,
+                Some(self.inner.dir().display().to_string()),
+                None,
+            )
+        })
+    }
 }
 
 fn columns_of(columns: &Option<Vec<String>>) -> Option<Vec<&str>> {
@@ -273,7 +299,30 @@ impl Table {
             .map_err(|e| errors::query(py, &e))?;
         Ok(Table {
             inner: Arc::new(index),
+            robot: Arc::clone(&robot.inner),
         })
+    }
+
+    /// Writes the table in 3D as a glTF binary (.glb) at `path`: the arm at home and one point
+    /// per node coloured by its reachability index (the validator figures' scale), and with
+    /// `poses` one point per reachable pose, off its node along its approach direction; what
+    /// `table-validate --glb` writes (docs/analysis.md, "3D views"). Raises TableError for rows
+    /// that do not read, GraspmapError on an I/O error.
+    #[pyo3(signature = (path, *, poses = false))]
+    fn to_glb(&self, py: Python<'_>, path: PathBuf, poses: bool) -> PyResult<()> {
+        let view = self.view(py, poses)?;
+        view::write(py, &view, &path)
+    }
+
+    /// The 3D view of to_glb() as node dicts, as Plan.view_nodes() gives them.
+    #[pyo3(signature = (*, poses = false))]
+    fn view_nodes<'py>(
+        &self,
+        py: Python<'py>,
+        poses: bool,
+    ) -> PyResult<Bound<'py, pyo3::types::PyList>> {
+        let view = self.view(py, poses)?;
+        view::nodes(py, &view)
     }
 
     /// The table directory.
@@ -668,7 +717,12 @@ impl Planner {
     fn plan(&self, py: Python<'_>, scene: &Scene) -> Plan {
         let planner = &self.inner;
         let scene = &scene.inner;
-        Plan::new(py.detach(|| planner.plan(scene)))
+        let plan = py.detach(|| planner.plan(scene));
+        let origin = plan::Origin {
+            planners: vec![planner.clone()],
+            scene: scene.clone(),
+        };
+        Plan::new(plan, origin)
     }
 
     /// The look-up tolerances in use: (position in m, rotation in rad).
@@ -755,7 +809,12 @@ fn plan_with_arms(
     }
     let inner: Vec<q::Planner<'static>> = planners.iter().map(|p| p.inner.clone()).collect();
     let scene = &scene.inner;
-    Ok(Plan::new(py.detach(|| q::plan_with_arms(&inner, scene))))
+    let plan = py.detach(|| q::plan_with_arms(&inner, scene));
+    let origin = plan::Origin {
+        planners: inner,
+        scene: scene.clone(),
+    };
+    Ok(Plan::new(plan, origin))
 }
 
 /// The graspmap Python package: `Robot`, `Table`, `Scene`, `Planner` and what a plan holds.

@@ -438,13 +438,44 @@ impl Alternative {
 /// with drives start -> pick -> place) or "none" (nothing feasible: see reason). to_dict() is
 /// exactly the JSON of `base-pose --json` for the same inputs.
 #[pyclass(frozen, module = "graspmap")]
-pub struct Plan(Arc<q::Plan>, Names);
+pub struct Plan(Arc<q::Plan>, Names, Arc<Origin>);
+
+/// What made a plan: the planners (one per arm) and the scene, for its 3D view.
+pub struct Origin {
+    /// The planners the plan was chosen from.
+    pub planners: Vec<q::Planner<'static>>,
+    /// The scene planned.
+    pub scene: q::Scene,
+}
 
 impl Plan {
-    /// The Python plan of a Rust plan.
-    pub fn new(plan: q::Plan) -> Plan {
+    /// The Python plan of a Rust plan made by `origin`.
+    pub fn new(plan: q::Plan, origin: Origin) -> Plan {
         let names = Arc::new(plan.joint_names.clone());
-        Plan(Arc::new(plan), names)
+        Plan(Arc::new(plan), names, Arc::new(origin))
+    }
+
+    /// The plan in 3D (`graspmap_query::view`).
+    fn view(&self, py: Python<'_>, candidates: bool) -> PyResult<graspmap_view::View> {
+        let origin = &self.2;
+        let plan = &self.0;
+        let planner = origin
+            .planners
+            .iter()
+            .find(|p| p.robot().arm == plan.arm)
+            .unwrap_or(&origin.planners[0]);
+        py.detach(|| {
+            let robot = planner.robot().kinematics();
+            let model = &robot
+                .mobile
+                .as_ref()
+                .expect("a planner's robot has a mobile base")
+                .model;
+            let looks = graspmap_robot::looks::RobotLooks::load(robot, model);
+            let options = q::view::ViewOptions { candidates };
+            q::view::plan_view(planner, &origin.scene, plan, &looks, options)
+        })
+        .map_err(|e| crate::errors::raise(py, None, e.to_string(), None, None))
     }
 
     fn names(&self) -> Names {
@@ -454,6 +485,30 @@ impl Plan {
 
 #[pymethods]
 impl Plan {
+    /// Writes the plan in 3D as a glTF binary (.glb) at `path`: the scene, the robot at each
+    /// pose (faint at the table's pose, solid at the whole body's), the grasp and hand frames, the
+    /// start, the drive and, with `candidates`, every candidate of each phase's grasp coloured
+    /// by score or by the check that refused it; what `base-pose --glb` writes
+    /// (docs/analysis.md, "3D views"). Written atomically; raises GraspmapError on an I/O error.
+    #[pyo3(signature = (path, *, candidates = true))]
+    fn to_glb(&self, py: Python<'_>, path: std::path::PathBuf, candidates: bool) -> PyResult<()> {
+        let view = self.view(py, candidates)?;
+        crate::view::write(py, &view, &path)
+    }
+
+    /// The 3D view of to_glb() as a list of node dicts (name, parent, world 4 × 4 z-up
+    /// transform, geometry with float32 positions as bytes), parents first: what the
+    /// graspmap.rerun and graspmap.viser layers draw.
+    #[pyo3(signature = (*, candidates = true))]
+    fn view_nodes<'py>(
+        &self,
+        py: Python<'py>,
+        candidates: bool,
+    ) -> PyResult<Bound<'py, pyo3::types::PyList>> {
+        let view = self.view(py, candidates)?;
+        crate::view::nodes(py, &view)
+    }
+
     /// "single", "two" or "none".
     #[getter]
     fn mode(&self) -> &'static str {

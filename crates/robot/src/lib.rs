@@ -12,6 +12,8 @@ mod mobile;
 mod polygon;
 #[cfg(feature = "kinematics")]
 mod robot;
+#[cfg(feature = "kinematics")]
+pub mod table_view;
 
 pub use config::{
     ArmConfig, CollisionConfig, DEFAULT_ARM, DecomposeSetting, GripperBox, GripperConfig,

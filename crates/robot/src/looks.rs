@@ -67,6 +67,16 @@ fn pose_of(p: &urdf_rs::Pose) -> Pose {
 }
 
 impl RobotLooks {
+    /// One line for [`RobotLooks::notes`], `None` without any: how many links show their
+    /// collision geometry because a visual did not load, and the first reason.
+    pub fn summary(&self) -> Option<String> {
+        match self.notes.as_slice() {
+            [] => None,
+            [one] => Some(one.clone()),
+            [first, rest @ ..] => Some(format!("{first}; and {} more like it", rest.len())),
+        }
+    }
+
     /// The looks of `model`'s links, a model built from `robot`'s URDF (its arm, or its
     /// whole-body model). Mesh files are read once each.
     pub fn load(robot: &Robot, model: &Model) -> RobotLooks {

@@ -27,4 +27,5 @@ pub use plot::write_figures;
 pub use progress::{NoProgress, Progress};
 pub use report::{CheckStatus, Report, Verdict};
 pub use validate::validate;
-pub use view::{TableViewOptions, table_view};
+pub use graspmap_robot::table_view::TableViewOptions;
+pub use view::table_view;

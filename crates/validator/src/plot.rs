@@ -32,7 +32,7 @@ const SIZE: (u32, u32) = (960, 720);
 const BAR_WIDTH: u32 = 130;
 /// The colour of index 0 (no reachable orientation): the 3D views' too.
 const ZERO: RGBColor = {
-    let c = crate::view::ZERO;
+    let c = graspmap_view::UNREACHABLE;
     RGBColor(c.r, c.g, c.b)
 };
 

@@ -62,6 +62,15 @@ pub fn viridis(v: f64) -> Rgba {
     Rgba::rgb(lerp(a.0, b.0), lerp(a.1, b.1), lerp(a.2, b.2))
 }
 
+/// The colour of a reachability index of 0 (no reachable orientation) in the figures and views.
+pub const UNREACHABLE: Rgba = Rgba::rgb(215, 215, 215);
+
+/// The figures' and views' colour of reachability index `v` (the share of a node's orientations
+/// reachable, in `[0, 1]`): [`UNREACHABLE`] for 0, else [`viridis`].
+pub fn reachability_colour(v: f64) -> Rgba {
+    if v <= 0.0 { UNREACHABLE } else { viridis(v) }
+}
+
 #[cfg(test)]
 mod unit {
     use super::*;

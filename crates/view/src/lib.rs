@@ -58,7 +58,7 @@ use std::sync::Arc;
 use graspmap_geometry::Pose;
 use nalgebra::{Matrix3, Vector3};
 
-pub use colour::{Rgba, viridis};
+pub use colour::{Rgba, UNREACHABLE, reachability_colour, viridis};
 pub use read::{Glb, GlbNode};
 pub use shapes::Triangles;
 

@@ -230,7 +230,7 @@ fn plan(args: &Args) -> Result<(Plan, Option<Result<View>>)> {
             .context("the robot has no mobile base")?
             .model;
         let looks = RobotLooks::load(robot, model);
-        for note in &looks.notes {
+        if let Some(note) = looks.summary() {
             eprintln!("base-pose: note: {note}");
         }
         let options = ViewOptions {
