@@ -43,6 +43,7 @@ function resize() {
   renderer.setSize(w, h, false);
   camera.aspect = w / Math.max(h, 1);
   camera.updateProjectionMatrix();
+  render();
 }
 window.addEventListener('resize', resize);
 resize();
@@ -102,6 +103,7 @@ function buildTree(object, parent, depth) {
     box.checked = child.visible;
     box.addEventListener('change', () => {
       child.visible = box.checked;
+      render();
     });
     const label = document.createElement('label');
     label.title = name;
@@ -147,6 +149,7 @@ function show(gltf, name) {
   const root = current.children.find((c) => c.userData.node === 'world') || current;
   buildTree(root, tree, 0);
   frame(current);
+  render();
   report('loaded', `${name}: loaded ${nodes} nodes, ${meshes} meshes, ${points} points`);
 }
 
@@ -178,7 +181,10 @@ if (wanted) {
   report('empty', 'open a .glb file');
 }
 
-renderer.setAnimationLoop(() => {
-  controls.update();
+// Drawn on demand (a move of the camera, a toggle, a new file, a resize), so that an idle page
+// costs nothing.
+function render() {
   renderer.render(scene, camera);
-});
+}
+controls.addEventListener('change', render);
+render();
