@@ -203,8 +203,12 @@ impl Table {
         let robot = Arc::clone(&self.robot);
         py.detach(|| {
             let reader = TableReader::open(&dir).map_err(|e| e.to_string())?;
-            table_view(&reader, Some(robot.kinematics()), TableViewOptions { poses })
-                .map_err(|e| e.to_string())
+            table_view(
+                &reader,
+                Some(robot.kinematics()),
+                TableViewOptions { poses },
+            )
+            .map_err(|e| e.to_string())
         })
         .map_err(|e| {
             errors::raise(

@@ -11,8 +11,15 @@ use crate::errors;
 
 /// Writes `view` to `path` (atomically); an I/O failure raises GraspmapError naming the file.
 pub fn write(py: Python<'_>, view: &View, path: &Path) -> PyResult<()> {
-    py.detach(|| view.write_glb(path))
-        .map_err(|e| errors::raise(py, None, e.to_string(), Some(path.display().to_string()), None))
+    py.detach(|| view.write_glb(path)).map_err(|e| {
+        errors::raise(
+            py,
+            None,
+            e.to_string(),
+            Some(path.display().to_string()),
+            None,
+        )
+    })
 }
 
 /// `view` as a list of dicts, parents before children: `name`, `parent` (a name or None),
@@ -28,7 +35,9 @@ pub fn nodes<'py>(py: Python<'py>, view: &View) -> PyResult<Bound<'py, PyList>> 
         d.set_item("parent", node.parent.map(|p| view.node(p).name.clone()))?;
         let w = view.world_pose(view.find(&node.name).expect("its own name"));
         let m = w.to_isometry().to_homogeneous();
-        let rows: Vec<Vec<f64>> = (0..4).map(|r| (0..4).map(|c| m[(r, c)]).collect()).collect();
+        let rows: Vec<Vec<f64>> = (0..4)
+            .map(|r| (0..4).map(|c| m[(r, c)]).collect())
+            .collect();
         d.set_item("world", rows)?;
         let geometry = PyList::empty(py);
         for g in &node.geometry {
@@ -40,8 +49,11 @@ pub fn nodes<'py>(py: Python<'py>, view: &View) -> PyResult<Bound<'py, PyList>> 
                 Geometry::Mesh { triangles, colour } => {
                     item.set_item("kind", "mesh")?;
                     item.set_item("positions", PyBytes::new(py, &floats(&triangles.positions)))?;
-                    let idx: Vec<u8> =
-                        triangles.indices.iter().flat_map(|v| v.to_le_bytes()).collect();
+                    let idx: Vec<u8> = triangles
+                        .indices
+                        .iter()
+                        .flat_map(|v| v.to_le_bytes())
+                        .collect();
                     item.set_item("indices", PyBytes::new(py, &idx))?;
                     item.set_item("colour", (colour.r, colour.g, colour.b, colour.a))?;
                 }

@@ -44,7 +44,7 @@ pub use plan::{
 };
 pub use planner::{BaseTolerance, Planner, QueryOptions, Weights, plan_with_arms};
 pub use robot::{FootprintSource, MobileRobot, TorsoLift};
-pub use survey::{Surveyed, Verdict};
 pub use scene::{
     Grasp, GraspSet, MeshObstacle, Object, Obstacle, ObstacleShape, RankBy, Scene, SceneSafety,
 };
+pub use survey::{Surveyed, Verdict};

@@ -26,12 +26,12 @@ use graspmap_robot::looks::RobotLooks;
 use graspmap_view::{Geometry, NodeId, Rgba, Triangles, View, ViewError, viridis};
 use nalgebra::{Isometry3, Vector3};
 
+use crate::BasePose;
 use crate::map::Cell;
 use crate::plan::{Phase, Placement, Plan};
 use crate::planner::Planner;
 use crate::scene::{ObstacleShape, Scene};
 use crate::survey::Verdict;
-use crate::BasePose;
 
 /// Obstacles.
 pub const OBSTACLE: Rgba = Rgba::rgb(158, 120, 84);
@@ -113,12 +113,7 @@ pub fn plan_view(
         pts.push(pts[0]);
         pts
     };
-    let start = view.add(
-        None,
-        "start",
-        base_pose(&scene.start),
-        Geometry::axes(0.3),
-    )?;
+    let start = view.add(None, "start", base_pose(&scene.start), Geometry::axes(0.3))?;
     let start_outline = outline(&scene.start)
         .iter()
         .map(|p| base_pose(&scene.start).inverse().transform_point(p))
@@ -281,12 +276,16 @@ fn add_scene(view: &mut View, scene: &Scene) -> Result<(), ViewError> {
         let info = map.info();
         let (w, h) = map.size();
         let r = info.resolution;
-        let mut floor = Triangles::cuboid(Vector3::new(0.5 * w as f64 * r, 0.5 * h as f64 * r, 0.0005));
+        let mut floor =
+            Triangles::cuboid(Vector3::new(0.5 * w as f64 * r, 0.5 * h as f64 * r, 0.0005));
         floor = floor.transformed(&Pose::from_xyz_rpy(
             [0.5 * w as f64 * r, 0.5 * h as f64 * r, -0.0005],
             [0.0; 3],
         ));
-        let origin = Pose::from_xyz_rpy([info.origin[0], info.origin[1], 0.0], [0.0, 0.0, info.origin[2]]);
+        let origin = Pose::from_xyz_rpy(
+            [info.origin[0], info.origin[1], 0.0],
+            [0.0, 0.0, info.origin[2]],
+        );
         view.add(
             Some(group),
             "scene/floor",
@@ -311,7 +310,9 @@ fn add_scene(view: &mut View, scene: &Scene) -> Result<(), ViewError> {
                 if let Some(t) = target {
                     let half = Vector3::new(0.5 * (end - i) as f64 * r, 0.5 * r, 0.025);
                     let c = [0.5 * (i + end) as f64 * r, (j as f64 + 0.5) * r, 0.025];
-                    t.append(&Triangles::cuboid(half).transformed(&Pose::from_xyz_rpy(c, [0.0; 3])));
+                    t.append(
+                        &Triangles::cuboid(half).transformed(&Pose::from_xyz_rpy(c, [0.0; 3])),
+                    );
                 }
                 i = end;
             }
@@ -320,7 +321,10 @@ fn add_scene(view: &mut View, scene: &Scene) -> Result<(), ViewError> {
             Some(group),
             "scene/map",
             origin,
-            vec![Geometry::mesh(occupied, OCCUPIED), Geometry::mesh(unknown, UNKNOWN)],
+            vec![
+                Geometry::mesh(occupied, OCCUPIED),
+                Geometry::mesh(unknown, UNKNOWN),
+            ],
         )?;
     } else {
         let mut pts = vec![
@@ -332,15 +336,22 @@ fn add_scene(view: &mut View, scene: &Scene) -> Result<(), ViewError> {
             let b = o.shape.bounding_box();
             pts.push(b.centre);
         }
-        let lo = pts.iter().fold(Vector3::repeat(f64::INFINITY), |a, p| a.inf(p));
-        let hi = pts.iter().fold(Vector3::repeat(f64::NEG_INFINITY), |a, p| a.sup(p));
+        let lo = pts
+            .iter()
+            .fold(Vector3::repeat(f64::INFINITY), |a, p| a.inf(p));
+        let hi = pts
+            .iter()
+            .fold(Vector3::repeat(f64::NEG_INFINITY), |a, p| a.sup(p));
         let c = 0.5 * (lo + hi);
         let half = 0.5 * (hi - lo).xy().max() + 1.5;
         view.add(
             Some(group),
             "scene/floor",
             Pose::from_xyz_rpy([c.x, c.y, -0.0005], [0.0; 3]),
-            vec![Geometry::mesh(Triangles::cuboid(Vector3::new(half, half, 0.0005)), FLOOR)],
+            vec![Geometry::mesh(
+                Triangles::cuboid(Vector3::new(half, half, 0.0005)),
+                FLOOR,
+            )],
         )?;
     }
     for o in &scene.obstacles {
@@ -363,15 +374,18 @@ fn add_scene(view: &mut View, scene: &Scene) -> Result<(), ViewError> {
                 Some(group),
                 name,
                 Pose::from_xyz_rpy(*center, [0.0; 3]),
-                vec![Geometry::mesh(Triangles::cylinder(*radius, *height), OBSTACLE)],
+                vec![Geometry::mesh(
+                    Triangles::cylinder(*radius, *height),
+                    OBSTACLE,
+                )],
             )?,
             ObstacleShape::Mesh(m) => {
                 let mut t = Triangles::default();
                 for piece in m.piece_vertices() {
                     let hull = ConvexHull::new(piece);
-                    t.append(&Triangles::from_shape(&graspmap_geometry::Geometry::ConvexHull(
-                        std::sync::Arc::new(hull),
-                    )));
+                    t.append(&Triangles::from_shape(
+                        &graspmap_geometry::Geometry::ConvexHull(std::sync::Arc::new(hull)),
+                    ));
                 }
                 view.add(
                     Some(group),

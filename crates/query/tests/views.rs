@@ -28,7 +28,12 @@ fn the_robot_stands_at_the_returned_base_with_its_hand_on_the_grasp() {
     let planner = planner(QueryOptions::default());
     let robot = planner.robot();
     let base_link = &robot.kinematics().mobile.as_ref().unwrap().base_link;
-    for name in ["two-tables.toml", "far-table.toml", "room.toml", "mesh-table.toml"] {
+    for name in [
+        "two-tables.toml",
+        "far-table.toml",
+        "room.toml",
+        "mesh-table.toml",
+    ] {
         let scene = scene(name);
         let plan = planner.plan(&scene);
         assert_ne!(plan.mode, Mode::None, "{name}");
@@ -63,7 +68,10 @@ fn the_robot_stands_at_the_returned_base_with_its_hand_on_the_grasp() {
         }
         assert!(glb.node("object/pick").is_some() && glb.node("start").is_some());
         if scene.map.is_some() {
-            assert!(glb.positions("drive/pick", 1).len() >= 2, "{name}: the drive");
+            assert!(
+                glb.positions("drive/pick", 1).len() >= 2,
+                "{name}: the drive"
+            );
             assert!(glb.node("scene/map").is_some());
         }
         // The candidates' points add up to the survey of the pick's grasp, and the table pose
@@ -95,7 +103,10 @@ fn the_robot_stands_at_the_returned_base_with_its_hand_on_the_grasp() {
                         && (s.base.yaw - p.base.yaw).abs() < 1e-9
                 })
             });
-            assert!(found, "{name}: the returned pose is a feasible candidate of the survey");
+            assert!(
+                found,
+                "{name}: the returned pose is a feasible candidate of the survey"
+            );
         }
     }
 }
@@ -141,7 +152,10 @@ fn the_looks_are_the_collision_geometry_where_the_urdf_has_no_visuals() {
     for (i, look) in looks.links.iter().enumerate() {
         assert_eq!(look.is_some(), with_shapes.contains(&i), "link {i}");
         if let Some(l) = look {
-            assert!(matches!(l.source, LookSource::Visual | LookSource::Collision));
+            assert!(matches!(
+                l.source,
+                LookSource::Visual | LookSource::Collision
+            ));
         }
     }
 }
@@ -177,7 +191,10 @@ fn base_pose_writes_the_view_or_nothing() {
     assert!((hand.pos - Vector3::new(m(0, 3), m(1, 3), m(2, 3))).norm() < 1e-5);
     for i in 0..3 {
         for j in 0..3 {
-            assert!((hand.rot[(i, j)] - m(i, j)).abs() < 1e-4, "rotation ({i}, {j})");
+            assert!(
+                (hand.rot[(i, j)] - m(i, j)).abs() < 1e-4,
+                "rotation ({i}, {j})"
+            );
         }
     }
     assert!(glb.node("candidates/pick").is_some());

@@ -107,7 +107,9 @@ impl RobotLooks {
                 .map_err(|e| e.to_string())?;
             let key = (path.clone(), scale.map(f64::to_bits));
             if let Some(m) = files.get(&key) {
-                return m.clone().ok_or_else(|| format!("{} did not load", path.display()));
+                return m
+                    .clone()
+                    .ok_or_else(|| format!("{} did not load", path.display()));
             }
             let m = TriMesh::from_file(&path).map(|m| Arc::new(m.scaled(scale)));
             files.insert(key, m.as_ref().ok().cloned());
@@ -208,7 +210,12 @@ impl RobotLooks {
                     Geometry::mesh(t.clone(), c.with_alpha(a))
                 })
                 .collect();
-            view.add(Some(group), format!("{prefix}/{}", link.name), pose, geometry)?;
+            view.add(
+                Some(group),
+                format!("{prefix}/{}", link.name),
+                pose,
+                geometry,
+            )?;
         }
         Ok(group)
     }

@@ -124,26 +124,28 @@ pub fn table_view(
         for batch in batches {
             let batch = batch?;
             let c = GraspColumns::new(&batch, n_joints);
-                        let ids = c.node_id()?;
-            let [x, y, z, qx, qy, qz, qw] = [col::X, col::Y, col::Z, col::QX, col::QY, col::QZ, col::QW]
-                .map(|n| c.float(n));
+            let ids = c.node_id()?;
+            let [x, y, z, qx, qy, qz, qw] =
+                [col::X, col::Y, col::Z, col::QX, col::QY, col::QZ, col::QW].map(|n| c.float(n));
             let (x, y, z) = (x?, y?, z?);
-            let (qx, qy, qz, qw) = (
-                qx?,
-                qy?,
-                qz?,
-                qw?,
-            );
+            let (qx, qy, qz, qw) = (qx?, qy?, qz?, qw?);
             let reachable = c.reachable()?;
             for i in 0..c.len() {
                 if !reachable.value(i) {
                     continue;
                 }
-                let q = UnitQuaternion::from_quaternion(Quaternion::new(qw[i], qx[i], qy[i], qz[i]));
+                let q =
+                    UnitQuaternion::from_quaternion(Quaternion::new(qw[i], qx[i], qy[i], qz[i]));
                 let approach = q * Vector3::z();
                 let p = Vector3::new(x[i], y[i], z[i]) + approach * offset;
                 positions.push(p.map(|v| v as f32).into());
-                colours.push(by_id.get(ids[i] as usize).copied().flatten().unwrap_or(UNREACHABLE));
+                colours.push(
+                    by_id
+                        .get(ids[i] as usize)
+                        .copied()
+                        .flatten()
+                        .unwrap_or(UNREACHABLE),
+                );
             }
         }
         view.add(

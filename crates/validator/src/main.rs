@@ -233,14 +233,11 @@ fn run(args: &Args) -> Result<Outcome, Failure> {
         let view_options = TableViewOptions {
             poses: args.glb_poses,
         };
-        table_view(&args.table, &options, view_options, path)
-            .and_then(|v| {
-                v.write_glb(path).map_err(|e| Error::View {
-                    path: path.clone(),
-                    reason: e.to_string(),
-                })
-            })
+        let view = table_view(&args.table, &options, view_options, path)
             .map_err(|e| Failure::Run(e.into()))?;
+        view.write_glb(path)
+            .with_context(|| format!("cannot write the 3D view {}", path.display()))
+            .map_err(Failure::Run)?;
     }
     Ok(Outcome::Report(Box::new(report)))
 }

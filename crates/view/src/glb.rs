@@ -42,7 +42,7 @@ struct Builder {
 impl Builder {
     /// Appends `bytes` as a buffer view (4-byte aligned) and returns its index.
     fn view(&mut self, bytes: &[u8], target: u32) -> usize {
-        while self.bin.len() % 4 != 0 {
+        while !self.bin.len().is_multiple_of(4) {
             self.bin.push(0);
         }
         let offset = self.bin.len();
@@ -204,7 +204,8 @@ pub(crate) fn write(view: &View) -> Vec<u8> {
         }
         if !node.geometry.is_empty() {
             let primitives: Vec<Value> = node.geometry.iter().map(|g| b.primitive(g)).collect();
-            b.meshes.push(json!({ "name": node.name, "primitives": primitives }));
+            b.meshes
+                .push(json!({ "name": node.name, "primitives": primitives }));
             v["mesh"] = json!(b.meshes.len() - 1);
         }
         nodes.push(v);
@@ -214,7 +215,7 @@ pub(crate) fn write(view: &View) -> Vec<u8> {
             nodes[k]["children"] = json!(c);
         }
     }
-    while b.bin.len() % 4 != 0 {
+    while !b.bin.len().is_multiple_of(4) {
         b.bin.push(0);
     }
     let mut doc = json!({
@@ -240,14 +241,10 @@ pub(crate) fn write(view: &View) -> Vec<u8> {
         doc["buffers"] = json!([{ "byteLength": b.bin.len() }]);
     }
     let mut text = serde_json::to_vec(&doc).expect("a JSON value serializes");
-    while text.len() % 4 != 0 {
+    while !text.len().is_multiple_of(4) {
         text.push(b' ');
     }
-    let bin_chunk = if b.bin.is_empty() {
-        0
-    } else {
-        8 + b.bin.len()
-    };
+    let bin_chunk = if b.bin.is_empty() { 0 } else { 8 + b.bin.len() };
     let total = 12 + 8 + text.len() + bin_chunk;
     let mut out = Vec::with_capacity(total);
     out.extend_from_slice(&GLB_MAGIC.to_le_bytes());

@@ -179,7 +179,7 @@ impl Geometry {
                     return Err(bad("a mesh vertex is not finite".into()));
                 }
                 let n = triangles.positions.len();
-                if triangles.indices.len() % 3 != 0 {
+                if !triangles.indices.len().is_multiple_of(3) {
                     return Err(bad("mesh indices are not whole triangles".into()));
                 }
                 if let Some(i) = triangles.indices.iter().find(|&&i| i as usize >= n) {
@@ -202,7 +202,7 @@ impl Geometry {
                 if !finite(positions) {
                     return Err(bad("a line end is not finite".into()));
                 }
-                if positions.len() % 2 != 0 {
+                if !positions.len().is_multiple_of(2) {
                     return Err(bad("line ends are not whole segments".into()));
                 }
             }
@@ -275,7 +275,12 @@ impl View {
         for g in &geometry {
             g.check(&name)?;
         }
-        if !pose.pos.iter().chain(pose.rot.iter()).all(|v| v.is_finite()) {
+        if !pose
+            .pos
+            .iter()
+            .chain(pose.rot.iter())
+            .all(|v| v.is_finite())
+        {
             return Err(ViewError::BadGeometry {
                 node: name,
                 what: "its pose is not finite".into(),

@@ -145,18 +145,28 @@ impl Glb {
         let scene = json["scene"].as_u64().unwrap_or(0) as usize;
         let roots: Vec<usize> = json["scenes"][scene]["nodes"]
             .as_array()
-            .map(|a| a.iter().filter_map(|v| v.as_u64()).map(|v| v as usize).collect())
+            .map(|a| {
+                a.iter()
+                    .filter_map(|v| v.as_u64())
+                    .map(|v| v as usize)
+                    .collect()
+            })
             .unwrap_or_default();
         let mut nodes = Vec::new();
         let mut seen = vec![false; list.len()];
-        let mut stack: Vec<(usize, Matrix4<f64>)> =
-            roots.iter().rev().map(|&r| (r, Matrix4::identity())).collect();
+        let mut stack: Vec<(usize, Matrix4<f64>)> = roots
+            .iter()
+            .rev()
+            .map(|&r| (r, Matrix4::identity()))
+            .collect();
         while let Some((i, parent)) = stack.pop() {
             let node = list
                 .get(i)
                 .ok_or_else(|| bad(format!("node {i} is past the {} nodes", list.len())))?;
             if std::mem::replace(&mut seen[i], true) {
-                return Err(bad(format!("node {i} is reached twice (a cycle or a shared child)")));
+                return Err(bad(format!(
+                    "node {i} is reached twice (a cycle or a shared child)"
+                )));
             }
             let world = parent * local(node)?;
             let primitives = match node["mesh"].as_u64() {

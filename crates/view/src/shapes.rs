@@ -59,7 +59,8 @@ impl Triangles {
         for k in 0..n {
             let (b0, t0) = (2 * k, 2 * k + 1);
             let (b1, t1) = (2 * ((k + 1) % n), 2 * ((k + 1) % n) + 1);
-            t.indices.extend([b0, b1, t1, b0, t1, t0, bottom, b1, b0, top, t0, t1]);
+            t.indices
+                .extend([b0, b1, t1, b0, t1, t0, bottom, b1, b0, top, t0, t1]);
         }
         t
     }
@@ -88,7 +89,11 @@ impl Triangles {
             let (sl, cl) = lat.sin_cos();
             for k in 0..SEGMENTS {
                 let (s, c) = (TAU * k as f64 / SEGMENTS as f64).sin_cos();
-                t.push(&Vector3::new(radius * cl * c, radius * cl * s, radius * sl + dz));
+                t.push(&Vector3::new(
+                    radius * cl * c,
+                    radius * cl * s,
+                    radius * sl + dz,
+                ));
             }
         }
         let n = SEGMENTS as u32;

@@ -84,7 +84,11 @@ fn the_binary_has_the_layout_of_the_specification() {
         .iter()
         .filter(|a| a["type"] == "VEC3")
         .collect();
-    assert!(positions.iter().all(|a| a["min"].is_array() && a["max"].is_array()));
+    assert!(
+        positions
+            .iter()
+            .all(|a| a["min"].is_array() && a["max"].is_array())
+    );
     // The cuboid shared by two nodes is one positions accessor, with the points' and the line's.
     assert_eq!(positions.len(), 3);
     let mats = g.json["materials"].as_array().unwrap();
@@ -134,5 +138,10 @@ fn bad_bytes_are_named() {
         assert!(e.contains(want), "{e}");
     }
     bytes[0] = b'x';
-    assert!(Glb::from_bytes(&bytes).unwrap_err().to_string().contains("magic"));
+    assert!(
+        Glb::from_bytes(&bytes)
+            .unwrap_err()
+            .to_string()
+            .contains("magic")
+    );
 }

@@ -119,6 +119,12 @@ class Table:
         """nodes rows (pyarrow.Table)."""
     def beta_ranges(self, columns: Optional[Sequence[str]] = None) -> Any:
         """beta_ranges rows (pyarrow.Table)."""
+    def to_glb(self, path: _Path, *, poses: bool = False) -> None:
+        """Writes the table in 3D (.glb): the arm at home, a point per node coloured by its
+        reachability index, with `poses` a point per reachable pose (what table-validate --glb
+        writes)."""
+    def view_nodes(self, *, poses: bool = False) -> List[Dict[str, Any]]:
+        """The 3D view of to_glb() as node dicts (see Plan.view_nodes)."""
 
 class Scene:
     """A scene: start pose, obstacles, object with pick and place poses, grasp set."""
@@ -339,6 +345,13 @@ class Plan:
     def stats(self) -> Dict[str, int]: ...
     def to_dict(self) -> Dict[str, Any]: ...
     def to_json(self) -> str: ...
+    def to_glb(self, path: _Path, *, candidates: bool = True) -> None:
+        """Writes the plan in 3D (.glb): the scene, the robot at each pose, the grasp and hand
+        frames, the start, the drive and the candidates (what base-pose --glb writes)."""
+    def view_nodes(self, *, candidates: bool = True) -> List[Dict[str, Any]]:
+        """The 3D view of to_glb() as node dicts, parents first: name, parent, world (4 x 4, z
+        up), geometry (kind "mesh", "points" or "lines"; float32 positions as bytes; uint32
+        indices; uint8 sRGB colours). graspmap.rerun and graspmap.viser draw them."""
 
 class Planner:
     """Selects base poses from a grasp table; see help(graspmap.Planner) for units and frames."""

@@ -18,13 +18,13 @@ use std::process::ExitCode;
 
 use anyhow::{Context, Result};
 use clap::Parser;
-use graspmap_robot::looks::RobotLooks;
-use graspmap_view::View;
 use graspmap_query::view::{ViewOptions, plan_view};
 use graspmap_query::{
     BaseTolerance, Clearances, FootprintSource, MobileRobot, Mode, Placement, Plan, Planner,
     QueryOptions, Scene, TableIndex, ToleranceReport, Weights,
 };
+use graspmap_robot::looks::RobotLooks;
+use graspmap_view::View;
 
 const EXIT_CODES: &str = "\
 Exit codes:

@@ -298,7 +298,10 @@ impl OccupancyMap {
     ///
     /// Outside the grid ([`OccupancyMap::size`]).
     pub fn cell(&self, i: usize, j: usize) -> Cell {
-        assert!(i < self.width && j < self.height, "cell ({i}, {j}) is outside the map");
+        assert!(
+            i < self.width && j < self.height,
+            "cell ({i}, {j}) is outside the map"
+        );
         self.cells[j * self.width + i]
     }
 

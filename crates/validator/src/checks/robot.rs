@@ -52,16 +52,17 @@ impl RobotCheck {
     }
 }
 
+/// A robot loaded to check a table against, and where its source came from (`argument` or
+/// `manifest`).
+pub(crate) type Loaded = (Option<Robot>, Option<(RobotSource, &'static str)>);
+
 /// The robot to check `table` against — `options.robot`, else the source its manifest records —
 /// and where it came from (`argument` or `manifest`); `None` without either.
 ///
 /// # Errors
 ///
 /// [`Error::Robot`] when the robot does not load.
-pub(crate) fn load(
-    table: &Opened,
-    options: &Options,
-) -> Result<(Option<Robot>, Option<(RobotSource, &'static str)>), Error> {
+pub(crate) fn load(table: &Opened, options: &Options) -> Result<Loaded, Error> {
     let source = match &options.robot {
         Some(d) => Some((RobotSource::Dir { dir: d.clone() }, "argument")),
         None => table
