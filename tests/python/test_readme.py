@@ -63,6 +63,7 @@ def test_every_readme_command_runs(tmp_path):
             assert want in out.stdout, out.stdout
     assert ran >= 5
     assert list((tmp_path / "figures").glob("*.png")), "the validator wrote no figures"
+    assert (tmp_path / "room.glb").read_bytes()[:4] == b"glTF", "base-pose --glb wrote no view"
     assert list((tmp_path / "tables" / "ur5").iterdir())
 
 
