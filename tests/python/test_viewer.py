@@ -81,12 +81,13 @@ def chromium(*args):
         shutil.rmtree(profile, ignore_errors=True)
 
 
-def console_errors(stderr):
-    """Lines of the page's console that are errors (Chromium logs them as CONSOLE lines)."""
-    return [
-        line for line in stderr.splitlines()
-        if "CONSOLE" in line and re.search(r"error|uncaught", line, re.IGNORECASE)
-    ]
+def console_errors(dom, stderr):
+    """The page's console errors: the count the page keeps of console.error calls
+    (`data-errors`), and the uncaught exceptions Chromium logs (its CONSOLE lines give every
+    level as INFO, so console.error is told by the page, not by the log)."""
+    counted = re.search(r'<body[^>]*data-errors="(\d+)"', dom)
+    uncaught = [line for line in stderr.splitlines() if "CONSOLE" in line and "Uncaught" in line]
+    return ([f"{counted.group(1)} console.error calls"] if counted else []) + uncaught
 
 
 def open_page(served, name):
@@ -104,7 +105,7 @@ def open_page(served, name):
     return (
         state.group(1) if state else None,
         status.group(1) if status else "",
-        console_errors(dom.stderr) + console_errors(taken.stderr),
+        console_errors(dom.stdout, dom.stderr) + console_errors("", taken.stderr),
         pixels,
         Glb((root / f"{name}.glb").read_bytes()),
     )
@@ -151,7 +152,20 @@ def test_the_page_shows_a_table(served):
     assert count(pixels, viridis) > 300
 
 
-def test_a_missing_file_is_reported_by_the_page(served):
-    _, url = served
+def test_a_missing_file_and_a_broken_one_are_reported_by_the_page(served):
+    root, url = served
     dom = chromium("--dump-dom", f"{url}/index.html?file=missing.glb")
     assert re.search(r'<body[^>]*data-state="error"', dom.stdout), dom.stdout[-1500:]
+    # A file cut short: the loader's error reaches the page's state.
+    (root / "broken.glb").write_bytes((root / "room.glb").read_bytes()[:5000])
+    dom = chromium("--dump-dom", f"{url}/index.html?file=broken.glb")
+    assert re.search(r'<body[^>]*data-state="error"', dom.stdout), dom.stdout[-1500:]
+    # The console-error count is read: a page that logs one is caught.
+    (root / "noisy.html").write_text(
+        (root / "index.html").read_text().replace(
+            '<script src="viewer.js"></script>',
+            '<script src="viewer.js"></script><script>console.error("a test error")</script>',
+        )
+    )
+    dom = chromium("--dump-dom", f"{url}/noisy.html?file=room.glb")
+    assert console_errors(dom.stdout, dom.stderr) == ["1 console.error calls"]

@@ -59,8 +59,12 @@ fn main() {
         let path = out.path().join("table.glb");
         let (t, bytes) = median(|| {
             let reader = TableReader::open(&dir).expect("reader");
-            let view = table_view(&reader, Some(robot.kinematics()), TableViewOptions { poses })
-                .expect("view");
+            let view = table_view(
+                &reader,
+                Some(robot.kinematics()),
+                TableViewOptions { poses },
+            )
+            .expect("view");
             view.write_glb(&path).expect("written");
             std::fs::metadata(&path).expect("file").len()
         });

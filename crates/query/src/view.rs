@@ -382,10 +382,7 @@ fn add_scene(view: &mut View, scene: &Scene) -> Result<(), ViewError> {
             ObstacleShape::Mesh(m) => {
                 let mut t = Triangles::default();
                 for piece in m.piece_vertices() {
-                    let hull = ConvexHull::new(piece);
-                    t.append(&Triangles::from_shape(
-                        &graspmap_geometry::Geometry::ConvexHull(std::sync::Arc::new(hull)),
-                    ));
+                    t.append(&Triangles::from_hull(&ConvexHull::new(piece)));
                 }
                 view.add(
                     Some(group),

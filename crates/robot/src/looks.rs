@@ -239,8 +239,10 @@ fn collision_look(model: &Model, li: usize) -> Option<LinkLook> {
         if s.link != li || from_meshes.contains(&si) {
             continue;
         }
-        let t = Triangles::from_shape(&s.geometry).transformed(&to_link.mul(&s.local));
-        parts.push((Arc::new(t), DEFAULT_LINK_COLOUR));
+        if let Some(t) = Triangles::from_shape(&s.geometry) {
+            let t = t.transformed(&to_link.mul(&s.local));
+            parts.push((Arc::new(t), DEFAULT_LINK_COLOUR));
+        }
     }
     (!parts.is_empty()).then_some(LinkLook {
         source: LookSource::Collision,

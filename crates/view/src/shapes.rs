@@ -2,7 +2,7 @@
 
 use std::f64::consts::{PI, TAU};
 
-use graspmap_geometry::{Geometry as Shape, Pose, TriMesh};
+use graspmap_geometry::{ConvexHull, Geometry as Shape, Pose, TriMesh};
 use nalgebra::Vector3;
 
 use crate::f32x3;
@@ -117,19 +117,24 @@ impl Triangles {
     }
 
     /// The surface of a collision shape in its own frame (a hull's in its body frame, where
-    /// its vertices are).
-    pub fn from_shape(shape: &Shape) -> Triangles {
-        match shape {
+    /// its vertices are); `None` for a shape the geometry crate gained after this one (drawn as
+    /// nothing rather than as something it is not).
+    pub fn from_shape(shape: &Shape) -> Option<Triangles> {
+        Some(match shape {
             Shape::Sphere { radius } => Triangles::sphere(*radius),
             Shape::Capsule { radius, length } => Triangles::capsule(*radius, *length),
             Shape::Cylinder { radius, length } => Triangles::cylinder(*radius, *length),
             Shape::Box { half } => Triangles::cuboid(*half),
-            Shape::ConvexHull(h) => Triangles {
-                positions: h.vertices().iter().map(f32x3).collect(),
-                indices: h.faces().iter().flatten().copied().collect(),
-            },
-            // A shape added to the geometry crate later: its bounding sphere, about the origin.
-            _ => Triangles::sphere(0.05),
+            Shape::ConvexHull(h) => Triangles::from_hull(h),
+            _ => return None,
+        })
+    }
+
+    /// The faces of a convex hull (its vertices' frame).
+    pub fn from_hull(hull: &ConvexHull) -> Triangles {
+        Triangles {
+            positions: hull.vertices().iter().map(f32x3).collect(),
+            indices: hull.faces().iter().flatten().copied().collect(),
         }
     }
 

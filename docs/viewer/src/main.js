@@ -3,7 +3,8 @@
 // node tree's toggles. Bundled by `npm run build` into viewer.js (docs/viewer/README.md).
 //
 // The page reports what happened in `document.body.dataset.state` (`loading`, `loaded`,
-// `error`) and in the status line, which the browser test reads.
+// `error`), the console errors it saw in `document.body.dataset.errors` (their count, absent
+// without any), and in the status line: what the browser test reads.
 
 import * as THREE from 'three';
 import { GLTFLoader } from 'three/addons/loaders/GLTFLoader.js';
@@ -17,6 +18,15 @@ function report(state, text) {
   document.body.dataset.state = state;
   status.textContent = text;
 }
+
+// Every console error (three.js reports a bad file there) is counted, and kept in the status.
+const consoleErrors = [];
+const consoleError = console.error.bind(console);
+console.error = (...args) => {
+  consoleErrors.push(args.map(String).join(' '));
+  document.body.dataset.errors = String(consoleErrors.length);
+  consoleError(...args);
+};
 
 window.addEventListener('error', (e) => report('error', `error: ${e.message}`));
 window.addEventListener('unhandledrejection', (e) => report('error', `error: ${e.reason}`));
