@@ -18,7 +18,9 @@
 //! | `candidates/<phase>/<verdict>` | the surveyed candidates ([`Planner::survey`]) at the object's height: feasible ones coloured by score (viridis, best yellow), the others by the check that refused them |
 //!
 //! `<phase>` is `pick` or `place`. The robot is drawn with its visual meshes where they load,
-//! else its collision geometry ([`graspmap_robot::looks`]).
+//! else its collision geometry ([`graspmap_robot::looks`]). A plan made without refinement has
+//! no joint values of its own: its robot stands in the table's stored solution of the row looked
+//! up, whose hand lies within the look-up tolerance of the grasp.
 
 use graspmap_geometry::{ConvexHull, Pose};
 use graspmap_kinematics::forward_kinematics;
@@ -189,8 +191,11 @@ fn add_placement(
     };
     let model = &mobile.model;
     let mut data = model.new_data();
+    // Without refinement (no `q`), the table's own solution of the row looked up: its hand
+    // within the look-up tolerance of the grasp.
     let arm_q = |q: &Option<Vec<f64>>| {
         q.clone()
+            .or_else(|| planner.index().seed(&p.lookup))
             .unwrap_or_else(|| robot.kinematics().home().to_vec())
     };
     // The whole-body joints: base x, y, yaw, the torso lift's joint if the model has it, the arm.

@@ -3,7 +3,7 @@
 use super::*;
 use std::process::Command;
 
-fn base_pose(args: &[&str]) -> std::process::Output {
+pub(crate) fn base_pose(args: &[&str]) -> std::process::Output {
     Command::new(env!("CARGO_BIN_EXE_base-pose"))
         .current_dir(repo())
         .args(args)

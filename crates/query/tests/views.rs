@@ -166,8 +166,7 @@ fn base_pose_writes_the_view_or_nothing() {
     let out = dir.path().join("answer.glb");
     let table = reference_table();
     let run = |glb: &Path, extra: &[&str]| {
-        let mut cmd = std::process::Command::new(env!("CARGO_BIN_EXE_base-pose"));
-        cmd.current_dir(repo()).args([
+        let mut args = vec![
             "--table",
             table.to_str().unwrap(),
             "--robot",
@@ -177,8 +176,9 @@ fn base_pose_writes_the_view_or_nothing() {
             "--json",
             "--glb",
             glb.to_str().unwrap(),
-        ]);
-        cmd.args(extra).output().unwrap()
+        ];
+        args.extend_from_slice(extra);
+        crate::cli::base_pose(&args)
     };
     let o = run(&out, &[]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
@@ -208,4 +208,33 @@ fn base_pose_writes_the_view_or_nothing() {
     assert!(String::from_utf8_lossy(&o.stderr).contains("answer.glb"));
     let left: Vec<_> = std::fs::read_dir(dir.path()).unwrap().collect();
     assert_eq!(left.len(), 1, "only the first answer.glb");
+}
+
+#[test]
+fn without_refinement_the_robot_stands_in_the_tables_solution() {
+    // No `q` of the plan's own: the view puts the arm in the table's stored solution of the row
+    // looked up, whose hand lies within the look-up tolerance of the grasp.
+    let planner = planner(QueryOptions {
+        refine: false,
+        whole_body: false,
+        ..QueryOptions::default()
+    });
+    let scene = scene("two-tables.toml");
+    let plan = planner.plan(&scene);
+    let pick = plan.pick.as_ref().unwrap();
+    assert!(pick.q.is_none() && pick.whole_body.is_none());
+    let glb = view_of(&planner, &scene, &plan);
+    let hand = glb.world_pose("hand/pick").unwrap();
+    let want = Pose::from_isometry(&pick.hand_in_world);
+    let tol = planner.tolerance();
+    let (dp, dr) = ((hand.pos - want.pos).norm(), angle(&hand.rot, &want.rot));
+    assert!(
+        dp <= tol.position + 1e-6 && dr <= tol.rotation + 1e-6,
+        "{dp} m, {dr} rad"
+    );
+    assert!(dp > 0.0, "the table's solution, not an exact one");
+    assert!(
+        glb.node("robot/pick-table").is_none(),
+        "no whole-body pose, no faint copy"
+    );
 }

@@ -249,3 +249,88 @@ fn collision_look(model: &Model, li: usize) -> Option<LinkLook> {
         parts,
     })
 }
+
+#[cfg(test)]
+mod unit {
+    use super::*;
+
+    /// A binary STL of the triangles `tris` (m).
+    fn stl(tris: &[[[f32; 3]; 3]]) -> Vec<u8> {
+        let mut b = vec![0u8; 80];
+        b.extend((tris.len() as u32).to_le_bytes());
+        for t in tris {
+            b.extend([0u8; 12]);
+            for v in t {
+                for c in v {
+                    b.extend(c.to_le_bytes());
+                }
+            }
+            b.extend([0u8; 2]);
+        }
+        b
+    }
+
+    #[test]
+    fn visuals_that_load_are_drawn_in_their_colour_and_the_others_by_their_collision() {
+        // Link `a` has an STL visual placed by its origin with a named material; link `b`'s
+        // visual names a file that is not there, so `b` is drawn by its collision box.
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path();
+        std::fs::write(
+            p.join("part.stl"),
+            stl(&[[[0.0, 0.0, 0.0], [0.1, 0.0, 0.0], [0.0, 0.1, 0.0]]]),
+        )
+        .unwrap();
+        std::fs::write(
+            p.join("two.urdf"),
+            r#"<robot name="two">
+  <material name="red"><color rgba="1 0 0 1"/></material>
+  <link name="a">
+    <visual><origin xyz="0 0 0.5" rpy="0 0 0"/><geometry><mesh filename="part.stl"/></geometry>
+      <material name="red"/></visual>
+    <collision><geometry><box size="0.1 0.1 0.1"/></geometry></collision>
+  </link>
+  <link name="b">
+    <visual><geometry><mesh filename="missing.stl"/></geometry></visual>
+    <collision><origin xyz="0.2 0 0" rpy="0 0 0"/><geometry><box size="0.1 0.2 0.3"/></geometry></collision>
+  </link>
+  <joint name="j" type="revolute"><parent link="a"/><child link="b"/><origin xyz="0 0 1"/>
+    <axis xyz="0 0 1"/><limit lower="-3" upper="3" effort="1" velocity="1"/></joint>
+</robot>"#,
+        )
+        .unwrap();
+        std::fs::write(
+            p.join("robot.toml"),
+            "name = \"two\"\nurdf = \"two.urdf\"\nbase_link = \"a\"\ntip_link = \"b\"\nhome = [0.0]\n\
+             floor_below_base = 0.0\n[collision]\nallowed = [[\"a\", \"floor\"], [\"b\", \"floor\"]]\n",
+        )
+        .unwrap();
+        let robot = Robot::from_dir(p).unwrap();
+        let looks = RobotLooks::load(&robot, &robot.arm);
+        let by_name = |n: &str| {
+            let i = robot.arm.link_index(n).unwrap();
+            looks.links[i].as_ref().unwrap()
+        };
+        let a = by_name("a");
+        assert_eq!(a.source, LookSource::Visual);
+        assert_eq!(a.parts.len(), 1);
+        let (t, c) = &a.parts[0];
+        assert_eq!(*c, Rgba::rgb(255, 0, 0));
+        // The visual origin moves the triangle up by 0.5 m in the link frame.
+        assert_eq!(t.positions[1], [0.1, 0.0, 0.5]);
+        let b = by_name("b");
+        assert_eq!(b.source, LookSource::Collision);
+        // The box of 0.1 × 0.2 × 0.3 m at x = 0.2 in b's frame.
+        let xs: Vec<f32> = b.parts[0].0.positions.iter().map(|v| v[0]).collect();
+        let (lo, hi) = xs
+            .iter()
+            .fold((f32::MAX, f32::MIN), |(l, h), &x| (l.min(x), h.max(x)));
+        assert!(
+            (lo - 0.15).abs() < 1e-6 && (hi - 0.25).abs() < 1e-6,
+            "{lo} {hi}"
+        );
+        assert_eq!(looks.notes.len(), 1);
+        assert!(looks.notes[0].contains("link `b`") && looks.notes[0].contains("missing.stl"));
+        assert_eq!(looks.summary().as_deref(), Some(looks.notes[0].as_str()));
+    }
+}
