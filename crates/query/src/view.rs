@@ -15,6 +15,7 @@
 //! | `grasp/<phase>` | the grasp frame the object asks for (`hand_in_world` of the JSON) |
 //! | `footprint/<phase>` | the footprint outline at the base pose |
 //! | `drive/<phase>` | the drive to the pose on a map: from the start, or from the pick |
+//! | `alternatives/<k>/<phase>/<link>`, `alternatives/<k>/<phase>-footprint` | faint: the `k`-th alternative (`--top`), `k` from 1 in rank order |
 //! | `candidates/<phase>/<verdict>` | the surveyed candidates ([`Planner::survey`]) at the object's height: feasible ones coloured by score (viridis, best yellow), the others by the check that refused them |
 //!
 //! `<phase>` is `pick` or `place`. The robot is drawn with its visual meshes where they load,
@@ -130,6 +131,7 @@ pub fn plan_view(
     for placement in [&plan.pick, &plan.place].into_iter().flatten() {
         add_placement(&mut view, &groups, planner, looks, placement, &outline)?;
     }
+    add_alternatives(&mut view, planner, looks, plan, &outline)?;
     if options.candidates {
         let asked: Vec<(Phase, (usize, f64))> = match (&plan.pick, &plan.place) {
             (Some(p), place) => std::iter::once((Phase::Pick, p.grasp))
@@ -176,6 +178,64 @@ impl Groups {
     }
 }
 
+/// The arm joints of `p`: its refined `q`, else (without refinement) the table's own solution of
+/// the row looked up, whose hand lies within the look-up tolerance of the grasp.
+fn arm_q(planner: &Planner<'_>, p: &Placement, q: Option<&Vec<f64>>) -> Vec<f64> {
+    q.cloned()
+        .or_else(|| planner.index().seed(&p.lookup))
+        .unwrap_or_else(|| planner.robot().kinematics().home().to_vec())
+}
+
+/// The pose drawn solid for `p`: the whole-body refinement's when there is one, else the
+/// table's; base, lift (m), arm joints and the drive to it.
+fn solid(planner: &Planner<'_>, p: &Placement) -> (BasePose, f64, Vec<f64>, Option<Vec<BasePose>>) {
+    match &p.whole_body {
+        Some(wb) => (wb.base, wb.lift, wb.q.clone(), wb.drive.clone()),
+        None => (
+            p.base,
+            p.lift,
+            arm_q(planner, p, p.q.as_ref()),
+            p.drive.clone(),
+        ),
+    }
+}
+
+/// The robot at a base pose, its arm base lifted `lift` (m), the arm at `q`: the whole-body
+/// model's forward kinematics in `data` (base x, y, yaw, the torso lift's joint if the model has
+/// it, the arm), and its TCP in the world. `node` names the pose in an error.
+fn place_robot(
+    planner: &Planner<'_>,
+    data: &mut graspmap_kinematics::Data,
+    base: &BasePose,
+    lift: f64,
+    q: &[f64],
+    node: &str,
+) -> Result<Pose, ViewError> {
+    let robot = planner.robot();
+    let model = &robot
+        .kinematics()
+        .mobile
+        .as_ref()
+        .expect("a planner's robot has a mobile base")
+        .model;
+    let mut z = vec![base.x, base.y, base.yaw];
+    if let Some(t) = &robot.torso {
+        z.push(t.value(lift));
+    }
+    z.extend_from_slice(q);
+    if z.len() != model.dof() {
+        return Err(ViewError::BadGeometry {
+            node: node.to_owned(),
+            what: format!(
+                "the whole-body model has {} joints, the pose gives {}",
+                model.dof(),
+                z.len()
+            ),
+        });
+    }
+    Ok(*forward_kinematics(model, data, &z))
+}
+
 fn add_placement(
     view: &mut View,
     groups: &Groups,
@@ -184,66 +244,22 @@ fn add_placement(
     p: &Placement,
     outline: &dyn Fn(&BasePose) -> Vec<Vector3<f64>>,
 ) -> Result<(), ViewError> {
-    let robot = planner.robot();
     let name = p.phase.as_str();
-    let Some(mobile) = robot.kinematics().mobile.as_ref() else {
+    let Some(mobile) = planner.robot().kinematics().mobile.as_ref() else {
         return Ok(());
     };
     let model = &mobile.model;
     let mut data = model.new_data();
-    // Without refinement (no `q`), the table's own solution of the row looked up: its hand
-    // within the look-up tolerance of the grasp.
-    let arm_q = |q: &Option<Vec<f64>>| {
-        q.clone()
-            .or_else(|| planner.index().seed(&p.lookup))
-            .unwrap_or_else(|| robot.kinematics().home().to_vec())
-    };
-    // The whole-body joints: base x, y, yaw, the torso lift's joint if the model has it, the arm.
-    let joints = |base: &BasePose, lift: f64, q: &[f64]| {
-        let mut z = vec![base.x, base.y, base.yaw];
-        if let Some(t) = &robot.torso {
-            z.push(t.value(lift));
-        }
-        z.extend_from_slice(q);
-        z
-    };
-    let mut solid = (p.base, p.lift, arm_q(&p.q), p.drive.clone());
-    if let Some(wb) = &p.whole_body {
-        let z = joints(&p.base, p.lift, &arm_q(&p.q));
-        if z.len() == model.dof() {
-            forward_kinematics(model, &mut data, &z);
-            looks.add_to(
-                view,
-                Some(groups.robot),
-                &format!("robot/{name}-table"),
-                model,
-                &data,
-                FAINT,
-            )?;
-        }
-        solid = (wb.base, wb.lift, wb.q.clone(), wb.drive.clone());
+    if p.whole_body.is_some() {
+        let prefix = format!("robot/{name}-table");
+        let q = arm_q(planner, p, p.q.as_ref());
+        place_robot(planner, &mut data, &p.base, p.lift, &q, &prefix)?;
+        looks.add_to(view, Some(groups.robot), &prefix, model, &data, FAINT)?;
     }
-    let (base, lift, q, drive) = solid;
-    let z = joints(&base, lift, &q);
-    if z.len() != model.dof() {
-        return Err(ViewError::BadGeometry {
-            node: format!("robot/{name}"),
-            what: format!(
-                "the whole-body model has {} joints, the pose gives {}",
-                model.dof(),
-                z.len()
-            ),
-        });
-    }
-    let tcp = *forward_kinematics(model, &mut data, &z);
-    looks.add_to(
-        view,
-        Some(groups.robot),
-        &format!("robot/{name}"),
-        model,
-        &data,
-        255,
-    )?;
+    let (base, lift, q, drive) = solid(planner, p);
+    let prefix = format!("robot/{name}");
+    let tcp = place_robot(planner, &mut data, &base, lift, &q, &prefix)?;
+    looks.add_to(view, Some(groups.robot), &prefix, model, &data, 255)?;
     view.add(
         Some(groups.hand),
         format!("hand/{name}"),
@@ -270,6 +286,45 @@ fn add_placement(
             Pose::IDENTITY,
             vec![Geometry::polyline(&pts, DRIVE)],
         )?;
+    }
+    Ok(())
+}
+
+/// The alternatives of a plan (`--top K`), faint: `alternatives/<k>/<phase>/<link>` and the
+/// footprint `alternatives/<k>/<phase>-footprint`, `k` from 1 in rank order.
+fn add_alternatives(
+    view: &mut View,
+    planner: &Planner<'_>,
+    looks: &RobotLooks,
+    plan: &Plan,
+    outline: &dyn Fn(&BasePose) -> Vec<Vector3<f64>>,
+) -> Result<(), ViewError> {
+    let Some(mobile) = planner.robot().kinematics().mobile.as_ref() else {
+        return Ok(());
+    };
+    if plan.alternatives.is_empty() {
+        return Ok(());
+    }
+    let model = &mobile.model;
+    let mut data = model.new_data();
+    let group = view.group(None, "alternatives")?;
+    for (k, alt) in plan.alternatives.iter().enumerate() {
+        let rank = view.group(Some(group), format!("alternatives/{}", k + 1))?;
+        for p in std::iter::once(&alt.pick).chain(&alt.place) {
+            let prefix = format!("alternatives/{}/{}", k + 1, p.phase.as_str());
+            let (base, lift, q, _) = solid(planner, p);
+            place_robot(planner, &mut data, &base, lift, &q, &prefix)?;
+            looks.add_to(view, Some(rank), &prefix, model, &data, FAINT)?;
+            view.add(
+                Some(rank),
+                format!("{prefix}-footprint"),
+                Pose::IDENTITY,
+                vec![Geometry::polyline(
+                    &outline(&base),
+                    FOOTPRINT.with_alpha(160),
+                )],
+            )?;
+        }
     }
     Ok(())
 }

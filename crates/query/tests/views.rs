@@ -238,3 +238,42 @@ fn without_refinement_the_robot_stands_in_the_tables_solution() {
         "no whole-body pose, no faint copy"
     );
 }
+
+#[test]
+fn the_alternatives_stand_faint_at_their_own_bases() {
+    let planner = planner(QueryOptions {
+        top_k: 3,
+        ..QueryOptions::default()
+    });
+    let scene = scene("far-table.toml");
+    let plan = planner.plan(&scene);
+    assert!(!plan.alternatives.is_empty(), "{:?}", plan.reason);
+    let glb = view_of(&planner, &scene, &plan);
+    let base_link = &planner
+        .robot()
+        .kinematics()
+        .mobile
+        .as_ref()
+        .unwrap()
+        .base_link;
+    for (k, alt) in plan.alternatives.iter().enumerate() {
+        for p in std::iter::once(&alt.pick).chain(&alt.place) {
+            let b = p.whole_body.as_ref().map_or(p.base, |w| w.base);
+            let name = format!("alternatives/{}/{}/{base_link}", k + 1, p.phase.as_str());
+            let pose = glb.world_pose(&name).unwrap();
+            assert!(
+                (pose.pos.xy() - Vector2::new(b.x, b.y)).norm() < 1e-9,
+                "{name}"
+            );
+            // Faint: every material of the alternative's links is blended.
+            let node = &glb.json["nodes"][glb.node(&name).unwrap().index];
+            for prim in glb.json["meshes"][node["mesh"].as_u64().unwrap() as usize]["primitives"]
+                .as_array()
+                .unwrap()
+            {
+                let m = &glb.json["materials"][prim["material"].as_u64().unwrap() as usize];
+                assert_eq!(m["alphaMode"], "BLEND");
+            }
+        }
+    }
+}
