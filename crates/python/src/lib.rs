@@ -311,7 +311,7 @@ impl Table {
     /// per node coloured by its reachability index (the validator figures' scale), and with
     /// `poses` one point per reachable pose, off its node along its approach direction; what
     /// `table-validate --glb` writes (docs/analysis.md, "3D views"). Raises TableError for rows
-    /// that do not read, GraspmapError on an I/O error.
+    /// that do not read, graspmap.Error on an I/O error.
     #[pyo3(signature = (path, *, poses = false))]
     fn to_glb(&self, py: Python<'_>, path: PathBuf, poses: bool) -> PyResult<()> {
         let view = self.view(py, poses)?;

@@ -489,7 +489,7 @@ impl Plan {
     /// pose (faint at the table's pose, solid at the whole body's), the grasp and hand frames, the
     /// start, the drive and, with `candidates`, every candidate of each phase's grasp coloured
     /// by score or by the check that refused it; what `base-pose --glb` writes
-    /// (docs/analysis.md, "3D views"). Written atomically; raises GraspmapError on an I/O error.
+    /// (docs/analysis.md, "3D views"). Written atomically; raises graspmap.Error on an I/O error.
     #[pyo3(signature = (path, *, candidates = true))]
     fn to_glb(&self, py: Python<'_>, path: std::path::PathBuf, candidates: bool) -> PyResult<()> {
         let view = self.view(py, candidates)?;

@@ -9,7 +9,7 @@ use pyo3::types::{PyBytes, PyDict, PyList};
 
 use crate::errors;
 
-/// Writes `view` to `path` (atomically); an I/O failure raises GraspmapError naming the file.
+/// Writes `view` to `path` (atomically); an I/O failure raises graspmap.Error naming the file.
 pub fn write(py: Python<'_>, view: &View, path: &Path) -> PyResult<()> {
     py.detach(|| view.write_glb(path)).map_err(|e| {
         errors::raise(
