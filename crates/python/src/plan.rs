@@ -459,19 +459,9 @@ impl Plan {
     fn view(&self, py: Python<'_>, candidates: bool) -> PyResult<graspmap_view::View> {
         let origin = &self.2;
         let plan = &self.0;
-        let planner = origin
-            .planners
-            .iter()
-            .find(|p| p.robot().arm == plan.arm)
-            .unwrap_or(&origin.planners[0]);
+        let planner = q::view::planner_for(&origin.planners, plan);
         py.detach(|| {
-            let robot = planner.robot().kinematics();
-            let model = &robot
-                .mobile
-                .as_ref()
-                .expect("a planner's robot has a mobile base")
-                .model;
-            let looks = graspmap_robot::looks::RobotLooks::load(robot, model);
+            let looks = q::view::looks(planner.robot());
             let options = q::view::ViewOptions { candidates };
             q::view::plan_view(planner, &origin.scene, plan, &looks, options)
         })

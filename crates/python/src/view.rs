@@ -29,12 +29,11 @@ pub fn write(py: Python<'_>, view: &View, path: &Path) -> PyResult<()> {
 /// (uint8 sRGB r, g, b, a bytes, one per point), for a mesh and lines `colour` (r, g, b, a).
 pub fn nodes<'py>(py: Python<'py>, view: &View) -> PyResult<Bound<'py, PyList>> {
     let out = PyList::empty(py);
-    for node in view.nodes() {
+    for (node, world) in view.nodes().iter().zip(view.world_poses()) {
         let d = PyDict::new(py);
         d.set_item("name", &node.name)?;
         d.set_item("parent", node.parent.map(|p| view.node(p).name.clone()))?;
-        let w = view.world_pose(view.find(&node.name).expect("its own name"));
-        let m = w.to_isometry().to_homogeneous();
+        let m = world.to_isometry().to_homogeneous();
         let rows: Vec<Vec<f64>> = (0..4)
             .map(|r| (0..4).map(|c| m[(r, c)]).collect())
             .collect();

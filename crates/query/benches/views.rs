@@ -21,7 +21,6 @@ mod tables;
 
 use graspmap_query::view::{ViewOptions, plan_view};
 use graspmap_query::{MobileRobot, Planner, QueryOptions, Scene, TableIndex};
-use graspmap_robot::looks::RobotLooks;
 use graspmap_robot::table_view::{TableViewOptions, table_view};
 use graspmap_table::TableReader;
 
@@ -85,8 +84,7 @@ fn main() {
         .expect("reference table");
     let index = TableIndex::load(&reference, robot.symmetry()).expect("reference table");
     let planner = Planner::new(&index, &robot, QueryOptions::default()).expect("planner");
-    let model = &robot.kinematics().mobile.as_ref().expect("mobile").model;
-    let (looks_t, looks) = median(|| RobotLooks::load(robot.kinematics(), model));
+    let (looks_t, looks) = median(|| graspmap_query::view::looks(&robot));
     println!("robot looks: median {:.2} ms", looks_t * 1e3);
     for name in ["two-tables", "far-table", "room", "mesh-table"] {
         let scene = Scene::from_file(repo().join(format!("docs/examples/{name}.toml"))).unwrap();

@@ -123,8 +123,9 @@ impl Planner<'_> {
                     Err(Rejection::Refinement) => Verdict::Refinement,
                     Err(Rejection::Arm) => Verdict::Arm,
                     Err(Rejection::Tolerance) => Verdict::Tolerance,
-                    // Not a check of one phase (the drive is checked between phases).
-                    Err(Rejection::Undrivable) => Verdict::Feasible,
+                    Err(Rejection::Undrivable) => {
+                        unreachable!("the drive is checked between phases, not by check_phase")
+                    }
                 };
                 Surveyed {
                     base,

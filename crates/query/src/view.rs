@@ -29,12 +29,12 @@ use graspmap_robot::looks::RobotLooks;
 use graspmap_view::{Geometry, NodeId, Rgba, Triangles, View, ViewError, viridis};
 use nalgebra::{Isometry3, Vector3};
 
-use crate::BasePose;
 use crate::map::Cell;
 use crate::plan::{Phase, Placement, Plan};
 use crate::planner::Planner;
 use crate::scene::{ObstacleShape, Scene};
 use crate::survey::Verdict;
+use crate::{BasePose, MobileRobot};
 
 /// Obstacles.
 pub const OBSTACLE: Rgba = Rgba::rgb(158, 120, 84);
@@ -65,6 +65,35 @@ pub fn verdict_colour(v: Verdict) -> Rgba {
     }
 }
 
+/// The whole-body model of `robot` (base x, y, yaw, the torso lift, the arm), whose links a view
+/// draws.
+fn whole_body_model(robot: &MobileRobot) -> &graspmap_kinematics::Model {
+    &robot
+        .kinematics()
+        .mobile
+        .as_ref()
+        .expect("a MobileRobot is loaded from a [mobile] section")
+        .model
+}
+
+/// The looks of `robot`'s whole-body model ([`RobotLooks::load`]): what [`plan_view`] takes.
+pub fn looks(robot: &MobileRobot) -> RobotLooks {
+    RobotLooks::load(robot.kinematics(), whole_body_model(robot))
+}
+
+/// Of `planners` (one per arm, as [`plan_with_arms`](crate::plan_with_arms) takes them), the one
+/// whose arm serves `plan` ([`Plan::arm`]); the first when none does.
+///
+/// # Panics
+///
+/// With no planner.
+pub fn planner_for<'p, 'a>(planners: &'p [Planner<'a>], plan: &Plan) -> &'p Planner<'a> {
+    planners
+        .iter()
+        .find(|p| p.robot().arm == plan.arm)
+        .unwrap_or(&planners[0])
+}
+
 /// What [`plan_view`] draws beside the scene and the robot.
 #[derive(Clone, Copy, Debug)]
 pub struct ViewOptions {
@@ -89,9 +118,7 @@ fn base_pose(b: &BasePose) -> Pose {
 }
 
 /// `plan` of `scene` in 3D (see the [module doc](self)); `planner` made it (for a plan of
-/// several arms, the planner of [`Plan::arm`]), `looks` are those of the planner robot's
-/// whole-body model ([`RobotLooks::load`] with
-/// [`MobileBase::model`](graspmap_robot::MobileBase)).
+/// several arms, [`planner_for`]), `looks` are its robot's ([`looks`]).
 ///
 /// # Errors
 ///
@@ -212,12 +239,7 @@ fn place_robot(
     node: &str,
 ) -> Result<Pose, ViewError> {
     let robot = planner.robot();
-    let model = &robot
-        .kinematics()
-        .mobile
-        .as_ref()
-        .expect("a planner's robot has a mobile base")
-        .model;
+    let model = whole_body_model(robot);
     let mut z = vec![base.x, base.y, base.yaw];
     if let Some(t) = &robot.torso {
         z.push(t.value(lift));
@@ -245,10 +267,7 @@ fn add_placement(
     outline: &dyn Fn(&BasePose) -> Vec<Vector3<f64>>,
 ) -> Result<(), ViewError> {
     let name = p.phase.as_str();
-    let Some(mobile) = planner.robot().kinematics().mobile.as_ref() else {
-        return Ok(());
-    };
-    let model = &mobile.model;
+    let model = whole_body_model(planner.robot());
     let mut data = model.new_data();
     if p.whole_body.is_some() {
         let prefix = format!("robot/{name}-table");
@@ -299,13 +318,10 @@ fn add_alternatives(
     plan: &Plan,
     outline: &dyn Fn(&BasePose) -> Vec<Vector3<f64>>,
 ) -> Result<(), ViewError> {
-    let Some(mobile) = planner.robot().kinematics().mobile.as_ref() else {
-        return Ok(());
-    };
     if plan.alternatives.is_empty() {
         return Ok(());
     }
-    let model = &mobile.model;
+    let model = whole_body_model(planner.robot());
     let mut data = model.new_data();
     let group = view.group(None, "alternatives")?;
     for (k, alt) in plan.alternatives.iter().enumerate() {

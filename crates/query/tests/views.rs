@@ -7,7 +7,7 @@ use super::*;
 use graspmap_query::Phase;
 use graspmap_query::survey::Verdict;
 use graspmap_query::view::{ViewOptions, plan_view};
-use graspmap_robot::looks::{LookSource, RobotLooks};
+use graspmap_robot::looks::LookSource;
 use graspmap_view::Glb;
 
 /// The angle (rad) between two rotations.
@@ -17,8 +17,7 @@ fn angle(a: &nalgebra::Matrix3<f64>, b: &nalgebra::Matrix3<f64>) -> f64 {
 }
 
 fn view_of(planner: &Planner<'_>, scene: &Scene, plan: &Plan) -> Glb {
-    let robot = planner.robot().kinematics();
-    let looks = RobotLooks::load(robot, &robot.mobile.as_ref().unwrap().model);
+    let looks = graspmap_query::view::looks(planner.robot());
     let view = plan_view(planner, scene, plan, &looks, ViewOptions::default()).unwrap();
     Glb::from_bytes(&view.to_glb()).unwrap()
 }
@@ -146,16 +145,14 @@ fn the_looks_are_the_collision_geometry_where_the_urdf_has_no_visuals() {
     // collision shape is drawn by it.
     let robot = &fixture().robot;
     let model = &robot.kinematics().mobile.as_ref().unwrap().model;
-    let looks = RobotLooks::load(robot.kinematics(), model);
+    let looks = graspmap_query::view::looks(robot);
+    assert!(looks.notes.is_empty(), "{:?}", looks.notes);
     let with_shapes: std::collections::BTreeSet<usize> =
         model.shapes().iter().map(|s| s.link).collect();
     for (i, look) in looks.links.iter().enumerate() {
         assert_eq!(look.is_some(), with_shapes.contains(&i), "link {i}");
         if let Some(l) = look {
-            assert!(matches!(
-                l.source,
-                LookSource::Visual | LookSource::Collision
-            ));
+            assert_eq!(l.source, LookSource::Collision, "link {i}");
         }
     }
 }

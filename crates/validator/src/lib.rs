@@ -27,5 +27,5 @@ pub use options::{EstimatorChoice, Options};
 pub use plot::write_figures;
 pub use progress::{NoProgress, Progress};
 pub use report::{CheckStatus, Report, Verdict};
-pub use validate::validate;
+pub use validate::{validate, validate_with_robot};
 pub use view::table_view;

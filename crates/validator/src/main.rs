@@ -22,7 +22,7 @@ use anyhow::Context;
 use clap::Parser;
 use graspmap_validator::{
     Error, EstimatorChoice, NoProgress, Options, Progress, Report, TableViewOptions, table_view,
-    validate, write_figures,
+    validate_with_robot, write_figures,
 };
 use indicatif::{ProgressBar, ProgressStyle};
 
@@ -210,7 +210,7 @@ fn run(args: &Args) -> Result<Outcome, Failure> {
     } else {
         &bar
     };
-    let report = match validate(&args.table, &options, progress) {
+    let (report, robot) = match validate_with_robot(&args.table, &options, progress) {
         Ok(r) => r,
         Err(e) if e.is_unreadable_table() => return Ok(Outcome::Unreadable(e)),
         Err(e) => {
@@ -233,7 +233,7 @@ fn run(args: &Args) -> Result<Outcome, Failure> {
         let view_options = TableViewOptions {
             poses: args.glb_poses,
         };
-        let view = table_view(&args.table, &options, view_options, path)
+        let view = table_view(&args.table, robot.as_ref(), view_options, path)
             .map_err(|e| Failure::Run(e.into()))?;
         view.write_glb(path)
             .with_context(|| format!("cannot write the 3D view {}", path.display()))

@@ -4,6 +4,8 @@
 use std::path::Path;
 use std::time::Instant;
 
+use graspmap_robot::Robot;
+
 use crate::checks::manifest::Opened;
 use crate::checks::rows::{RowContext, joint_limits};
 use crate::checks::{derived, fk, manifest, robot, rows};
@@ -29,6 +31,21 @@ use crate::verdict::{self, INVALID_KINDS, ROW_SHAPE_KINDS};
 /// out of range or an estimator that does not apply to the arm. A table that breaks rules is not
 /// an error: the report's verdict says so.
 pub fn validate(dir: &Path, options: &Options, progress: &dyn Progress) -> Result<Report, Error> {
+    validate_with_robot(dir, options, progress).map(|(report, _)| report)
+}
+
+/// [`validate`], with the robot it checked the table against (`None` without one): what a
+/// caller that also draws the table ([`table_view`](crate::table_view)) reuses rather than
+/// loading it again.
+///
+/// # Errors
+///
+/// As [`validate`].
+pub fn validate_with_robot(
+    dir: &Path,
+    options: &Options,
+    progress: &dyn Progress,
+) -> Result<(Report, Option<Robot>), Error> {
     let started = Instant::now();
     options.check()?;
     let mut findings = Findings::new(options.examples);
@@ -126,7 +143,7 @@ pub fn validate(dir: &Path, options: &Options, progress: &dyn Progress) -> Resul
         max_rot_err: scan.fk.max_rot,
         skipped: robot.skip_reason(),
     };
-    Ok(Report {
+    let report = Report {
         validator: concat!("graspmap-validator ", env!("CARGO_PKG_VERSION")).to_owned(),
         table: table_info(dir, &table),
         robot: robot.info,
@@ -141,7 +158,8 @@ pub fn validate(dir: &Path, options: &Options, progress: &dyn Progress) -> Resul
         exit_code: verdict.exit_code(),
         verdict,
         elapsed_s: started.elapsed().as_secs_f64(),
-    })
+    };
+    Ok((report, robot.robot))
 }
 
 /// The table as it describes itself.

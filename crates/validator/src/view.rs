@@ -1,31 +1,33 @@
 //! `table-validate --glb`: the table in 3D ([`graspmap_robot::table_view`]) with the robot the
-//! validator checks it against.
+//! validator checked it against.
 
 use std::path::Path;
 
+use graspmap_robot::Robot;
 use graspmap_robot::table_view::{TableViewOptions, table_view as view_of};
+use graspmap_table::TableReader;
 use graspmap_view::View;
 
-use crate::checks::{manifest, robot};
-use crate::{Error, Options};
+use crate::Error;
 
-/// The table in `dir` in 3D ([`graspmap_robot::table_view`]), the robot found as
-/// [`validate`](crate::validate) finds it from `options` (`robot`, `package_paths`; without
-/// one, no robot is drawn). `out` is the file the view is for, named in errors.
+/// The table in `dir` in 3D ([`graspmap_robot::table_view`]) with `robot` at home (the one
+/// [`validate_with_robot`](crate::validate_with_robot) returns; none drawn without one). `out`
+/// is the file the view is for, named in errors.
 ///
 /// # Errors
 ///
-/// [`Error::Open`] for a table that does not open, [`Error::Robot`] for a robot that does not
-/// load, [`Error::View`] for rows that do not decode.
+/// [`Error::Open`] for a table that does not open, [`Error::View`] for rows that do not decode.
 pub fn table_view(
     dir: &Path,
-    options: &Options,
+    robot: Option<&Robot>,
     view_options: TableViewOptions,
     out: &Path,
 ) -> Result<View, Error> {
-    let (table, _) = manifest::open(dir)?;
-    let (robot, _) = robot::load(&table, options)?;
-    view_of(&table.reader, robot.as_ref(), view_options).map_err(|e| Error::View {
+    let reader = TableReader::open(dir).map_err(|source| Error::Open {
+        dir: dir.to_path_buf(),
+        source,
+    })?;
+    view_of(&reader, robot, view_options).map_err(|e| Error::View {
         path: out.to_path_buf(),
         reason: e.to_string(),
     })

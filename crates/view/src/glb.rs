@@ -14,9 +14,9 @@ use serde_json::{Value, json};
 
 use crate::{Geometry, ROOT, Rgba, Triangles, View, Z_UP_TO_Y_UP};
 
-const GLB_MAGIC: u32 = 0x4654_6C67; // "glTF"
-const CHUNK_JSON: u32 = 0x4E4F_534A; // "JSON"
-const CHUNK_BIN: u32 = 0x004E_4942; // "BIN\0"
+pub(crate) const GLB_MAGIC: u32 = 0x4654_6C67; // "glTF"
+pub(crate) const CHUNK_JSON: u32 = 0x4E4F_534A; // "JSON"
+pub(crate) const CHUNK_BIN: u32 = 0x004E_4942; // "BIN\0"
 const FLOAT: u32 = 5126;
 const UNSIGNED_BYTE: u32 = 5121;
 const UNSIGNED_INT: u32 = 5125;
@@ -259,13 +259,4 @@ pub(crate) fn write(view: &View) -> Vec<u8> {
         out.extend_from_slice(&b.bin);
     }
     out
-}
-
-pub(crate) use constants::*;
-
-/// The constants the reader shares.
-mod constants {
-    pub(crate) const MAGIC: u32 = super::GLB_MAGIC;
-    pub(crate) const JSON: u32 = super::CHUNK_JSON;
-    pub(crate) const BIN: u32 = super::CHUNK_BIN;
 }

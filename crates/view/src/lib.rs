@@ -334,6 +334,20 @@ impl View {
         }
     }
 
+    /// Every node's world pose (z up), in the order of [`View::nodes`]: one pass, since a
+    /// node's parent was added before it.
+    pub fn world_poses(&self) -> Vec<Pose> {
+        let mut out: Vec<Pose> = Vec::with_capacity(self.nodes.len());
+        for node in &self.nodes {
+            let pose = match node.parent {
+                Some(p) => out[p.0].mul(&node.pose),
+                None => node.pose,
+            };
+            out.push(pose);
+        }
+        out
+    }
+
     /// Writes the view as a glTF 2.0 binary (see the [crate doc](crate)).
     pub fn to_glb(&self) -> Vec<u8> {
         glb::write(self)

@@ -11,7 +11,7 @@ use graspmap_geometry::Pose;
 use nalgebra::{Matrix3, Matrix4, Quaternion, UnitQuaternion, Vector3};
 use serde_json::Value;
 
-use crate::glb::{BIN, JSON, MAGIC};
+use crate::glb::{CHUNK_BIN, CHUNK_JSON, GLB_MAGIC};
 use crate::{ViewError, Z_UP_TO_Y_UP};
 
 /// One node of a [`Glb`].
@@ -104,7 +104,7 @@ impl Glb {
     /// [`ViewError::BadGlb`] naming what is wrong: the header, a chunk, the JSON, a node's
     /// transform, a node index past the list or a cycle.
     pub fn from_bytes(bytes: &[u8]) -> Result<Glb, ViewError> {
-        if u32_at(bytes, 0)? != MAGIC {
+        if u32_at(bytes, 0)? != GLB_MAGIC {
             return Err(bad("the magic is not `glTF`"));
         }
         if u32_at(bytes, 4)? != 2 {
@@ -126,13 +126,13 @@ impl Glb {
                 .get(at + 8..at + 8 + len)
                 .ok_or_else(|| bad(format!("a chunk at byte {at} runs past the end")))?;
             match kind {
-                JSON => {
+                CHUNK_JSON => {
                     json = Some(
                         serde_json::from_slice::<Value>(data)
                             .map_err(|e| bad(format!("the JSON chunk: {e}")))?,
                     )
                 }
-                BIN => bin = data.to_vec(),
+                CHUNK_BIN => bin = data.to_vec(),
                 _ => {}
             }
             at += 8 + len;
@@ -141,7 +141,7 @@ impl Glb {
         if json["asset"]["version"].as_str() != Some("2.0") {
             return Err(bad("asset.version is not \"2.0\""));
         }
-        let list = json["nodes"].as_array().cloned().unwrap_or_default();
+        let list: &[Value] = json["nodes"].as_array().map_or(&[], Vec::as_slice);
         let scene = json["scene"].as_u64().unwrap_or(0) as usize;
         let roots: Vec<usize> = json["scenes"][scene]["nodes"]
             .as_array()

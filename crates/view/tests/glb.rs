@@ -119,6 +119,8 @@ fn world_poses_read_back_are_the_composed_poses() {
         assert!((p.rot - want.rot).norm() < 1e-12, "{name}");
         let id = v.find(name).unwrap();
         assert!((v.world_pose(id).pos - want.pos).norm() < 1e-12);
+        let i = v.nodes().iter().position(|n| n.name == name).unwrap();
+        assert!((v.world_poses()[i].pos - want.pos).norm() < 1e-12);
     }
     let b = g.node("robot/a/b").unwrap();
     assert_eq!(b.primitives, vec![(4, 8), (0, 2)]);

@@ -18,12 +18,11 @@ use std::process::ExitCode;
 
 use anyhow::{Context, Result};
 use clap::Parser;
-use graspmap_query::view::{ViewOptions, plan_view};
+use graspmap_query::view::{self, ViewOptions, plan_view, planner_for};
 use graspmap_query::{
     BaseTolerance, Clearances, FootprintSource, MobileRobot, Mode, Placement, Plan, Planner,
     QueryOptions, Scene, TableIndex, ToleranceReport, Weights,
 };
-use graspmap_robot::looks::RobotLooks;
 use graspmap_view::View;
 
 const EXIT_CODES: &str = "\
@@ -219,17 +218,8 @@ fn plan(args: &Args) -> Result<(Plan, Option<Result<View>>)> {
         .collect::<Result<Vec<_>, _>>()?;
     let plan = graspmap_query::plan_with_arms(&planners, &scene);
     let view = args.glb.as_ref().map(|_| {
-        let planner = planners
-            .iter()
-            .find(|p| p.robot().arm == plan.arm)
-            .unwrap_or(&planners[0]);
-        let robot = planner.robot().kinematics();
-        let model = &robot
-            .mobile
-            .as_ref()
-            .context("the robot has no mobile base")?
-            .model;
-        let looks = RobotLooks::load(robot, model);
+        let planner = planner_for(&planners, &plan);
+        let looks = view::looks(planner.robot());
         if let Some(note) = looks.summary() {
             eprintln!("base-pose: note: {note}");
         }

@@ -52,17 +52,15 @@ impl RobotCheck {
     }
 }
 
-/// A robot loaded to check a table against, and where its source came from (`argument` or
-/// `manifest`).
-pub(crate) type Loaded = (Option<Robot>, Option<(RobotSource, &'static str)>);
-
-/// The robot to check `table` against — `options.robot`, else the source its manifest records —
-/// and where it came from (`argument` or `manifest`); `None` without either.
+/// Loads the robot directory of the options, else the robot source of the table's manifest
+/// (format 2.0: a robot directory, or a bare URDF with its settings), and checks it against the
+/// table: digests (staleness), then, for a fresh table, the robot name, joint names and limits.
 ///
 /// # Errors
 ///
-/// [`Error::Robot`] when the robot does not load.
-pub(crate) fn load(table: &Opened, options: &Options) -> Result<Loaded, Error> {
+/// [`Error::Robot`] when the robot does not load; [`Error::Options`] when a threshold that needs
+/// the false-negative estimate is set without a robot.
+pub(crate) fn check(table: &Opened, options: &Options) -> Result<(RobotCheck, Vec<Issue>), Error> {
     let source = match &options.robot {
         Some(d) => Some((RobotSource::Dir { dir: d.clone() }, "argument")),
         None => table
@@ -74,30 +72,19 @@ pub(crate) fn load(table: &Opened, options: &Options) -> Result<Loaded, Error> {
     let resolver =
         PackageResolver::from_env().with_package_paths(options.package_paths.iter().cloned());
     let robot = match &source {
-        Some((s, _)) => Some(
-            // Of a robot with several arms, the arm the table was made for.
-            Robot::from_source_matching(s, &resolver, &table.meta.robot_toml_sha256).map_err(
-                |source| Error::Robot {
-                    dir: source_path(s),
-                    source,
-                },
-            )?,
-        ),
+        Some((s, _)) => {
+            Some(
+                // Of a robot with several arms, the arm the table was made for.
+                Robot::from_source_matching(s, &resolver, &table.meta.robot_toml_sha256).map_err(
+                    |source| Error::Robot {
+                        dir: source_path(s),
+                        source,
+                    },
+                )?,
+            )
+        }
         None => None,
     };
-    Ok((robot, source))
-}
-
-/// Loads the robot directory of the options, else the robot source of the table's manifest
-/// (format 2.0: a robot directory, or a bare URDF with its settings), and checks it against the
-/// table: digests (staleness), then, for a fresh table, the robot name, joint names and limits.
-///
-/// # Errors
-///
-/// [`Error::Robot`] when the robot does not load; [`Error::Options`] when a threshold that needs
-/// the false-negative estimate is set without a robot.
-pub(crate) fn check(table: &Opened, options: &Options) -> Result<(RobotCheck, Vec<Issue>), Error> {
-    let (robot, source) = load(table, options)?;
     for (setting, value) in [
         ("max_false_negative", options.max_false_negative),
         ("min_recall", options.min_recall),
