@@ -123,6 +123,23 @@ struct Args {
     /// configuration reaches; they are `out_of_reach` otherwise).
     #[arg(long)]
     no_reach_shell: bool,
+    /// Start configurations of the ladder's multi-home rung besides the home [default: 6].
+    /// Each target no cheaper rung reaches runs a straight line and a Levenberg–Marquardt
+    /// polish from every one: fewer sweep faster and reach fewer rows (docs/benchmarks.md,
+    /// "What the ladder's rungs cost and find")
+    #[arg(long, value_name = "N", conflicts_with = "paper_only",
+          value_parser = clap::value_parser!(u32).range(0..=32))]
+    extra_homes: Option<u32>,
+    /// Solutions of a node tried as Levenberg–Marquardt seeds for each of its orientations the
+    /// other rungs miss [default: 6, 12 for an arm of more than six joints]; 0 turns the rung off
+    #[arg(long, value_name = "N", conflicts_with = "paper_only",
+          value_parser = clap::value_parser!(u32).range(0..=64))]
+    node_seeds: Option<u32>,
+    /// A Levenberg–Marquardt polish gives up after this many iterations in a row without a 1 %
+    /// gain [default: 8]; 0 runs every polish to its 60 iterations
+    #[arg(long, value_name = "N", conflicts_with = "paper_only",
+          value_parser = clap::value_parser!(u32).range(0..=60))]
+    lm_stall: Option<u32>,
     /// Tables root directory.
     #[arg(long, default_value = "tables")]
     out: PathBuf,
@@ -365,10 +382,14 @@ fn job_of(args: &Args, robot: Robot) -> Result<Job, Failure> {
         count: args.count,
     };
     let sampling = presets::resolve(&robot, &args.preset, &overrides)?;
+    let defaults = SolverSettings::for_model(&robot.arm);
     let solver = SolverSettings {
         ladder: !args.paper_only,
         reach_shell: !args.no_reach_shell,
-        ..SolverSettings::for_model(&robot.arm)
+        extra_homes: args.extra_homes.unwrap_or(defaults.extra_homes),
+        node_seeds: args.node_seeds.unwrap_or(defaults.node_seeds),
+        lm_stall: args.lm_stall.unwrap_or(defaults.lm_stall),
+        ..defaults
     };
     Ok(Job {
         robot,

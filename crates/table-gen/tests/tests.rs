@@ -7,7 +7,7 @@ use graspmap_kinematics::{
     Contact, LmOptions, Pose, check_collisions, forward_kinematics, levenberg_marquardt,
 };
 use graspmap_robot::Robot;
-use graspmap_table::{FileKind, GraspRow, Status, TableReader, scan_dir};
+use graspmap_table::{FileKind, GraspRow, Status, TableReader, scan_dir, strategy};
 
 fn repo() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
@@ -319,6 +319,14 @@ fn bad_inputs_exit_2_and_write_nothing() {
         (vec!["--robot", "robots/ur5", "--r-step=-1"], "r_step"),
         (vec!["--robot", "robots/ur5", "--shard", "3/2"], "--shard"),
         (
+            vec!["--robot", "robots/ur5", "--extra-homes", "33"],
+            "--extra-homes",
+        ),
+        (
+            vec!["--robot", "robots/ur5", "--paper-only", "--lm-stall", "4"],
+            "--lm-stall",
+        ),
+        (
             vec![
                 "--urdf",
                 urdf_s,
@@ -340,6 +348,53 @@ fn bad_inputs_exit_2_and_write_nothing() {
         );
         assert!(!out.exists(), "{args:?} wrote something");
     }
+}
+
+#[test]
+fn the_ladder_flags_set_the_solver_settings_and_their_rungs() {
+    let tmp = tempfile::tempdir().unwrap();
+    let full = generate(&tmp.path().join("full"), &SMALL);
+    let light_args = [
+        &SMALL[..],
+        &["--extra-homes", "0", "--node-seeds", "0", "--lm-stall", "3"],
+    ]
+    .concat();
+    let light = generate(&tmp.path().join("light"), &light_args);
+    let solver = |dir: &Path| manifest_json(dir)["solver"].clone();
+    let (s_full, s_light) = (solver(&full), solver(&light));
+    assert_eq!(
+        (
+            &s_full["extra_homes"],
+            &s_full["node_seeds"],
+            &s_full["lm_stall"]
+        ),
+        (&6.into(), &6.into(), &8.into()),
+        "the defaults of a six-joint arm"
+    );
+    assert_eq!(
+        (
+            &s_light["extra_homes"],
+            &s_light["node_seeds"],
+            &s_light["lm_stall"]
+        ),
+        (&0.into(), &0.into(), &3.into())
+    );
+    // The settings are inputs of the table: another id.
+    assert_ne!(full.file_name(), light.file_name());
+    let count = |rows: &[GraspRow], strategy: &str| {
+        rows.iter()
+            .filter(|r| r.strategy.as_deref() == Some(strategy))
+            .count()
+    };
+    let (r_full, r_light) = (rows(&full), rows(&light));
+    // The rungs turned off find nothing; with them on, this grid has rows only they reach.
+    assert!(count(&r_full, strategy::MULTI_HOME) > 0);
+    assert_eq!(count(&r_light, strategy::MULTI_HOME), 0);
+    assert_eq!(count(&r_light, strategy::NODE_SEED), 0);
+    let reached = |rows: &[GraspRow]| rows.iter().filter(|r| r.q.is_some()).count();
+    let steps = |rows: &[GraspRow]| rows.iter().map(|r| u64::from(r.steps)).sum::<u64>();
+    assert!(reached(&r_light) < reached(&r_full));
+    assert!(steps(&r_light) < steps(&r_full));
 }
 
 #[test]
