@@ -56,15 +56,28 @@ pub fn forward_kinematics<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> &
         q.len(),
         model.dof()
     );
+    let p = forward_kinematics_prefix(model, data, q, model.joints.len());
+    data.tcp = p.mul(&model.tcp_offset);
+    &data.tcp
+}
+
+/// Forward kinematics of the first `count` joints of `q`: `data.bodies[..=count]` and
+/// `data.axes[..count]` (the rest of `data` untouched); the last body's pose.
+#[inline(always)]
+pub(crate) fn forward_kinematics_prefix(
+    model: &Model,
+    data: &mut Data,
+    q: &[f64],
+    count: usize,
+) -> Pose {
     // The running pose stays in a local: reading it back from `data.bodies`
     // right after storing it stalled on store-to-load forwarding.
     let mut p = data.bodies[0];
     // All sines and cosines in one vectorised pass (prismatic joints' too,
     // unused): cheaper than a library call per joint.
-    let n = model.joints.len();
     let (mut sin, mut cos) = ([0.0; MAX_DOF], [0.0; MAX_DOF]);
-    sin_cos_all(&q[..n], &mut sin, &mut cos);
-    for (i, j) in model.joints.iter().enumerate() {
+    sin_cos_all(&q[..count], &mut sin, &mut cos);
+    for (i, j) in model.joints[..count].iter().enumerate() {
         let (next, axis) = match &j.fast {
             Some(f) => fast_joint(&p, j, f, q[i], sin[i], cos[i]),
             None => {
@@ -85,8 +98,7 @@ pub fn forward_kinematics<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> &
         data.bodies[i + 1] = next;
         p = next;
     }
-    data.tcp = p.mul(&model.tcp_offset);
-    &data.tcp
+    p
 }
 
 /// One joint of forward kinematics with its axis along a coordinate axis of

@@ -150,9 +150,9 @@ impl Branches {
 
 /// A joint axis at `q = 0`: unit direction and a point, in the base frame.
 #[derive(Clone, Copy, Debug)]
-struct Axis {
-    w: Vector3<f64>,
-    p: Vector3<f64>,
+pub(crate) struct Axis {
+    pub(crate) w: Vector3<f64>,
+    pub(crate) p: Vector3<f64>,
 }
 
 /// The closed-form inverse kinematics of one model. Immutable, `Send + Sync`; build it once
@@ -590,7 +590,7 @@ impl PlanarRoots {
 
 /// The point where two lines meet (within [`GEOMETRY_TOL`]), the midpoint of their closest
 /// points; `None` for parallel or skew lines.
-fn meet(a: &Axis, b: &Axis) -> Option<Vector3<f64>> {
+pub(crate) fn meet(a: &Axis, b: &Axis) -> Option<Vector3<f64>> {
     let n = a.w.cross(&b.w);
     let nn = n.norm_squared();
     if nn < 1e-12 {

@@ -19,6 +19,7 @@ pub mod sample;
 pub mod srdf;
 mod trig;
 mod urdf;
+mod wrist;
 
 // The geometry below the chain, from `graspmap-geometry`, under the paths
 // this crate has always given it.
@@ -51,3 +52,4 @@ pub use urdf::{
     ChainSpec, Decompose, MeshOptions, PLANAR_TRAVEL, PlanarBase, TreeJoint, UrdfError, UrdfTree,
     Warning,
 };
+pub use wrist::{SphericalWrist, WristOptions, WristReach};

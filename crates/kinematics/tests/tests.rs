@@ -12,6 +12,7 @@ mod meshes;
 mod reach;
 mod solver;
 mod tree;
+mod wrist;
 
 #[global_allocator]
 static COUNTING: alloc::Counting = alloc::Counting;

@@ -29,6 +29,7 @@ mod output;
 mod plan;
 mod pool;
 pub mod presets;
+mod seeds;
 mod sweep;
 
 use std::collections::BTreeMap;

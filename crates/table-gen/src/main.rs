@@ -123,6 +123,11 @@ struct Args {
     /// configuration reaches; they are `out_of_reach` otherwise).
     #[arg(long)]
     no_reach_shell: bool,
+    /// Run the ladder on every target the straight line misses, also those whose wrist centre
+    /// the joints before a spherical wrist reach from none of the wrist test's starts (they get
+    /// only the straight line otherwise)
+    #[arg(long, conflicts_with = "paper_only")]
+    no_wrist_probe: bool,
     /// Start configurations of the ladder's multi-home rung besides the home [default: 6].
     /// Each target no cheaper rung reaches runs a straight line and a Levenberg–Marquardt
     /// polish from every one: fewer sweep faster and reach fewer rows (docs/benchmarks.md,
@@ -386,6 +391,7 @@ fn job_of(args: &Args, robot: Robot) -> Result<Job, Failure> {
     let solver = SolverSettings {
         ladder: !args.paper_only,
         reach_shell: !args.no_reach_shell,
+        wrist_probe: !args.no_wrist_probe,
         extra_homes: args.extra_homes.unwrap_or(defaults.extra_homes),
         node_seeds: args.node_seeds.unwrap_or(defaults.node_seeds),
         lm_stall: args.lm_stall.unwrap_or(defaults.lm_stall),

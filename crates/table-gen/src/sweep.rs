@@ -15,6 +15,16 @@
 //!    configurations), which cover other shoulder, elbow and wrist branches;
 //! 4. **lm_polish** — Levenberg–Marquardt from the closest miss so far.
 //!
+//! On an arm whose last three joints form a spherical wrist (their axes meet
+//! in one point, fixed in the TCP frame), a target the straight line misses
+//! gets the later rungs only if the joints before the wrist can carry the
+//! wrist centre to where the target puts it: a search on the centre's
+//! position alone ([`graspmap_kinematics::SphericalWrist`]) from the
+//! solutions of the target's solved neighbours, the home, the extra homes and
+//! eight seeded configurations (`seeds::WRIST_STARTS`). Each of its
+//! iterations is a fraction of one on the whole pose, and on the PR2 and TIAGo
+//! most of the targets no rung reaches fail it (`docs/benchmarks.md`).
+//!
 //! Before the ladder, three checks that hold for every configuration reject
 //! a target without solving: one outside the chain's reach bounds
 //! ([`ReachBounds`]: where the target puts points of the last two joint
@@ -40,14 +50,15 @@
 //! that had been `joint_limit`.
 
 use graspmap_kinematics::rmrc::clamp_into_limits;
-use graspmap_kinematics::sample::{SplitMix64, random_configuration};
 use graspmap_kinematics::{
     Contact, Data, JointVec, LmOptions, Model, Outcome, Pose, ReachBounds, RmrcOptions, RmrcStart,
-    Stop, check_collisions, check_floor_at_tcp, check_self_at_tcp, forward_kinematics,
-    levenberg_marquardt, manipulability, rmrc_from,
+    Stop, check_floor_at_tcp, check_self_at_tcp, forward_kinematics, levenberg_marquardt,
+    manipulability, rmrc_from,
 };
 use graspmap_table::{GraspRow, Node, Sampling, Status, strategy};
 use serde::{Deserialize, Serialize};
+
+use crate::seeds::{WristProbe, extra_homes, joint_distance2, orientation_neighbours};
 
 /// Solver settings of a sweep; part of the table id. Lengths in metres,
 /// angles in radians.
@@ -99,6 +110,13 @@ pub struct SolverSettings {
     /// settings that do not name it read as, clamps the whole step.
     #[serde(default)]
     pub lm_hold_limits: bool,
+    /// On an arm with a spherical wrist, a target whose wrist centre the joints before the
+    /// wrist reach from none of a spread of starts ([`graspmap_kinematics::SphericalWrist`]: a
+    /// necessary condition, tested by a search on the centre's position alone) gets no rung after
+    /// the straight line; `false`, also what settings that do not name it read as, runs the
+    /// ladder on every target the straight line misses.
+    #[serde(default)]
+    pub wrist_probe: bool,
 }
 
 impl Default for SolverSettings {
@@ -121,6 +139,7 @@ impl Default for SolverSettings {
             lm_stall: 8,
             node_seeds: 6,
             lm_hold_limits: true,
+            wrist_probe: true,
         }
     }
 }
@@ -182,6 +201,7 @@ pub struct Sweeper<'a> {
     neighbours: Vec<Vec<u32>>,
     reach: f64,
     shell: Option<ReachBounds>,
+    wrist: Option<WristProbe>,
     rmrc: RmrcOptions,
     lm: LmOptions,
     settings: SolverSettings,
@@ -209,9 +229,15 @@ impl<'a> Sweeper<'a> {
             .iter()
             .map(|h| RmrcStart::new(model, h, &rmrc))
             .collect();
+        let wrist = if settings.wrist_probe && settings.ladder {
+            WristProbe::new(model, home, &homes, rmrc.tol_pos, rmrc.tol_rot)
+        } else {
+            None
+        };
         Self {
             model,
             sampling,
+            wrist,
             home: JointVec::from_slice(home),
             homes,
             home_start,
@@ -305,8 +331,17 @@ impl<'a> Sweeper<'a> {
                 state.misses.push((miss, 0));
                 continue;
             }
-            let (s, miss) = self.first_pass(data, target, o, &state.solved, &mut state.tried[o]);
+            let mut hopeless = false;
+            let (s, miss) = self.first_pass(
+                data,
+                target,
+                o,
+                &state.solved,
+                &mut state.tried[o],
+                &mut hopeless,
+            );
             state.solved[o] = s;
+            state.skipped[o] = hopeless;
             state.misses.push(miss);
         }
     }
@@ -410,7 +445,8 @@ impl<'a> Sweeper<'a> {
     }
 
     /// Steps 1–4 for one orientation: the solution, if any, and the closest
-    /// miss with the steps spent.
+    /// miss with the steps spent. `hopeless` is set when the wrist-centre test
+    /// failed after the straight line (no later rung is tried on it).
     fn first_pass(
         &self,
         data: &mut Data,
@@ -418,6 +454,7 @@ impl<'a> Sweeper<'a> {
         o: usize,
         solved: &[Option<Solved>],
         tried: &mut u64,
+        hopeless: &mut bool,
     ) -> (Option<Solved>, (Outcome, u32)) {
         let out = rmrc_from(self.model, data, &self.home_start, target, &self.rmrc);
         let mut steps = out.steps;
@@ -440,6 +477,15 @@ impl<'a> Sweeper<'a> {
         let paper = out;
         if !self.settings.ladder {
             return (None, (paper, steps));
+        }
+        if let Some(wrist) = &self.wrist {
+            let seeds = self.neighbours[o]
+                .iter()
+                .filter_map(|&k| solved[k as usize].as_ref().map(|s| &s.out.q));
+            if !wrist.admits(self.model, data, seeds, target) {
+                *hopeless = true;
+                return (None, (paper, steps));
+            }
         }
         let (s, spent) = self.seeded_by_neighbours(data, target, o, solved, o, tried);
         steps += spent;
@@ -641,60 +687,6 @@ pub fn status_of(stop: Stop) -> Status {
     }
 }
 
-/// `count` collision-free configurations spread over joint space: from 2,000
-/// seeded candidates within the limits (rotations within ±π), repeatedly the
-/// one farthest (in wrapped joint distance) from home and the ones picked.
-pub fn extra_homes(model: &Model, home: &[f64], count: usize) -> Vec<JointVec> {
-    if count == 0 {
-        return Vec::new();
-    }
-    let mut rng = SplitMix64::new(0x6772_6173_706d_6170); // "graspmap"
-    let mut data = model.new_data();
-    let mut candidates = Vec::new();
-    for _ in 0..2000 {
-        let q = random_configuration(model, &mut rng, 1.0);
-        forward_kinematics(model, &mut data, &q);
-        if check_collisions(model, &data) == Contact::Free {
-            candidates.push(JointVec::from_slice(&q));
-        }
-    }
-    let dist = |a: &[f64], b: &[f64]| joint_distance2(model, a, b);
-    let mut picked: Vec<JointVec> = Vec::new();
-    let mut nearest: Vec<f64> = candidates.iter().map(|c| dist(c, home)).collect();
-    while picked.len() < count && !candidates.is_empty() {
-        let (i, _) = nearest
-            .iter()
-            .enumerate()
-            .fold(
-                (0, f64::NEG_INFINITY),
-                |b, (i, &d)| if d > b.1 { (i, d) } else { b },
-            );
-        let c = candidates[i];
-        for (k, cand) in candidates.iter().enumerate() {
-            nearest[k] = nearest[k].min(dist(cand, &c));
-        }
-        picked.push(c);
-    }
-    picked
-}
-
-/// The squared joint-space distance of `a` and `b`, rotations wrapped
-/// into [0, π] (rad², or m² for prismatic joints).
-fn joint_distance2(model: &Model, a: &[f64], b: &[f64]) -> f64 {
-    a.iter()
-        .zip(b)
-        .zip(model.joints())
-        .map(|((x, y), j)| {
-            let mut d = (x - y).abs();
-            if j.kind.is_rotational() {
-                d %= 2.0 * std::f64::consts::PI;
-                d = d.min(2.0 * std::f64::consts::PI - d);
-            }
-            d * d
-        })
-        .sum()
-}
-
 /// Up to `count` indices of solved orientations whose solutions spread over
 /// joint space: the lowest solved index, then repeatedly the one farthest
 /// from those picked (ties to the lower index). Deterministic in `solved`.
@@ -727,44 +719,10 @@ fn spread(model: &Model, solved: &[Option<Solved>], count: usize) -> Vec<usize> 
     picked
 }
 
-/// For each orientation id, the `k` nearest other orientations of the same
-/// node by rotation angle. The angle between two orientations of one node
-/// does not depend on the node (both schemes are node-frame relative or
-/// absolute), so node 0 stands for all.
-pub fn orientation_neighbours(sampling: &Sampling, k: usize) -> Vec<Vec<u32>> {
-    let n = sampling.orientation_count() as u32;
-    let Some(node) = sampling.grid.node(0) else {
-        return vec![Vec::new(); n as usize];
-    };
-    let rots: Vec<_> = (0..n)
-        .map(|o| {
-            sampling
-                .pose_at(&node, o)
-                .expect("orientation id in range")
-                .rotation
-        })
-        .collect();
-    (0..n as usize)
-        .map(|a| {
-            let mut others: Vec<(f64, u32)> = (0..n as usize)
-                .filter(|&b| b != a)
-                .map(|b| {
-                    let (p, q) = (&rots[a], &rots[b]);
-                    let dot = (p.x * q.x + p.y * q.y + p.z * q.z + p.w * q.w)
-                        .abs()
-                        .min(1.0);
-                    (2.0 * dot.acos(), b as u32)
-                })
-                .collect();
-            others.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
-            others.into_iter().take(k).map(|(_, b)| b).collect()
-        })
-        .collect()
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use graspmap_kinematics::sample::SplitMix64;
 
     #[test]
     fn a_rounded_row_near_a_singularity_stores_the_manipulability_of_its_q() {

@@ -398,6 +398,47 @@ fn the_ladder_flags_set_the_solver_settings_and_their_rungs() {
 }
 
 #[test]
+fn the_wrist_probe_spares_the_pr2_steps_and_no_row() {
+    // The PR2's right arm has a spherical wrist: with the probe, the targets whose wrist centre
+    // the shoulder and elbow cannot carry into place skip the heavier rungs, which reached none
+    // of them (every column but `steps` equal to the run without it).
+    let tmp = tempfile::tempdir().unwrap();
+    let with = generate(&tmp.path().join("with"), &["--robot", "robots/pr2"]);
+    let without = generate(
+        &tmp.path().join("without"),
+        &["--robot", "robots/pr2", "--no-wrist-probe"],
+    );
+    assert_eq!(manifest_json(&with)["solver"]["wrist_probe"], true);
+    assert_eq!(manifest_json(&without)["solver"]["wrist_probe"], false);
+    let (a, b) = (rows(&with), rows(&without));
+    assert_eq!(a.len(), b.len());
+    let mut spared = 0;
+    for (x, y) in a.iter().zip(&b) {
+        assert_eq!(
+            GraspRow {
+                steps: 0,
+                ..x.clone()
+            },
+            GraspRow {
+                steps: 0,
+                ..y.clone()
+            },
+            "node {} orientation {}",
+            x.node_id,
+            x.orient_id
+        );
+        assert!(x.steps <= y.steps);
+        spared += u64::from(y.steps - x.steps);
+    }
+    let total: u64 = b.iter().map(|r| u64::from(r.steps)).sum();
+    assert!(
+        spared * 2 > total,
+        "the probe spared {spared} of {total} steps"
+    );
+    assert!(a.iter().filter(|r| r.q.is_some()).count() > 1000);
+}
+
+#[test]
 fn a_bare_urdf_gets_a_table_with_defaults() {
     let tmp = tempfile::tempdir().unwrap();
     let urdf = repo().join("robots/panda/panda.urdf");
