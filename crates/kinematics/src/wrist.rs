@@ -2,7 +2,7 @@
 //! place: a necessary condition for a TCP pose, far cheaper to test than the pose itself.
 //!
 //! When the last three joints are revolute and their axes meet in one point `W` (the wrist
-//! centre of the PR2, TIAGo, Fetch and most 7-dof arms of that build), `W` is carried by the body
+//! centre of the PR2's and TIAGo's arms), `W` is carried by the body
 //! before the three, which all turn about axes through it, and it is fixed in the TCP frame, on
 //! the last axis: a target TCP pose places it. Only the joints before the wrist move it, so a
 //! target whose `W` they cannot reach within their limits is unreachable whatever the wrist does.

@@ -12,7 +12,7 @@ use graspmap_table::Sampling;
 /// `count` collision-free configurations spread over joint space: from 2,000
 /// seeded candidates within the limits (rotations within ±π), repeatedly the
 /// one farthest (in wrapped joint distance) from home and the ones picked.
-pub fn extra_homes(model: &Model, home: &[f64], count: usize) -> Vec<JointVec> {
+pub(crate) fn extra_homes(model: &Model, home: &[f64], count: usize) -> Vec<JointVec> {
     if count == 0 {
         return Vec::new();
     }
@@ -67,7 +67,7 @@ pub(crate) fn joint_distance2(model: &Model, a: &[f64], b: &[f64]) -> f64 {
 /// node by rotation angle. The angle between two orientations of one node
 /// does not depend on the node (both schemes are node-frame relative or
 /// absolute), so node 0 stands for all.
-pub fn orientation_neighbours(sampling: &Sampling, k: usize) -> Vec<Vec<u32>> {
+pub(crate) fn orientation_neighbours(sampling: &Sampling, k: usize) -> Vec<Vec<u32>> {
     let n = sampling.orientation_count() as u32;
     let Some(node) = sampling.grid.node(0) else {
         return vec![Vec::new(); n as usize];
@@ -124,8 +124,7 @@ impl WristProbe {
         tol_pos: f64,
         tol_rot: f64,
     ) -> Option<WristProbe> {
-        let wrist = SphericalWrist::of(model);
-        let wrist = wrist?;
+        let wrist = SphericalWrist::of(model)?;
         let mut rng = SplitMix64::new(0x6772_6173_7077_7273); // "graspwrs"
         let starts = std::iter::once(JointVec::from_slice(home))
             .chain(homes.iter().copied())

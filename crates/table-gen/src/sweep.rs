@@ -599,7 +599,8 @@ struct NodeState {
     solved: Vec<Option<Solved>>,
     /// Per orientation, the last miss and the steps spent on it so far.
     misses: Vec<(Outcome, u32)>,
-    /// Rejected before solving: outside the reach shell, or colliding.
+    /// Rejected before solving (outside the reach shell, or colliding), or
+    /// after the straight line by the wrist-centre test: no further rung.
     skipped: Vec<bool>,
     /// Per orientation, which of its neighbours' solutions were tried as seeds.
     tried: Vec<u64>,
