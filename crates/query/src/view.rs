@@ -215,14 +215,17 @@ fn arm_q(planner: &Planner<'_>, p: &Placement, q: Option<&Vec<f64>>) -> Vec<f64>
 
 /// The pose drawn solid for `p`: the whole-body refinement's when there is one, else the
 /// table's; base, lift (m), arm joints and the drive to it.
-fn solid(planner: &Planner<'_>, p: &Placement) -> (BasePose, f64, Vec<f64>, Option<Vec<BasePose>>) {
+fn solid<'p>(
+    planner: &Planner<'_>,
+    p: &'p Placement,
+) -> (BasePose, f64, Vec<f64>, Option<&'p [BasePose]>) {
     match &p.whole_body {
-        Some(wb) => (wb.base, wb.lift, wb.q.clone(), wb.drive.clone()),
+        Some(wb) => (wb.base, wb.lift, wb.q.clone(), wb.drive.as_deref()),
         None => (
             p.base,
             p.lift,
             arm_q(planner, p, p.q.as_ref()),
-            p.drive.clone(),
+            p.drive.as_deref(),
         ),
     }
 }

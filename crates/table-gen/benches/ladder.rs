@@ -11,20 +11,21 @@
 //! sweeps it without a home) when the wheel is unpacked where the Python tests put it
 //! (`target/vendor/x/cmeel.prefix/share`, `tests/python/test_vendor_arms.py`).
 //!
-//! A bench script, not criterion. Every node is solved on one thread by [`Sweeper::solve_node`],
+//! A bench script, not criterion. Every node is solved on one thread by [`graspmap_table_gen::Sweeper::solve_node`],
 //! 3 rounds, every (robot, ladder) pair once per round in the same order. It prints per pair the
 //! reachable rows and their share of the same robot's default ladder's, the solver steps per pose
 //! (both independent of the machine), the median CPU time per pose and the median over the rounds
 //! of its ratio to the UR5's default time per pose of the same round.
 
 use std::path::{Path, PathBuf};
-use std::time::Instant;
 
-use graspmap_table_gen::{Overrides, SolverSettings, Sweeper, presets};
+use graspmap_table_gen::{Overrides, SolverSettings, presets};
 
 #[path = "support/machine.rs"]
 #[allow(dead_code)] // the peak memory is not printed here
 mod machine;
+#[path = "support/solve.rs"]
+mod solve;
 
 const ROUNDS: usize = 3;
 
@@ -82,29 +83,6 @@ fn median(mut v: Vec<f64>) -> f64 {
     v[v.len() / 2]
 }
 
-/// One sweep of `robot`'s `sampling` with `settings`: (µs per pose, poses, reachable, steps).
-fn sweep(
-    robot: &graspmap_robot::Robot,
-    sampling: &graspmap_table::Sampling,
-    settings: &SolverSettings,
-) -> (f64, u64, u64, u64) {
-    let model = &robot.arm;
-    let sweeper = Sweeper::new(model, robot.home(), sampling, settings);
-    let mut data = model.new_data();
-    let t = Instant::now();
-    let (mut poses, mut reached, mut steps) = (0u64, 0u64, 0u64);
-    for id in 0..sampling.node_count() as u32 {
-        let node = sampling.grid.node(id).expect("node");
-        for row in sweeper.solve_node(&mut data, &node) {
-            poses += 1;
-            reached += u64::from(row.q.is_some());
-            steps += u64::from(row.steps);
-        }
-    }
-    let us = t.elapsed().as_secs_f64() * 1e6 / poses as f64;
-    (us, poses, reached, steps)
-}
-
 fn main() {
     let mut names: Vec<String> = std::env::args()
         .skip(1)
@@ -155,14 +133,16 @@ fn main() {
     let mut base = Vec::new();
     for _ in 0..ROUNDS {
         let (robot, sampling) = &baseline;
-        base.push(sweep(robot, sampling, &SolverSettings::for_model(&robot.arm)).0);
+        base.push(
+            solve::solve(robot, sampling, &SolverSettings::for_model(&robot.arm)).us_per_pose,
+        );
         for (k, (robot, sampling)) in robots.iter().enumerate() {
             for (l, ladder) in LADDERS.iter().enumerate() {
                 let mut settings = SolverSettings::for_model(&robot.arm);
                 (ladder.apply)(&mut settings);
-                let (us, poses, reached, steps) = sweep(robot, sampling, &settings);
-                times[k][l].push(us);
-                counts[k][l] = (poses, reached, steps);
+                let r = solve::solve(robot, sampling, &settings);
+                times[k][l].push(r.us_per_pose);
+                counts[k][l] = (r.poses, r.reached, r.steps);
             }
         }
     }

@@ -6,7 +6,7 @@
 //! `cargo bench -p graspmap-table-gen --bench per_pose`
 //!
 //! A bench script, not criterion. Each robot's nodes are solved on one thread by
-//! [`Sweeper::solve_node`] (the sweep without its Parquet output and its thread pool), 5 rounds,
+//! [`graspmap_table_gen::Sweeper::solve_node`] (the sweep without its Parquet output and its thread pool), 5 rounds,
 //! the robots alternating within a round so that all see the same machine. It prints per robot
 //! the median over the rounds of the CPU time per pose, the solver steps per pose (the rows'
 //! `steps`, which do not depend on the machine) and the time per step, and the median over the
@@ -15,14 +15,15 @@
 //! solver (out of reach) or after the whole ladder (a miss): the steps per pose say how much of a
 //! ratio comes from that.
 
+use graspmap_table_gen::{Overrides, SolverSettings, presets};
 use std::path::{Path, PathBuf};
-use std::time::Instant;
-
-use graspmap_table_gen::{Overrides, SolverSettings, Sweeper, presets};
 
 #[path = "support/machine.rs"]
 #[allow(dead_code)] // the peak memory is not printed here
 mod machine;
+#[path = "support/solve.rs"]
+#[allow(dead_code)] // the reachable rows are not printed here
+mod solve;
 
 const ROBOTS: [&str; 5] = ["ur5", "panda", "ur5-ros", "pr2", "tiago"];
 const ROUNDS: usize = 5;
@@ -52,25 +53,9 @@ fn main() {
     let mut poses = vec![0u64; ROBOTS.len()];
     for _ in 0..ROUNDS {
         for (k, (robot, sampling)) in robots.iter().zip(&samplings).enumerate() {
-            let model = &robot.arm;
-            let sweeper = Sweeper::new(
-                model,
-                robot.home(),
-                sampling,
-                &SolverSettings::for_model(model),
-            );
-            let mut data = model.new_data();
-            let t = Instant::now();
-            let (mut n, mut s) = (0u64, 0u64);
-            for id in 0..sampling.node_count() as u32 {
-                let node = sampling.grid.node(id).expect("node");
-                for row in sweeper.solve_node(&mut data, &node) {
-                    n += 1;
-                    s += u64::from(row.steps);
-                }
-            }
-            per_pose[k].push(t.elapsed().as_secs_f64() * 1e6 / n as f64);
-            (poses[k], steps[k]) = (n, s);
+            let r = solve::solve(robot, sampling, &SolverSettings::for_model(&robot.arm));
+            per_pose[k].push(r.us_per_pose);
+            (poses[k], steps[k]) = (r.poses, r.steps);
         }
     }
     let ratios: Vec<f64> = (0..ROBOTS.len())

@@ -72,17 +72,15 @@ pub(crate) fn check(table: &Opened, options: &Options) -> Result<(RobotCheck, Ve
     let resolver =
         PackageResolver::from_env().with_package_paths(options.package_paths.iter().cloned());
     let robot = match &source {
-        Some((s, _)) => {
-            Some(
-                // Of a robot with several arms, the arm the table was made for.
-                Robot::from_source_matching(s, &resolver, &table.meta.robot_toml_sha256).map_err(
-                    |source| Error::Robot {
-                        dir: source_path(s),
-                        source,
-                    },
-                )?,
-            )
-        }
+        // Of a robot with several arms, the arm the table was made for.
+        Some((s, _)) => Some(
+            Robot::from_source_matching(s, &resolver, &table.meta.robot_toml_sha256).map_err(
+                |source| Error::Robot {
+                    dir: source_path(s),
+                    source,
+                },
+            )?,
+        ),
         None => None,
     };
     for (setting, value) in [
