@@ -17,8 +17,6 @@
 //! (both independent of the machine), the median CPU time per pose and the median over the rounds
 //! of its ratio to the UR5's default time per pose of the same round.
 
-use std::path::{Path, PathBuf};
-
 use graspmap_table_gen::{Overrides, SolverSettings, presets};
 
 #[path = "support/machine.rs"]
@@ -26,6 +24,8 @@ use graspmap_table_gen::{Overrides, SolverSettings, presets};
 mod machine;
 #[path = "support/solve.rs"]
 mod solve;
+
+use solve::{median, repo};
 
 const ROUNDS: usize = 3;
 
@@ -73,15 +73,6 @@ const LADDERS: [Ladder; 7] = [
         apply: |s| s.ladder = false,
     },
 ];
-
-fn repo() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    v[v.len() / 2]
-}
 
 fn main() {
     let mut names: Vec<String> = std::env::args()

@@ -16,7 +16,6 @@
 //! ratio comes from that.
 
 use graspmap_table_gen::{Overrides, SolverSettings, presets};
-use std::path::{Path, PathBuf};
 
 #[path = "support/machine.rs"]
 #[allow(dead_code)] // the peak memory is not printed here
@@ -25,17 +24,10 @@ mod machine;
 #[allow(dead_code)] // the reachable rows are not printed here
 mod solve;
 
+use solve::{median, repo};
+
 const ROBOTS: [&str; 5] = ["ur5", "panda", "ur5-ros", "pr2", "tiago"];
 const ROUNDS: usize = 5;
-
-fn repo() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    v[v.len() / 2]
-}
 
 fn main() {
     let robots: Vec<graspmap_robot::Robot> = ROBOTS

@@ -1,6 +1,7 @@
 //! One robot's sampling solved node by node on this thread: the sweep without its Parquet output
-//! and its thread pool, what the per-pose benches time.
+//! and its thread pool, what the per-pose benches time; with the repository root and a median.
 
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use graspmap_table_gen::{SolverSettings, Sweeper};
@@ -43,4 +44,15 @@ pub fn solve(
         reached,
         steps,
     }
+}
+
+/// The repository root (robots are under `robots/`).
+pub fn repo() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+/// The median of `v` (the upper one of an even count).
+pub fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
 }
