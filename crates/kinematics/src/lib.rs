@@ -20,6 +20,7 @@ pub mod srdf;
 mod trig;
 mod urdf;
 mod wrist;
+mod wrist_map;
 
 // The geometry below the chain, from `graspmap-geometry`, under the paths
 // this crate has always given it.
@@ -53,3 +54,4 @@ pub use urdf::{
     Warning,
 };
 pub use wrist::{SphericalWrist, WristOptions, WristReach};
+pub use wrist_map::WristMap;

@@ -143,6 +143,11 @@ impl SphericalWrist {
         self.carried_by
     }
 
+    /// The wrist centre in the frame of the body that carries it, `bodies[joints()]` (m).
+    pub fn in_body(&self) -> Vector3<f64> {
+        self.in_body
+    }
+
     /// The wrist centre in the TCP frame (m).
     pub fn in_tcp(&self) -> Vector3<f64> {
         self.in_tcp

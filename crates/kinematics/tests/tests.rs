@@ -13,6 +13,7 @@ mod reach;
 mod solver;
 mod tree;
 mod wrist;
+mod wrist_map;
 
 #[global_allocator]
 static COUNTING: alloc::Counting = alloc::Counting;

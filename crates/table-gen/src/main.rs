@@ -123,6 +123,11 @@ struct Args {
     /// configuration reaches; they are `out_of_reach` otherwise).
     #[arg(long)]
     no_reach_shell: bool,
+    /// Run the solver on every target, also those whose wrist centre lies outside the map of
+    /// where the joints before a spherical wrist can put it (which no configuration reaches;
+    /// they are `out_of_reach` otherwise)
+    #[arg(long)]
+    no_wrist_map: bool,
     /// Run the ladder on every target the straight line misses, also those whose wrist centre
     /// the joints before a spherical wrist reach from none of the wrist test's starts (they get
     /// only the straight line otherwise)
@@ -391,6 +396,7 @@ fn job_of(args: &Args, robot: Robot) -> Result<Job, Failure> {
     let solver = SolverSettings {
         ladder: !args.paper_only,
         reach_shell: !args.no_reach_shell,
+        wrist_map: !args.no_wrist_map,
         wrist_probe: !args.no_wrist_probe,
         extra_homes: args.extra_homes.unwrap_or(defaults.extra_homes),
         node_seeds: args.node_seeds.unwrap_or(defaults.node_seeds),

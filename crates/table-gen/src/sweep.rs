@@ -25,10 +25,12 @@
 //! iterations is a fraction of one on the whole pose, and on the PR2 and TIAGo
 //! most of the targets no rung reaches fail it (`docs/benchmarks.md`).
 //!
-//! Before the ladder, three checks that hold for every configuration reject
+//! Before the ladder, checks that hold for every configuration reject
 //! a target without solving: one outside the chain's reach bounds
 //! ([`ReachBounds`]: where the target puts points of the last two joint
-//! axes, against the ranges the chain can give them) is `out_of_reach`; one
+//! axes, against the ranges the chain can give them) or, on an arm with a
+//! spherical wrist, one whose wrist centre lies outside the map of where the
+//! joints before the wrist can put it ([`WristMap`]) is `out_of_reach`; one
 //! whose tool body (the last link, placed by the target TCP pose itself)
 //! would lie below the floor is `floor_collision`; one whose tool body would
 //! meet a shape that no joint moves (the base link's, or one of the first
@@ -52,8 +54,8 @@
 use graspmap_kinematics::rmrc::clamp_into_limits;
 use graspmap_kinematics::{
     Contact, Data, JointVec, LmOptions, Model, Outcome, Pose, ReachBounds, RmrcOptions, RmrcStart,
-    Stop, check_floor_at_tcp, check_self_at_tcp, forward_kinematics, levenberg_marquardt,
-    manipulability, rmrc_from,
+    SphericalWrist, Stop, WristMap, check_floor_at_tcp, check_self_at_tcp, forward_kinematics,
+    levenberg_marquardt, manipulability, rmrc_from,
 };
 use graspmap_table::{GraspRow, Node, Sampling, Status, strategy};
 use serde::{Deserialize, Serialize};
@@ -117,6 +119,12 @@ pub struct SolverSettings {
     /// ladder on every target the straight line misses.
     #[serde(default)]
     pub wrist_probe: bool,
+    /// On an arm with a spherical wrist, reject without solving (`out_of_reach`) a target whose
+    /// wrist centre lies outside the map of where the joints before the wrist can put it
+    /// ([`WristMap`]: a bound that holds for every configuration within the limits); `false`,
+    /// also what settings that do not name it read as, solves them.
+    #[serde(default)]
+    pub wrist_map: bool,
 }
 
 impl Default for SolverSettings {
@@ -140,6 +148,7 @@ impl Default for SolverSettings {
             node_seeds: 6,
             lm_hold_limits: true,
             wrist_probe: true,
+            wrist_map: true,
         }
     }
 }
@@ -201,6 +210,8 @@ pub struct Sweeper<'a> {
     neighbours: Vec<Vec<u32>>,
     reach: f64,
     shell: Option<ReachBounds>,
+    /// The wrist centre and the map of where it can be.
+    centre_map: Option<(SphericalWrist, WristMap)>,
     wrist: Option<WristProbe>,
     rmrc: RmrcOptions,
     lm: LmOptions,
@@ -234,9 +245,18 @@ impl<'a> Sweeper<'a> {
         } else {
             None
         };
+        let centre_map = if settings.wrist_map {
+            SphericalWrist::of(model).and_then(|w| {
+                let tol = rmrc.tol_pos + rmrc.tol_rot * w.in_tcp().norm() + w.gap();
+                WristMap::new(model, &w, tol).map(|m| (w, m))
+            })
+        } else {
+            None
+        };
         Self {
             model,
             sampling,
+            centre_map,
             wrist,
             home: JointVec::from_slice(home),
             homes,
@@ -304,9 +324,16 @@ impl<'a> Sweeper<'a> {
         let home_tcp = *forward_kinematics(self.model, data, &self.home);
         let (tol_pos, tol_rot) = (self.rmrc.tol_pos, self.rmrc.tol_rot);
         for (o, target) in targets.iter().enumerate() {
-            if let Some(shell) = &self.shell
-                && !shell.admits(target, tol_pos, tol_rot)
-            {
+            let outside_shell = self
+                .shell
+                .as_ref()
+                .is_some_and(|shell| !shell.admits(target, tol_pos, tol_rot));
+            let outside_map = || {
+                self.centre_map
+                    .as_ref()
+                    .is_some_and(|(wrist, map)| !map.admits(&wrist.centre(target)))
+            };
+            if outside_shell || outside_map() {
                 state.skipped[o] = true;
                 state.outside[o] = true;
                 // A placeholder: the row becomes `GraspRow::out_of_reach`.

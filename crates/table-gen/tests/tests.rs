@@ -401,12 +401,21 @@ fn the_ladder_flags_set_the_solver_settings_and_their_rungs() {
 fn the_wrist_probe_spares_the_pr2_steps_and_no_row() {
     // The PR2's right arm has a spherical wrist: with the probe, the targets whose wrist centre
     // the shoulder and elbow cannot carry into place skip the heavier rungs, which reached none
-    // of them (every column but `steps` equal to the run without it).
+    // of them (every column but `steps` equal to the run without it). Both without the wrist
+    // map, which would reject most of those targets before the probe sees them.
     let tmp = tempfile::tempdir().unwrap();
-    let with = generate(&tmp.path().join("with"), &["--robot", "robots/pr2"]);
+    let with = generate(
+        &tmp.path().join("with"),
+        &["--robot", "robots/pr2", "--no-wrist-map"],
+    );
     let without = generate(
         &tmp.path().join("without"),
-        &["--robot", "robots/pr2", "--no-wrist-probe"],
+        &[
+            "--robot",
+            "robots/pr2",
+            "--no-wrist-map",
+            "--no-wrist-probe",
+        ],
     );
     assert_eq!(manifest_json(&with)["solver"]["wrist_probe"], true);
     assert_eq!(manifest_json(&without)["solver"]["wrist_probe"], false);
@@ -435,6 +444,37 @@ fn the_wrist_probe_spares_the_pr2_steps_and_no_row() {
         spared * 2 > total,
         "the probe spared {spared} of {total} steps"
     );
+    assert!(a.iter().filter(|r| r.q.is_some()).count() > 1000);
+}
+
+#[test]
+fn the_wrist_map_rejects_only_pr2_targets_that_no_rung_reached() {
+    // The PR2's right arm has a spherical wrist with four joints before it: the targets whose
+    // wrist centre the map proves out of their reach become `out_of_reach` without solving. None
+    // of them was reached by the whole ladder, and every other row is the same, steps included
+    // (an unreached target seeds no other).
+    let tmp = tempfile::tempdir().unwrap();
+    let with = generate(&tmp.path().join("with"), &["--robot", "robots/pr2"]);
+    let without = generate(
+        &tmp.path().join("without"),
+        &["--robot", "robots/pr2", "--no-wrist-map"],
+    );
+    assert_eq!(manifest_json(&with)["solver"]["wrist_map"], true);
+    assert_eq!(manifest_json(&without)["solver"]["wrist_map"], false);
+    let (a, b) = (rows(&with), rows(&without));
+    assert_eq!(a.len(), b.len());
+    let mut rejected = 0;
+    for (x, y) in a.iter().zip(&b) {
+        let at = format!("node {} orientation {}", x.node_id, x.orient_id);
+        if x.status == Status::OutOfReach && y.status != Status::OutOfReach {
+            assert_eq!(y.q, None, "{at}: rejected by the map, reached without it");
+            assert_eq!((x.steps, x.pos_err), (0, None), "{at}");
+            rejected += 1;
+        } else {
+            assert_eq!(x, y, "{at}");
+        }
+    }
+    assert!(rejected > 2000, "the map rejected {rejected} rows");
     assert!(a.iter().filter(|r| r.q.is_some()).count() > 1000);
 }
 
