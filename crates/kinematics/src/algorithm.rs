@@ -268,13 +268,21 @@ pub fn jacobian_in(
 pub(crate) fn gram(model: &Model, data: &Data) -> Matrix6<f64> {
     let n = model.dof();
     let j = &data.jac;
-    if n == 6 {
-        let j6 = j.fixed_columns::<6>(0);
-        j6 * j6.transpose()
-    } else if n > 6 {
-        // Columns past n are zero, so the full fixed-size product is exact
-        // and lets the compiler unroll and vectorise it.
-        j * j.transpose()
+    // A fixed-size product of the columns in use, which the compiler unrolls and vectorises;
+    // past eight joints the full one (the columns past n are zero, so it is exact).
+    macro_rules! product {
+        ($k:literal) => {{
+            let jk = j.fixed_columns::<$k>(0);
+            jk * jk.transpose()
+        }};
+    }
+    if n >= 6 {
+        match n {
+            6 => product!(6),
+            7 => product!(7),
+            8 => product!(8),
+            _ => j * j.transpose(),
+        }
     } else {
         let mut g = Matrix6::identity();
         for a in 0..n {
