@@ -447,7 +447,7 @@ impl AnalyticIk {
 /// The roots of one step: none, one or two angles, or a free angle (every angle is a root),
 /// sampled.
 #[derive(Clone, Copy, Debug, PartialEq)]
-enum Roots {
+pub(crate) enum Roots {
     Some([f64; 2], usize),
     Free,
 }
@@ -498,7 +498,7 @@ fn cos_sin(a: f64, b: f64, c: f64) -> Roots {
 
 /// The angles of `R(ω, θ) v` whose component along `u` is `s` (unit `ω`, `v`, `u`):
 /// `u·R v = (u·v − (ω·u)(ω·v)) cos θ + u·(ω × v) sin θ + (ω·u)(ω·v)`.
-fn component(omega: &Vector3<f64>, v: &Vector3<f64>, u: &Vector3<f64>, s: f64) -> Roots {
+pub(crate) fn component(omega: &Vector3<f64>, v: &Vector3<f64>, u: &Vector3<f64>, s: f64) -> Roots {
     let (ou, ov) = (omega.dot(u), omega.dot(v));
     cos_sin(u.dot(v) - ou * ov, u.dot(&omega.cross(v)), s - ou * ov)
 }
@@ -515,7 +515,7 @@ fn first_joint(axis: &Axis, w: &Vector3<f64>, x: &Vector3<f64>, delta: f64) -> R
 /// The angle of the rotation about unit `omega` that takes `v` onto `t` (Paden–Kahan
 /// subproblem 1, on their projections onto the plane normal to `omega`); free when either
 /// projection vanishes.
-fn onto(omega: &Vector3<f64>, v: &Vector3<f64>, t: &Vector3<f64>) -> Roots {
+pub(crate) fn onto(omega: &Vector3<f64>, v: &Vector3<f64>, t: &Vector3<f64>) -> Roots {
     let vp = v - omega * omega.dot(v);
     let tp = t - omega * omega.dot(t);
     if vp.norm() < 1e-9 || tp.norm() < 1e-9 {
@@ -525,7 +525,7 @@ fn onto(omega: &Vector3<f64>, v: &Vector3<f64>, t: &Vector3<f64>) -> Roots {
 }
 
 /// The angle about unit `w` of a rotation `y` about `w`.
-fn angle_about(w: &Vector3<f64>, y: &Matrix3<f64>) -> f64 {
+pub(crate) fn angle_about(w: &Vector3<f64>, y: &Matrix3<f64>) -> f64 {
     let e = perpendicular(w);
     let f = y * e;
     w.dot(&e.cross(&f)).atan2(e.dot(&f))

@@ -16,6 +16,7 @@ mod reach;
 pub mod resolve;
 pub mod rmrc;
 pub mod sample;
+mod self_motion;
 pub mod srdf;
 mod trig;
 mod urdf;
@@ -47,6 +48,7 @@ pub use pairs::always_in_contact;
 pub use reach::{ReachBounds, WristCircle};
 pub use resolve::{PackageResolver, ResolveError};
 pub use rmrc::{Outcome, RmrcOptions, RmrcStart, Stop, maximize_manipulability, rmrc, rmrc_from};
+pub use self_motion::{SelfMotion, SelfMotionOptions, SelfMotionWalk};
 pub use spatial::Pose;
 pub use srdf::{DisabledPair, GroupState, Srdf, SrdfError, VirtualJoint, write_srdf};
 pub use urdf::{

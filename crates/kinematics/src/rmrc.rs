@@ -183,7 +183,7 @@ impl Outcome {
     /// `q` for `stop` after `steps` iterations: its residuals against `target` and its
     /// manipulability (also the path's least, there being no path), from `data`, which holds the
     /// forward kinematics and the Jacobian at `q`.
-    pub(crate) fn at_rest(
+    pub fn at_rest(
         model: &Model,
         data: &Data,
         q: JointVec,

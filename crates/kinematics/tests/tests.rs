@@ -10,6 +10,7 @@ mod jacobian;
 mod loading;
 mod meshes;
 mod reach;
+mod self_motion;
 mod solver;
 mod tree;
 mod wrist;

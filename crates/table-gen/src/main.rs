@@ -133,6 +133,11 @@ struct Args {
     /// only the straight line otherwise)
     #[arg(long, conflicts_with = "paper_only")]
     no_wrist_probe: bool,
+    /// Run the whole ladder after the wrist-centre test, instead of walking the self-motion of
+    /// an arm with four joints before its spherical wrist and giving the targets its walks miss
+    /// only the neighbour passes
+    #[arg(long, conflicts_with = "paper_only")]
+    no_self_motion: bool,
     /// Start configurations of the ladder's multi-home rung besides the home [default: 6].
     /// Each target no cheaper rung reaches runs a straight line and a Levenberg–Marquardt
     /// polish from every one: fewer sweep faster and reach fewer rows (docs/benchmarks.md,
@@ -398,6 +403,7 @@ fn job_of(args: &Args, robot: Robot) -> Result<Job, Failure> {
         reach_shell: !args.no_reach_shell,
         wrist_map: !args.no_wrist_map,
         wrist_probe: !args.no_wrist_probe,
+        self_motion: !args.no_self_motion,
         extra_homes: args.extra_homes.unwrap_or(defaults.extra_homes),
         node_seeds: args.node_seeds.unwrap_or(defaults.node_seeds),
         lm_stall: args.lm_stall.unwrap_or(defaults.lm_stall),

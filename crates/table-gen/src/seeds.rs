@@ -4,8 +4,8 @@
 
 use graspmap_kinematics::sample::{SplitMix64, random_configuration};
 use graspmap_kinematics::{
-    Contact, Data, JointVec, Model, Pose, SphericalWrist, WristOptions, check_collisions,
-    forward_kinematics,
+    Contact, Data, JointVec, Model, Outcome, Pose, SelfMotion, SelfMotionOptions, SphericalWrist,
+    Stop, WristOptions, check_collisions, check_floor, check_self, forward_kinematics, jacobian,
 };
 use graspmap_table::Sampling;
 
@@ -104,16 +104,34 @@ pub(crate) const WRIST_STARTS: usize = 8;
 
 /// The wrist-centre test of an arm with a spherical wrist ([`SphericalWrist`]): a target whose
 /// wrist centre the joints before the wrist reach from none of the starts gets no rung after the
-/// straight line.
+/// straight line. With four joints before the wrist, the test goes on to walk the target's
+/// self-motion ([`SelfMotion`]) from each start that reached the centre.
 #[derive(Debug)]
 pub(crate) struct WristProbe {
     wrist: SphericalWrist,
     starts: Vec<JointVec>,
     opts: WristOptions,
+    /// The self-motion walked after the centre is reached, when the settings ask for it.
+    motion: Option<SelfMotion>,
+    /// The solver tolerances (m, rad), which a configuration the walk offers must meet.
+    tol: (f64, f64),
+}
+
+/// What [`WristProbe::search`] found.
+pub(crate) enum WristSearch {
+    /// The wrist centre was reached from no start.
+    Unreached,
+    /// A configuration on the target's self-motion within the tolerances and the limits, free
+    /// of the floor and of self-collision; its `steps` are the points walked.
+    Found(Outcome),
+    /// The centre was reached, and the walks found no configuration (the points walked; 0 when
+    /// no walk was asked for).
+    Missed(u32),
 }
 
 impl WristProbe {
-    /// The test for `model`, `None` without a spherical wrist. The starts: `home`, `homes` and
+    /// The test for `model`, `None` without a spherical wrist; it walks the self-motion when
+    /// `walk` is set and the wrist has four joints before it. The starts: `home`, `homes` and
     /// [`WRIST_STARTS`] seeded configurations within the limits. A TCP within `tol_pos` (m) and
     /// `tol_rot` (rad) of a target puts the wrist centre within `tol_pos + tol_rot·|W|` of the
     /// target's (`W` in the TCP frame), so that, with the axes' own gap, is the test's tolerance.
@@ -123,6 +141,7 @@ impl WristProbe {
         homes: &[JointVec],
         tol_pos: f64,
         tol_rot: f64,
+        walk: bool,
     ) -> Option<WristProbe> {
         let wrist = SphericalWrist::of(model)?;
         let mut rng = SplitMix64::new(0x6772_6173_7077_7273); // "graspwrs"
@@ -139,10 +158,70 @@ impl WristProbe {
             ..WristOptions::default()
         };
         Some(WristProbe {
+            motion: if walk {
+                SelfMotion::new(model, &wrist)
+            } else {
+                None
+            },
             wrist,
             starts,
             opts,
+            tol: (tol_pos, tol_rot),
         })
+    }
+
+    /// The test on `target`, from the joints before the wrist of `seeds` (the solutions of solved
+    /// neighbours, tried first) and of the starts; with the walk, from each start that carried
+    /// the centre into place, the self-motion walked until a configuration is found.
+    pub(crate) fn search<'s>(
+        &'s self,
+        model: &Model,
+        data: &mut Data,
+        seeds: impl IntoIterator<Item = &'s JointVec>,
+        target: &Pose,
+    ) -> WristSearch {
+        let Some(motion) = &self.motion else {
+            return if self.admits(model, data, seeds, target) {
+                WristSearch::Missed(0)
+            } else {
+                WristSearch::Unreached
+            };
+        };
+        let place = self.wrist.centre(target);
+        let (tol_pos, tol_rot) = self.tol;
+        // On the curve the orientation is exact and the TCP misses by the centre's own error.
+        let opts = SelfMotionOptions {
+            tol: 0.5 * tol_pos,
+            ..SelfMotionOptions::default()
+        };
+        let mut accept = |data: &mut Data, q: &JointVec| {
+            jacobian(model, data, q);
+            let (p, r) = data.tcp().distance(target);
+            p <= tol_pos
+                && r <= tol_rot
+                && check_floor(model, data) == Contact::Free
+                && check_self(model, data) == Contact::Free
+        };
+        let (mut seen, mut reached, mut steps) = (Vec::new(), false, 0);
+        for s in seeds.into_iter().chain(&self.starts) {
+            let r = self.wrist.reach(model, data, s, &place, &self.opts);
+            if !r.reached {
+                continue;
+            }
+            reached = true;
+            let walk = motion.search(model, data, &r.q, target, &opts, &mut seen, &mut accept);
+            steps += walk.steps;
+            if let Some(q) = walk.found {
+                jacobian(model, data, &q);
+                let out = Outcome::at_rest(model, data, q, target, steps, Stop::Reached);
+                return WristSearch::Found(out);
+            }
+        }
+        if reached {
+            WristSearch::Missed(steps)
+        } else {
+            WristSearch::Unreached
+        }
     }
 
     /// Whether the wrist centre of `target` is reached from the first joints of `seeds` (the

@@ -25,6 +25,18 @@
 //! iterations is a fraction of one on the whole pose, and on the PR2 and TIAGo
 //! most of the targets no rung reaches fail it (`docs/benchmarks.md`).
 //!
+//! With four joints before the wrist (the PR2's and TIAGo's shoulder and
+//! elbow), every configuration that reaches the target lies on curves, the
+//! self-motion of the elbow about the shoulder–wrist line, along which the
+//! wrist has a closed form. So from each start that carried the centre into
+//! place the target's curve is walked (**self_motion**,
+//! [`graspmap_kinematics::SelfMotion`]), each step's wrist solutions checked
+//! against the tolerances, the limits, the floor and self-collision, and the
+//! first that passes is the row's. A target whose walks find nothing gets the
+//! neighbour passes below (its neighbours solved later) and no other rung: on
+//! the coarse presets the walk reaches 304 TIAGo rows that the whole ladder
+//! missed and misses 26 that it reached (`docs/benchmarks.md`).
+//!
 //! Before the ladder, checks that hold for every configuration reject
 //! a target without solving: one outside the chain's reach bounds
 //! ([`ReachBounds`]: where the target puts points of the last two joint
@@ -60,7 +72,7 @@ use graspmap_kinematics::{
 use graspmap_table::{GraspRow, Node, Sampling, Status, strategy};
 use serde::{Deserialize, Serialize};
 
-use crate::seeds::{WristProbe, extra_homes, joint_distance2, orientation_neighbours};
+use crate::seeds::{WristProbe, WristSearch, extra_homes, joint_distance2, orientation_neighbours};
 
 /// Solver settings of a sweep; part of the table id. Lengths in metres,
 /// angles in radians.
@@ -125,6 +137,13 @@ pub struct SolverSettings {
     /// also what settings that do not name it read as, solves them.
     #[serde(default)]
     pub wrist_map: bool,
+    /// With the wrist-centre test, on an arm with four joints before its spherical wrist: walk
+    /// the target's self-motion from each start that carried the centre into place, the wrist
+    /// solved in closed form ([`graspmap_kinematics::SelfMotion`], strategy `self_motion`), and
+    /// give a target whose walks find nothing only the neighbour passes, not the heavier rungs;
+    /// `false`, also what settings that do not name it read as, runs the ladder after the test.
+    #[serde(default)]
+    pub self_motion: bool,
 }
 
 impl Default for SolverSettings {
@@ -149,6 +168,7 @@ impl Default for SolverSettings {
             lm_hold_limits: true,
             wrist_probe: true,
             wrist_map: true,
+            self_motion: true,
         }
     }
 }
@@ -241,7 +261,14 @@ impl<'a> Sweeper<'a> {
             .map(|h| RmrcStart::new(model, h, &rmrc))
             .collect();
         let wrist = if settings.wrist_probe && settings.ladder {
-            WristProbe::new(model, home, &homes, rmrc.tol_pos, rmrc.tol_rot)
+            WristProbe::new(
+                model,
+                home,
+                &homes,
+                rmrc.tol_pos,
+                rmrc.tol_rot,
+                settings.self_motion,
+            )
         } else {
             None
         };
@@ -358,17 +385,18 @@ impl<'a> Sweeper<'a> {
                 state.misses.push((miss, 0));
                 continue;
             }
-            let mut hopeless = false;
+            let mut rest = Rest::Ladder;
             let (s, miss) = self.first_pass(
                 data,
                 target,
                 o,
                 &state.solved,
                 &mut state.tried[o],
-                &mut hopeless,
+                &mut rest,
             );
             state.solved[o] = s;
-            state.skipped[o] = hopeless;
+            state.skipped[o] = rest == Rest::Nothing;
+            state.neighbours_only[o] = rest == Rest::NeighbourPasses;
             state.misses.push(miss);
         }
     }
@@ -410,7 +438,7 @@ impl<'a> Sweeper<'a> {
     fn node_seed_pass(&self, data: &mut Data, targets: &[Pose], state: &mut NodeState) {
         let seeds = spread(self.model, &state.solved, self.settings.node_seeds as usize);
         for (o, target) in targets.iter().enumerate() {
-            if state.solved[o].is_some() || state.skipped[o] {
+            if state.solved[o].is_some() || state.skipped[o] || state.neighbours_only[o] {
                 continue;
             }
             for &k in &seeds {
@@ -472,8 +500,9 @@ impl<'a> Sweeper<'a> {
     }
 
     /// Steps 1–4 for one orientation: the solution, if any, and the closest
-    /// miss with the steps spent. `hopeless` is set when the wrist-centre test
-    /// failed after the straight line (no later rung is tried on it).
+    /// miss with the steps spent. `rest` says what the later passes may still
+    /// try when the wrist-centre test or the self-motion walk ended the first
+    /// pass early.
     fn first_pass(
         &self,
         data: &mut Data,
@@ -481,7 +510,7 @@ impl<'a> Sweeper<'a> {
         o: usize,
         solved: &[Option<Solved>],
         tried: &mut u64,
-        hopeless: &mut bool,
+        rest: &mut Rest,
     ) -> (Option<Solved>, (Outcome, u32)) {
         let out = rmrc_from(self.model, data, &self.home_start, target, &self.rmrc);
         let mut steps = out.steps;
@@ -509,9 +538,26 @@ impl<'a> Sweeper<'a> {
             let seeds = self.neighbours[o]
                 .iter()
                 .filter_map(|&k| solved[k as usize].as_ref().map(|s| &s.out.q));
-            if !wrist.admits(self.model, data, seeds, target) {
-                *hopeless = true;
-                return (None, (paper, steps));
+            match wrist.search(self.model, data, seeds, target) {
+                WristSearch::Unreached => {
+                    *rest = Rest::Nothing;
+                    return (None, (paper, steps));
+                }
+                WristSearch::Found(out) => {
+                    steps += out.steps;
+                    let s = Solved {
+                        out,
+                        strategy: strategy::SELF_MOTION,
+                        steps,
+                    };
+                    return (Some(s), (paper, steps));
+                }
+                WristSearch::Missed(walked) if self.settings.self_motion => {
+                    steps += walked;
+                    *rest = Rest::NeighbourPasses;
+                    return (None, (paper, steps));
+                }
+                WristSearch::Missed(_) => {}
             }
         }
         let (s, spent) = self.seeded_by_neighbours(data, target, o, solved, o, tried);
@@ -620,6 +666,17 @@ pub fn round_mantissa(x: f64, bits: u32) -> f64 {
     f64::from_bits(r)
 }
 
+/// What the ladder may still try on an orientation its first pass did not solve.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Rest {
+    /// Every later rung.
+    Ladder,
+    /// The neighbour passes only.
+    NeighbourPasses,
+    /// No rung.
+    Nothing,
+}
+
 /// The ladder's progress over the orientations of one node.
 struct NodeState {
     /// Per orientation, its solution once found.
@@ -633,6 +690,9 @@ struct NodeState {
     tried: Vec<u64>,
     /// Outside the reach shell.
     outside: Vec<bool>,
+    /// Left by the first pass to the neighbour passes alone (its self-motion walks found
+    /// nothing): no node seeds.
+    neighbours_only: Vec<bool>,
 }
 
 impl NodeState {
@@ -643,6 +703,7 @@ impl NodeState {
             skipped: vec![false; n],
             tried: vec![0u64; n],
             outside: vec![false; n],
+            neighbours_only: vec![false; n],
         }
     }
 

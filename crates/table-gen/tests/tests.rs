@@ -402,11 +402,17 @@ fn the_wrist_probe_spares_the_pr2_steps_and_no_row() {
     // The PR2's right arm has a spherical wrist: with the probe, the targets whose wrist centre
     // the shoulder and elbow cannot carry into place skip the heavier rungs, which reached none
     // of them (every column but `steps` equal to the run without it). Both without the wrist
-    // map, which would reject most of those targets before the probe sees them.
+    // map, which would reject most of those targets before the probe sees them, and without the
+    // self-motion walk, which changes the rungs after the probe.
     let tmp = tempfile::tempdir().unwrap();
     let with = generate(
         &tmp.path().join("with"),
-        &["--robot", "robots/pr2", "--no-wrist-map"],
+        &[
+            "--robot",
+            "robots/pr2",
+            "--no-wrist-map",
+            "--no-self-motion",
+        ],
     );
     let without = generate(
         &tmp.path().join("without"),
@@ -414,6 +420,7 @@ fn the_wrist_probe_spares_the_pr2_steps_and_no_row() {
             "--robot",
             "robots/pr2",
             "--no-wrist-map",
+            "--no-self-motion",
             "--no-wrist-probe",
         ],
     );
@@ -476,6 +483,69 @@ fn the_wrist_map_rejects_only_pr2_targets_that_no_rung_reached() {
     }
     assert!(rejected > 2000, "the map rejected {rejected} rows");
     assert!(a.iter().filter(|r| r.q.is_some()).count() > 1000);
+}
+
+#[test]
+fn the_self_motion_walk_reaches_the_pr2_rows_of_the_ladder_for_under_half_its_steps() {
+    // With four joints before its spherical wrist, the PR2's right arm gets the walk along each
+    // target's self-motion after the straight line, and the targets it misses only the neighbour
+    // passes. Against the whole ladder after the wrist-centre test: about the same rows (a
+    // handful differ either way) for under half the steps; every row the walk reached is within
+    // the tolerances and the limits and free of collisions.
+    let tmp = tempfile::tempdir().unwrap();
+    let with = generate(&tmp.path().join("with"), &["--robot", "robots/pr2"]);
+    let without = generate(
+        &tmp.path().join("without"),
+        &["--robot", "robots/pr2", "--no-self-motion"],
+    );
+    assert_eq!(manifest_json(&with)["solver"]["self_motion"], true);
+    assert_eq!(manifest_json(&without)["solver"]["self_motion"], false);
+    let (a, b) = (rows(&with), rows(&without));
+    let lost = a
+        .iter()
+        .zip(&b)
+        .filter(|(x, y)| x.q.is_none() && y.q.is_some())
+        .count();
+    let gained = a
+        .iter()
+        .zip(&b)
+        .filter(|(x, y)| x.q.is_some() && y.q.is_none())
+        .count();
+    let reached = b.iter().filter(|r| r.q.is_some()).count();
+    assert!(
+        lost * 200 <= reached,
+        "the walk lost {lost} of {reached} rows"
+    );
+    let steps = |t: &[GraspRow]| t.iter().map(|r| u64::from(r.steps)).sum::<u64>();
+    assert!(
+        steps(&a) * 2 < steps(&b),
+        "{} steps with the walk, {} without",
+        steps(&a),
+        steps(&b)
+    );
+    let robot = Robot::from_dir(repo().join("robots/pr2")).unwrap();
+    let model = &robot.arm;
+    let mut data = model.new_data();
+    let mut walked = 0;
+    for r in a
+        .iter()
+        .filter(|r| r.strategy.as_deref() == Some(strategy::SELF_MOTION))
+    {
+        let q = r.q.as_ref().expect("a reached row");
+        let target = Pose::from_quaternion(
+            [r.rotation.x, r.rotation.y, r.rotation.z, r.rotation.w],
+            r.position,
+        );
+        assert!(model.within_limits(q, 0.0), "{q:?}");
+        let (dp, dr) = forward_kinematics(model, &mut data, q).distance(&target);
+        assert!(dp <= 1e-4 && dr <= 1e-3, "{dp} m, {dr} rad");
+        assert_eq!(check_collisions(model, &data), Contact::Free, "{q:?}");
+        walked += 1;
+    }
+    assert!(
+        walked > 500,
+        "{walked} rows from the walk ({gained} gained)"
+    );
 }
 
 #[test]

@@ -127,14 +127,18 @@ pub mod strategy {
     pub const MULTI_HOME: &str = "multi_home";
     /// Damped least squares polishing of a near miss.
     pub const LM_POLISH: &str = "lm_polish";
+    /// Found on a walk along the target's self-motion, the wrist solved in closed form (an arm
+    /// with a spherical wrist and four joints before it).
+    pub const SELF_MOTION: &str = "self_motion";
     /// All documented strategies.
-    pub const KNOWN: [&str; 6] = [
+    pub const KNOWN: [&str; 7] = [
         STRAIGHT_LINE,
         RECOVERY,
         NEIGHBOUR_SEED,
         NODE_SEED,
         MULTI_HOME,
         LM_POLISH,
+        SELF_MOTION,
     ];
 }
 
