@@ -30,6 +30,7 @@ mod plan;
 mod pool;
 pub mod presets;
 mod seeds;
+mod settings;
 mod sweep;
 
 use std::collections::BTreeMap;
@@ -44,7 +45,8 @@ use graspmap_table::manifest::JointKind;
 use graspmap_table::{JointInfo, Manifest, RunInfo, RunInputs, Sampling, Shard, TableMeta};
 
 pub use presets::Overrides;
-pub use sweep::{SolverSettings, Sweeper};
+pub use settings::SolverSettings;
+pub use sweep::Sweeper;
 
 /// The generator version recorded in every table (and hashed into its id).
 pub const GENERATOR_VERSION: &str = concat!("graspmap-table-gen ", env!("CARGO_PKG_VERSION"));
