@@ -25,7 +25,7 @@ mod machine;
 #[path = "support/solve.rs"]
 mod solve;
 
-use solve::{median, repo};
+use solve::median;
 
 const ROUNDS: usize = 3;
 
@@ -35,10 +35,21 @@ struct Ladder {
     apply: fn(&mut SolverSettings),
 }
 
-const LADDERS: [Ladder; 7] = [
+const LADDERS: [Ladder; 9] = [
     Ladder {
         name: "default",
         apply: |_| {},
+    },
+    Ladder {
+        name: "--no-self-motion",
+        apply: |s| s.self_motion = false,
+    },
+    Ladder {
+        name: "--no-self-motion --no-wrist-map",
+        apply: |s| {
+            s.self_motion = false;
+            s.wrist_map = false;
+        },
     },
     Ladder {
         name: "--extra-homes 3",
@@ -79,38 +90,19 @@ fn main() {
         .skip(1)
         .filter(|a| !a.starts_with('-'))
         .collect();
-    let share = repo().join("target/vendor/x/cmeel.prefix/share");
     if names.is_empty() {
         names = ["panda", "pr2", "tiago"].map(String::from).to_vec();
-        if share.join("example-robot-data").is_dir() {
-            names.insert(1, "panda-erd".into());
+        if solve::vendor_share().is_some() {
+            names.insert(1, solve::PANDA_ERD.into());
         } else {
             println!(
-                "ladder: panda-erd left out: no example-robot-data under {}",
-                share.display()
+                "ladder: {} left out: no example-robot-data unpacked",
+                solve::PANDA_ERD
             );
         }
     }
     let load = |n: &str| {
-        let robot = if n == "panda-erd" {
-            let robots = share.join("example-robot-data/robots/panda_description");
-            let source = graspmap_table::RobotSource::Urdf {
-                urdf: robots.join("urdf/panda.urdf"),
-                base_link: "panda_link0".into(),
-                tip_link: "panda_hand_tcp".into(),
-                srdf: Some(robots.join("srdf/panda.srdf")),
-                package_paths: vec![share.clone()],
-                floor_z: 0.0,
-                home: None,
-            };
-            graspmap_robot::Robot::from_source_with(
-                &source,
-                &graspmap_kinematics::PackageResolver::from_env(),
-            )
-            .expect("the vendor Panda")
-        } else {
-            graspmap_robot::Robot::from_dir(repo().join("robots").join(n)).expect("robot")
-        };
+        let robot = solve::load(n);
         let sampling =
             presets::resolve(&robot, "coarse", &Overrides::default()).expect("coarse preset");
         (robot, sampling)

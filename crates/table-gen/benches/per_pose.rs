@@ -1,7 +1,8 @@
 //! The sweep's CPU per pose, robot against robot in the same run: the UR5 with capsules
 //! (`robots/ur5`) beside 7-dof arms with capsules (`robots/panda`) and with the vendors'
-//! collision meshes and SRDFs (`robots/pr2`, `robots/tiago`), and the UR5 with its vendor's
-//! meshes (`robots/ur5-ros`), each on its own `coarse` preset.
+//! collision meshes and SRDFs (`robots/pr2`, `robots/tiago`, and the vendor Panda of
+//! example-robot-data, `panda-erd`, when the Python tests have unpacked its wheel), and the UR5
+//! with its vendor's meshes (`robots/ur5-ros`), each on its own `coarse` preset.
 //!
 //! `cargo bench -p graspmap-table-gen --bench per_pose`
 //!
@@ -24,25 +25,31 @@ mod machine;
 #[allow(dead_code)] // the reachable rows are not printed here
 mod solve;
 
-use solve::{median, repo};
+use solve::median;
 
 const ROBOTS: [&str; 5] = ["ur5", "panda", "ur5-ros", "pr2", "tiago"];
 const ROUNDS: usize = 5;
 
 fn main() {
-    let robots: Vec<graspmap_robot::Robot> = ROBOTS
-        .iter()
-        .map(|n| graspmap_robot::Robot::from_dir(repo().join("robots").join(n)).expect("robot"))
-        .collect();
+    let mut names: Vec<&str> = ROBOTS.to_vec();
+    if solve::vendor_share().is_some() {
+        names.insert(2, solve::PANDA_ERD);
+    } else {
+        println!(
+            "per_pose: {} left out: no example-robot-data unpacked",
+            solve::PANDA_ERD
+        );
+    }
+    let robots: Vec<graspmap_robot::Robot> = names.iter().map(|n| solve::load(n)).collect();
     let samplings: Vec<_> = robots
         .iter()
         .map(|r| presets::resolve(r, "coarse", &Overrides::default()).expect("coarse preset"))
         .collect();
     println!("per_pose: CPU {}", machine::cpu_model());
     // per_pose[robot][round] (µs), steps[robot] (the same every round).
-    let mut per_pose = vec![Vec::new(); ROBOTS.len()];
-    let mut steps = vec![0u64; ROBOTS.len()];
-    let mut poses = vec![0u64; ROBOTS.len()];
+    let mut per_pose = vec![Vec::new(); names.len()];
+    let mut steps = vec![0u64; names.len()];
+    let mut poses = vec![0u64; names.len()];
     for _ in 0..ROUNDS {
         for (k, (robot, sampling)) in robots.iter().zip(&samplings).enumerate() {
             let r = solve::solve(robot, sampling, &SolverSettings::for_model(&robot.arm));
@@ -50,7 +57,7 @@ fn main() {
             (poses[k], steps[k]) = (r.poses, r.steps);
         }
     }
-    let ratios: Vec<f64> = (0..ROBOTS.len())
+    let ratios: Vec<f64> = (0..names.len())
         .map(|k| {
             median(
                 (0..ROUNDS)
@@ -59,7 +66,7 @@ fn main() {
             )
         })
         .collect();
-    for (k, name) in ROBOTS.iter().enumerate() {
+    for (k, name) in names.iter().enumerate() {
         let us = median(per_pose[k].clone());
         let per = steps[k] as f64 / poses[k] as f64;
         println!(

@@ -138,10 +138,15 @@ struct Args {
     /// only the neighbour passes
     #[arg(long, conflicts_with = "paper_only")]
     no_self_motion: bool,
+    /// Run a straight line from each extra home of the multi-home rung before polishing from
+    /// it, as tables before the setting `home_lines` did (about a quarter more steps for the
+    /// same rows, give or take a few)
+    #[arg(long, conflicts_with = "paper_only")]
+    home_lines: bool,
     /// Start configurations of the ladder's multi-home rung besides the home [default: 6].
-    /// Each target no cheaper rung reaches runs a straight line and a Levenberg–Marquardt
-    /// polish from every one: fewer sweep faster and reach fewer rows (docs/benchmarks.md,
-    /// "What the ladder's rungs cost and find")
+    /// Each target no cheaper rung reaches runs a Levenberg–Marquardt polish from every one
+    /// (and a straight line first with --home-lines): fewer sweep faster and reach fewer rows
+    /// (docs/benchmarks.md, "What the ladder's rungs cost and find")
     #[arg(long, value_name = "N", conflicts_with = "paper_only",
           value_parser = clap::value_parser!(u32).range(0..=32))]
     extra_homes: Option<u32>,
@@ -404,6 +409,7 @@ fn job_of(args: &Args, robot: Robot) -> Result<Job, Failure> {
         wrist_map: !args.no_wrist_map,
         wrist_probe: !args.no_wrist_probe,
         self_motion: !args.no_self_motion,
+        home_lines: args.home_lines,
         extra_homes: args.extra_homes.unwrap_or(defaults.extra_homes),
         node_seeds: args.node_seeds.unwrap_or(defaults.node_seeds),
         lm_stall: args.lm_stall.unwrap_or(defaults.lm_stall),

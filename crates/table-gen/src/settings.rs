@@ -23,7 +23,8 @@ pub struct SolverSettings {
     pub singular_threshold: f64,
     /// Whether the manipulability recovery is used.
     pub recovery: bool,
-    /// Extra start configurations of the multi-home step.
+    /// Extra start configurations of the multi-home step: Levenberg–Marquardt polishes from
+    /// each, after a straight line from each with [`SolverSettings::home_lines`].
     pub extra_homes: u32,
     /// Levenberg–Marquardt iteration budget.
     pub lm_iters: u32,
@@ -74,6 +75,17 @@ pub struct SolverSettings {
     /// `false`, also what settings that do not name it read as, runs the ladder after the test.
     #[serde(default)]
     pub self_motion: bool,
+    /// The multi-home rung runs a straight line from each extra home before the
+    /// Levenberg–Marquardt polishes from them (strategy `multi_home`). Settings that do not name
+    /// it read as `true`, what `table-gen` did before it; the default is `false`: the polishes
+    /// from the same starts reach the rows the lines did (within ±4 on the coarse presets of
+    /// the UR5s and the Pandas, `docs/benchmarks.md`) for about a quarter fewer steps.
+    #[serde(default = "yes")]
+    pub home_lines: bool,
+}
+
+fn yes() -> bool {
+    true
 }
 
 impl Default for SolverSettings {
@@ -99,6 +111,7 @@ impl Default for SolverSettings {
             wrist_probe: true,
             wrist_map: true,
             self_motion: true,
+            home_lines: false,
         }
     }
 }

@@ -10,10 +10,14 @@
 //! 2. **neighbour_seed** — Levenberg–Marquardt from the solution of a
 //!    nearby orientation of the same node already solved (the grid is dense,
 //!    so a neighbour's `q` is a few steps away);
-//! 3. **multi_home** — RMRC from each of a few extra start configurations
-//!    spread over joint space (farthest-point picks of seeded, collision-free
-//!    configurations), which cover other shoulder, elbow and wrist branches;
-//! 4. **lm_polish** — Levenberg–Marquardt from the closest miss so far.
+//! 3. **multi_home** — with the setting `home_lines` (older tables), RMRC from
+//!    each of a few extra start configurations spread over joint space
+//!    (farthest-point picks of seeded, collision-free configurations), which
+//!    cover other shoulder, elbow and wrist branches;
+//! 4. **lm_polish** — Levenberg–Marquardt from the closest miss so far, then
+//!    from the home and each extra start. Without `home_lines`, the default,
+//!    these polishes alone reach what the lines of step 3 did (the rows
+//!    within ±4 on the coarse presets) for about a quarter fewer steps.
 //!
 //! On an arm whose last three joints form a spherical wrist (their axes meet
 //! in one point, fixed in the TCP frame), a target the straight line misses
@@ -81,8 +85,8 @@ pub struct Sweeper<'a> {
     sampling: &'a Sampling,
     home: JointVec,
     homes: Vec<JointVec>,
-    // The home and the extra homes with their manipulability recovery done
-    // once (it does not depend on the target).
+    // The home and the extra homes (with `home_lines`) with their
+    // manipulability recovery done once (it does not depend on the target).
     home_start: RmrcStart,
     home_starts: Vec<RmrcStart>,
     /// For each orientation, the nearest others of the same node.
@@ -115,10 +119,14 @@ impl<'a> Sweeper<'a> {
         let neighbours = orientation_neighbours(sampling, settings.neighbours as usize);
         let rmrc = settings.rmrc();
         let home_start = RmrcStart::new(model, home, &rmrc);
-        let home_starts = homes
-            .iter()
-            .map(|h| RmrcStart::new(model, h, &rmrc))
-            .collect();
+        let home_starts = if settings.home_lines {
+            homes
+                .iter()
+                .map(|h| RmrcStart::new(model, h, &rmrc))
+                .collect()
+        } else {
+            Vec::new()
+        };
         let wrist = if settings.wrist_probe && settings.ladder {
             WristProbe::new(
                 model,

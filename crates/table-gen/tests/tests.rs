@@ -355,7 +355,11 @@ fn bad_inputs_exit_2_and_write_nothing() {
 #[test]
 fn the_ladder_flags_set_the_solver_settings_and_their_rungs() {
     let tmp = tempfile::tempdir().unwrap();
-    let full = generate(&tmp.path().join("full"), &SMALL);
+    let default = generate(&tmp.path().join("default"), &SMALL);
+    let full = generate(
+        &tmp.path().join("full"),
+        &[&SMALL[..], &["--home-lines"]].concat(),
+    );
     let light_args = [
         &SMALL[..],
         &["--extra-homes", "0", "--node-seeds", "0", "--lm-stall", "3"],
@@ -397,6 +401,22 @@ fn the_ladder_flags_set_the_solver_settings_and_their_rungs() {
     let steps = |rows: &[GraspRow]| rows.iter().map(|r| u64::from(r.steps)).sum::<u64>();
     assert!(reached(&r_light) < reached(&r_full));
     assert!(steps(&r_light) < steps(&r_full));
+    // The straight lines from the extra homes only with --home-lines: without them the
+    // polishes from the same homes reach about the same rows, for fewer steps.
+    let s_default = solver(&default);
+    assert_eq!(
+        (&s_default["home_lines"], &s_full["home_lines"]),
+        (&false.into(), &true.into())
+    );
+    let r_default = rows(&default);
+    assert_eq!(count(&r_default, strategy::MULTI_HOME), 0);
+    assert!(steps(&r_default) < steps(&r_full));
+    assert!(
+        reached(&r_default) + 3 >= reached(&r_full),
+        "{} rows without the lines, {} with",
+        reached(&r_default),
+        reached(&r_full)
+    );
 }
 
 #[test]

@@ -46,6 +46,41 @@ pub fn solve(
     }
 }
 
+/// The name the benches give the vendor Panda of example-robot-data.
+pub const PANDA_ERD: &str = "panda-erd";
+
+/// Where the Python tests unpack the example-robot-data wheel (`tests/python/test_vendor_arms.py`),
+/// if they have.
+pub fn vendor_share() -> Option<PathBuf> {
+    let share = repo().join("target/vendor/x/cmeel.prefix/share");
+    share.join("example-robot-data").is_dir().then_some(share)
+}
+
+/// The robot `name`: a directory under `robots/`, or [`PANDA_ERD`], the vendor Panda (its URDF
+/// with collision meshes and its SRDF, as `table-gen --urdf ... --srdf ...` sweeps it, without a
+/// home).
+pub fn load(name: &str) -> graspmap_robot::Robot {
+    if name != PANDA_ERD {
+        return graspmap_robot::Robot::from_dir(repo().join("robots").join(name)).expect("robot");
+    }
+    let share = vendor_share().expect("example-robot-data unpacked");
+    let robots = share.join("example-robot-data/robots/panda_description");
+    let source = graspmap_table::RobotSource::Urdf {
+        urdf: robots.join("urdf/panda.urdf"),
+        base_link: "panda_link0".into(),
+        tip_link: "panda_hand_tcp".into(),
+        srdf: Some(robots.join("srdf/panda.srdf")),
+        package_paths: vec![share.clone()],
+        floor_z: 0.0,
+        home: None,
+    };
+    graspmap_robot::Robot::from_source_with(
+        &source,
+        &graspmap_kinematics::PackageResolver::from_env(),
+    )
+    .expect("the vendor Panda")
+}
+
 /// The repository root (robots are under `robots/`).
 pub fn repo() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
