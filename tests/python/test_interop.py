@@ -74,7 +74,7 @@ def test_key_value_metadata_is_readable(table):
     d, manifest = table
     for name in ("grasps.parquet", "nodes.parquet", "beta_ranges.parquet"):
         kv = {k.decode(): v.decode() for k, v in pq.ParquetFile(d / name).metadata.metadata.items()}
-        assert kv["graspmap.format_version"] == "2.0"
+        assert kv["graspmap.format_version"] == "2.1"
         # The capsule UR5 has no mesh and no SRDF: the robot files are the empty list.
         assert json.loads(kv["graspmap.robot_files"]) == [] == manifest["robot_files"]
         assert kv["graspmap.robot"] == "ur5"

@@ -3,7 +3,8 @@
 //! shoulder that turns like a ball joint).
 
 use graspmap_kinematics::{
-    ChainSpec, JointVec, Model, SelfMotion, SelfMotionOptions, SphericalWrist, forward_kinematics,
+    ChainSpec, Data, JointVec, Model, Pose, SelfMotion, SelfMotionOptions, SelfMotionWalk,
+    SphericalWrist, forward_kinematics,
 };
 use nalgebra::Vector3;
 
@@ -53,6 +54,20 @@ fn arm_with(roll: (f64, f64), elbow: (f64, f64)) -> Model {
              <origin xyz="0 0 0.1" rpy="0.3 0 0"/></joint></robot>"#
     );
     Model::from_urdf_str(&urdf, &ChainSpec::new("l0", "tool")).expect("the test arm loads")
+}
+
+/// The walk of `motion` from `start` with the default options.
+fn walk(
+    motion: &SelfMotion,
+    model: &Model,
+    data: &mut Data,
+    start: &[f64],
+    target: &Pose,
+    seen: &mut Vec<[f64; 4]>,
+    accept: &mut dyn FnMut(&mut Data, &JointVec) -> bool,
+) -> SelfMotionWalk {
+    let opts = SelfMotionOptions::default();
+    motion.search(model, data, start, target, &opts, seen, accept)
 }
 
 #[test]
@@ -105,26 +120,26 @@ fn the_walk_follows_the_elbow_circle_and_offers_only_configurations_on_the_targe
     let shoulder = Vector3::new(0.0, 0.0, H);
     let centre = wrist.centre(&target);
     let line = (centre - shoulder).normalize();
-    let elbow_at = |data: &graspmap_kinematics::Data| data.body(4).pos;
     forward_kinematics(&model, &mut data, &start);
+    let elbow0 = data.body(4).pos;
     let off_line = |e: Vector3<f64>| {
         let d = e - shoulder;
         (d - line * d.dot(&line)).norm()
     };
-    let radius = off_line(elbow_at(&data));
-    let opts = SelfMotionOptions::default();
+    let radius = off_line(elbow0);
+    let tol = SelfMotionOptions::default().tol;
     let mut offered = Vec::new();
     let mut seen = Vec::new();
-    let walk = motion.search(
+    let w = walk(
+        &motion,
         &model,
         &mut data,
         &start,
         &target,
-        &opts,
         &mut seen,
         &mut |d, q: &JointVec| {
             let (p, r) = forward_kinematics(&model, d, q).distance(&target);
-            assert!(p < 2.0 * opts.tol && r < 1e-9, "{p} m, {r} rad at {q:?}");
+            assert!(p < 2.0 * tol && r < 1e-9, "{p} m, {r} rad at {q:?}");
             let e = d.body(4).pos;
             assert!((off_line(e) - radius).abs() < 1e-3, "elbow off its circle");
             assert!(((e - shoulder).norm() - A).abs() < 1e-9);
@@ -132,11 +147,11 @@ fn the_walk_follows_the_elbow_circle_and_offers_only_configurations_on_the_targe
             false
         },
     );
-    assert!(walk.found.is_none());
-    assert!(walk.closed, "{walk:?}");
+    assert!(w.found.is_none());
+    assert!(w.closed, "{w:?}");
     // One point per step, two wrist branches each, all around the circle.
-    assert!(walk.steps > 20, "{walk:?}");
-    assert_eq!(walk.offered as usize, offered.len());
+    assert!(w.steps > 20, "{w:?}");
+    assert_eq!(w.offered as usize, offered.len());
     let spread = offered
         .iter()
         .map(|e| (e - offered[0]).norm())
@@ -148,37 +163,30 @@ fn the_walk_follows_the_elbow_circle_and_offers_only_configurations_on_the_targe
 
     // Taken at the first configuration whose elbow is on the far side of the circle: found,
     // and a second walk from the same start is not walked again.
-    let far = |e: Vector3<f64>| (e - elbow_at_start(&model, &start)).norm() > 1.5 * radius;
+    let far = |e: Vector3<f64>| (e - elbow0).norm() > 1.5 * radius;
     let mut seen = Vec::new();
-    let walk = motion.search(
+    let w = walk(
+        &motion,
         &model,
         &mut data,
         &start,
         &target,
-        &opts,
         &mut seen,
         &mut |d, _| far(d.body(4).pos),
     );
-    let q = walk.found.expect("a configuration across the circle");
+    let q = w.found.expect("a configuration across the circle");
     let (p, r) = forward_kinematics(&model, &mut data, &q).distance(&target);
     assert!(p < 1e-4 && r < 1e-9);
-    let again = motion.search(
+    let again = walk(
+        &motion,
         &model,
         &mut data,
         &start,
         &target,
-        &opts,
         &mut seen,
         &mut |_, _| true,
     );
     assert_eq!((again.found, again.steps), (None, 0));
-}
-
-/// The elbow position of `model` at `q`.
-fn elbow_at_start(model: &Model, q: &[f64]) -> Vector3<f64> {
-    let mut data = model.new_data();
-    forward_kinematics(model, &mut data, q);
-    data.body(4).pos
 }
 
 #[test]
@@ -192,33 +200,32 @@ fn the_walk_stops_at_a_joint_limit() {
     let motion = SelfMotion::new(&model, &wrist).unwrap();
     let mut data = model.new_data();
     let target = *forward_kinematics(&model, &mut data, &start);
-    let mut seen = Vec::new();
     let mut offered = 0;
-    let walk = motion.search(
+    let w = walk(
+        &motion,
         &model,
         &mut data,
         &start,
         &target,
-        &SelfMotionOptions::default(),
-        &mut seen,
+        &mut Vec::new(),
         &mut |_, q: &JointVec| {
             assert!(model.within_limits(q, 0.0), "{q:?}");
             offered += 1;
             false
         },
     );
-    assert!(!walk.closed && walk.steps > 0 && offered > 0, "{walk:?}");
+    assert!(!w.closed && w.steps > 0 && offered > 0, "{w:?}");
     // On the full circle the same walk comes back to its start.
     let full = arm((0.3, 2.0));
     let motion = SelfMotion::new(&full, &SphericalWrist::of(&full).unwrap()).unwrap();
-    let walk = motion.search(
+    let w = walk(
+        &motion,
         &full,
         &mut data,
         &start,
         &target,
-        &SelfMotionOptions::default(),
         &mut Vec::new(),
         &mut |_, _| false,
     );
-    assert!(walk.closed, "{walk:?}");
+    assert!(w.closed, "{w:?}");
 }

@@ -513,7 +513,7 @@ fn a_mesh_robot_records_its_files_and_a_changed_mesh_changes_the_table_id() {
     args.extend(SMALL);
     let first = generate(&out, &args);
     let m = manifest_json(&first);
-    assert_eq!(m["format_version"], "2.0");
+    assert_eq!(m["format_version"], "2.1");
     let files = m["robot_files"].as_array().unwrap();
     let meshes = files.iter().filter(|f| f["role"] == "mesh").count();
     assert_eq!(meshes, 7, "{files:?}");

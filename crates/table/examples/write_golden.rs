@@ -1,7 +1,7 @@
 //! Writes the golden table of the current format version (spec §3) into the given directory:
 //!
 //! ```text
-//! cargo run -p graspmap-table --example write_golden -- crates/table/tests/data/golden-v2.0
+//! cargo run -p graspmap-table --example write_golden -- crates/table/tests/data/golden-v2.1
 //! ```
 //!
 //! Run it once per released format version, into a new directory, and commit the result; the

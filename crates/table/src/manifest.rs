@@ -507,7 +507,7 @@ mod tests {
             ]
         );
         assert_eq!(v["shards"]["parts"][0]["shard"], "1/1");
-        assert_eq!(v["format_version"], "2.0");
+        assert_eq!(v["format_version"], "2.1");
         assert_eq!(v["robot_files"][0]["role"], "mesh");
         assert_eq!(v["joints"][5]["kind"], "continuous");
         assert_eq!(v["joints"][5]["lower"], serde_json::Value::Null);
@@ -526,7 +526,7 @@ mod tests {
         std::fs::write(&path, v.to_string()).unwrap();
         let err = Manifest::read(&path).unwrap_err();
         assert!(matches!(err, ManifestError::Version { .. }), "{err}");
-        assert!(err.to_string().contains("3.0") && err.to_string().contains("2.0"));
+        assert!(err.to_string().contains("3.0") && err.to_string().contains("2.1"));
         std::fs::write(&path, "{").unwrap();
         assert!(matches!(
             Manifest::read(&path),

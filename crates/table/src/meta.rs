@@ -16,7 +16,7 @@ use crate::version::{FormatVersion, VersionError};
 
 /// The metadata keys of spec §6.
 pub mod keys {
-    /// Format version, `"2.0"`.
+    /// Format version, `"2.1"`.
     pub const FORMAT_VERSION: &str = "graspmap.format_version";
     /// Robot name.
     pub const ROBOT: &str = "graspmap.robot";
@@ -461,7 +461,7 @@ pub(crate) mod tests {
         );
         assert_eq!(kv[keys::JOINT_NAMES], r#"["j1","j2","j3","j4","j5","j6"]"#);
         assert_eq!(kv[keys::SOLVER], r#"{"max_steps":400,"step":0.01}"#);
-        assert_eq!(kv[keys::FORMAT_VERSION], "2.0");
+        assert_eq!(kv[keys::FORMAT_VERSION], "2.1");
         assert_eq!(TableMeta::from_key_values(&kv).unwrap(), meta);
     }
 

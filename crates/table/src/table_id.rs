@@ -186,7 +186,8 @@ mod tests {
             example_sampling(),
             json!({"max_steps": 500, "tol": 1e-6}),
             "table-gen 0.1.0".to_owned(),
-            FormatVersion::CURRENT,
+            // The version the known answers below were computed for.
+            FormatVersion::V2_0,
             vec![RobotFile::new(
                 RobotFileRole::Mesh,
                 "package://arm/link.stl",
@@ -232,7 +233,7 @@ mod tests {
             id_with(|i| i.2.orientations = OrientationScheme::Uniform { count: 648 }),
             id_with(|i| i.3 = json!({"max_steps": 501, "tol": 1e-6})),
             id_with(|i| i.4 = "table-gen 0.1.1".into()),
-            id_with(|i| i.5 = FormatVersion::new(2, 1)),
+            id_with(|i| i.5 = FormatVersion::V2_1),
             id_with(|i| i.6[0].sha256 = crate::sha256_hex(b"solid arm, remeshed")),
             id_with(|i| i.6[0].path = "package://arm/link2.stl".into()),
             id_with(|i| i.6.clear()),

@@ -7,15 +7,15 @@
 use std::fmt;
 use std::str::FromStr;
 
-/// A format version `MAJOR.MINOR` (spec §3), written as the string `"2.0"`.
+/// A format version `MAJOR.MINOR` (spec §3), written as the string `"2.1"`.
 ///
 /// Ordered by major, then minor.
 ///
 /// ```
 /// use graspmap_table::FormatVersion;
-/// let v: FormatVersion = "2.0".parse().unwrap();
+/// let v: FormatVersion = "2.1".parse().unwrap();
 /// assert_eq!(v, FormatVersion::CURRENT);
-/// assert_eq!(v.to_string(), "2.0");
+/// assert_eq!(v.to_string(), "2.1");
 /// assert!(FormatVersion::V1_0.check_readable().is_ok());
 /// assert!(FormatVersion::new(3, 0).check_readable().is_err());
 /// ```
@@ -35,8 +35,11 @@ impl FormatVersion {
     /// metadata and the table id.
     pub const V2_0: FormatVersion = FormatVersion { major: 2, minor: 0 };
 
+    /// Version 2.1: the strategy `self_motion` documented (spec §7.5); the files are those of 2.0.
+    pub const V2_1: FormatVersion = FormatVersion { major: 2, minor: 1 };
+
     /// The version this crate writes and the newest it fully understands.
-    pub const CURRENT: FormatVersion = FormatVersion::V2_0;
+    pub const CURRENT: FormatVersion = FormatVersion::V2_1;
 
     /// The major versions this crate reads (spec §3: old tables stay readable).
     pub const READABLE_MAJORS: [u16; 2] = [1, 2];
@@ -71,7 +74,7 @@ impl FormatVersion {
     pub fn is_newer_minor(self) -> bool {
         let known_minor = match self.major {
             1 => FormatVersion::V1_0.minor,
-            2 => FormatVersion::V2_0.minor,
+            2 => FormatVersion::V2_1.minor,
             _ => return false,
         };
         self.minor > known_minor
@@ -193,7 +196,7 @@ mod tests {
             }
         );
         let msg = err.to_string();
-        assert!(msg.contains("3.0") && msg.contains("2.0"), "{msg}");
+        assert!(msg.contains("3.0") && msg.contains("2.1"), "{msg}");
         assert!(FormatVersion::new(0, 9).check_readable().is_err());
     }
 

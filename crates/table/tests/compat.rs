@@ -78,7 +78,7 @@ fn unknown_major_version_is_refused_naming_both_versions() {
     }
     let msg = err.to_string();
     assert!(
-        msg.contains("3.0") && msg.contains("2.0") && msg.contains("nodes.parquet"),
+        msg.contains("3.0") && msg.contains("2.1") && msg.contains("nodes.parquet"),
         "{msg}"
     );
 }
@@ -102,7 +102,12 @@ fn newer_minor_version_with_an_extra_column_is_read() {
         .map(|f| f.as_ref().clone())
         .collect();
     let mut columns = batch.columns().to_vec();
-    fields.push(Field::new("added_in_2_1", DataType::Float64, true));
+    // A minor version this crate does not know yet.
+    let next = FormatVersion::new(
+        FormatVersion::CURRENT.major,
+        FormatVersion::CURRENT.minor + 1,
+    );
+    fields.push(Field::new("added_in_next", DataType::Float64, true));
     columns.push(Arc::new(arrow_array::Float64Array::from(vec![
         None;
         batch
@@ -110,17 +115,18 @@ fn newer_minor_version_with_an_extra_column_is_read() {
             )
     ])));
     let mut newer = meta(&sampling, Shard::UNSHARDED);
-    newer.format_version = FormatVersion::new(2, 1);
+    newer.format_version = next;
     rewrite(&path, Schema::new(fields.clone()), columns.clone(), &newer);
     let n = TableReader::open(dir.path()).map(|t| t.nodes().count());
     assert!(
         matches!(n, Err(ReadError::TableMismatch { .. })),
-        "2.1 file beside 2.0 files"
+        "{next} file beside {} files",
+        FormatVersion::CURRENT
     );
     // Alone, the newer file opens and the extra column is ignored by decoding.
     let file = open_file(&path, FileKind::Nodes).unwrap();
-    assert_eq!(file.meta.format_version, FormatVersion::new(2, 1));
-    // The same extra column in a file claiming 2.0 is refused.
+    assert_eq!(file.meta.format_version, next);
+    // The same extra column in a file claiming the current version is refused.
     rewrite(
         &path,
         Schema::new(fields),
@@ -129,7 +135,7 @@ fn newer_minor_version_with_an_extra_column_is_read() {
     );
     let err = open_file(&path, FileKind::Nodes).unwrap_err();
     assert!(
-        matches!(&err, ReadError::Schema { source: SchemaError::UnexpectedColumn { column, .. }, .. } if column == "added_in_2_1"),
+        matches!(&err, ReadError::Schema { source: SchemaError::UnexpectedColumn { column, .. }, .. } if column == "added_in_next"),
         "{err}"
     );
 }

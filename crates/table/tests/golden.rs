@@ -55,9 +55,10 @@ fn check_golden_row(row: &GraspRow) {
 fn golden_tables_stay_readable() {
     let dirs = golden_dirs();
     assert!(
-        dirs.iter().any(|d| d.ends_with("golden-v1.0"))
-            && dirs.iter().any(|d| d.ends_with("golden-v2.0")),
-        "the 1.0 and 2.0 golden tables are committed: {dirs:?}"
+        ["golden-v1.0", "golden-v2.0", "golden-v2.1"]
+            .iter()
+            .all(|g| dirs.iter().any(|d| d.ends_with(g))),
+        "the 1.0, 2.0 and 2.1 golden tables are committed: {dirs:?}"
     );
     for dir in dirs {
         let table = TableReader::open(&dir).unwrap_or_else(|e| panic!("{}: {e}", dir.display()));
