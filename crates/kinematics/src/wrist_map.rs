@@ -59,8 +59,9 @@ pub struct WristMap {
 impl WristMap {
     /// The map of `model`'s wrist centre, marked `tol` (m) beyond where the joints can put it
     /// (the distance from its place at which `W` counts as there). `None` when the first joint is
-    /// prismatic or when more than three joints lie between it and the wrist (a grid over four or
-    /// more would need too many points for a useful `δ`).
+    /// prismatic, when more than three joints lie between it and the wrist (a grid over four or
+    /// more would need too many points for a useful `δ`), or when one of them is a prismatic
+    /// joint of unbounded travel.
     ///
     /// Deterministic; costs about a million products of a 3×3 matrix and a vector (tens of
     /// milliseconds).
@@ -94,6 +95,13 @@ impl WristMap {
             }
             l
         };
+        // A prismatic joint of unbounded travel cannot be gridded.
+        if (1..m).any(|k| {
+            let (lo, hi) = span(&joints[k]);
+            !(hi - lo).is_finite()
+        }) {
+            return None;
+        }
         let weights: Vec<f64> = (1..m)
             .map(|k| {
                 let (lo, hi) = span(&joints[k]);

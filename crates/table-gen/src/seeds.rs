@@ -124,8 +124,10 @@ pub(crate) enum WristSearch {
     /// A configuration on the target's self-motion within the tolerances and the limits, free
     /// of the floor and of self-collision; its `steps` are the points walked.
     Found(Outcome),
-    /// The centre was reached, and the walks found no configuration (the points walked; 0 when
-    /// no walk was asked for).
+    /// The centre was reached, and no walk was asked for (or the arm has more than four joints
+    /// before its wrist).
+    Reached,
+    /// The centre was reached, and the walks found no configuration (the points walked).
     Missed(u32),
 }
 
@@ -158,7 +160,8 @@ impl WristProbe {
             ..WristOptions::default()
         };
         Some(WristProbe {
-            motion: if walk {
+            // With three joints before the wrist the curves are points: no walk, the ladder.
+            motion: if walk && wrist.joints() == 4 {
                 SelfMotion::new(model, &wrist)
             } else {
                 None
@@ -182,7 +185,7 @@ impl WristProbe {
     ) -> WristSearch {
         let Some(motion) = &self.motion else {
             return if self.admits(model, data, seeds, target) {
-                WristSearch::Missed(0)
+                WristSearch::Reached
             } else {
                 WristSearch::Unreached
             };

@@ -419,12 +419,12 @@ impl<'a> Sweeper<'a> {
                     };
                     return (Some(s), (paper, steps));
                 }
-                WristSearch::Missed(walked) if self.settings.self_motion => {
+                WristSearch::Missed(walked) => {
                     steps += walked;
                     *rest = Rest::NeighbourPasses;
                     return (None, (paper, steps));
                 }
-                WristSearch::Missed(_) => {}
+                WristSearch::Reached => {}
             }
         }
         let (s, spent) = self.seeded_by_neighbours(data, target, o, solved, o, tried);
