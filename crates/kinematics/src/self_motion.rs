@@ -21,7 +21,6 @@
 
 use nalgebra::{Matrix3, Vector3};
 
-use crate::algorithm::forward_kinematics_prefix;
 use crate::analytic::{Roots, angle_about, component, onto};
 use crate::data::{Data, JointVec};
 use crate::model::Model;
@@ -177,22 +176,28 @@ impl SelfMotion {
         if seen.iter().any(|s| near(s, &p0, 2.0 * opts.step)) {
             return walk;
         }
+        // `data` holds the joints before the wrist at q0 (from the correction); the null
+        // direction is read before `accept` may overwrite it.
+        let n0 = if m == 4 {
+            self.null_direction(model, data)
+        } else {
+            None
+        };
         if self.offer(model, data, &q0, target, &mut walk, accept) {
             return walk;
         }
         seen.push(p0);
-        if m < 4 {
-            return walk;
-        }
-        let Some(n0) = self.null_direction(model, data, &q0) else {
+        let Some(n0) = n0 else {
             return walk;
         };
         for sign in [1.0, -1.0] {
             let mut q = q0;
+            // The null direction at `q`.
+            let mut n_q = Some(n0);
             let mut dir = n0.map(|v| v * sign);
             for k in 0..opts.max_steps {
                 if k > 0 {
-                    let Some(n) = self.null_direction(model, data, &q) else {
+                    let Some(n) = n_q else {
                         break;
                     };
                     // The same way along the curve as the last step.
@@ -215,6 +220,7 @@ impl SelfMotion {
                 if !within(model, &q, m) {
                     break;
                 }
+                n_q = self.null_direction(model, data);
                 if self.offer(model, data, &q, target, &mut walk, accept) {
                     seen.push(p);
                     return walk;
@@ -232,7 +238,8 @@ impl SelfMotion {
     }
 
     /// Offers `accept` each wrist solution within the limits with the joints before the wrist
-    /// at `q`'s; whether one was taken (then in `walk.found`).
+    /// at `q`'s, whose forward kinematics `data` holds; whether one was taken (then in
+    /// `walk.found`).
     fn offer(
         &self,
         model: &Model,
@@ -243,7 +250,7 @@ impl SelfMotion {
         accept: &mut dyn FnMut(&mut Data, &JointVec) -> bool,
     ) -> bool {
         let m = self.wrist.joints();
-        let body = forward_kinematics_prefix(model, data, q, m);
+        let body = data.bodies[m];
         let (sols, n) = self.wrist_angles(&body, target);
         let joints = model.joints();
         for s in &sols[..n] {
@@ -269,10 +276,12 @@ impl SelfMotion {
         false
     }
 
-    /// The unit null vector of the centre's Jacobian over the four joints before the wrist at
-    /// `q`; `None` where the Jacobian loses rank.
-    fn null_direction(&self, model: &Model, data: &mut Data, q: &JointVec) -> Option<[f64; 4]> {
-        let w = self.wrist.centre_at(model, data, q);
+    /// The unit null vector of the centre's Jacobian over the four joints before the wrist, at
+    /// the configuration whose forward kinematics of those joints `data` holds; `None` where the
+    /// Jacobian loses rank.
+    fn null_direction(&self, model: &Model, data: &Data) -> Option<[f64; 4]> {
+        let body = &data.bodies[self.wrist.joints()];
+        let w = body.rot * self.wrist.in_body() + body.pos;
         let c = self.columns(model, data, &w);
         // The generalised cross product: component i is (−1)^i det of the other three columns.
         let det = |a: &Vector3<f64>, b: &Vector3<f64>, d: &Vector3<f64>| a.dot(&b.cross(d));
@@ -302,7 +311,8 @@ impl SelfMotion {
     }
 
     /// Gauss–Newton on the centre's position (the minimum-norm step, three iterations at most)
-    /// from `q`; whether it came within `tol` of `place`.
+    /// from `q`; whether it came within `tol` of `place`, and then `data` holds the forward
+    /// kinematics of the joints before the wrist at `q`.
     fn correct(
         &self,
         model: &Model,

@@ -160,6 +160,13 @@ impl SphericalWrist {
         self.gap
     }
 
+    /// How far from where a target puts the centre it is at most when the TCP is within
+    /// `tol_pos` (m) and `tol_rot` (rad) of that target: `tol_pos + tol_rot·|W|` (`W` in the TCP
+    /// frame) and the axes' own [`gap`](Self::gap) (m).
+    pub fn centre_tolerance(&self, tol_pos: f64, tol_rot: f64) -> f64 {
+        tol_pos + tol_rot * self.in_tcp.norm() + self.gap
+    }
+
     /// Where the wrist centre is when the TCP is at `tcp` (base frame, m).
     pub fn centre(&self, tcp: &Pose) -> Vector3<f64> {
         tcp.rot * self.in_tcp + tcp.pos

@@ -132,20 +132,20 @@ pub(crate) enum WristSearch {
 }
 
 impl WristProbe {
-    /// The test for `model`, `None` without a spherical wrist; it walks the self-motion when
+    /// The test for `model`, whose spherical wrist is `wrist`; it walks the self-motion when
     /// `walk` is set and the wrist has four joints before it. The starts: `home`, `homes` and
     /// [`WRIST_STARTS`] seeded configurations within the limits. A TCP within `tol_pos` (m) and
     /// `tol_rot` (rad) of a target puts the wrist centre within `tol_pos + tol_rot·|W|` of the
     /// target's (`W` in the TCP frame), so that, with the axes' own gap, is the test's tolerance.
     pub(crate) fn new(
         model: &Model,
+        wrist: SphericalWrist,
         home: &[f64],
         homes: &[JointVec],
         tol_pos: f64,
         tol_rot: f64,
         walk: bool,
-    ) -> Option<WristProbe> {
-        let wrist = SphericalWrist::of(model)?;
+    ) -> WristProbe {
         let mut rng = SplitMix64::new(0x6772_6173_7077_7273); // "graspwrs"
         let starts = std::iter::once(JointVec::from_slice(home))
             .chain(homes.iter().copied())
@@ -155,11 +155,11 @@ impl WristProbe {
             )
             .collect();
         let opts = WristOptions {
-            tol: tol_pos + tol_rot * wrist.in_tcp().norm() + wrist.gap(),
+            tol: wrist.centre_tolerance(tol_pos, tol_rot),
             stall_iters: 4,
             ..WristOptions::default()
         };
-        Some(WristProbe {
+        WristProbe {
             // With three joints before the wrist the curves are points: no walk, the ladder.
             motion: if walk && wrist.joints() == 4 {
                 SelfMotion::new(model, &wrist)
@@ -170,7 +170,7 @@ impl WristProbe {
             starts,
             opts,
             tol: (tol_pos, tol_rot),
-        })
+        }
     }
 
     /// The test on `target`, from the joints before the wrist of `seeds` (the solutions of solved
@@ -198,13 +198,13 @@ impl WristProbe {
             ..SelfMotionOptions::default()
         };
         let mut accept = |data: &mut Data, q: &JointVec| {
-            jacobian(model, data, q);
-            let (p, r) = data.tcp().distance(target);
+            let (p, r) = forward_kinematics(model, data, q).distance(target);
             p <= tol_pos
                 && r <= tol_rot
                 && check_floor(model, data) == Contact::Free
                 && check_self(model, data) == Contact::Free
         };
+        // The points of the curves walked, so that a start on one is not walked again.
         let (mut seen, mut reached, mut steps) = (Vec::new(), false, 0);
         for s in seeds.into_iter().chain(&self.starts) {
             let r = self.wrist.reach(model, data, s, &place, &self.opts);

@@ -127,26 +127,25 @@ impl<'a> Sweeper<'a> {
         } else {
             Vec::new()
         };
-        let wrist = if settings.wrist_probe && settings.ladder {
-            WristProbe::new(
-                model,
-                home,
-                &homes,
-                rmrc.tol_pos,
-                rmrc.tol_rot,
-                settings.self_motion,
-            )
-        } else {
-            None
-        };
-        let centre_map = if settings.wrist_map {
-            SphericalWrist::of(model).and_then(|w| {
-                let tol = rmrc.tol_pos + rmrc.tol_rot * w.in_tcp().norm() + w.gap();
-                WristMap::new(model, &w, tol).map(|m| (w, m))
-            })
-        } else {
-            None
-        };
+        let spherical = SphericalWrist::of(model);
+        let wrist = spherical
+            .clone()
+            .filter(|_| settings.wrist_probe && settings.ladder)
+            .map(|w| {
+                WristProbe::new(
+                    model,
+                    w,
+                    home,
+                    &homes,
+                    rmrc.tol_pos,
+                    rmrc.tol_rot,
+                    settings.self_motion,
+                )
+            });
+        let centre_map = spherical.filter(|_| settings.wrist_map).and_then(|w| {
+            let tol = w.centre_tolerance(rmrc.tol_pos, rmrc.tol_rot);
+            WristMap::new(model, &w, tol).map(|m| (w, m))
+        });
         Self {
             model,
             sampling,
