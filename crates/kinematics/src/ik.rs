@@ -44,6 +44,15 @@ pub struct LmOptions {
     /// joints, which were solved assuming it moves, miss: LM stalls on the
     /// limit. Default `true`.
     pub hold_limits: bool,
+    /// With `hold_limits`, on an arm of six joints or more: carry the held joints over from one
+    /// iteration to the next while they sit at their limits, and let one go when its
+    /// multiplier says the problem solved without it would move it back inside (the sign of
+    /// `j_k · (J Jᵀ + μI)⁻¹ e` over the other columns: the gradient of `|J Δq − e|² + μ|Δq|²`
+    /// along joint `k` at that step), as an active-set method does. A joint resting on its
+    /// limit then costs one solve per iteration, not the free solve that finds it pushing out
+    /// and the solve without it. `false`: the held joints are those the free step of each
+    /// iteration pushes out. Default `true`.
+    pub warm_holds: bool,
 }
 
 impl Default for LmOptions {
@@ -57,13 +66,16 @@ impl Default for LmOptions {
             check_collisions: true,
             stall_iters: 0,
             hold_limits: true,
+            warm_holds: true,
         }
     }
 }
 
 /// The damped step of [`crate::dls`] with damping `μ` for the Gram matrix `g` of the
 /// columns not in the bit set `held`, which get no motion; `None` when the damped matrix is
-/// not positive definite.
+/// not positive definite. Beside the step, for n ≥ 6, every column's `j_k · (G + μI)⁻¹ e`:
+/// for a held joint, the sign of the gradient of `|J Δq − e|² + μ|Δq|²` along it at the
+/// step (its multiplier), which says whether freeing it would move it; for n < 6, the step.
 #[inline]
 fn damped_step(
     model: &Model,
@@ -72,12 +84,24 @@ fn damped_step(
     mu: f64,
     e: &Vector6<f64>,
     held: u32,
-) -> Option<[f64; MAX_DOF]> {
+) -> Option<([f64; MAX_DOF], [f64; MAX_DOF])> {
     let n = model.dof();
     let ch = dls::damped_factor(g, n, mu)?;
     let mut dq = [0.0; MAX_DOF];
-    dls::damped_step(data, n, &ch, e, held, &mut dq[..n]);
-    Some(dq)
+    if n >= 6 {
+        let y = ch.solve(e);
+        let mut want = [0.0; MAX_DOF];
+        for k in 0..n {
+            want[k] = data.jac.fixed_view::<6, 1>(0, k).dot(&y);
+            if held & (1 << k) == 0 {
+                dq[k] = want[k];
+            }
+        }
+        Some((dq, want))
+    } else {
+        dls::damped_step(data, n, &ch, e, held, &mut dq[..n]);
+        Some((dq, dq))
+    }
 }
 
 /// The bit set of the joints at a limit that `dq` pushes further out.
@@ -90,6 +114,33 @@ fn pushing_out(model: &Model, q: &[f64], dq: &[f64; MAX_DOF]) -> u32 {
         }
     }
     held
+}
+
+/// The bit set of the joints that sit at a limit.
+#[inline]
+fn at_limit(model: &Model, q: &[f64]) -> u32 {
+    let mut at = 0;
+    for (k, jt) in model.joints.iter().enumerate() {
+        if q[k] <= jt.lower || q[k] >= jt.upper {
+            at |= 1 << k;
+        }
+    }
+    at
+}
+
+/// Of the joints in `held` (each at a limit), those whose multiplier `want` (from
+/// [`damped_step`]) points back inside their limits.
+#[inline]
+fn pulling_in(model: &Model, q: &[f64], want: &[f64; MAX_DOF], held: u32) -> u32 {
+    let mut release = 0;
+    for (k, jt) in model.joints.iter().enumerate() {
+        if held & (1 << k) != 0
+            && ((want[k] > 0.0 && q[k] <= jt.lower) || (want[k] < 0.0 && q[k] >= jt.upper))
+        {
+            release |= 1 << k;
+        }
+    }
+    release
 }
 
 /// The Gram matrix of the Jacobian's columns not in the bit set `held`:
@@ -153,6 +204,8 @@ pub fn levenberg_marquardt(
     let mut since_best = 0;
     // Whether the body frames in `data` are those of `q`.
     let mut bodies_at_q = true;
+    // The joints the last iteration held at their limits.
+    let mut held = 0u32;
     while iters < opts.max_iters {
         let (ep, er) = (e.fixed_rows::<3>(0).norm(), e.fixed_rows::<3>(3).norm());
         if ep <= opts.tol_pos && er <= opts.tol_rot {
@@ -171,20 +224,35 @@ pub fn levenberg_marquardt(
             }
         }
         iters += 1;
-        let Some(mut dq) = damped_step(model, data, gram(model, data), mu, &e, 0) else {
+        // The joints held last iteration that still sit at their limit are held again first
+        // (an active set carried over), so that a joint resting on its limit costs one solve.
+        let warm = if opts.hold_limits && opts.warm_holds && n >= 6 {
+            held & at_limit(model, &q)
+        } else {
+            0
+        };
+        let g = if warm == 0 {
+            gram(model, data)
+        } else {
+            gram_without(model, data, warm)
+        };
+        let Some((mut dq, want)) = damped_step(model, data, g, mu, &e, warm) else {
             mu *= 4.0;
             continue;
         };
+        held = warm;
         if opts.hold_limits {
-            let held = pushing_out(model, &q, &dq);
-            if held != 0 {
-                // Solved again without the held joints' columns.
-                let g = gram_without(model, data, held);
-                let Some(d) = damped_step(model, data, g, mu, &e, held) else {
+            // Held joints the solution would turn back inside are let go (the sign of their
+            // multiplier), free joints it pushes out are held.
+            let next = (warm & !pulling_in(model, &q, &want, warm)) | pushing_out(model, &q, &dq);
+            if next != warm {
+                let g = gram_without(model, data, next);
+                let Some((d, _)) = damped_step(model, data, g, mu, &e, next) else {
                     mu *= 4.0;
                     continue;
                 };
                 dq = d;
+                held = next;
             }
         }
         let s = dls::step_scale(&dq[..n], opts.max_joint_step);

@@ -455,3 +455,76 @@ fn levenberg_marquardt_holding_a_joint_at_its_limit_converges_where_clamping_sta
         "holding {held}, clamping {clamped} of {tried}"
     );
 }
+
+/// Seeds with two joints on a limit that the target's configuration leaves (and, as above, a
+/// target with one joint on its limit): Levenberg–Marquardt carrying its held joints over the
+/// iterations must let a joint go once the problem solved without it would move it back
+/// inside, or it stays on the seed's limits (then 75 of these 300 converge, against 242 that
+/// do). It converges about as often as choosing the held joints afresh from each iteration's
+/// free step does (233).
+#[test]
+fn levenberg_marquardt_carrying_held_joints_lets_them_go_off_their_limits() {
+    use graspmap_kinematics::{LmOptions, levenberg_marquardt};
+    let r = robot("panda");
+    let model = &r.arm;
+    let n = model.dof();
+    let mut data = model.new_data();
+    let mut rng = Rng(53);
+    let (mut tried, mut warm, mut cold) = (0, 0, 0);
+    while tried < 300 {
+        let mut q = rng.config(model);
+        let k = tried % n;
+        let at = |jt: &graspmap_kinematics::Joint, v: f64| {
+            if v - jt.lower < jt.upper - v {
+                jt.lower
+            } else {
+                jt.upper
+            }
+        };
+        q[k] = at(&model.joints()[k], q[k]);
+        let target = *forward_kinematics(model, &mut data, &q);
+        if check_collisions(model, &data) != Contact::Free {
+            continue;
+        }
+        let mut seed = q.clone();
+        for (v, jt) in seed.iter_mut().zip(model.joints()) {
+            *v = (*v + rng.uniform(-0.5, 0.5)).clamp(jt.lower, jt.upper);
+        }
+        // Two other joints start on the limit nearer to them, at least 0.2 from the target's
+        // value of them.
+        let others: Vec<usize> = (0..n)
+            .filter(|&i| {
+                let jt = &model.joints()[i];
+                i != k && (at(jt, q[i]) - q[i]).abs() >= 0.2
+            })
+            .collect();
+        if others.len() < 2 {
+            continue;
+        }
+        tried += 1;
+        for &i in others.iter().skip(tried % (others.len() - 1)).take(2) {
+            seed[i] = at(&model.joints()[i], seed[i]);
+        }
+        for (carry, count) in [(true, &mut warm), (false, &mut cold)] {
+            let opts = LmOptions {
+                warm_holds: carry,
+                ..LmOptions::default()
+            };
+            let out = levenberg_marquardt(model, &mut data, &seed, &target, &opts);
+            if out.converged {
+                let got = *forward_kinematics(model, &mut data, &out.q);
+                let (dp, dr) = got.distance(&target);
+                assert!(dp <= 1e-4 && dr <= 1e-3 && model.within_limits(&out.q, 0.0));
+                *count += 1;
+            }
+        }
+    }
+    println!(
+        "panda: LM from seeds on two limits, carrying the held joints {warm}/{tried}, \
+         choosing them afresh {cold}/{tried}"
+    );
+    assert!(
+        warm as f64 >= 0.75 * tried as f64 && warm + tried / 50 >= cold,
+        "carrying {warm}, afresh {cold} of {tried}"
+    );
+}

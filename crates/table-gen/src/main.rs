@@ -143,6 +143,12 @@ struct Args {
     /// same rows, give or take a few)
     #[arg(long, conflicts_with = "paper_only")]
     home_lines: bool,
+    /// Choose the joints a Levenberg–Marquardt polish holds at their limits afresh in each
+    /// iteration, from the step that moves every joint, as tables before the setting
+    /// `lm_warm_holds` did (a second solve in each iteration a joint rests on its limit, for
+    /// the same rows, give or take a few)
+    #[arg(long, conflicts_with = "paper_only")]
+    lm_fresh_holds: bool,
     /// Start configurations of the ladder's multi-home rung besides the home [default: 6].
     /// Each target no cheaper rung reaches runs a Levenberg–Marquardt polish from every one
     /// (and a straight line first with --home-lines): fewer sweep faster and reach fewer rows
@@ -410,6 +416,7 @@ fn job_of(args: &Args, robot: Robot) -> Result<Job, Failure> {
         wrist_probe: !args.no_wrist_probe,
         self_motion: !args.no_self_motion,
         home_lines: args.home_lines,
+        lm_warm_holds: !args.lm_fresh_holds,
         extra_homes: args.extra_homes.unwrap_or(defaults.extra_homes),
         node_seeds: args.node_seeds.unwrap_or(defaults.node_seeds),
         lm_stall: args.lm_stall.unwrap_or(defaults.lm_stall),

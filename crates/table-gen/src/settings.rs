@@ -82,6 +82,13 @@ pub struct SolverSettings {
     /// the UR5s and the Pandas, `docs/benchmarks.md`) for about a quarter fewer steps.
     #[serde(default = "yes")]
     pub home_lines: bool,
+    /// Levenberg–Marquardt carries the joints it holds at their limits over from one iteration
+    /// to the next and lets one go by the sign of its multiplier ([`LmOptions::warm_holds`]):
+    /// one solve per iteration where two were. Settings that do not name it read as `false`,
+    /// what `table-gen` did before it (each iteration's free step chose the held joints); the
+    /// same rows within a few on the coarse presets (`docs/benchmarks.md`).
+    #[serde(default)]
+    pub lm_warm_holds: bool,
 }
 
 fn yes() -> bool {
@@ -112,6 +119,7 @@ impl Default for SolverSettings {
             wrist_map: true,
             self_motion: true,
             home_lines: false,
+            lm_warm_holds: true,
         }
     }
 }
@@ -153,6 +161,7 @@ impl SolverSettings {
             max_iters: self.lm_iters,
             stall_iters: self.lm_stall,
             hold_limits: self.lm_hold_limits,
+            warm_holds: self.lm_warm_holds,
             ..LmOptions::default()
         }
     }

@@ -65,7 +65,12 @@
 //! Every polish holds a joint at a limit out of a step that would push it
 //! further out ([`LmOptions::hold_limits`]): on a 171,072-pose Panda run
 //! that added 4,345 reachable rows (84,024 → 88,369), 4,224 of them rows
-//! that had been `joint_limit`.
+//! that had been `joint_limit`. The held joints are carried over from one
+//! iteration to the next while they sit at their limits, and let go by the
+//! sign of their multiplier ([`LmOptions::warm_holds`], setting
+//! `lm_warm_holds`): one solve per iteration where a joint rests on its
+//! limit, instead of the free solve that finds it pushing out and the solve
+//! without it.
 
 use graspmap_kinematics::rmrc::clamp_into_limits;
 use graspmap_kinematics::{

@@ -419,6 +419,39 @@ fn the_ladder_flags_set_the_solver_settings_and_their_rungs() {
     );
 }
 
+/// `--lm-fresh-holds` restores the polish's older choice of the joints it holds at their limits
+/// (the setting `lm_warm_holds`, which settings without it read as `false`): another table id,
+/// and on a seven-joint arm the same rows within a few.
+#[test]
+fn the_fresh_holds_flag_sets_its_setting_and_older_settings_read_as_fresh() {
+    let tmp = tempfile::tempdir().unwrap();
+    let small: Vec<&str> = [&SMALL[..], &["--robot", "robots/panda"]].concat();
+    let warm = generate(&tmp.path().join("warm"), &small);
+    let fresh = generate(
+        &tmp.path().join("fresh"),
+        &[&small[..], &["--lm-fresh-holds"]].concat(),
+    );
+    let solver = |dir: &Path| manifest_json(dir)["solver"].clone();
+    let (s_warm, mut s_fresh) = (solver(&warm), solver(&fresh));
+    assert_eq!(
+        (&s_warm["lm_warm_holds"], &s_fresh["lm_warm_holds"]),
+        (&true.into(), &false.into())
+    );
+    assert_ne!(warm.file_name(), fresh.file_name());
+    // Settings written before the field existed.
+    let older = s_fresh.as_object_mut().unwrap();
+    older.remove("lm_warm_holds");
+    let read: graspmap_table_gen::SolverSettings =
+        serde_json::from_value(serde_json::Value::Object(older.clone())).unwrap();
+    assert!(!read.lm_warm_holds);
+    let reached = |dir: &Path| rows(dir).iter().filter(|r| r.q.is_some()).count();
+    let (a, b) = (reached(&warm), reached(&fresh));
+    assert!(
+        a > 0 && a.abs_diff(b) * 100 <= b,
+        "{a} rows carrying the holds, {b} afresh"
+    );
+}
+
 #[test]
 fn a_bare_urdf_gets_a_table_with_defaults() {
     let tmp = tempfile::tempdir().unwrap();
