@@ -150,11 +150,28 @@ fn gram_without(model: &Model, data: &Data, held: u32) -> nalgebra::Matrix6<f64>
     let n = model.dof();
     let j = &data.jac;
     if n >= 6 {
-        let mut g = nalgebra::Matrix6::zeros();
+        // The upper triangle, column by column, then mirrored: 21 products a column, not the
+        // 36 of an outer product.
+        let mut u = [0.0; 21];
         for k in 0..n {
             if held & (1 << k) == 0 {
                 let c = j.fixed_view::<6, 1>(0, k);
-                g += c * c.transpose();
+                let mut i = 0;
+                for a in 0..6 {
+                    for b in a..6 {
+                        u[i] += c[a] * c[b];
+                        i += 1;
+                    }
+                }
+            }
+        }
+        let mut g = nalgebra::Matrix6::zeros();
+        let mut i = 0;
+        for a in 0..6 {
+            for b in a..6 {
+                g[(a, b)] = u[i];
+                g[(b, a)] = u[i];
+                i += 1;
             }
         }
         g
