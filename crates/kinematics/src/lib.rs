@@ -56,4 +56,4 @@ pub use urdf::{
     Warning,
 };
 pub use wrist::{SphericalWrist, WristOptions, WristReach};
-pub use wrist_map::WristMap;
+pub use wrist_map::{MapResolution, WristMap};

@@ -4,9 +4,10 @@
 //! The wrist centre `W` of a [`SphericalWrist`] is carried by the joints before the wrist. The
 //! first of them, when revolute, turns `W` about its own axis, so in cylindrical coordinates
 //! about that axis (radius `ρ`, height `h`, angle `φ`) it leaves `ρ` and `h` alone and adds its
-//! value to `φ`. The map is a grid over `(ρ, h)` whose cells hold the angles, in 128 bins, that
-//! the other joints give `W` with the first at zero. A place is admitted when its cell holds an
-//! angle that the first joint's limits can turn into the place's own.
+//! value to `φ`. The map is a grid over `(ρ, h)` whose cells hold the angles, in 512 bins a turn
+//! (128 at [`MapResolution::Coarse`]), that the other joints give `W` with the first at zero. A
+//! place is admitted when its cell holds an angle that the first joint's limits can turn into
+//! the place's own.
 //!
 //! The map is built from a regular grid over the other joints' ranges (about a million
 //! configurations). Every configuration within the limits lies within half a grid spacing of a
@@ -15,7 +16,8 @@
 //! `W` (a prismatic joint moves it by `Δ` itself). So every place the joints reach lies within
 //! `δ = Σ_k L_k Δ_k / 2` of where some grid point puts `W`; the map marks every cell and angle
 //! bin within `δ` (and the caller's tolerance) of each, so a place it does not admit lies farther
-//! than that from every place the joints reach. Unlike the search of
+//! than that from every place the joints reach. The cells (a quarter of that reach a side) and
+//! bins add their own width to what it admits beyond the reach. Unlike the search of
 //! [`SphericalWrist::reach`], a rejection is a proof, and a place near the edge of reach (closer
 //! than about `δ`, a couple of centimetres on the PR2 and TIAGo) is admitted and left to a solver.
 
@@ -25,8 +27,43 @@ use crate::model::{Joint, Model};
 use crate::spatial::Pose;
 use crate::wrist::SphericalWrist;
 
-/// Angle bins of a cell, one bit each.
-const BINS: usize = 128;
+/// Words of a cell's angle bins, enough for [`MapResolution::Fine`]'s.
+const WORDS: usize = 8;
+
+/// The angle bins of a cell: bit `b % 64` of word `b / 64` for bin `b` (the words past the
+/// resolution's bins stay empty).
+type Bins = [u64; WORDS];
+
+/// How finely a [`WristMap`] resolves where the centre can be.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum MapResolution {
+    /// 128 angle bins a turn, `(ρ, h)` cells of half the map's reach, every cell within the
+    /// reach along `ρ` and along `h` marked (a square): the map of tables before the solver
+    /// setting `wrist_map_fine`.
+    Coarse,
+    /// 512 angle bins a turn, cells of a quarter of the reach, the cells within the reach as a
+    /// disc: it admits less beyond the reach (on the coarse presets, 324 PR2 and 2,913 TIAGo
+    /// targets that the coarse map admits and no configuration reaches), built in about 60 ms.
+    Fine,
+}
+
+impl MapResolution {
+    /// Angle bins a turn (a multiple of 64, at most `64 · WORDS`).
+    fn bins(self) -> usize {
+        match self {
+            MapResolution::Coarse => 128,
+            MapResolution::Fine => 512,
+        }
+    }
+
+    /// Cells along the map's reach.
+    fn cells_per_reach(self) -> f64 {
+        match self {
+            MapResolution::Coarse => 2.0,
+            MapResolution::Fine => 4.0,
+        }
+    }
+}
 
 /// Grid points over the joints after the first, before the wrist (their product, about).
 const SAMPLES: f64 = 1_048_576.0;
@@ -47,7 +84,10 @@ pub struct WristMap {
     h_cells: usize,
     h0: f64,
     /// Per cell (`ρ` index times `h_cells` plus `h` index), the angle bins it holds.
-    masks: Vec<u128>,
+    masks: Vec<Bins>,
+    /// Angle bins a turn, and whether the cells within reach are a disc (else a square).
+    bins: usize,
+    disc: bool,
     /// The first joint's limits (rad), `None` when it turns a whole revolution or more.
     first: Option<(f64, f64)>,
     /// How far beyond a grid point's `W` the cells are marked (m): `δ` and the tolerance.
@@ -66,6 +106,16 @@ impl WristMap {
     /// Deterministic; costs about a million products of a 3×3 matrix and a vector (tens of
     /// milliseconds).
     pub fn new(model: &Model, wrist: &SphericalWrist, tol: f64) -> Option<WristMap> {
+        Self::with_resolution(model, wrist, tol, MapResolution::Fine)
+    }
+
+    /// [`WristMap::new`] at `resolution`.
+    pub fn with_resolution(
+        model: &Model,
+        wrist: &SphericalWrist,
+        tol: f64,
+        resolution: MapResolution,
+    ) -> Option<WristMap> {
         let m = wrist.joints();
         let joints = &model.joints()[..m];
         let first = joints.first()?;
@@ -155,7 +205,7 @@ impl WristMap {
 
         // `W` lies within `radius` of the first joint's origin.
         let radius = lever(0) + reach;
-        let cell = (reach / 2.0).max(1e-3);
+        let cell = (reach / resolution.cells_per_reach()).max(1e-3);
         let rho_cells = (radius / cell).ceil() as usize + 2;
         let h_cells = 2 * rho_cells;
         let h0 = -(rho_cells as f64) * cell;
@@ -168,7 +218,9 @@ impl WristMap {
             rho_cells,
             h_cells,
             h0,
-            masks: vec![0; rho_cells * h_cells],
+            masks: vec![[0; WORDS]; rho_cells * h_cells],
+            bins: resolution.bins(),
+            disc: resolution == MapResolution::Fine,
             first: (first.upper - first.lower < std::f64::consts::TAU)
                 .then_some((first.lower, first.upper)),
             reach,
@@ -180,12 +232,13 @@ impl WristMap {
         let locals: Vec<Vec<Pose>> = (1..m)
             .map(|k| grids[k - 1].iter().map(|&v| local(&joints[k], v)).collect())
             .collect();
-        let mut raw = vec![0u128; map.masks.len()];
+        let mut raw = vec![[0u64; WORDS]; map.masks.len()];
         let mut stamp = |p: Vector3<f64>, samples: &mut usize| {
             *samples += 1;
             let (rho, h, phi) = map.cylindrical(&p);
             if let Some(c) = map.cell_of(rho, h) {
-                raw[c] |= 1u128 << bin(phi);
+                let b = bin(phi, map.bins);
+                raw[c][b / 64] |= 1 << (b % 64);
             }
         };
         let mut samples = 0;
@@ -229,17 +282,21 @@ impl WristMap {
         let Some(c) = self.cell_of(rho, h) else {
             return false;
         };
-        let mask = self.masks[c];
+        let mask = &self.masks[c];
         match self.first {
-            _ if mask == 0 => false,
+            _ if is_empty(mask) => false,
             None => true,
             // The first joint turns an angle `a` of the map into `a + q` for `q` in its limits.
-            Some((lo, hi)) => mask & window(phi - hi, hi - lo) != 0,
+            Some((lo, hi)) => {
+                let w = window(phi - hi, hi - lo, self.bins);
+                mask.iter().zip(&w).any(|(m, w)| m & w != 0)
+            }
         }
     }
 
-    /// How far beyond the places the joints reach the map admits, at most (m): the grid's `δ`,
-    /// the tolerance, and up to two cells and two angle bins more.
+    /// How far beyond the places the joints reach the map admits (m): the grid's `δ` and the
+    /// tolerance; beyond them, up to the diagonal of two `(ρ, h)` cells (each a quarter of this
+    /// a side, a half at [`MapResolution::Coarse`]) and a few angle bins more.
     pub fn reach(&self) -> f64 {
         self.reach
     }
@@ -265,41 +322,68 @@ impl WristMap {
 
     /// Marks, from the cells and bins the grid points fell in (`raw`), every cell and bin within
     /// `reach` of one: the angle first (a point within `reach` of one at radius `ρ` is within
-    /// `asin(reach/ρ)` of its angle, any angle when `ρ ≤ reach`), then `(ρ, h)` (each within
-    /// `reach`).
-    fn dilate(&mut self, mut raw: Vec<u128>) {
-        let width = std::f64::consts::TAU / BINS as f64;
+    /// `asin(reach/ρ)` of its angle, any angle when `ρ ≤ reach`), then `(ρ, h)`: a cell whose
+    /// nearest point to a marked cell is within `reach` of it (`(ρ, h)` are 1-Lipschitz in the
+    /// place, so two places whose cells are farther apart are farther apart too).
+    fn dilate(&mut self, mut raw: Vec<Bins>) {
+        let width = std::f64::consts::TAU / self.bins as f64;
         for i in 0..self.rho_cells {
             let rho = i as f64 * self.cell;
             let turn = if rho <= self.reach {
-                BINS
+                self.bins
             } else {
                 ((self.reach / rho).asin() / width).floor() as usize + 1
             };
             for k in 0..self.h_cells {
                 let m = &mut raw[i * self.h_cells + k];
-                *m = spread(*m, turn);
+                *m = spread(m, turn, self.bins);
             }
         }
+        // The cell offsets within reach: `(|di| − 1)` and `(|dk| − 1)` whole cells lie between
+        // two cells that far apart.
         let r = (self.reach / self.cell).floor() as usize + 1;
+        let reach2 = (self.reach / self.cell).powi(2);
+        let gap = |d: usize| d.saturating_sub(1) as f64;
+        let spans: Vec<usize> = (0..=r)
+            .map(|di| {
+                if !self.disc {
+                    return r;
+                }
+                (0..=r)
+                    .take_while(|&dk| gap(di).powi(2) + gap(dk).powi(2) <= reach2)
+                    .last()
+                    .unwrap_or(0)
+            })
+            .collect();
         let (nr, nh) = (self.rho_cells, self.h_cells);
-        let mut along_h = vec![0u128; raw.len()];
-        for i in 0..nr {
-            for k in 0..nh {
-                let mut m = 0;
-                for kk in k.saturating_sub(r)..(k + r + 1).min(nh) {
-                    m |= raw[i * nh + kk];
-                }
-                along_h[i * nh + k] = m;
-            }
+        for m in self.masks.iter_mut() {
+            *m = [0; WORDS];
         }
-        for i in 0..nr {
-            for k in 0..nh {
-                let mut m = 0;
-                for ii in i.saturating_sub(r)..(i + r + 1).min(nr) {
-                    m |= along_h[ii * nh + k];
+        // For each `ρ` offset, the cells along `h` within its span, then moved by the offset.
+        let mut along = vec![[0u64; WORDS]; raw.len()];
+        for (di, &span) in spans.iter().enumerate() {
+            for i in 0..nr {
+                for k in 0..nh {
+                    let mut m = [0u64; WORDS];
+                    for kk in k.saturating_sub(span)..(k + span + 1).min(nh) {
+                        or_into(&mut m, &raw[i * nh + kk]);
+                    }
+                    along[i * nh + k] = m;
                 }
-                self.masks[i * nh + k] = m;
+            }
+            for i in 0..nr {
+                for ii in [
+                    i.checked_sub(di),
+                    Some(i + di).filter(|&ii| di > 0 && ii < nr),
+                ]
+                .into_iter()
+                .flatten()
+                {
+                    for k in 0..nh {
+                        let src = along[ii * nh + k];
+                        or_into(&mut self.masks[i * nh + k], &src);
+                    }
+                }
             }
         }
     }
@@ -322,33 +406,133 @@ fn local(j: &Joint, v: f64) -> Pose {
     }
 }
 
-/// The angle bin of `phi` (rad, any turn).
-fn bin(phi: f64) -> usize {
-    let width = std::f64::consts::TAU / BINS as f64;
-    (phi.rem_euclid(std::f64::consts::TAU) / width) as usize % BINS
+/// The angle bin of `phi` (rad, any turn) of `bins` a turn.
+fn bin(phi: f64, bins: usize) -> usize {
+    let width = std::f64::consts::TAU / bins as f64;
+    (phi.rem_euclid(std::f64::consts::TAU) / width) as usize % bins
 }
 
-/// The bins within `turn` of a bin of `m` (all of them at `turn ≥ BINS / 2`).
-fn spread(m: u128, turn: usize) -> u128 {
-    if m == 0 {
-        return 0;
+/// Whether no bin is set.
+fn is_empty(m: &Bins) -> bool {
+    m.iter().all(|&w| w == 0)
+}
+
+/// `a |= b`, bin by bin.
+fn or_into(a: &mut Bins, b: &Bins) {
+    for (x, y) in a.iter_mut().zip(b) {
+        *x |= y;
     }
-    if 2 * turn >= BINS {
-        return u128::MAX;
-    }
-    let mut out = m;
-    for t in 1..=turn as u32 {
-        out |= m.rotate_left(t) | m.rotate_right(t);
+}
+
+/// Every one of `bins` bins.
+fn all(bins: usize) -> Bins {
+    let mut m = [0; WORDS];
+    m[..bins / 64].fill(u64::MAX);
+    m
+}
+
+/// The bins of `m` turned by `t` bins towards higher angles, cyclic over `bins`.
+fn turned(m: &Bins, t: usize, bins: usize) -> Bins {
+    let words = bins / 64;
+    let t = t % bins;
+    let (whole, bits) = (t / 64, t % 64);
+    let mut out = [0u64; WORDS];
+    for (j, &w) in m[..words].iter().enumerate() {
+        let d = (j + whole) % words;
+        out[d] |= w << bits;
+        if bits > 0 {
+            out[(d + 1) % words] |= w >> (64 - bits);
+        }
     }
     out
 }
 
-/// The bins an angle interval from `start` (rad, any turn) of length `length` (rad) meets.
-fn window(start: f64, length: f64) -> u128 {
-    let width = std::f64::consts::TAU / BINS as f64;
-    let count = (length / width).floor() as usize + 2;
-    if count >= BINS {
-        return u128::MAX;
+/// The bins within `turn` of a bin of `m` (all of them at `turn ≥ bins / 2`).
+fn spread(m: &Bins, turn: usize, bins: usize) -> Bins {
+    if is_empty(m) {
+        return [0; WORDS];
     }
-    ((1u128 << count) - 1).rotate_left(bin(start) as u32)
+    if 2 * turn >= bins {
+        return all(bins);
+    }
+    // `out` holds the bins within `covered` of `m`; each round widens it by up to `covered + 1`.
+    let (mut out, mut covered) = (*m, 0);
+    while covered < turn {
+        let step = (covered + 1).min(turn - covered);
+        let (up, down) = (turned(&out, step, bins), turned(&out, bins - step, bins));
+        or_into(&mut out, &up);
+        or_into(&mut out, &down);
+        covered += step;
+    }
+    out
+}
+
+/// The bins (of `bins` a turn) an angle interval from `start` (rad, any turn) of length
+/// `length` (rad) meets.
+fn window(start: f64, length: f64, bins: usize) -> Bins {
+    let width = std::f64::consts::TAU / bins as f64;
+    let count = (length / width).floor() as usize + 2;
+    if count >= bins {
+        return all(bins);
+    }
+    let mut run = [0u64; WORDS];
+    for (j, w) in run.iter_mut().enumerate() {
+        let lo = j * 64;
+        if count >= lo + 64 {
+            *w = u64::MAX;
+        } else if count > lo {
+            *w = (1u64 << (count - lo)) - 1;
+        }
+    }
+    turned(&run, bin(start, bins), bins)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const BINS: usize = 512;
+
+    /// The bins of `m` as a list.
+    fn set(m: &Bins) -> Vec<usize> {
+        (0..64 * WORDS)
+            .filter(|&b| m[b / 64] >> (b % 64) & 1 == 1)
+            .collect()
+    }
+
+    fn one(b: usize) -> Bins {
+        let mut m = [0; WORDS];
+        m[b / 64] |= 1 << (b % 64);
+        m
+    }
+
+    #[test]
+    fn turning_spreading_and_windows_wrap_around_the_turn() {
+        assert_eq!(set(&turned(&one(510), 5, BINS)), vec![3]);
+        assert_eq!(set(&turned(&one(63), 1, BINS)), vec![64]);
+        assert_eq!(set(&turned(&one(3), BINS - 5, BINS)), vec![510]);
+        assert_eq!(set(&turned(&one(126), 5, 128)), vec![3]);
+        assert_eq!(
+            set(&spread(&one(1), 3, BINS)),
+            vec![0, 1, 2, 3, 4, 510, 511]
+        );
+        assert_eq!(set(&spread(&one(1), 3, 128)), vec![0, 1, 2, 3, 4, 126, 127]);
+        for turn in [1, 2, 5, 63, 64, 65, 200] {
+            let got = set(&spread(&one(100), turn, BINS));
+            let want: Vec<usize> = (100 - turn.min(100)..=100 + turn)
+                .chain((BINS + 100 - turn..BINS).filter(|_| turn > 100))
+                .map(|b| b % BINS)
+                .collect::<std::collections::BTreeSet<_>>()
+                .into_iter()
+                .collect();
+            assert_eq!(got, want, "turn {turn}");
+        }
+        assert_eq!(set(&spread(&one(0), 64, 128)).len(), 128);
+        let width = std::f64::consts::TAU / BINS as f64;
+        // From the middle of bin 510, 3.5 bins long: bins 510, 511, 0, 1 and the one after.
+        let w = window(510.5 * width, 3.5 * width, BINS);
+        assert_eq!(set(&w), vec![0, 1, 2, 510, 511]);
+        assert_eq!(set(&window(0.0, 7.0, BINS)).len(), BINS);
+        assert_eq!(set(&window(0.0, 7.0, 128)).len(), 128);
+    }
 }

@@ -1,7 +1,7 @@
 //! The map of where the joints before a spherical wrist can put its centre, against an arm whose
 //! reachable centres have a closed form, and against random configurations of the vendor arms.
 
-use graspmap_kinematics::{ChainSpec, Model, SphericalWrist, WristMap};
+use graspmap_kinematics::{ChainSpec, MapResolution, Model, SphericalWrist, WristMap};
 use nalgebra::{Rotation3, Vector3};
 
 use crate::common::{Rng, robot};
@@ -112,6 +112,18 @@ fn the_map_admits_every_reachable_centre_and_rejects_the_places_beyond_the_limit
         if rho * gap.sin() > 0.03 {
             assert!(!map.admits(&w), "yaw {yaw}, pitch {}, elbow {}", q[1], q[2]);
         }
+        // Nearer: the map's angle bins (512 a turn) and its spread by the reach (under a
+        // millimetre here) admit less than five bins beyond the limits.
+        let gap = u(0.06, 0.2);
+        let yaw = if u(0.0, 1.0) < 0.5 {
+            YAW.0 - gap
+        } else {
+            YAW.1 + gap
+        };
+        let w = centre_by_hand(&[yaw, q[1], q[2]]);
+        if w.xy().norm() > 0.1 {
+            assert!(!map.admits(&w), "yaw {yaw} ({gap} out), pitch {}", q[1]);
+        }
 
         // The elbow out of its limits: the centre outside the shell that the elbow's range
         // gives about the shoulder.
@@ -119,7 +131,7 @@ fn the_map_admits_every_reachable_centre_and_rejects_the_places_beyond_the_limit
         let w = centre_by_hand(&[q[0], q[1], e]);
         let d = (w - Vector3::new(0.0, 0.0, H)).norm();
         let outside = (reach_at(ELBOW.1) - d).max(d - reach_at(ELBOW.0));
-        if outside > 0.03 {
+        if outside > 0.008 {
             assert!(!map.admits(&w), "elbow {e}: {outside} m outside");
         }
     }
@@ -136,6 +148,8 @@ fn the_vendor_arms_maps_admit_every_configuration() {
         let model = robot(name).arm;
         let wrist = SphericalWrist::of(&model).expect(name);
         let map = WristMap::new(&model, &wrist, 0.0).expect(name);
+        let coarse =
+            WristMap::with_resolution(&model, &wrist, 0.0, MapResolution::Coarse).expect(name);
         assert!(map.reach() < 0.04, "{name}: {}", map.reach());
         assert!(map.samples() > 500_000, "{name}: {}", map.samples());
         let mut data = model.new_data();
@@ -144,6 +158,7 @@ fn the_vendor_arms_maps_admit_every_configuration() {
             let q = rng.config(&model);
             let w = wrist.centre_at(&model, &mut data, &q);
             assert!(map.admits(&w), "{name}: {q:?}");
+            assert!(coarse.admits(&w), "{name}, the coarse map: {q:?}");
         }
     }
 }

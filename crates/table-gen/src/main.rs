@@ -128,6 +128,11 @@ struct Args {
     /// they are `out_of_reach` otherwise)
     #[arg(long)]
     no_wrist_map: bool,
+    /// Build the wrist map at its coarse resolution (128 angle bins, cells of half its reach), as
+    /// tables before the setting `wrist_map_fine` did: the same rows reached, fewer of the others
+    /// `out_of_reach`
+    #[arg(long, conflicts_with = "no_wrist_map")]
+    coarse_wrist_map: bool,
     /// Run the ladder on every target the straight line misses, also those whose wrist centre
     /// the joints before a spherical wrist reach from none of the wrist test's starts (they get
     /// only the straight line otherwise)
@@ -413,6 +418,7 @@ fn job_of(args: &Args, robot: Robot) -> Result<Job, Failure> {
         ladder: !args.paper_only,
         reach_shell: !args.no_reach_shell,
         wrist_map: !args.no_wrist_map,
+        wrist_map_fine: !args.coarse_wrist_map,
         wrist_probe: !args.no_wrist_probe,
         self_motion: !args.no_self_motion,
         home_lines: args.home_lines,

@@ -89,6 +89,13 @@ pub struct SolverSettings {
     /// same rows within a few on the coarse presets (`docs/benchmarks.md`).
     #[serde(default)]
     pub lm_warm_holds: bool,
+    /// The wrist map at [`MapResolution::Fine`](graspmap_kinematics::MapResolution): 512 angle
+    /// bins and cells of a quarter of its reach, admitting less beyond the reach. Settings that
+    /// do not name it read as `false`, the coarse map of the tables before it; both are bounds
+    /// that hold for every configuration, so the rows reached are the same, the fine map's
+    /// `out_of_reach` rows more.
+    #[serde(default)]
+    pub wrist_map_fine: bool,
 }
 
 fn yes() -> bool {
@@ -120,6 +127,7 @@ impl Default for SolverSettings {
             self_motion: true,
             home_lines: false,
             lm_warm_holds: true,
+            wrist_map_fine: true,
         }
     }
 }

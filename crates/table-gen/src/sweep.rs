@@ -74,9 +74,9 @@
 
 use graspmap_kinematics::rmrc::clamp_into_limits;
 use graspmap_kinematics::{
-    Contact, Data, JointVec, LmOptions, Model, Outcome, Pose, ReachBounds, RmrcOptions, RmrcStart,
-    SphericalWrist, Stop, WristMap, check_floor_at_tcp, check_self_at_tcp, forward_kinematics,
-    levenberg_marquardt, manipulability, rmrc_from,
+    Contact, Data, JointVec, LmOptions, MapResolution, Model, Outcome, Pose, ReachBounds,
+    RmrcOptions, RmrcStart, SphericalWrist, Stop, WristMap, check_floor_at_tcp, check_self_at_tcp,
+    forward_kinematics, levenberg_marquardt, manipulability, rmrc_from,
 };
 use graspmap_table::{GraspRow, Node, Sampling, Status, strategy};
 
@@ -149,7 +149,12 @@ impl<'a> Sweeper<'a> {
             });
         let centre_map = spherical.filter(|_| settings.wrist_map).and_then(|w| {
             let tol = w.centre_tolerance(rmrc.tol_pos, rmrc.tol_rot);
-            WristMap::new(model, &w, tol).map(|m| (w, m))
+            let resolution = if settings.wrist_map_fine {
+                MapResolution::Fine
+            } else {
+                MapResolution::Coarse
+            };
+            WristMap::with_resolution(model, &w, tol, resolution).map(|m| (w, m))
         });
         Self {
             model,

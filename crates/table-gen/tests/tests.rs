@@ -420,10 +420,10 @@ fn the_ladder_flags_set_the_solver_settings_and_their_rungs() {
 }
 
 /// `--lm-fresh-holds` restores the polish's older choice of the joints it holds at their limits
-/// (the setting `lm_warm_holds`, which settings without it read as `false`): another table id,
-/// and on a seven-joint arm the same rows within a few.
+/// (the setting `lm_warm_holds`, which settings without it read as `false`, as they read
+/// `wrist_map_fine`): another table id, and on a seven-joint arm the same rows within a few.
 #[test]
-fn the_fresh_holds_flag_sets_its_setting_and_older_settings_read_as_fresh() {
+fn the_fresh_holds_flag_sets_its_setting_and_older_settings_read_as_before() {
     let tmp = tempfile::tempdir().unwrap();
     let small: Vec<&str> = [&SMALL[..], &["--robot", "robots/panda"]].concat();
     let warm = generate(&tmp.path().join("warm"), &small);
@@ -438,12 +438,15 @@ fn the_fresh_holds_flag_sets_its_setting_and_older_settings_read_as_fresh() {
         (&true.into(), &false.into())
     );
     assert_ne!(warm.file_name(), fresh.file_name());
-    // Settings written before the field existed.
+    // Settings written before the fields existed read as what the sweep did then (the coarse
+    // wrist map too).
     let older = s_fresh.as_object_mut().unwrap();
     older.remove("lm_warm_holds");
+    older.remove("wrist_map_fine");
     let read: graspmap_table_gen::SolverSettings =
         serde_json::from_value(serde_json::Value::Object(older.clone())).unwrap();
-    assert!(!read.lm_warm_holds);
+    assert!(!read.lm_warm_holds && !read.wrist_map_fine);
+    assert!(graspmap_table_gen::SolverSettings::default().wrist_map_fine);
     let reached = |dir: &Path| rows(dir).iter().filter(|r| r.q.is_some()).count();
     let (a, b) = (reached(&warm), reached(&fresh));
     assert!(

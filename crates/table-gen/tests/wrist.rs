@@ -70,7 +70,8 @@ fn the_wrist_map_rejects_only_pr2_targets_that_no_rung_reached() {
     // The PR2's right arm has a spherical wrist with four joints before it: the targets whose
     // wrist centre the map proves out of their reach become `out_of_reach` without solving. None
     // of them was reached by the whole ladder, and every other row is the same, steps included
-    // (an unreached target seeds no other).
+    // (an unreached target seeds no other): with the fine map and with the coarse one, which
+    // rejects fewer.
     let tmp = tempfile::tempdir().unwrap();
     let with = generate(&tmp.path().join("with"), &["--robot", "robots/pr2"]);
     let without = generate(
@@ -79,21 +80,39 @@ fn the_wrist_map_rejects_only_pr2_targets_that_no_rung_reached() {
     );
     assert_eq!(manifest_json(&with)["solver"]["wrist_map"], true);
     assert_eq!(manifest_json(&without)["solver"]["wrist_map"], false);
-    let (a, b) = (rows(&with), rows(&without));
-    assert_eq!(a.len(), b.len());
-    let mut rejected = 0;
-    for (x, y) in a.iter().zip(&b) {
-        let at = format!("node {} orientation {}", x.node_id, x.orient_id);
-        if x.status == Status::OutOfReach && y.status != Status::OutOfReach {
-            assert_eq!(y.q, None, "{at}: rejected by the map, reached without it");
-            assert_eq!((x.steps, x.pos_err), (0, None), "{at}");
-            rejected += 1;
-        } else {
-            assert_eq!(x, y, "{at}");
+    // The coarse map of the tables before the setting `wrist_map_fine`.
+    let coarse = generate(
+        &tmp.path().join("coarse"),
+        &["--robot", "robots/pr2", "--coarse-wrist-map"],
+    );
+    assert_eq!(manifest_json(&with)["solver"]["wrist_map_fine"], true);
+    assert_eq!(manifest_json(&coarse)["solver"]["wrist_map_fine"], false);
+    let b = rows(&without);
+    let mut counts = Vec::new();
+    for a in [rows(&with), rows(&coarse)] {
+        assert_eq!(a.len(), b.len());
+        let mut rejected = 0;
+        for (x, y) in a.iter().zip(&b) {
+            let at = format!("node {} orientation {}", x.node_id, x.orient_id);
+            if x.status == Status::OutOfReach && y.status != Status::OutOfReach {
+                assert_eq!(y.q, None, "{at}: rejected by the map, reached without it");
+                assert_eq!((x.steps, x.pos_err), (0, None), "{at}");
+                rejected += 1;
+            } else {
+                assert_eq!(x, y, "{at}");
+            }
         }
+        assert!(rejected > 2000, "the map rejected {rejected} rows");
+        assert!(a.iter().filter(|r| r.q.is_some()).count() > 1000);
+        counts.push(rejected);
     }
-    assert!(rejected > 2000, "the map rejected {rejected} rows");
-    assert!(a.iter().filter(|r| r.q.is_some()).count() > 1000);
+    // 3,341 against 3,017 when measured.
+    assert!(
+        counts[0] > counts[1] + 200,
+        "the fine map rejected {}, the coarse {}",
+        counts[0],
+        counts[1]
+    );
 }
 
 #[test]
