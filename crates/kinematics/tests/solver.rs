@@ -404,12 +404,39 @@ fn a_start_with_its_recovery_done_ahead_gives_the_same_outcomes() {
     }
 }
 
+/// Whether Levenberg–Marquardt from `seed` says it converged onto `target`; when it does, its
+/// configuration is checked within the limits and, by forward kinematics, on the target.
+fn lm_converges(
+    model: &graspmap_kinematics::Model,
+    data: &mut graspmap_kinematics::Data,
+    seed: &[f64],
+    target: &graspmap_kinematics::Pose,
+    opts: &graspmap_kinematics::LmOptions,
+) -> bool {
+    let out = graspmap_kinematics::levenberg_marquardt(model, data, seed, target, opts);
+    if out.converged {
+        let got = *forward_kinematics(model, data, &out.q);
+        let (dp, dr) = got.distance(target);
+        assert!(dp <= 1e-4 && dr <= 1e-3 && model.within_limits(&out.q, 0.0));
+    }
+    out.converged
+}
+
+/// The limit of `jt` nearer to `v`.
+fn nearer_limit(jt: &graspmap_kinematics::Joint, v: f64) -> f64 {
+    if v - jt.lower < jt.upper - v {
+        jt.lower
+    } else {
+        jt.upper
+    }
+}
+
 /// Targets whose configuration has one joint at a limit, seeds scattered
 /// around it: steps that push that joint out are cut by the clamp, so the
 /// other joints, solved as if it moved, miss; holding it moves them alone.
 #[test]
 fn levenberg_marquardt_holding_a_joint_at_its_limit_converges_where_clamping_stalls() {
-    use graspmap_kinematics::{LmOptions, levenberg_marquardt};
+    use graspmap_kinematics::LmOptions;
     let r = robot("panda");
     let model = &r.arm;
     let mut data = model.new_data();
@@ -418,12 +445,7 @@ fn levenberg_marquardt_holding_a_joint_at_its_limit_converges_where_clamping_sta
     while tried < 300 {
         let mut q = rng.config(model);
         let k = tried % model.dof();
-        let jt = &model.joints()[k];
-        q[k] = if q[k] - jt.lower < jt.upper - q[k] {
-            jt.lower
-        } else {
-            jt.upper
-        };
+        q[k] = nearer_limit(&model.joints()[k], q[k]);
         let target = *forward_kinematics(model, &mut data, &q);
         if check_collisions(model, &data) != Contact::Free {
             continue;
@@ -438,11 +460,7 @@ fn levenberg_marquardt_holding_a_joint_at_its_limit_converges_where_clamping_sta
                 hold_limits: hold,
                 ..LmOptions::default()
             };
-            let out = levenberg_marquardt(model, &mut data, &seed, &target, &opts);
-            if out.converged {
-                let got = *forward_kinematics(model, &mut data, &out.q);
-                let (dp, dr) = got.distance(&target);
-                assert!(dp <= 1e-4 && dr <= 1e-3 && model.within_limits(&out.q, 0.0));
+            if lm_converges(model, &mut data, &seed, &target, &opts) {
                 *count += 1;
             }
         }
@@ -464,7 +482,7 @@ fn levenberg_marquardt_holding_a_joint_at_its_limit_converges_where_clamping_sta
 /// free step does (233).
 #[test]
 fn levenberg_marquardt_carrying_held_joints_lets_them_go_off_their_limits() {
-    use graspmap_kinematics::{LmOptions, levenberg_marquardt};
+    use graspmap_kinematics::LmOptions;
     let r = robot("panda");
     let model = &r.arm;
     let n = model.dof();
@@ -474,14 +492,7 @@ fn levenberg_marquardt_carrying_held_joints_lets_them_go_off_their_limits() {
     while tried < 300 {
         let mut q = rng.config(model);
         let k = tried % n;
-        let at = |jt: &graspmap_kinematics::Joint, v: f64| {
-            if v - jt.lower < jt.upper - v {
-                jt.lower
-            } else {
-                jt.upper
-            }
-        };
-        q[k] = at(&model.joints()[k], q[k]);
+        q[k] = nearer_limit(&model.joints()[k], q[k]);
         let target = *forward_kinematics(model, &mut data, &q);
         if check_collisions(model, &data) != Contact::Free {
             continue;
@@ -495,7 +506,7 @@ fn levenberg_marquardt_carrying_held_joints_lets_them_go_off_their_limits() {
         let others: Vec<usize> = (0..n)
             .filter(|&i| {
                 let jt = &model.joints()[i];
-                i != k && (at(jt, q[i]) - q[i]).abs() >= 0.2
+                i != k && (nearer_limit(jt, q[i]) - q[i]).abs() >= 0.2
             })
             .collect();
         if others.len() < 2 {
@@ -503,18 +514,14 @@ fn levenberg_marquardt_carrying_held_joints_lets_them_go_off_their_limits() {
         }
         tried += 1;
         for &i in others.iter().skip(tried % (others.len() - 1)).take(2) {
-            seed[i] = at(&model.joints()[i], seed[i]);
+            seed[i] = nearer_limit(&model.joints()[i], seed[i]);
         }
         for (carry, count) in [(true, &mut warm), (false, &mut cold)] {
             let opts = LmOptions {
                 warm_holds: carry,
                 ..LmOptions::default()
             };
-            let out = levenberg_marquardt(model, &mut data, &seed, &target, &opts);
-            if out.converged {
-                let got = *forward_kinematics(model, &mut data, &out.q);
-                let (dp, dr) = got.distance(&target);
-                assert!(dp <= 1e-4 && dr <= 1e-3 && model.within_limits(&out.q, 0.0));
+            if lm_converges(model, &mut data, &seed, &target, &opts) {
                 *count += 1;
             }
         }

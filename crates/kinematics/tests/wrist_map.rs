@@ -98,29 +98,22 @@ fn the_map_admits_every_reachable_centre_and_rejects_the_places_beyond_the_limit
         assert!(map.admits(&w), "{q:?}");
         assert!(map.admits(&(w + off)), "{q:?} + {off:?}");
 
-        // The yaw out of its limits by `gap`: every reachable centre has an azimuth within the
-        // limits, so this one is at least ρ·sin(gap) from all of them (ρ its distance from the
-        // yaw axis).
-        let gap = u(0.2, 1.0);
-        let yaw = if u(0.0, 1.0) < 0.5 {
-            YAW.0 - gap
-        } else {
-            YAW.1 + gap
+        // The yaw out of its limits by `gap` (below or above, as `side` says): every reachable
+        // centre has an azimuth within the limits, so this one is at least ρ·sin(gap) from all
+        // of them (ρ its distance from the yaw axis).
+        let out_of_yaw = |gap: f64, side: f64| {
+            let yaw = if side < 0.5 { YAW.0 - gap } else { YAW.1 + gap };
+            (yaw, centre_by_hand(&[yaw, q[1], q[2]]))
         };
-        let w = centre_by_hand(&[yaw, q[1], q[2]]);
-        let rho = w.xy().norm();
-        if rho * gap.sin() > 0.03 {
+        let gap = u(0.2, 1.0);
+        let (yaw, w) = out_of_yaw(gap, u(0.0, 1.0));
+        if w.xy().norm() * gap.sin() > 0.03 {
             assert!(!map.admits(&w), "yaw {yaw}, pitch {}, elbow {}", q[1], q[2]);
         }
         // Nearer: the map's angle bins (512 a turn) and its spread by the reach (under a
         // millimetre here) admit less than five bins beyond the limits.
         let gap = u(0.06, 0.2);
-        let yaw = if u(0.0, 1.0) < 0.5 {
-            YAW.0 - gap
-        } else {
-            YAW.1 + gap
-        };
-        let w = centre_by_hand(&[yaw, q[1], q[2]]);
+        let (yaw, w) = out_of_yaw(gap, u(0.0, 1.0));
         if w.xy().norm() > 0.1 {
             assert!(!map.admits(&w), "yaw {yaw} ({gap} out), pitch {}", q[1]);
         }
