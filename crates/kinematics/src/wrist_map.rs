@@ -16,8 +16,8 @@
 //! `W` (a prismatic joint moves it by `Δ` itself). So every place the joints reach lies within
 //! `δ = Σ_k L_k Δ_k / 2` of where some grid point puts `W`; the map marks every cell and angle
 //! bin within `δ` (and the caller's tolerance) of each, so a place it does not admit lies farther
-//! than that from every place the joints reach. The cells (a quarter of that reach a side) and
-//! bins add their own width to what it admits beyond the reach. Unlike the search of
+//! than that from every place the joints reach. The cells (a quarter of that reach a side, a half
+//! at [`MapResolution::Coarse`]) and bins add their own width to what it admits beyond it. Unlike the search of
 //! [`SphericalWrist::reach`], a rejection is a proof, and a place near the edge of reach (closer
 //! than about `δ`, a couple of centimetres on the PR2 and TIAGo) is admitted and left to a solver.
 
@@ -43,7 +43,8 @@ pub enum MapResolution {
     Coarse,
     /// 512 angle bins a turn, cells of a quarter of the reach, the cells within the reach as a
     /// disc: it admits less beyond the reach (on the coarse presets, 324 PR2 and 2,913 TIAGo
-    /// targets that the coarse map admits and no configuration reaches), built in about 60 ms.
+    /// targets that the coarse map admits and no configuration reaches), for 1.1–1.3× the coarse
+    /// map's build time (`docs/benchmarks.md`).
     Fine,
 }
 
