@@ -66,6 +66,23 @@ pub struct Joint {
     pub(crate) fast: Option<FastJoint>,
 }
 
+impl Joint {
+    /// `v` (rad or m) when it lies within the limits; for a revolute joint with finite limits
+    /// outside them, its lowest copy a whole number of turns away that does; `None` when there
+    /// is none.
+    pub(crate) fn copy_within_limits(&self, v: f64) -> Option<f64> {
+        if v >= self.lower && v <= self.upper {
+            return Some(v);
+        }
+        if !(self.kind.is_rotational() && self.lower.is_finite() && self.upper.is_finite()) {
+            return None;
+        }
+        let tau = std::f64::consts::TAU;
+        let up = v + ((self.lower - v) / tau).ceil() * tau;
+        (up <= self.upper).then_some(up)
+    }
+}
+
 /// A joint whose axis is `axis_sign · e_axis` in its own frame; its origin
 /// rotation is kept as a signed column permutation where it is one (URDF
 /// `rpy` in multiples of π/2, as DH-derived descriptions have).

@@ -359,20 +359,11 @@ fn null_step(
 /// Brings `q` (on the target) into the joint limits through `2π` copies of revolute angles and
 /// checks it: `None` when it is a valid solution, else why not. Leaves FK at `q` in `data`.
 fn accept(model: &Model, data: &mut Data, q: &mut JointVec, opts: &NewtonOptions) -> Option<Stop> {
-    let tau = std::f64::consts::TAU;
     for (k, j) in model.joints().iter().enumerate() {
-        if q[k] >= j.lower && q[k] <= j.upper {
-            continue;
+        match j.copy_within_limits(q[k]) {
+            Some(v) => q[k] = v,
+            None => return Some(Stop::JointLimit),
         }
-        if !(j.kind.is_rotational() && j.lower.is_finite() && j.upper.is_finite()) {
-            return Some(Stop::JointLimit);
-        }
-        let turns = ((j.lower - q[k]) / tau).ceil();
-        let v = q[k] + turns * tau;
-        if v > j.upper {
-            return Some(Stop::JointLimit);
-        }
-        q[k] = v;
     }
     forward_kinematics(model, data, q);
     if opts.check_collisions {

@@ -25,7 +25,7 @@ use crate::analytic::{Roots, angle_about, component, onto};
 use crate::data::{Data, JointVec};
 use crate::model::Model;
 use crate::spatial::{Pose, axis_angle_matrix};
-use crate::wrist::SphericalWrist;
+use crate::wrist::{SphericalWrist, centre_column};
 
 /// The settings of [`SelfMotion::search`].
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -257,7 +257,7 @@ impl SelfMotion {
             let mut full = *q;
             let mut ok = true;
             for (k, &a) in s.iter().enumerate() {
-                match into_limits(a, joints[m + k].lower, joints[m + k].upper) {
+                match joints[m + k].copy_within_limits(a) {
                     Some(v) => full[m + k] = v,
                     None => {
                         ok = false;
@@ -300,12 +300,7 @@ impl SelfMotion {
     fn columns(&self, model: &Model, data: &Data, w: &Vector3<f64>) -> [Vector3<f64>; 4] {
         let mut c = [Vector3::zeros(); 4];
         for (k, col) in c.iter_mut().enumerate().take(self.wrist.joints()) {
-            let a = data.axes[k];
-            *col = if model.joints()[k].kind.is_rotational() {
-                a.cross(&(w - data.bodies[k + 1].pos))
-            } else {
-                a
-            };
+            *col = centre_column(model, data, k, w);
         }
         c
     }
@@ -354,15 +349,4 @@ fn within(model: &Model, q: &JointVec, m: usize) -> bool {
         .iter()
         .zip(q.iter())
         .all(|(j, &v)| v >= j.lower && v <= j.upper)
-}
-
-/// A copy of angle `a` (a whole number of turns away) within `[lo, hi]`: `a` itself if it is,
-/// else the first one above `lo`.
-fn into_limits(a: f64, lo: f64, hi: f64) -> Option<f64> {
-    if a >= lo && a <= hi {
-        return Some(a);
-    }
-    let tau = std::f64::consts::TAU;
-    let v = a + ((lo - a) / tau).ceil() * tau;
-    (v <= hi).then_some(v)
 }

@@ -204,12 +204,7 @@ impl SphericalWrist {
         let mut cols = [Vector3::zeros(); MAX_DOF];
         let columns = |data: &Data, w: &Vector3<f64>, cols: &mut [Vector3<f64>; MAX_DOF]| {
             for (k, col) in cols[..m].iter_mut().enumerate() {
-                let a = data.axes[k];
-                *col = if joints[k].kind.is_rotational() {
-                    a.cross(&(w - data.bodies[k + 1].pos))
-                } else {
-                    a
-                };
+                *col = centre_column(model, data, k, w);
             }
         };
         columns(data, &w, &mut cols);
@@ -299,6 +294,23 @@ impl SphericalWrist {
             }
         }
         (false, iters)
+    }
+}
+
+/// Column `k` of the wrist centre's Jacobian (joint `k`, before the wrist) at the configuration
+/// whose forward kinematics of the joints before the wrist `data` holds, `w` the centre there.
+#[inline]
+pub(crate) fn centre_column(
+    model: &Model,
+    data: &Data,
+    k: usize,
+    w: &Vector3<f64>,
+) -> Vector3<f64> {
+    let a = data.axes[k];
+    if model.joints()[k].kind.is_rotational() {
+        a.cross(&(w - data.bodies[k + 1].pos))
+    } else {
+        a
     }
 }
 

@@ -120,7 +120,7 @@ fn the_walk_follows_the_elbow_circle_and_offers_only_configurations_on_the_targe
     let shoulder = Vector3::new(0.0, 0.0, H);
     let centre = wrist.centre(&target);
     let line = (centre - shoulder).normalize();
-    forward_kinematics(&model, &mut data, &start);
+    // `data` holds the forward kinematics at `start`, from the target's.
     let elbow0 = data.body(4).pos;
     let off_line = |e: Vector3<f64>| {
         let d = e - shoulder;

@@ -5,7 +5,7 @@
 use graspmap_kinematics::sample::{SplitMix64, random_configuration};
 use graspmap_kinematics::{
     Contact, Data, JointVec, Model, Outcome, Pose, SelfMotion, SelfMotionOptions, SphericalWrist,
-    Stop, WristOptions, check_collisions, check_floor, check_self, forward_kinematics, jacobian,
+    Stop, WristOptions, check_collisions, forward_kinematics, jacobian,
 };
 use graspmap_table::Sampling;
 
@@ -175,13 +175,16 @@ impl WristProbe {
 
     /// The test on `target`, from the joints before the wrist of `seeds` (the solutions of solved
     /// neighbours, tried first) and of the starts; with the walk, from each start that carried
-    /// the centre into place, the self-motion walked until a configuration is found.
+    /// the centre into place, the self-motion walked until a configuration is found. `walked`
+    /// is scratch (cleared first): the points of the curves walked, so that a start on one is
+    /// not walked again.
     pub(crate) fn search<'s>(
         &'s self,
         model: &Model,
         data: &mut Data,
         seeds: impl IntoIterator<Item = &'s JointVec>,
         target: &Pose,
+        walked: &mut Vec<[f64; 4]>,
     ) -> WristSearch {
         let Some(motion) = &self.motion else {
             return if self.admits(model, data, seeds, target) {
@@ -199,20 +202,17 @@ impl WristProbe {
         };
         let mut accept = |data: &mut Data, q: &JointVec| {
             let (p, r) = forward_kinematics(model, data, q).distance(target);
-            p <= tol_pos
-                && r <= tol_rot
-                && check_floor(model, data) == Contact::Free
-                && check_self(model, data) == Contact::Free
+            p <= tol_pos && r <= tol_rot && check_collisions(model, data) == Contact::Free
         };
-        // The points of the curves walked, so that a start on one is not walked again.
-        let (mut seen, mut reached, mut steps) = (Vec::new(), false, 0);
+        walked.clear();
+        let (mut reached, mut steps) = (false, 0);
         for s in seeds.into_iter().chain(&self.starts) {
             let r = self.wrist.reach(model, data, s, &place, &self.opts);
             if !r.reached {
                 continue;
             }
             reached = true;
-            let walk = motion.search(model, data, &r.q, target, &opts, &mut seen, &mut accept);
+            let walk = motion.search(model, data, &r.q, target, &opts, walked, &mut accept);
             steps += walk.steps;
             if let Some(q) = walk.found {
                 jacobian(model, data, &q);

@@ -237,7 +237,7 @@ impl<'a> Sweeper<'a> {
                     .is_some_and(|(wrist, map)| !map.admits(&wrist.centre(target)))
             };
             if outside_shell || outside_map() {
-                state.skipped[o] = true;
+                state.rest[o] = Rest::Nothing;
                 state.outside[o] = true;
                 // A placeholder: the row becomes `GraspRow::out_of_reach`.
                 state.misses.push((floor_miss(&self.home, 0.0, 0.0), 0));
@@ -252,7 +252,7 @@ impl<'a> Sweeper<'a> {
                 None
             };
             if let Some(stop) = stop {
-                state.skipped[o] = true;
+                state.rest[o] = Rest::Nothing;
                 let (pos_err, rot_err) = home_tcp.distance(target);
                 let miss = Outcome {
                     stop,
@@ -261,18 +261,16 @@ impl<'a> Sweeper<'a> {
                 state.misses.push((miss, 0));
                 continue;
             }
-            let mut rest = Rest::Ladder;
             let (s, miss) = self.first_pass(
                 data,
                 target,
                 o,
                 &state.solved,
                 &mut state.tried[o],
-                &mut rest,
+                &mut state.rest[o],
+                &mut state.walked,
             );
             state.solved[o] = s;
-            state.skipped[o] = rest == Rest::Nothing;
-            state.neighbours_only[o] = rest == Rest::NeighbourPasses;
             state.misses.push(miss);
         }
     }
@@ -283,7 +281,7 @@ impl<'a> Sweeper<'a> {
         for _ in 0..self.settings.neighbour_passes {
             let mut changed = false;
             for (o, target) in targets.iter().enumerate() {
-                if state.solved[o].is_some() || state.skipped[o] {
+                if state.solved[o].is_some() || state.rest[o] == Rest::Nothing {
                     continue;
                 }
                 let (s, spent) = self.seeded_by_neighbours(
@@ -314,7 +312,7 @@ impl<'a> Sweeper<'a> {
     fn node_seed_pass(&self, data: &mut Data, targets: &[Pose], state: &mut NodeState) {
         let seeds = spread(self.model, &state.solved, self.settings.node_seeds as usize);
         for (o, target) in targets.iter().enumerate() {
-            if state.solved[o].is_some() || state.skipped[o] || state.neighbours_only[o] {
+            if state.solved[o].is_some() || state.rest[o] != Rest::Ladder {
                 continue;
             }
             for &k in &seeds {
@@ -387,6 +385,7 @@ impl<'a> Sweeper<'a> {
         solved: &[Option<Solved>],
         tried: &mut u64,
         rest: &mut Rest,
+        walked: &mut Vec<[f64; 4]>,
     ) -> (Option<Solved>, (Outcome, u32)) {
         let out = rmrc_from(self.model, data, &self.home_start, target, &self.rmrc);
         let mut steps = out.steps;
@@ -414,7 +413,7 @@ impl<'a> Sweeper<'a> {
             let seeds = self.neighbours[o]
                 .iter()
                 .filter_map(|&k| solved[k as usize].as_ref().map(|s| &s.out.q));
-            match wrist.search(self.model, data, seeds, target) {
+            match wrist.search(self.model, data, seeds, target, walked) {
                 WristSearch::Unreached => {
                     *rest = Rest::Nothing;
                     return (None, (paper, steps));
@@ -559,16 +558,16 @@ struct NodeState {
     solved: Vec<Option<Solved>>,
     /// Per orientation, the last miss and the steps spent on it so far.
     misses: Vec<(Outcome, u32)>,
-    /// Rejected before solving (outside the reach shell, or colliding), or
-    /// after the straight line by the wrist-centre test: no further rung.
-    skipped: Vec<bool>,
+    /// Per orientation, the rungs left to it: none when rejected before solving (outside the
+    /// reach shell, or colliding) or after the straight line by the wrist-centre test, the
+    /// neighbour passes alone when its self-motion walks found nothing.
+    rest: Vec<Rest>,
     /// Per orientation, which of its neighbours' solutions were tried as seeds.
     tried: Vec<u64>,
     /// Outside the reach shell.
     outside: Vec<bool>,
-    /// Left by the first pass to the neighbour passes alone (its self-motion walks found
-    /// nothing): no node seeds.
-    neighbours_only: Vec<bool>,
+    /// Scratch of the self-motion walks: the points of the curves walked for one target.
+    walked: Vec<[f64; 4]>,
 }
 
 impl NodeState {
@@ -576,10 +575,10 @@ impl NodeState {
         NodeState {
             solved: (0..n).map(|_| None).collect(),
             misses: Vec::with_capacity(n),
-            skipped: vec![false; n],
+            rest: vec![Rest::Ladder; n],
             tried: vec![0u64; n],
             outside: vec![false; n],
-            neighbours_only: vec![false; n],
+            walked: Vec::new(),
         }
     }
 
